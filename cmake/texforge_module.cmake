@@ -1,0 +1,17 @@
+# texforge_module(NAME DEPENDS <texforge modules...> PRIVATE_LIBS <third-party targets...>)
+# One static library per folder under src/, built from every .cpp in it. Includes are rooted at
+# src/ ("core/mesh.hpp"), so a header's path says which module it belongs to.
+function(texforge_module name)
+  cmake_parse_arguments(M "" "" "DEPENDS;PRIVATE_LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  add_library(texforge_${name} STATIC ${sources})
+  add_library(texforge::${name} ALIAS texforge_${name})
+  target_include_directories(texforge_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_compile_features(texforge_${name} PUBLIC cxx_std_20)
+  foreach(dep IN LISTS M_DEPENDS)
+    target_link_libraries(texforge_${name} PUBLIC texforge_${dep})
+  endforeach()
+  if(M_PRIVATE_LIBS)
+    target_link_libraries(texforge_${name} PRIVATE ${M_PRIVATE_LIBS})
+  endif()
+endfunction()

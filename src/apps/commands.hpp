@@ -1,0 +1,28 @@
+// The texforge CLI: one file per subcommand, each a thin shell over library calls.
+// A command registers its options on the CLI11 app and returns the function that runs it.
+#pragma once
+
+#include <functional>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace texforge::cli {
+
+struct GlobalOptions {
+  bool quiet = false;
+  int threads = 0;  // 0 = all cores
+};
+
+using Run = std::function<int()>;
+
+Run add_info(CLI::App& app, const GlobalOptions& g);
+Run add_convert(CLI::App& app, const GlobalOptions& g);
+
+// Diagnostics on stderr, in the one format the whole CLI uses.
+void print_warning(const std::string& message);
+void print_error(const std::string& message);
+
+}  // namespace texforge::cli

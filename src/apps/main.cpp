@@ -1,0 +1,66 @@
+// texforge CLI entry point: global options, subcommand dispatch, and the error policy
+// (library errors -> "texforge: error: ..." and exit 1; usage errors -> exit 2).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <map>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+
+namespace texforge::cli {
+
+void print_warning(const std::string& message) { std::fprintf(stderr, "texforge: warning: %s\n", message.c_str()); }
+void print_error(const std::string& message) { std::fprintf(stderr, "texforge: error: %s\n", message.c_str()); }
+
+}  // namespace texforge::cli
+
+int main(int argc, char** argv) {
+  using namespace texforge::cli;
+  CLI::App app{"texforge: meshes and photos to textured, ready-to-ship assets"};
+  app.name("texforge");
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("texforge ") + TEXFORGE_VERSION);
+  GlobalOptions g;
+
+  std::map<CLI::App*, Run> commands;
+  auto add = [&](const char* name, const char* help, Run (*make)(CLI::App&, const GlobalOptions&)) {
+    CLI::App* sub = app.add_subcommand(name, help);
+    sub->add_flag("-q,--quiet", g.quiet, "No progress output");
+    sub->add_option("--threads", g.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+    commands[sub] = make(*sub, g);
+  };
+  add("info", "Describe a mesh: counts, topology, attributes, UV charts, textures", add_info);
+  add("convert", "Convert a mesh between OBJ, PLY, OFF, STL, VRML 2.0, glTF and GLB", add_convert);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    print_error(e.what());
+    std::fprintf(stderr, "Run 'texforge --help' or 'texforge COMMAND --help' for usage.\n");
+    return 2;
+  }
+
+  try {
+    for (auto& [sub, run] : commands)
+      if (sub->parsed()) return run();
+  } catch (const texforge::Error& e) {
+    print_error(e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    print_error("out of memory");
+    return 1;
+  } catch (const std::exception& e) {
+    print_error(e.what());
+    return 1;
+  }
+  return 2;
+}

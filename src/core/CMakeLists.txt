@@ -1,0 +1,1 @@
+texforge_module(core)

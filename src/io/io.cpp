@@ -1,0 +1,90 @@
+#include "io/io.hpp"
+
+#include <filesystem>
+#include <ostream>
+
+#include "core/error.hpp"
+#include "core/file.hpp"
+#include "io/formats.hpp"
+
+namespace texforge::io {
+
+std::optional<MeshFormat> mesh_format_from_path(const std::string& path) {
+  const std::string ext = extension_of(path);
+  if (ext == "obj") return MeshFormat::obj;
+  if (ext == "ply") return MeshFormat::ply;
+  if (ext == "off") return MeshFormat::off;
+  if (ext == "stl") return MeshFormat::stl;
+  if (ext == "wrl" || ext == "vrml") return MeshFormat::vrml;
+  if (ext == "gltf") return MeshFormat::gltf;
+  if (ext == "glb") return MeshFormat::glb;
+  return std::nullopt;
+}
+
+const char* format_name(MeshFormat f) {
+  switch (f) {
+    case MeshFormat::obj: return "obj";
+    case MeshFormat::ply: return "ply";
+    case MeshFormat::off: return "off";
+    case MeshFormat::stl: return "stl";
+    case MeshFormat::vrml: return "vrml";
+    case MeshFormat::gltf: return "gltf";
+    case MeshFormat::glb: return "glb";
+  }
+  return "?";
+}
+
+namespace {
+
+MeshFormat format_or_throw(const std::string& path) {
+  if (auto f = mesh_format_from_path(path)) return *f;
+  throw Error(path, "unknown mesh file extension (expected .obj .ply .off .stl .wrl .gltf or .glb)");
+}
+
+}  // namespace
+
+Mesh read_mesh(std::string_view bytes, MeshFormat format, const Source& src, ReadReport* report) {
+  ReadReport local;
+  ReadReport& r = report ? *report : local;
+  Mesh m;
+  switch (format) {
+    case MeshFormat::obj: m = detail::read_obj(bytes, src, r); break;
+    case MeshFormat::ply: m = detail::read_ply(bytes, src, r); break;
+    case MeshFormat::off: m = detail::read_off(bytes, src, r); break;
+    case MeshFormat::stl: m = detail::read_stl(bytes, src, r); break;
+    case MeshFormat::vrml: m = detail::read_vrml(bytes, src, r); break;
+    case MeshFormat::gltf: m = detail::read_gltf(bytes, false, src, r); break;
+    case MeshFormat::glb: m = detail::read_gltf(bytes, true, src, r); break;
+  }
+  validate(m, src.name);
+  return m;
+}
+
+Mesh read_mesh(const std::string& path, ReadReport* report) {
+  const MeshFormat format = format_or_throw(path);
+  const std::vector<char> bytes = read_file(path);
+  std::string dir = std::filesystem::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  return read_mesh(std::string_view(bytes.data(), bytes.size()), format, Source{path, dir}, report);
+}
+
+void write_mesh(const Mesh& mesh, const std::string& path, const WriteOptions& options, WriteReport* report) {
+  const MeshFormat format = format_or_throw(path);
+  validate(mesh, path);
+  WriteReport local;
+  WriteReport& r = report ? *report : local;
+  write_file_atomic(path, [&](std::ostream& out) {
+    switch (format) {
+      case MeshFormat::obj: detail::write_obj(mesh, path, out, options, r); break;
+      case MeshFormat::ply: detail::write_ply(mesh, path, out, options, r); break;
+      case MeshFormat::off: detail::write_off(mesh, path, out, options, r); break;
+      case MeshFormat::stl: detail::write_stl(mesh, path, out, options, r); break;
+      case MeshFormat::vrml: detail::write_vrml(mesh, path, out, options, r); break;
+      case MeshFormat::gltf: detail::write_gltf(mesh, path, out, false, options, r); break;
+      case MeshFormat::glb: detail::write_gltf(mesh, path, out, true, options, r); break;
+    }
+  });
+  r.files_written.insert(r.files_written.begin(), path);
+}
+
+}  // namespace texforge::io

@@ -1,0 +1,305 @@
+#include "topology/topology.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <unordered_map>
+
+namespace texforge {
+namespace {
+
+// Union-find with path halving; small and allocation-free after construction.
+struct DisjointSets {
+  std::vector<uint32_t> parent;
+  explicit DisjointSets(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  uint32_t find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+inline uint32_t next_in_face(uint32_t h) { return h - h % 3 + (h + 1) % 3; }
+inline uint32_t prev_in_face(uint32_t h) { return h - h % 3 + (h + 2) % 3; }
+
+void build_edges(Topology& t, const std::vector<Tri>& tris) {
+  // Sort half-edges by their undirected key: linear memory, no hash map, deterministic ids.
+  const size_t nh = tris.size() * 3;
+  std::vector<uint64_t> keys(nh);
+  for (size_t h = 0; h < nh; ++h) {
+    const uint32_t a = tris[h / 3][h % 3], b = tris[h / 3][(h + 1) % 3];
+    keys[h] = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+  }
+  std::vector<uint32_t> order(nh);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return keys[x] < keys[y] || (keys[x] == keys[y] && x < y); });
+
+  t.corner_edge.assign(nh, kNone);
+  t.opposite.assign(nh, kNone);
+  for (size_t i = 0; i < nh;) {
+    size_t j = i;
+    while (j < nh && keys[order[j]] == keys[order[i]]) ++j;
+    const uint32_t a = uint32_t(keys[order[i]] >> 32), b = uint32_t(keys[order[i]]);
+    if (a != b) {  // a half-edge between equal vertices (degenerate face) is no edge
+      const uint32_t e = uint32_t(t.edges.size());
+      t.edges.push_back({a, b});
+      t.edge_faces.push_back(uint32_t(j - i));
+      for (size_t k = i; k < j; ++k) t.corner_edge[order[k]] = e;
+      if (j - i == 2) {
+        const uint32_t h0 = order[i], h1 = order[i + 1];
+        if (tris[h0 / 3][h0 % 3] != tris[h1 / 3][h1 % 3]) {
+          t.opposite[h0] = h1;
+          t.opposite[h1] = h0;
+        } else {
+          t.misoriented_edges.push_back(e);
+        }
+      } else if (j - i > 2) {
+        t.nonmanifold_edges.push_back(e);
+      }
+    }
+    i = j;
+  }
+}
+
+void build_vertex_faces(Topology& t, const std::vector<Tri>& tris) {
+  t.vertex_face_offsets.assign(size_t(t.vertex_count) + 1, 0);
+  for (const Tri& f : tris)
+    for (int c = 0; c < 3; ++c)
+      if (c == 0 || (f[c] != f[0] && (c == 1 || f[c] != f[1]))) ++t.vertex_face_offsets[f[c] + 1];
+  std::partial_sum(t.vertex_face_offsets.begin(), t.vertex_face_offsets.end(), t.vertex_face_offsets.begin());
+  t.vertex_faces.resize(t.vertex_face_offsets.back());
+  std::vector<uint32_t> fill(t.vertex_face_offsets.begin(), t.vertex_face_offsets.end() - 1);
+  for (uint32_t fi = 0; fi < tris.size(); ++fi) {
+    const Tri& f = tris[fi];
+    for (int c = 0; c < 3; ++c)
+      if (c == 0 || (f[c] != f[0] && (c == 1 || f[c] != f[1]))) t.vertex_faces[fill[f[c]]++] = fi;
+  }
+}
+
+void build_components(Topology& t, const std::vector<Tri>& tris) {
+  DisjointSets sets(t.vertex_count);
+  for (const Tri& f : tris) {
+    sets.unite(f[0], f[1]);
+    sets.unite(f[0], f[2]);
+  }
+  t.vertex_component.assign(t.vertex_count, kNone);
+  std::vector<uint32_t> root_id(t.vertex_count, kNone);
+  for (uint32_t v = 0; v < t.vertex_count; ++v) {
+    if (t.vertex_face_offsets[v] == t.vertex_face_offsets[v + 1]) continue;  // unreferenced
+    const uint32_t r = sets.find(v);
+    if (root_id[r] == kNone) root_id[r] = t.component_count++;
+    t.vertex_component[v] = root_id[r];
+  }
+  t.face_component.resize(tris.size());
+  for (size_t f = 0; f < tris.size(); ++f) t.face_component[f] = t.vertex_component[tris[f][0]];
+}
+
+void build_nonmanifold_vertices(Topology& t, const std::vector<Tri>& tris) {
+  // A vertex is manifold when its faces form one fan: connected through manifold edges at v.
+  std::vector<uint32_t> local;
+  for (uint32_t v = 0; v < t.vertex_count; ++v) {
+    const uint32_t b = t.vertex_face_offsets[v], e = t.vertex_face_offsets[v + 1];
+    if (e - b <= 1) continue;
+    DisjointSets fans(e - b);
+    for (uint32_t i = b; i < e; ++i) {
+      const uint32_t f = t.vertex_faces[i];
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t h = 3 * f + c;
+        const uint32_t o = t.opposite[h];
+        if (o == kNone) continue;
+        const Tri& tri = tris[f];
+        if (tri[c] != v && tri[(c + 1) % 3] != v) continue;  // edge not incident to v
+        const uint32_t g = o / 3;
+        const auto it = std::lower_bound(t.vertex_faces.begin() + b, t.vertex_faces.begin() + e, g);
+        if (it != t.vertex_faces.begin() + e && *it == g) fans.unite(i - b, uint32_t(it - t.vertex_faces.begin()) - b);
+      }
+    }
+    uint32_t roots = 0;
+    for (uint32_t i = 0; i < e - b; ++i) roots += fans.find(i) == i;
+    if (roots > 1) t.nonmanifold_vertices.push_back(v);
+  }
+}
+
+void build_boundary_loops(Topology& t, const std::vector<Tri>& tris) {
+  // Boundary edges have one face, hence one half-edge. A loop is walked as an undirected cycle:
+  // on a non-orientable component (Moebius strip) the half-edges of one boundary curve do not
+  // chain head to tail. The next edge at a vertex is found by rotating through the vertex's fan
+  // (exact for manifold vertices); where the fan is broken (non-manifold or misoriented), any
+  // unused boundary edge at that vertex continues the loop.
+  const size_t nh = tris.size() * 3;
+  auto is_boundary = [&](uint32_t h) { return t.corner_edge[h] != kNone && t.edge_faces[t.corner_edge[h]] == 1; };
+  auto tail = [&](uint32_t h) { return tris[h / 3][h % 3]; };
+  auto head = [&](uint32_t h) { return tris[h / 3][(h % 3 + 1) % 3]; };
+  std::unordered_multimap<uint32_t, uint32_t> at_vertex;  // vertex -> boundary half-edges touching it
+  for (uint32_t h = 0; h < nh; ++h)
+    if (is_boundary(h)) {
+      at_vertex.emplace(tail(h), h);
+      at_vertex.emplace(head(h), h);
+    }
+  std::vector<char> used(nh, 0);
+  for (uint32_t start = 0; start < nh; ++start) {
+    if (!is_boundary(start) || used[start]) continue;
+    std::vector<uint32_t> loop;
+    uint32_t h = start;
+    bool forward = true;  // walking h from tail to head
+    while (!used[h]) {
+      used[h] = 1;
+      loop.push_back(forward ? tail(h) : head(h));
+      const uint32_t v = forward ? head(h) : tail(h);
+      // Rotate around v inside the fan to the neighbouring boundary half-edge.
+      uint32_t n = forward ? next_in_face(h) : prev_in_face(h);
+      for (uint32_t guard = 0; guard < nh && n != kNone && !is_boundary(n); ++guard) {
+        const uint32_t o = t.opposite[n];
+        n = o == kNone ? kNone : (forward ? next_in_face(o) : prev_in_face(o));
+      }
+      bool next_forward = forward;
+      if (n == kNone || (used[n] && n != start)) {
+        n = kNone;
+        const auto [lo, hi] = at_vertex.equal_range(v);
+        for (auto it = lo; it != hi; ++it)
+          if (!used[it->second] && (n == kNone || it->second < n)) n = it->second;
+        if (n == kNone) break;  // an open chain (cannot happen on a valid mesh): stop here
+        next_forward = tail(n) == v;
+      }
+      if (n == start) break;  // back where the loop began
+      h = n;
+      forward = next_forward;
+    }
+    t.boundary_loops.push_back(std::move(loop));
+  }
+}
+
+}  // namespace
+
+Topology build_topology(const std::vector<Tri>& tris, uint32_t vertex_count) {
+  Topology t;
+  t.vertex_count = vertex_count;
+  t.face_count = uint32_t(tris.size());
+  build_edges(t, tris);
+  build_vertex_faces(t, tris);
+  build_components(t, tris);
+  build_nonmanifold_vertices(t, tris);
+  build_boundary_loops(t, tris);
+  return t;
+}
+
+std::vector<ComponentStats> component_stats(const Topology& t) {
+  std::vector<ComponentStats> cs(t.component_count);
+  for (uint32_t v = 0; v < t.vertex_count; ++v)
+    if (t.vertex_component[v] != kNone) ++cs[t.vertex_component[v]].vertices;
+  for (uint32_t f = 0; f < t.face_count; ++f) ++cs[t.face_component[f]].faces;
+  for (uint32_t e = 0; e < t.edges.size(); ++e) {
+    ComponentStats& c = cs[t.vertex_component[t.edges[e][0]]];
+    ++c.edges;
+    if (t.edge_faces[e] == 1) c.closed = false;
+  }
+  for (uint32_t e : t.nonmanifold_edges) cs[t.vertex_component[t.edges[e][0]]].manifold = false;
+  for (uint32_t v : t.nonmanifold_vertices) cs[t.vertex_component[v]].manifold = false;
+  for (const auto& loop : t.boundary_loops) ++cs[t.vertex_component[loop[0]]].boundary_loops;
+
+  // Orientability: propagate a flip bit across manifold and misoriented edges; a contradiction
+  // means no consistent orientation exists.
+  std::vector<int8_t> flip(t.face_count, -1);
+  std::vector<uint32_t> stack;
+  const size_t nh = size_t(t.face_count) * 3;
+  // Misoriented edge -> its two half-edges (rare; only built when there are any).
+  std::unordered_map<uint32_t, std::vector<uint32_t>> mis_half;
+  for (uint32_t e : t.misoriented_edges) mis_half[e];
+  if (!mis_half.empty())
+    for (uint32_t h = 0; h < nh; ++h)
+      if (auto it = mis_half.find(t.corner_edge[h]); it != mis_half.end()) it->second.push_back(h);
+  for (uint32_t seed = 0; seed < t.face_count; ++seed) {
+    if (flip[seed] >= 0) continue;
+    flip[seed] = 0;
+    stack.push_back(seed);
+    while (!stack.empty()) {
+      const uint32_t f = stack.back();
+      stack.pop_back();
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t h = 3 * f + c;
+        uint32_t g = kNone;
+        int8_t want = flip[f];
+        if (t.opposite[h] != kNone) {
+          g = t.opposite[h] / 3;
+        } else if (t.corner_edge[h] != kNone) {
+          auto it = mis_half.find(t.corner_edge[h]);
+          if (it == mis_half.end()) continue;
+          for (uint32_t o : it->second)
+            if (o != h) g = o / 3;
+          want = int8_t(1 - want);
+        }
+        if (g == kNone || g == f) continue;
+        if (flip[g] < 0) {
+          flip[g] = want;
+          stack.push_back(g);
+        } else if (flip[g] != want) {
+          cs[t.face_component[f]].orientable = false;
+        }
+      }
+    }
+  }
+  for (ComponentStats& c : cs) {
+    c.euler = int64_t(c.vertices) - int64_t(c.edges) + int64_t(c.faces);
+    if (!c.manifold) c.genus = -1;
+    else if (c.orientable) c.genus = (2 - c.euler - int64_t(c.boundary_loops)) / 2;
+    else c.genus = 2 - c.euler - int64_t(c.boundary_loops);
+  }
+  return cs;
+}
+
+std::vector<uint32_t> vertex_neighbors(const Topology& t, const std::vector<Tri>& tris, uint32_t v) {
+  std::vector<uint32_t> out;
+  for (uint32_t i = t.vertex_face_offsets[v]; i < t.vertex_face_offsets[v + 1]; ++i)
+    for (uint32_t u : tris[t.vertex_faces[i]])
+      if (u != v) out.push_back(u);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+uint32_t unreferenced_vertex_count(const Topology& t) {
+  uint32_t n = 0;
+  for (uint32_t v = 0; v < t.vertex_count; ++v) n += t.vertex_face_offsets[v] == t.vertex_face_offsets[v + 1];
+  return n;
+}
+
+FaceDefects face_defects(const Mesh& m) {
+  FaceDefects d;
+  std::vector<std::array<uint32_t, 3>> sorted(m.triangles.size());
+  for (size_t f = 0; f < m.triangles.size(); ++f) {
+    Tri t = m.triangles[f];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || triangle_area(m, f) == 0.0) ++d.degenerate;
+    std::sort(t.begin(), t.end());
+    sorted[f] = t;
+  }
+  std::sort(sorted.begin(), sorted.end());
+  for (size_t i = 1; i < sorted.size(); ++i) d.duplicate += sorted[i] == sorted[i - 1];
+  return d;
+}
+
+uint32_t uv_chart_count(const Mesh& m, const Topology& t, std::vector<uint32_t>* face_chart) {
+  if (m.uv.empty()) return 0;
+  DisjointSets sets(m.triangles.size());
+  const size_t nh = m.triangles.size() * 3;
+  for (uint32_t h = 0; h < nh; ++h) {
+    const uint32_t o = t.opposite[h];
+    if (o == kNone || o < h) continue;
+    // h goes a->b in face f, o goes b->a in face g: the UV values must agree at both ends.
+    const uint32_t f = h / 3, g = o / 3;
+    const Vec2f fa = m.uv.at(f, h % 3), fb = m.uv.at(f, (h + 1) % 3);
+    const Vec2f gb = m.uv.at(g, o % 3), ga = m.uv.at(g, (o + 1) % 3);
+    if (fa == ga && fb == gb) sets.unite(f, g);
+  }
+  std::vector<uint32_t> id(m.triangles.size(), kNone);
+  uint32_t charts = 0;
+  for (uint32_t f = 0; f < m.triangles.size(); ++f) {
+    const uint32_t r = sets.find(f);
+    if (id[r] == kNone) id[r] = charts++;
+    if (face_chart) face_chart->push_back(id[r]);
+  }
+  return charts;
+}
+
+}  // namespace texforge

@@ -1,0 +1,22 @@
+// Shared helpers for the unit tests: paths to real data, temporary folders, tiny meshes.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "core/mesh.hpp"
+
+namespace texforge::test {
+
+// ../shared/data/<rel>, or "" when the shared data is absent (fresh user clone).
+std::string shared_data(const std::string& rel);
+// A fresh empty folder under the system temp dir, removed by nobody (CTest runs are short-lived).
+std::filesystem::path temp_dir(const std::string& name);
+// Unit cube as 12 triangles, outward-facing, 8 vertices.
+Mesh cube();
+
+}  // namespace texforge::test
+
+#define TEXFORGE_REQUIRE_SHARED(var, rel)                                   \
+  const std::string var = ::texforge::test::shared_data(rel);               \
+  if (var.empty()) GTEST_SKIP() << "../shared/data/" << rel << " not present"
