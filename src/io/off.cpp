@@ -59,7 +59,7 @@ Mesh read_off(std::string_view bytes, const Source& src, ReadReport& report) {
       h = {};
       uint64_t probe;
       std::string_view t = rest;
-      if (!take_number(t, probe)) throw fail("not an OFF file: expected 'OFF' header, found '" + std::string(keyword.substr(0, 40)) + "'");
+      if (!take_number(t, probe)) throw fail("not an OFF file: expected 'OFF' header, found '" + printable(keyword) + "'");
     }
   }
   if (at_end(rest)) {

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 namespace texforge::io::detail {
@@ -68,5 +69,9 @@ inline bool at_end(std::string_view s) {
   skip_space(s);
   return s.empty();
 }
+
+// A piece of file content safe to put in a one-line message: at most `max` bytes, control and
+// non-ASCII bytes written as \xNN, "..." appended when cut.
+std::string printable(std::string_view s, size_t max = 32);
 
 }  // namespace texforge::io::detail
