@@ -5,6 +5,8 @@
 #include <functional>
 #include <string>
 
+#include "core/progress.hpp"
+
 namespace CLI {
 class App;
 }
@@ -20,6 +22,10 @@ using Run = std::function<int()>;
 
 Run add_info(CLI::App& app, const GlobalOptions& g);
 Run add_convert(CLI::App& app, const GlobalOptions& g);
+
+// A ProgressCallback drawing a bar on stderr when it is a terminal and --quiet is not set;
+// an empty callback otherwise.
+ProgressCallback progress_bar(const GlobalOptions& g);
 
 // Diagnostics on stderr, in the one format the whole CLI uses.
 void print_warning(const std::string& message);

@@ -21,13 +21,18 @@ Run add_convert(CLI::App& app, const GlobalOptions& g) {
   return [o, &g]() {
     if (!io::mesh_format_from_path(o->output))
       throw Error(o->output, "unknown output extension (expected .obj .ply .off .stl .wrl .gltf or .glb)");
+    const ProgressCallback progress = progress_bar(g);
+    report(progress, "read", 0.0);
     io::ReadReport rr;
     const Mesh mesh = io::read_mesh(o->input, &rr);
+    report(progress, "read", 1.0);
     for (const std::string& w : rr.warnings) print_warning(w);
     io::WriteOptions wo;
     wo.binary = !o->ascii;
     io::WriteReport wr;
+    report(progress, "write", 0.0);
     io::write_mesh(mesh, o->output, wo, &wr);
+    report(progress, "write", 1.0);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!g.quiet)
       std::fprintf(stderr, "wrote %s: %zu vertices, %zu triangles\n", o->output.c_str(), mesh.positions.size(),

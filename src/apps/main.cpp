@@ -1,11 +1,13 @@
 // texforge CLI entry point: global options, subcommand dispatch, and the error policy
 // (library errors -> "texforge: error: ..." and exit 1; usage errors -> exit 2).
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <cstdio>
 #include <exception>
 #include <iostream>
 #include <map>
+#include <optional>
 
 #include "apps/commands.hpp"
 #include "core/error.hpp"
@@ -48,6 +50,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "Run 'texforge --help' or 'texforge COMMAND --help' for usage.\n");
     return 2;
   }
+
+  // --threads caps every TBB parallel loop in the library for the whole command.
+  std::optional<tbb::global_control> threads;
+  if (g.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, size_t(g.threads));
 
   try {
     for (auto& [sub, run] : commands)
