@@ -1,6 +1,7 @@
 // Terminal progress: a one-line bar on stderr, redrawn in place, only when stderr is a TTY and
 // --quiet is not given. Library code reports through ProgressCallback and never prints.
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <unistd.h>
 
