@@ -18,10 +18,10 @@ nlohmann::ordered_json describe(const std::string& path, const Mesh& m, const io
   const FaceDefects defects = face_defects(m);
 
   nlohmann::ordered_json j;
-  j["file"] = path;
-  j["format"] = io::format_name(*io::mesh_format_from_path(path));
   j["vertices"] = m.positions.size();
   j["triangles"] = m.triangles.size();
+  j["file"] = path;
+  j["format"] = io::format_name(*io::mesh_format_from_path(path));
   nlohmann::ordered_json arity = nlohmann::ordered_json::object();
   for (const auto& [n, count] : report.faces_by_arity) arity[std::to_string(n)] = count;
   j["faces_by_arity"] = arity;
