@@ -319,7 +319,7 @@ class Parser {
   std::vector<std::string> read_strings(std::string_view field);
   float parse_float(std::string_view s, std::string_view field);
 
-  void build_ifs(Node& node, int32_t coord, int32_t tex, int32_t nrm, int32_t col, const IndexArray& ci,
+  void build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord, int32_t tex, int32_t nrm, int32_t col, const IndexArray& ci,
                  const IndexArray& ti, const IndexArray& ni, const IndexArray& ki, bool ccw, bool npv, bool cpv);
   Geom build_box(const float size[3]);
   uint64_t line_of(const IndexArray& a, size_t k);
@@ -728,6 +728,7 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
   std::vector<float> values;
   int32_t coord = -1, tex = -1, nrm = -1, col = -1;
   IndexArray ci, ti, ni, ki;
+  uint64_t attr_line[4] = {line, line, line, line};
   bool ccw = true, npv = true, cpv = true;
   const bool is_box = type == "Box";
 
@@ -795,10 +796,10 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
         if (is_box) {
           if (name == "size") read_floats(box_size, 3, field);
           else skip_value(depth);
-        } else if (name == "coord") coord = parse_sfnode(depth);
-        else if (name == "texCoord") tex = parse_sfnode(depth);
-        else if (name == "normal") nrm = parse_sfnode(depth);
-        else if (name == "color") col = parse_sfnode(depth);
+        } else if (name == "coord") { coord = parse_sfnode(depth); attr_line[0] = f.line; }
+        else if (name == "texCoord") { tex = parse_sfnode(depth); attr_line[1] = f.line; }
+        else if (name == "normal") { nrm = parse_sfnode(depth); attr_line[2] = f.line; }
+        else if (name == "color") { col = parse_sfnode(depth); attr_line[3] = f.line; }
         else if (name == "coordIndex") read_index_array(ci, field);
         else if (name == "texCoordIndex") read_index_array(ti, field);
         else if (name == "normalIndex") read_index_array(ni, field);
@@ -854,7 +855,7 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
         geoms_.push_back(build_box(box_size));
       } else {
         geoms_.emplace_back();
-        build_ifs(node, coord, tex, nrm, col, ci, ti, ni, ki, ccw, npv, cpv);
+        build_ifs(node, attr_line, coord, tex, nrm, col, ci, ti, ni, ki, ccw, npv, cpv);
       }
       break;
     default: break;
@@ -885,14 +886,14 @@ Geom Parser::build_box(const float size[3]) {
   return g;
 }
 
-void Parser::build_ifs(Node& node, int32_t coord_node, int32_t tex_node, int32_t nrm_node, int32_t col_node,
+void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_node, int32_t tex_node, int32_t nrm_node, int32_t col_node,
                        const IndexArray& ci, const IndexArray& ti, const IndexArray& ni, const IndexArray& ki,
                        bool ccw, bool npv, bool cpv) {
   Geom& g = geoms_.back();
-  const auto* coords = array_of(coord_node, Kind::coordinate, "IndexedFaceSet.coord", node.line);
-  const auto* texs = array_of(tex_node, Kind::tex_coord, "IndexedFaceSet.texCoord", node.line);
-  const auto* nrms = array_of(nrm_node, Kind::normal, "IndexedFaceSet.normal", node.line);
-  const auto* cols = array_of(col_node, Kind::color, "IndexedFaceSet.color", node.line);
+  const auto* coords = array_of(coord_node, Kind::coordinate, "IndexedFaceSet.coord", attr_line[0]);
+  const auto* texs = array_of(tex_node, Kind::tex_coord, "IndexedFaceSet.texCoord", attr_line[1]);
+  const auto* nrms = array_of(nrm_node, Kind::normal, "IndexedFaceSet.normal", attr_line[2]);
+  const auto* cols = array_of(col_node, Kind::color, "IndexedFaceSet.color", attr_line[3]);
   const size_t np = coords ? coords->size() / 3 : 0;
   if (!ci.v.empty() && !coords) throw lx_.fail_at(node.line, "IndexedFaceSet has coordIndex but no coord");
   if (coords) {
