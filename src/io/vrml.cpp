@@ -320,7 +320,8 @@ class Parser {
   float parse_float(std::string_view s, std::string_view field);
 
   void build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord, int32_t tex, int32_t nrm, int32_t col, const IndexArray& ci,
-                 const IndexArray& ti, const IndexArray& ni, const IndexArray& ki, bool ccw, bool npv, bool cpv);
+                 const IndexArray& ti, const IndexArray& ni, const IndexArray& ki, bool ccw, bool npv, bool cpv,
+                 const std::vector<float>* grid_points, const std::vector<float>* grid_uv);
   Geom build_box(const float size[3]);
   uint64_t line_of(const IndexArray& a, size_t k);
   const std::vector<float>* array_of(int32_t node, Kind kind, const char* field, uint64_t line);
@@ -426,14 +427,23 @@ void Parser::read_float_array(std::vector<float>& out, int arity, std::string_vi
     lx_.skip_ws();
     if (lx_.p >= lx_.end) throw lx_.fail("unexpected end of file in " + std::string(field) + " ('[' at line " + std::to_string(open_line) + ")");
     if (*lx_.p == ']') { ++lx_.p; break; }
+    // Fast path: from_chars straight on the buffer, then the number must end at a delimiter.
     const char* b = lx_.p;
+    const char* q = *b == '+' ? b + 1 : b;
+    float v = 0;
+    const auto res = starts_number(*b) ? std::from_chars(q, lx_.end, v) : std::from_chars_result{b, std::errc::invalid_argument};
+    if (res.ec == std::errc() && (res.ptr == lx_.end || is_delim(*res.ptr)) && std::isfinite(v)) {
+      out.push_back(v);
+      lx_.p = res.ptr;
+      continue;
+    }
     const char* e = b;
     while (e < lx_.end && !is_delim(*e)) ++e;
     if (b == e || !starts_number(*b)) {
       Token t = lx_.peek();
       throw lx_.fail("expected a number or ']' in " + std::string(field) + ", found " + describe(t));
     }
-    out.push_back(parse_float({b, size_t(e - b)}, field));
+    out.push_back(parse_float({b, size_t(e - b)}, field));  // throws with the right message
     lx_.p = e;
   }
   if (out.size() % size_t(arity) != 0) {
@@ -461,22 +471,35 @@ void Parser::read_index_array(IndexArray& out, std::string_view field, size_t st
     } else if (!out.v.empty()) {
       break;
     }
+    // Fast path: decimal digits by hand (indices are the bulk of a file); anything unusual
+    // (hex, overflow, junk) goes through from_chars for the exact diagnosis.
     const char* b = lx_.p;
-    const char* e = b;
-    while (e < lx_.end && !is_delim(*e)) ++e;
-    const char* q = b < e && *b == '+' ? b + 1 : b;
+    const char* q = b;
+    const bool neg = q < lx_.end && *q == '-';
+    if (q < lx_.end && (*q == '-' || *q == '+')) ++q;
+    int64_t acc = 0;
+    const char* d = q;
+    while (d < lx_.end && unsigned(*d - '0') < 10 && d - q < 11) acc = acc * 10 + (*d++ - '0');
     int32_t v = 0;
-    int base = 10;
-    if (e - q > 2 && q[0] == '0' && (q[1] == 'x' || q[1] == 'X')) { q += 2; base = 16; }
-    const auto res = std::from_chars(q, e, v, base);
-    if (b == e || res.ec != std::errc() || res.ptr != e) {
-      if (res.ec == std::errc::result_out_of_range) throw lx_.fail(std::string(field) + " value '" + printable({b, size_t(e - b)}) + "' is out of range");
-      Token t = lx_.peek();
-      throw lx_.fail("expected an integer " + std::string(bracket ? "or ']' " : "") + "in " + std::string(field) + ", found " + describe(t));
+    if (d > q && (d == lx_.end || is_delim(*d)) && acc <= INT32_MAX) {
+      v = int32_t(neg ? -acc : acc);
+    } else {
+      const char* e = b;
+      while (e < lx_.end && !is_delim(*e)) ++e;
+      q = b < e && *b == '+' ? b + 1 : b;
+      int base = 10;
+      if (e - q > 2 && q[0] == '0' && (q[1] == 'x' || q[1] == 'X')) { q += 2; base = 16; }
+      const auto res = std::from_chars(q, e, v, base);
+      if (b == e || res.ec != std::errc() || res.ptr != e) {
+        if (res.ec == std::errc::result_out_of_range) throw lx_.fail(std::string(field) + " value '" + printable({b, size_t(e - b)}) + "' is out of range");
+        Token t = lx_.peek();
+        throw lx_.fail("expected an integer " + std::string(bracket ? "or ']' " : "") + "in " + std::string(field) + ", found " + describe(t));
+      }
+      d = e;
     }
     if (v < -1) throw lx_.fail(std::string(field) + " " + std::to_string(v) + " is negative (only -1 separates faces)");
     out.v.push_back(v);
-    lx_.p = e;
+    lx_.p = d;
   }
 }
 
@@ -668,6 +691,7 @@ const std::vector<float>* Parser::array_of(int32_t node, Kind kind, const char* 
 }
 
 uint64_t Parser::line_of(const IndexArray& a, size_t k) {
+  if (!a.pos) return a.line;  // generated (ElevationGrid)
   Lexer saved = lx_;
   lx_.p = a.pos;
   lx_.line = a.line;
@@ -681,7 +705,7 @@ uint64_t Parser::line_of(const IndexArray& a, size_t k) {
 int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::string_view def, int depth) {
   static const std::set<std::string_view> group_types = {"Group", "Anchor", "Collision", "Billboard"};
   static const std::set<std::string_view> unsupported_geometry = {
-      "Sphere", "Cylinder", "Cone", "IndexedLineSet", "PointSet", "ElevationGrid", "Extrusion", "Text"};
+      "Sphere", "Cylinder", "Cone", "IndexedLineSet", "PointSet", "Extrusion", "Text"};
   static const std::set<std::string_view> silent = {
       "WorldInfo", "Viewpoint", "NavigationInfo", "Background", "Fog", "DirectionalLight", "PointLight",
       "SpotLight", "Sound", "AudioClip", "TimeSensor", "TouchSensor", "ProximitySensor", "VisibilitySensor",
@@ -698,7 +722,7 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
   else if (type == "Appearance") kind = Kind::appearance;
   else if (type == "Material") kind = Kind::material;
   else if (type == "ImageTexture") kind = Kind::texture;
-  else if (type == "IndexedFaceSet" || type == "Box") kind = Kind::geometry;
+  else if (type == "IndexedFaceSet" || type == "Box" || type == "ElevationGrid") kind = Kind::geometry;
   else if (type == "Coordinate") kind = Kind::coordinate;
   else if (type == "TextureCoordinate") kind = Kind::tex_coord;
   else if (type == "Normal") kind = Kind::normal;
@@ -730,7 +754,9 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
   IndexArray ci, ti, ni, ki;
   uint64_t attr_line[4] = {line, line, line, line};
   bool ccw = true, npv = true, cpv = true;
-  const bool is_box = type == "Box";
+  const bool is_box = type == "Box", is_grid = type == "ElevationGrid";
+  int32_t xdim = 0, zdim = 0;
+  float xspacing = 1, zspacing = 1;
 
   for (;;) {
     const Token f = lx_.next();
@@ -796,7 +822,13 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
         if (is_box) {
           if (name == "size") read_floats(box_size, 3, field);
           else skip_value(depth);
-        } else if (name == "coord") { coord = parse_sfnode(depth); attr_line[0] = f.line; }
+        } else if (is_grid && name == "xDimension") xdim = read_int(field);
+        else if (is_grid && name == "zDimension") zdim = read_int(field);
+        else if (is_grid && name == "xSpacing") xspacing = float(read_double(field));
+        else if (is_grid && name == "zSpacing") zspacing = float(read_double(field));
+        else if (is_grid && name == "height") read_float_array(values, 1, field);
+        else if (is_grid && (name == "coord" || name.size() > 5 && name.substr(name.size() - 5) == "Index")) skip_value(depth);
+        else if (name == "coord") { coord = parse_sfnode(depth); attr_line[0] = f.line; }
         else if (name == "texCoord") { tex = parse_sfnode(depth); attr_line[1] = f.line; }
         else if (name == "normal") { nrm = parse_sfnode(depth); attr_line[2] = f.line; }
         else if (name == "color") { col = parse_sfnode(depth); attr_line[3] = f.line; }
@@ -855,7 +887,34 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
         geoms_.push_back(build_box(box_size));
       } else {
         geoms_.emplace_back();
-        build_ifs(node, attr_line, coord, tex, nrm, col, ci, ti, ni, ki, ccw, npv, cpv);
+        std::vector<float> grid_points, grid_uv;
+        if (is_grid) {
+          // An ElevationGrid is an IndexedFaceSet of quads over a regular x-z grid.
+          if (xdim < 0 || zdim < 0) throw lx_.fail_at(line, "ElevationGrid with a negative dimension");
+          const uint64_t n = uint64_t(xdim) * uint64_t(zdim);
+          if (values.size() != n) {
+            throw lx_.fail_at(line, "ElevationGrid.height has " + std::to_string(values.size()) + " values, expected xDimension * zDimension = " + std::to_string(n));
+          }
+          grid_points.reserve(3 * n);
+          if (tex < 0) grid_uv.reserve(2 * n);
+          for (int32_t j = 0; j < zdim; ++j) {
+            for (int32_t i = 0; i < xdim; ++i) {
+              grid_points.insert(grid_points.end(), {float(i) * xspacing, values[size_t(j) * size_t(xdim) + size_t(i)], float(j) * zspacing});
+              if (tex < 0) grid_uv.insert(grid_uv.end(), {xdim > 1 ? float(i) / float(xdim - 1) : 0.f, zdim > 1 ? float(j) / float(zdim - 1) : 0.f});
+            }
+          }
+          ci = {};
+          ci.line = line;
+          for (int32_t j = 0; j + 1 < zdim; ++j) {
+            for (int32_t i = 0; i + 1 < xdim; ++i) {
+              const int32_t a = j * xdim + i;
+              ci.v.insert(ci.v.end(), {a, a + xdim, a + xdim + 1, a + 1, -1});
+            }
+          }
+          ti = ni = ki = {};
+        }
+        build_ifs(node, attr_line, coord, tex, nrm, col, ci, ti, ni, ki, ccw, npv, cpv, is_grid ? &grid_points : nullptr,
+                  is_grid && tex < 0 ? &grid_uv : nullptr);
       }
       break;
     default: break;
@@ -888,10 +947,11 @@ Geom Parser::build_box(const float size[3]) {
 
 void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_node, int32_t tex_node, int32_t nrm_node, int32_t col_node,
                        const IndexArray& ci, const IndexArray& ti, const IndexArray& ni, const IndexArray& ki,
-                       bool ccw, bool npv, bool cpv) {
+                       bool ccw, bool npv, bool cpv, const std::vector<float>* grid_points,
+                       const std::vector<float>* grid_uv) {
   Geom& g = geoms_.back();
-  const auto* coords = array_of(coord_node, Kind::coordinate, "IndexedFaceSet.coord", attr_line[0]);
-  const auto* texs = array_of(tex_node, Kind::tex_coord, "IndexedFaceSet.texCoord", attr_line[1]);
+  const auto* coords = grid_points ? grid_points : array_of(coord_node, Kind::coordinate, "IndexedFaceSet.coord", attr_line[0]);
+  const auto* texs = grid_uv ? grid_uv : array_of(tex_node, Kind::tex_coord, "IndexedFaceSet.texCoord", attr_line[1]);
   const auto* nrms = array_of(nrm_node, Kind::normal, "IndexedFaceSet.normal", attr_line[2]);
   const auto* cols = array_of(col_node, Kind::color, "IndexedFaceSet.color", attr_line[3]);
   const size_t np = coords ? coords->size() / 3 : 0;
@@ -916,6 +976,7 @@ void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_no
   std::vector<Tri> local;
   std::vector<uint32_t> scratch;
   bool short_faces = false;
+  uint64_t small_arity[16] = {};  // a map lookup per face is measurable on big files
   for (size_t k = 0; k < ci.v.size();) {
     if (ci.v[k] == -1) { ++k; continue; }
     size_t e = k;
@@ -923,9 +984,12 @@ void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_no
     const uint32_t n = uint32_t(e - k);
     const uint32_t face = uint32_t(face_start.size());
     face_start.push_back(uint32_t(k));
-    ++g.arity[n];
+    if (n < 16) ++small_arity[n]; else ++g.arity[n];
     if (n < 3) {
       short_faces = true;
+    } else if (n == 3) {
+      corner_tris.push_back(ccw ? Tri{uint32_t(k), uint32_t(k) + 1, uint32_t(k) + 2} : Tri{uint32_t(k), uint32_t(k) + 2, uint32_t(k) + 1});
+      face_of_tri.push_back(face);
     } else {
       corners.clear();
       for (size_t c = k; c < e; ++c) corners.push_back(g.pos[size_t(ci.v[c])]);
@@ -940,6 +1004,7 @@ void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_no
     }
     k = e;
   }
+  for (uint32_t n = 0; n < 16; ++n) if (small_arity[n]) g.arity[n] += small_arity[n];
   if (short_faces) warn_once("short faces", "faces with fewer than 3 vertices were skipped");
   g.tris.reserve(corner_tris.size());
   for (const Tri& c : corner_tris) g.tris.push_back({uint32_t(ci.v[c[0]]), uint32_t(ci.v[c[1]]), uint32_t(ci.v[c[2]])});
@@ -1140,14 +1205,21 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
   const size_t tbase = mesh_.triangles.size();
   const bool flip = xf.det() < 0;  // a mirroring transform turns the faces inside out
   const bool ident = xf.identity();
-  for (const Vec3f& p : g.pos) {
-    if (ident) { mesh_.positions.push_back(p); continue; }
-    const Vec3d q = xf.apply(to_double(p));
-    mesh_.positions.push_back({float(q.x), float(q.y), float(q.z)});
+  if (ident) {
+    mesh_.positions.insert(mesh_.positions.end(), g.pos.begin(), g.pos.end());
+  } else {
+    for (const Vec3f& p : g.pos) {
+      const Vec3d q = xf.apply(to_double(p));
+      mesh_.positions.push_back({float(q.x), float(q.y), float(q.z)});
+    }
   }
-  for (Tri t : g.tris) {
-    if (flip) std::swap(t[1], t[2]);
-    mesh_.triangles.push_back({t[0] + vbase, t[1] + vbase, t[2] + vbase});
+  if (vbase == 0 && !flip) {
+    mesh_.triangles.insert(mesh_.triangles.end(), g.tris.begin(), g.tris.end());
+  } else {
+    for (Tri t : g.tris) {
+      if (flip) std::swap(t[1], t[2]);
+      mesh_.triangles.push_back({t[0] + vbase, t[1] + vbase, t[2] + vbase});
+    }
   }
   for (const auto& [n, c] : g.arity) report_.faces_by_arity[n] += c;
 
@@ -1257,7 +1329,9 @@ namespace {
 std::string vrml_identifier(const std::string& s) {
   std::string out;
   for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '_') ? c : '_';
-  if (out.empty() || std::isdigit(static_cast<unsigned char>(out[0]))) out.insert(0, "_");
+  static const std::set<std::string> reserved = {"DEF", "USE", "NULL", "TRUE", "FALSE", "PROTO", "EXTERNPROTO",
+                                                 "ROUTE", "TO", "IS", "eventIn", "eventOut", "field", "exposedField"};
+  if (out.empty() || std::isdigit(static_cast<unsigned char>(out[0])) || reserved.count(out)) out.insert(0, "_");
   return out;
 }
 

@@ -326,6 +326,30 @@ TEST(Vrml, Box) {
   }
 }
 
+TEST(Vrml, ElevationGrid) {
+  io::ReadReport r;
+  const Mesh m = read_wrl(kHeader +
+                              "Shape { geometry ElevationGrid { xDimension 3 zDimension 2 xSpacing 0.5 zSpacing 2\n"
+                              "  height [ 0 0.1 0.2, 0 0.1 0.3 ] colorPerVertex FALSE color Color { color [1 0 0, 1 0 0] } } }",
+                          &r);
+  ASSERT_EQ(m.positions.size(), 6u);
+  EXPECT_EQ(m.triangles.size(), 4u);
+  EXPECT_EQ(r.faces_by_arity.at(4), 2u);
+  expect_near(m.positions[5], {1.0f, 0.3f, 2.f});
+  for (size_t f = 0; f < m.triangles.size(); ++f) EXPECT_GT(face_normal(m, f).y, 0.9f) << f;
+  ASSERT_FALSE(m.uv.empty());  // the default grid mapping: (0,0) at the first vertex, (1,1) at the last
+  for (size_t f = 0; f < m.triangles.size(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const Vec3f p = m.positions[m.triangles[f][c]];
+      EXPECT_FLOAT_EQ(m.uv.at(f, c).x, p.x / 1.0f);
+      EXPECT_FLOAT_EQ(m.uv.at(f, c).y, p.z / 2.0f);
+    }
+  EXPECT_EQ(m.colors.size(), 6u);
+  EXPECT_TRUE(r.warnings.empty());
+  EXPECT_EQ(message(kHeader + "Shape { geometry ElevationGrid { xDimension 3 zDimension 200000000 height [0 0 0] } }"),
+            "t.wrl:2: ElevationGrid.height has 3 values, expected xDimension * zDimension = 600000000");
+}
+
 TEST(Vrml, TextureUrlsResolveAgainstTheFolder) {
   const auto dir = test::temp_dir("vrml-tex");
   write_file_atomic((dir / "b.jpg").string(), "x", 1);
@@ -445,7 +469,7 @@ TEST(Vrml, WriteReadRoundTripKeepsSegmentsMaterialsAndTextures) {
   m.textures[0].uri = "tex/wood.png";
   m.textures[1].data = {1, 2, 3};
   m.textures[1].mime_type = "image/png";
-  m.segments = {{"top part", 0}, {"bottom", 1}, {"unused", -1}};
+  m.segments = {{"top part", 0}, {"USE", 1}, {"unused", -1}};
   m.face_segment.assign(12, 0);
   for (size_t f = 6; f < 12; ++f) m.face_segment[f] = 1;
   const std::string path = (dir / "out" / "cube.wrl").string();
@@ -462,7 +486,7 @@ TEST(Vrml, WriteReadRoundTripKeepsSegmentsMaterialsAndTextures) {
   EXPECT_EQ(back.triangles.size(), 12u);
   ASSERT_EQ(back.segments.size(), 2u);
   EXPECT_EQ(back.segments[0].name, "top_part");
-  EXPECT_EQ(back.segments[1].name, "bottom");
+  EXPECT_EQ(back.segments[1].name, "_USE");  // a keyword is not a usable DEF name
   ASSERT_EQ(back.materials.size(), 2u);
   EXPECT_EQ(back.materials[0].base_color, m.materials[0].base_color);
   EXPECT_FLOAT_EQ(back.materials[1].base_color.w, 0.5f);
