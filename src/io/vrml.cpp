@@ -355,6 +355,8 @@ class Parser {
   uint64_t visits_ = 0;
   uint32_t shape_count_ = 0;
   bool color_conflict_ = false;
+  bool counting_ = false;          // first walk: count instances per geometry
+  std::vector<uint32_t> uses_;     // per geometry, instances still to emit
 };
 
 void Parser::warn_once(const std::string& key, const std::string& message) {
@@ -1172,9 +1174,21 @@ int32_t Parser::material_for(int32_t app) {
   return material_of_appearance_[app] = int32_t(mesh_.materials.size() - 1);
 }
 
+// Appends `src` to `dst`, stealing the buffer when this is its last use and `dst` is empty (the
+// common single-Shape file then costs no copy).
+template <typename T>
+void append(std::vector<T>& dst, std::vector<T>& src, bool last) {
+  if (last && dst.empty()) dst = std::move(src);
+  else dst.insert(dst.end(), src.begin(), src.end());
+}
+
 void Parser::emit_shape(const Node& shape, const Affine& xf) {
-  ++shape_count_;
   const int32_t gid = shape.children[1];
+  if (counting_) {
+    if (gid >= 0 && nodes_[size_t(gid)].kind == Kind::geometry) ++uses_[size_t(nodes_[size_t(gid)].aux)];
+    return;
+  }
+  ++shape_count_;
   if (gid < 0) return;
   if (nodes_[size_t(gid)].kind != Kind::geometry) {
     warn_once("bad geometry", "line " + std::to_string(nodes_[size_t(gid)].line) + ": Shape.geometry is a " +
@@ -1182,6 +1196,7 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
     return;
   }
   Geom& g = geoms_[size_t(nodes_[size_t(gid)].aux)];
+  const bool last = --uses_[size_t(nodes_[size_t(gid)].aux)] == 0;
   const int32_t material = material_for(shape.children[0]);
   if (g.tris.empty()) return;
   if (mesh_.positions.size() + mesh_.triangles.size() + g.pos.size() + g.tris.size() > kMaxOutput) {
@@ -1206,7 +1221,7 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
   const bool flip = xf.det() < 0;  // a mirroring transform turns the faces inside out
   const bool ident = xf.identity();
   if (ident) {
-    mesh_.positions.insert(mesh_.positions.end(), g.pos.begin(), g.pos.end());
+    append(mesh_.positions, g.pos, last);
   } else {
     for (const Vec3f& p : g.pos) {
       const Vec3d q = xf.apply(to_double(p));
@@ -1214,7 +1229,7 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
     }
   }
   if (vbase == 0 && !flip) {
-    mesh_.triangles.insert(mesh_.triangles.end(), g.tris.begin(), g.tris.end());
+    append(mesh_.triangles, g.tris, last);
   } else {
     for (Tri t : g.tris) {
       if (flip) std::swap(t[1], t[2]);
@@ -1233,20 +1248,22 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
       return;
     }
     const uint32_t b = uint32_t(mesh_.uv.values.size());
-    mesh_.uv.values.insert(mesh_.uv.values.end(), g.uv.begin(), g.uv.end());
+    append(mesh_.uv.values, g.uv, last);
+    if (b == 0 && !flip) return append(mesh_.uv.index, g.uv_index, last);
     for (Tri t : g.uv_index) {
       if (flip) std::swap(t[1], t[2]);
       mesh_.uv.index.push_back({t[0] + b, t[1] + b, t[2] + b});
     }
   };
-  if (!g.uv.empty() && !any_uv_) {
+  const bool has_uv = !g.uv.empty();
+  if (has_uv && !any_uv_) {
     any_uv_ = true;
     if (tbase > 0) {
       mesh_.uv.values.push_back({0, 0});
       mesh_.uv.index.assign(tbase, Tri{0, 0, 0});
     }
   }
-  if (any_uv_) add_uv(g.uv.empty());
+  if (any_uv_) add_uv(!has_uv);
 
   auto face_normals = [&](size_t from, size_t to) {
     for (size_t f = from; f < to; ++f) {
@@ -1257,22 +1274,27 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
       mesh_.normal.index.push_back({i, i, i});
     }
   };
-  if (!g.nrm.empty() && !any_nrm_) {
+  const bool has_nrm = !g.nrm.empty();
+  if (has_nrm && !any_nrm_) {
     any_nrm_ = true;
     face_normals(0, tbase);
   }
   if (any_nrm_) {
-    if (g.nrm.empty()) {
+    if (!has_nrm) {
       face_normals(tbase, mesh_.triangles.size());
     } else {
       const Affine nm = xf.normal_matrix();
       const uint32_t b = uint32_t(mesh_.normal.values.size());
-      for (const Vec3f& n : g.nrm) {
-        if (ident) { mesh_.normal.values.push_back(n); continue; }
-        const Vec3d q = normalized(nm.apply(to_double(n)));
-        mesh_.normal.values.push_back({float(q.x), float(q.y), float(q.z)});
+      if (ident) {
+        append(mesh_.normal.values, g.nrm, last);
+      } else {
+        for (const Vec3f& n : g.nrm) {
+          const Vec3d q = normalized(nm.apply(to_double(n)));
+          mesh_.normal.values.push_back({float(q.x), float(q.y), float(q.z)});
+        }
       }
-      for (Tri t : g.nrm_index) {
+      if (b == 0 && !flip) append(mesh_.normal.index, g.nrm_index, last);
+      else for (Tri t : g.nrm_index) {
         if (flip) std::swap(t[1], t[2]);
         mesh_.normal.index.push_back({t[0] + b, t[1] + b, t[2] + b});
       }
@@ -1285,7 +1307,7 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
   }
   if (any_col_) {
     if (g.col.empty()) mesh_.colors.resize(mesh_.positions.size(), Vec4f{1, 1, 1, 1});
-    else mesh_.colors.insert(mesh_.colors.end(), g.col.begin(), g.col.end());
+    else append(mesh_.colors, g.col, last);
   }
 
   Segment seg;
@@ -1308,6 +1330,13 @@ Mesh Parser::run() {
     throw Error::at_line(src_.name, 1, "not a VRML 2.0 file: expected '#VRML V2.0 utf8', found '" + printable(shown) + "'");
   }
   parse_statements_top();
+  // Two walks: the first counts each geometry's instances (so the last can hand over its buffers),
+  // the second builds the mesh. The instance caps apply to both.
+  uses_.assign(geoms_.size(), 0);
+  counting_ = true;
+  for (int32_t r : roots_) walk(r, Affine{}, 0);
+  counting_ = false;
+  visits_ = 0;
   for (int32_t r : roots_) walk(r, Affine{}, 0);
   if (color_conflict_) warn_once("color conflict", "per-face or per-corner colours differ at shared vertices; each vertex keeps its first colour");
   return std::move(mesh_);
@@ -1359,28 +1388,41 @@ struct Remap {
   Tri operator()(const Tri& t) const { return {of[t[0]], of[t[1]], of[t[2]]}; }
 };
 
+// Buffered text output; floats as the shortest text that reads back to the same float
+// (std::to_chars), which is exact like %.9g but shorter and several times faster.
 class Writer {
  public:
-  Writer(std::ostream& out) : out_(out) {}
+  explicit Writer(std::ostream& out) : out_(out) { buf_.reserve(kChunk + 256); }
   void text(std::string_view s) { buf_.append(s); flush_if_big(); }
-  void num(const char* fmt, double a, double b, double c = 0, int n = 3) {
-    char tmp[96];
-    int len = n == 1 ? std::snprintf(tmp, sizeof tmp, fmt, a)
-              : n == 2 ? std::snprintf(tmp, sizeof tmp, fmt, a, b)
-                       : std::snprintf(tmp, sizeof tmp, fmt, a, b, c);
-    buf_.append(tmp, size_t(len));
+  void floats(std::string_view indent, const float* v, int n) {
+    char tmp[160];
+    char* p = tmp;
+    std::memcpy(p, indent.data(), indent.size());
+    p += indent.size();
+    for (int i = 0; i < n; ++i) {
+      if (i) *p++ = ' ';
+      p = std::to_chars(p, tmp + sizeof tmp, v[i]).ptr;
+    }
+    *p++ = '\n';
+    buf_.append(tmp, size_t(p - tmp));
     flush_if_big();
   }
-  void index(uint32_t a, uint32_t b, uint32_t c) {
-    char tmp[48];
-    const int len = std::snprintf(tmp, sizeof tmp, "%u %u %u -1\n", a, b, c);
-    buf_.append(tmp, size_t(len));
+  void face(const Tri& t) {
+    char tmp[64] = "      ";
+    char* p = tmp + 6;
+    for (uint32_t i : t) {
+      p = std::to_chars(p, tmp + sizeof tmp, i).ptr;
+      *p++ = ' ';
+    }
+    std::memcpy(p, "-1\n", 3);
+    buf_.append(tmp, size_t(p + 3 - tmp));
     flush_if_big();
   }
   void flush() { out_.write(buf_.data(), std::streamsize(buf_.size())); buf_.clear(); }
 
  private:
-  void flush_if_big() { if (buf_.size() > (1 << 16)) flush(); }
+  static constexpr size_t kChunk = 1 << 16;
+  void flush_if_big() { if (buf_.size() > kChunk) flush(); }
   std::ostream& out_;
   std::string buf_;
 };
@@ -1446,10 +1488,12 @@ void write_vrml(const Mesh& m, const std::string& path, std::ostream& out, const
     const Material* mat = seg && seg->material >= 0 ? &m.materials[size_t(seg->material)] : nullptr;
     if (mat) {
       w.text("  appearance Appearance {\n");
-      w.text("    material Material { diffuseColor ");
-      w.num("%.9g %.9g %.9g", mat->base_color.x, mat->base_color.y, mat->base_color.z);
-      if (mat->base_color.w != 1.f) w.num(" transparency %.9g", 1.0 - mat->base_color.w, 0, 0, 1);
-      w.text(" }\n");
+      w.text("    material Material {\n      diffuseColor ");
+      const float t = 1.f - mat->base_color.w;
+      w.floats("", &mat->base_color.x, 3);
+      w.text(mat->base_color.w != 1.f ? "      transparency " : "");
+      if (mat->base_color.w != 1.f) w.floats("", &t, 1);
+      w.text("    }\n");
       if (mat->base_color_texture >= 0) w.text("    texture ImageTexture { url " + vrml_string(url[size_t(mat->base_color_texture)]) + " }\n");
       w.text("  }\n");
     }
@@ -1457,30 +1501,43 @@ void write_vrml(const Mesh& m, const std::string& path, std::ostream& out, const
 
     const Remap pos(m.positions.size(), faces[s], m.triangles);
     w.text("    coord Coordinate { point [\n");
-    for (uint32_t v : pos.used) { const Vec3f p = m.positions[v]; w.num("      %.9g %.9g %.9g\n", p.x, p.y, p.z); }
+    for (uint32_t v : pos.used) { const Vec3f p = m.positions[v]; w.floats("      ", &p.x, 3); }
     w.text("    ] }\n    coordIndex [\n");
-    for (uint32_t f : faces[s]) { const Tri t = pos(m.triangles[f]); w.text("      "); w.index(t[0], t[1], t[2]); }
+    for (uint32_t f : faces[s]) w.face(pos(m.triangles[f]));
     w.text("    ]\n");
 
+    // An attribute indexed exactly like the positions (on this Shape's faces) renumbers the same
+    // way, so its index list can be left out.
+    auto same_as_positions = [&](const std::vector<Tri>& index) {
+      for (uint32_t f : faces[s])
+        if (index[f] != m.triangles[f]) return false;
+      return true;
+    };
     if (!m.uv.empty()) {
       const Remap uv(m.uv.values.size(), faces[s], m.uv.index);
       w.text("    texCoord TextureCoordinate { point [\n");
-      for (uint32_t i : uv.used) { const Vec2f t = m.uv.values[i]; w.num("      %.9g %.9g\n", t.x, t.y, 0, 2); }
-      w.text("    ] }\n    texCoordIndex [\n");
-      for (uint32_t f : faces[s]) { const Tri t = uv(m.uv.index[f]); w.text("      "); w.index(t[0], t[1], t[2]); }
-      w.text("    ]\n");
+      for (uint32_t i : uv.used) { const Vec2f t = m.uv.values[i]; w.floats("      ", &t.x, 2); }
+      w.text("    ] }\n");
+      if (!same_as_positions(m.uv.index)) {  // else texCoordIndex defaults to coordIndex
+        w.text("    texCoordIndex [\n");
+        for (uint32_t f : faces[s]) w.face(uv(m.uv.index[f]));
+        w.text("    ]\n");
+      }
     }
     if (!m.normal.empty()) {
       const Remap nr(m.normal.values.size(), faces[s], m.normal.index);
       w.text("    normal Normal { vector [\n");
-      for (uint32_t i : nr.used) { const Vec3f n = m.normal.values[i]; w.num("      %.9g %.9g %.9g\n", n.x, n.y, n.z); }
-      w.text("    ] }\n    normalIndex [\n");
-      for (uint32_t f : faces[s]) { const Tri t = nr(m.normal.index[f]); w.text("      "); w.index(t[0], t[1], t[2]); }
-      w.text("    ]\n");
+      for (uint32_t i : nr.used) { const Vec3f n = m.normal.values[i]; w.floats("      ", &n.x, 3); }
+      w.text("    ] }\n");
+      if (!same_as_positions(m.normal.index)) {
+        w.text("    normalIndex [\n");
+        for (uint32_t f : faces[s]) w.face(nr(m.normal.index[f]));
+        w.text("    ]\n");
+      }
     }
     if (!m.colors.empty()) {
       w.text("    color Color { color [\n");
-      for (uint32_t v : pos.used) { const Vec4f c = m.colors[v]; w.num("      %.9g %.9g %.9g\n", c.x, c.y, c.z); }
+      for (uint32_t v : pos.used) { const Vec4f c = m.colors[v]; w.floats("      ", &c.x, 3); }
       w.text("    ] }\n");
     }
     w.text("  }\n}\n");

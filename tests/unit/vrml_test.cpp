@@ -412,6 +412,29 @@ TEST(Vrml, DeepNestingIsAnErrorNotACrash) {
   EXPECT_EQ(message(unknown + "}\n"), "no error");
 }
 
+TEST(Vrml, NumberForms) {
+  const Mesh m = read_wrl(kHeader +
+                          "Shape { geometry IndexedFaceSet { coord Coordinate { point [ .5 -.25 +1, 1. 2E+1 -3e-1,\n"
+                          "  0 0 0 ] } coordIndex [ +0, 1, 0x2 ] } }");
+  ASSERT_EQ(m.positions.size(), 3u);
+  expect_near(m.positions[0], {0.5f, -0.25f, 1.f});
+  expect_near(m.positions[1], {1.f, 20.f, -0.3f});
+  EXPECT_EQ(m.triangles[0], (Tri{0, 1, 2}));
+}
+
+TEST(Vrml, UseChainsDeeperThanTheWalkLimitAreAnError) {
+  // Each DEF nests 200 Groups around a USE of the previous one: 1400 levels once expanded.
+  std::string text = kHeader + "DEF A0 " + square();
+  for (int i = 1; i <= 7; ++i) {
+    text += "DEF A" + std::to_string(i) + " ";
+    for (int k = 0; k < 200; ++k) text += "Group { children [ ";
+    text += "USE A" + std::to_string(i - 1);
+    for (int k = 0; k < 200; ++k) text += " ] }";
+    text += "\n";
+  }
+  EXPECT_EQ(message(text), "t.wrl: scene graph nested deeper than 1024 through USE");
+}
+
 TEST(Vrml, DefUseExplosionIsBounded) {
   // Each level uses the previous twice: 2^60 instances if walked naively.
   std::string text = kHeader + "DEF L0 " + square();
@@ -500,8 +523,19 @@ TEST(Vrml, SampleFile) {
   const std::string path = std::string(TEXFORGE_SOURCE_DIR) + "/tests/data/two_shapes.wrl";
   io::ReadReport r;
   const Mesh m = io::read_mesh(path, &r);
-  EXPECT_EQ(m.segments.size(), 3u);
-  EXPECT_GT(m.triangles.size(), 0u);
+  EXPECT_TRUE(r.warnings.empty()) << r.warnings[0];
+  ASSERT_EQ(m.segments.size(), 3u);
+  EXPECT_EQ(m.segments[0].name, "Slab");
+  EXPECT_EQ(m.segments[1].name, "shape 2");
+  EXPECT_EQ(m.segments[2].name, "Slab");
+  EXPECT_EQ(m.triangles.size(), 12u + 4 + 12);
+  EXPECT_EQ(r.faces_by_arity.at(4), 12u);
+  EXPECT_EQ(r.faces_by_arity.at(6), 1u);
+  ASSERT_EQ(m.materials.size(), 1u);
+  EXPECT_EQ(m.materials[0].name, "Wood");
+  ASSERT_EQ(m.textures.size(), 1u);
+  EXPECT_TRUE(std::filesystem::exists(m.textures[0].path));
+  EXPECT_EQ(m.colors.size(), m.positions.size());
 }
 
 }  // namespace
