@@ -634,9 +634,9 @@ int32_t Parser::parse_sfnode(int depth) { return parse_node(depth + 1); }
 
 // MFNode field value: a node or "[ nodes ]" (PROTO/ROUTE accepted inside, as browsers do).
 void Parser::parse_children(std::vector<int32_t>& out, int depth) {
+  // Skipped nodes stay as -1 so Switch.whichChoice and LOD levels keep their positions.
   if (lx_.peek_char() != '[') {
-    const int32_t n = parse_node(depth + 1);
-    if (n >= 0) out.push_back(n);
+    out.push_back(parse_node(depth + 1));
     return;
   }
   const Token open = lx_.next();
@@ -645,8 +645,7 @@ void Parser::parse_children(std::vector<int32_t>& out, int depth) {
     if (t.kind == Tok::rbracket) { lx_.next(); return; }
     if (t.kind == Tok::end) throw lx_.fail("unexpected end of file: '[' opened at line " + std::to_string(open.line) + " is not closed");
     if (try_statement(t)) continue;
-    const int32_t n = parse_node(depth + 1);
-    if (n >= 0) out.push_back(n);
+    out.push_back(parse_node(depth + 1));
   }
 }
 
