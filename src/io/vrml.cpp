@@ -9,6 +9,7 @@
 // The reader parses into a small node table (so DEF/USE can share subtrees), then walks the scene
 // graph with the Transform matrices, appending one Mesh segment per Shape instance.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -271,6 +272,7 @@ struct Geom {
   std::vector<Vec3f> nrm;
   std::vector<Tri> nrm_index;
   std::vector<Vec4f> col;  // per position, or empty
+  int32_t coord_node = -1; // the Coordinate node the positions came from (-1: generated)
 };
 
 struct Node {
@@ -350,6 +352,8 @@ class Parser {
   Mesh mesh_;
   std::unordered_map<int32_t, int32_t> material_of_appearance_;
   std::map<std::string, int32_t> texture_of_path_;
+  using BlockKey = std::pair<int32_t, std::array<double, 12>>;  // Coordinate node, world matrix
+  std::map<BlockKey, uint32_t> vertex_blocks_;                  // -> first vertex in the mesh
   std::vector<bool> has_uv_, has_nrm_;  // per emitted triangle block, for back-filling
   bool any_uv_ = false, any_nrm_ = false, any_col_ = false;
   uint64_t visits_ = 0;
@@ -957,6 +961,7 @@ void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_no
   const auto* cols = array_of(col_node, Kind::color, "IndexedFaceSet.color", attr_line[3]);
   const size_t np = coords ? coords->size() / 3 : 0;
   if (!ci.v.empty() && !coords) throw lx_.fail_at(node.line, "IndexedFaceSet has coordIndex but no coord");
+  if (!grid_points) g.coord_node = coord_node;
   if (coords) {
     g.pos.resize(np);
     for (size_t i = 0; i < np; ++i) g.pos[i] = {(*coords)[3 * i], (*coords)[3 * i + 1], (*coords)[3 * i + 2]};
@@ -1215,11 +1220,23 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
     g.uv_index = g.tris;
   }
 
-  const uint32_t vbase = uint32_t(mesh_.positions.size());
+  // Shapes that share a Coordinate node under the same transform share their vertices (the
+  // writer emits multi-Shape meshes that way), so segment borders stay connected.
+  uint32_t vbase = uint32_t(mesh_.positions.size());
+  const size_t vcount_before = mesh_.positions.size();
+  bool reused = false;
+  if (g.coord_node >= 0) {
+    BlockKey key{g.coord_node, {}};
+    std::memcpy(key.second.data(), &xf.m[0][0], sizeof xf.m);
+    const auto [it, inserted] = vertex_blocks_.try_emplace(key, vbase);
+    if (!inserted) { vbase = it->second; reused = true; }
+  }
   const size_t tbase = mesh_.triangles.size();
   const bool flip = xf.det() < 0;  // a mirroring transform turns the faces inside out
   const bool ident = xf.identity();
-  if (ident) {
+  if (reused) {
+    // The vertices are already there.
+  } else if (ident) {
     append(mesh_.positions, g.pos, last);
   } else {
     for (const Vec3f& p : g.pos) {
@@ -1302,11 +1319,17 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
 
   if (!g.col.empty() && !any_col_) {
     any_col_ = true;
-    mesh_.colors.assign(vbase, Vec4f{1, 1, 1, 1});
+    mesh_.colors.assign(vcount_before, Vec4f{1, 1, 1, 1});
   }
   if (any_col_) {
-    if (g.col.empty()) mesh_.colors.resize(mesh_.positions.size(), Vec4f{1, 1, 1, 1});
-    else append(mesh_.colors, g.col, last);
+    if (reused) {
+      if (!g.col.empty())
+        for (const Tri& t : g.tris) for (uint32_t v : t) mesh_.colors[vbase + v] = g.col[v];
+    } else if (g.col.empty()) {
+      mesh_.colors.resize(mesh_.positions.size(), Vec4f{1, 1, 1, 1});
+    } else {
+      append(mesh_.colors, g.col, last);
+    }
   }
 
   Segment seg;
@@ -1474,6 +1497,13 @@ void write_vrml(const Mesh& m, const std::string& path, std::ostream& out, const
   Writer w(out);
   w.text("#VRML V2.0 utf8\n# written by texforge\n");
   std::set<std::string> names;
+  std::vector<std::string> appearance_def(m.materials.size());
+  const std::string coord_id = "texforge_points", uv_id = "texforge_uv", normal_id = "texforge_normals",
+                    color_id = "texforge_colors";
+  names.insert({coord_id, uv_id, normal_id, color_id});
+  bool coord_written = false, uv_written = false, normal_written = false, color_written = false;
+  const bool uv_like_positions = !m.uv.empty() && m.uv.index == m.triangles;
+  const bool normal_like_positions = !m.normal.empty() && m.normal.index == m.triangles;
   for (size_t s = 0; s < nseg; ++s) {
     if (faces[s].empty()) continue;
     const Segment* seg = s < m.segments.size() ? &m.segments[s] : nullptr;
@@ -1484,60 +1514,80 @@ void write_vrml(const Mesh& m, const std::string& path, std::ostream& out, const
       w.text("DEF " + id + " ");
     }
     w.text("Shape {\n");
-    const Material* mat = seg && seg->material >= 0 ? &m.materials[size_t(seg->material)] : nullptr;
-    if (mat) {
-      w.text("  appearance Appearance {\n");
+    const int32_t mi = seg ? seg->material : -1;
+    if (mi >= 0 && !appearance_def[size_t(mi)].empty()) {
+      // Shared materials stay shared (and keep their name) through DEF/USE.
+      w.text("  appearance USE " + appearance_def[size_t(mi)] + "\n");
+    } else if (mi >= 0) {
+      const Material& mat = m.materials[size_t(mi)];
+      std::string id = vrml_identifier(mat.name.empty() ? "material_" + std::to_string(mi) : mat.name);
+      while (!names.insert(id).second) id += "_";
+      appearance_def[size_t(mi)] = id;
+      const float rgb[3] = {mat.base_color.x, mat.base_color.y, mat.base_color.z};
+      const float transparency = 1.f - mat.base_color.w;
+      w.text("  appearance DEF " + id + " Appearance {\n");
       w.text("    material Material {\n      diffuseColor ");
-      const float t = 1.f - mat->base_color.w;
-      w.floats("", &mat->base_color.x, 3);
-      w.text(mat->base_color.w != 1.f ? "      transparency " : "");
-      if (mat->base_color.w != 1.f) w.floats("", &t, 1);
+      w.floats("", rgb, 3);
+      if (mat.base_color.w != 1.f) {
+        w.text("      transparency ");
+        w.floats("", &transparency, 1);
+      }
       w.text("    }\n");
-      if (mat->base_color_texture >= 0) w.text("    texture ImageTexture { url " + vrml_string(url[size_t(mat->base_color_texture)]) + " }\n");
+      if (mat.base_color_texture >= 0) w.text("    texture ImageTexture { url " + vrml_string(url[size_t(mat.base_color_texture)]) + " }\n");
       w.text("  }\n");
     }
     w.text("  geometry IndexedFaceSet {\n    solid FALSE\n    ccw TRUE\n");
 
-    const Remap pos(m.positions.size(), faces[s], m.triangles);
-    w.text("    coord Coordinate { point [\n");
-    for (uint32_t v : pos.used) { const Vec3f p = m.positions[v]; w.floats("      ", &p.x, 3); }
-    w.text("    ] }\n    coordIndex [\n");
-    for (uint32_t f : faces[s]) w.face(pos(m.triangles[f]));
+    // All Shapes share one Coordinate (DEF in the first, USE after), indexed as in the mesh, so
+    // segment borders stay connected and vertex order and count survive a round trip; the
+    // reader shares vertices between Shapes that use the same Coordinate under the same transform.
+    // Per-vertex colours (and uv / normals indexed like the positions) are shared the same way.
+    auto shared = [&](const char* field, const char* type, const char* list, const std::string& id, bool& written,
+                      auto&& write_values) {
+      if (written) {
+        w.text(std::string("    ") + field + " USE " + id + "\n");
+        return;
+      }
+      written = true;
+      w.text(std::string("    ") + field + " DEF " + id + " " + type + " { " + list + " [\n");
+      write_values();
+      w.text("    ] }\n");
+    };
+    shared("coord", "Coordinate", "point", coord_id, coord_written, [&] {
+      for (const Vec3f& v : m.positions) { const float p[3] = {v.x, v.y, v.z}; w.floats("      ", p, 3); }
+    });
+    w.text("    coordIndex [\n");
+    for (uint32_t f : faces[s]) w.face(m.triangles[f]);
     w.text("    ]\n");
 
-    // An attribute indexed exactly like the positions (on this Shape's faces) renumbers the same
-    // way, so its index list can be left out.
-    auto same_as_positions = [&](const std::vector<Tri>& index) {
-      for (uint32_t f : faces[s])
-        if (index[f] != m.triangles[f]) return false;
-      return true;
-    };
-    if (!m.uv.empty()) {
+    if (uv_like_positions) {  // texCoordIndex defaults to coordIndex
+      shared("texCoord", "TextureCoordinate", "point", uv_id, uv_written, [&] {
+        for (const Vec2f& v : m.uv.values) { const float t[2] = {v.x, v.y}; w.floats("      ", t, 2); }
+      });
+    } else if (!m.uv.empty()) {
       const Remap uv(m.uv.values.size(), faces[s], m.uv.index);
       w.text("    texCoord TextureCoordinate { point [\n");
-      for (uint32_t i : uv.used) { const Vec2f t = m.uv.values[i]; w.floats("      ", &t.x, 2); }
-      w.text("    ] }\n");
-      if (!same_as_positions(m.uv.index)) {  // else texCoordIndex defaults to coordIndex
-        w.text("    texCoordIndex [\n");
-        for (uint32_t f : faces[s]) w.face(uv(m.uv.index[f]));
-        w.text("    ]\n");
-      }
+      for (uint32_t i : uv.used) { const float t[2] = {m.uv.values[i].x, m.uv.values[i].y}; w.floats("      ", t, 2); }
+      w.text("    ] }\n    texCoordIndex [\n");
+      for (uint32_t f : faces[s]) w.face(uv(m.uv.index[f]));
+      w.text("    ]\n");
     }
-    if (!m.normal.empty()) {
+    if (normal_like_positions) {
+      shared("normal", "Normal", "vector", normal_id, normal_written, [&] {
+        for (const Vec3f& v : m.normal.values) { const float n[3] = {v.x, v.y, v.z}; w.floats("      ", n, 3); }
+      });
+    } else if (!m.normal.empty()) {
       const Remap nr(m.normal.values.size(), faces[s], m.normal.index);
       w.text("    normal Normal { vector [\n");
-      for (uint32_t i : nr.used) { const Vec3f n = m.normal.values[i]; w.floats("      ", &n.x, 3); }
-      w.text("    ] }\n");
-      if (!same_as_positions(m.normal.index)) {
-        w.text("    normalIndex [\n");
-        for (uint32_t f : faces[s]) w.face(nr(m.normal.index[f]));
-        w.text("    ]\n");
-      }
+      for (uint32_t i : nr.used) { const Vec3f& v = m.normal.values[i]; const float n[3] = {v.x, v.y, v.z}; w.floats("      ", n, 3); }
+      w.text("    ] }\n    normalIndex [\n");
+      for (uint32_t f : faces[s]) w.face(nr(m.normal.index[f]));
+      w.text("    ]\n");
     }
     if (!m.colors.empty()) {
-      w.text("    color Color { color [\n");
-      for (uint32_t v : pos.used) { const Vec4f c = m.colors[v]; w.floats("      ", &c.x, 3); }
-      w.text("    ] }\n");
+      shared("color", "Color", "color", color_id, color_written, [&] {
+        for (const Vec4f& v : m.colors) { const float c[3] = {v.x, v.y, v.z}; w.floats("      ", c, 3); }
+      });
     }
     w.text("  }\n}\n");
   }

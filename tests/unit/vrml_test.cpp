@@ -167,7 +167,9 @@ TEST(Vrml, DefUseSharesGeometryAppearanceAndSubtrees) {
   // 3 shapes per Part, Part twice.
   EXPECT_EQ(m.segments.size(), 6u);
   EXPECT_EQ(m.triangles.size(), 2u * (2 + 2 + 1));
-  EXPECT_EQ(m.positions.size(), 2u * 12);
+  // The three shapes use one Coordinate (Pts) under one transform: they share its 4 vertices.
+  EXPECT_EQ(m.positions.size(), 2u * 4);
+  EXPECT_EQ(m.triangles[4], (Tri{0, 1, 2}));
   EXPECT_EQ(m.segments[0].name, "Tile");
   EXPECT_EQ(m.segments[3].name, "Tile");
   ASSERT_EQ(m.materials.size(), 1u);  // one Appearance, used four times
@@ -176,7 +178,9 @@ TEST(Vrml, DefUseSharesGeometryAppearanceAndSubtrees) {
   EXPECT_FLOAT_EQ(m.materials[0].base_color.w, 0.75f);
   EXPECT_EQ(m.segments[1].material, 0);
   EXPECT_EQ(m.segments[2].material, -1);
-  EXPECT_FLOAT_EQ(m.positions[12].z, 1.f);
+  EXPECT_FLOAT_EQ(m.positions[4].z, 1.f);
+  for (size_t f = 5; f < 10; ++f)
+    for (uint32_t v : m.triangles[f]) EXPECT_GE(v, 4u);  // the second instance has its own vertices
   EXPECT_EQ(r.faces_by_arity.at(4), 4u);
 }
 
@@ -493,9 +497,10 @@ TEST(Vrml, WriteReadRoundTripKeepsSegmentsMaterialsAndTextures) {
   m.textures[0].uri = "tex/wood.png";
   m.textures[1].data = {1, 2, 3};
   m.textures[1].mime_type = "image/png";
-  m.segments = {{"top part", 0}, {"USE", 1}, {"unused", -1}};
+  m.segments = {{"top part", 0}, {"USE", 1}, {"unused", -1}, {"side", 0}};
   m.face_segment.assign(12, 0);
-  for (size_t f = 6; f < 12; ++f) m.face_segment[f] = 1;
+  for (size_t f = 6; f < 10; ++f) m.face_segment[f] = 1;
+  for (size_t f = 10; f < 12; ++f) m.face_segment[f] = 3;
   const std::string path = (dir / "out" / "cube.wrl").string();
   std::filesystem::create_directories(dir / "out");
   io::WriteReport w;
@@ -507,17 +512,23 @@ TEST(Vrml, WriteReadRoundTripKeepsSegmentsMaterialsAndTextures) {
   io::ReadReport r;
   const Mesh back = io::read_mesh(path, &r);
   EXPECT_TRUE(r.warnings.empty()) << r.warnings[0];
-  EXPECT_EQ(back.triangles.size(), 12u);
-  ASSERT_EQ(back.segments.size(), 2u);
+  // One shared Coordinate: vertices are not split at segment borders.
+  EXPECT_EQ(back.positions, m.positions);
+  EXPECT_EQ(back.triangles, m.triangles);
+  ASSERT_EQ(back.segments.size(), 3u);
   EXPECT_EQ(back.segments[0].name, "top_part");
   EXPECT_EQ(back.segments[1].name, "_USE");  // a keyword is not a usable DEF name
-  ASSERT_EQ(back.materials.size(), 2u);
+  EXPECT_EQ(back.segments[2].name, "side");
+  ASSERT_EQ(back.materials.size(), 2u);  // "side" shares "wood" through DEF/USE
+  EXPECT_EQ(back.materials[0].name, "wood");
+  EXPECT_EQ(back.materials[1].name, "glass");
+  EXPECT_EQ(back.segments[2].material, 0);
   EXPECT_EQ(back.materials[0].base_color, m.materials[0].base_color);
   EXPECT_FLOAT_EQ(back.materials[1].base_color.w, 0.5f);
   ASSERT_EQ(back.textures.size(), 2u);
   EXPECT_EQ(std::filesystem::canonical(back.textures[0].path), std::filesystem::canonical(m.textures[0].path));
   EXPECT_EQ(back.textures[1].uri, "cube_texture1.png");
-  for (size_t f = 0; f < 12; ++f) EXPECT_EQ(back.face_segment[f], f < 6 ? 0 : 1);
+  for (size_t f = 0; f < 12; ++f) EXPECT_EQ(back.face_segment[f], f < 6 ? 0 : f < 10 ? 1 : 2);
 }
 
 TEST(Vrml, SampleFile) {
