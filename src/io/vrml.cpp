@@ -716,7 +716,7 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
       "SpotLight", "Sound", "AudioClip", "TimeSensor", "TouchSensor", "ProximitySensor", "VisibilitySensor",
       "CylinderSensor", "PlaneSensor", "SphereSensor", "PositionInterpolator", "OrientationInterpolator",
       "ColorInterpolator", "ScalarInterpolator", "CoordinateInterpolator", "NormalInterpolator", "Script",
-      "TextureTransform", "FontStyle", "MovieTexture", "PixelTexture"};
+      "FontStyle"};
 
   Kind kind;
   if (group_types.count(type)) kind = Kind::group;
@@ -739,6 +739,8 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
     const std::string name(printable(type));
     if (type == "Inline") warn_once("Inline", "Inline nodes (external files) are not loaded; skipped");
     else if (unsupported_geometry.count(type)) warn_once(name, name + " geometry is not supported; skipped");
+    else if (type == "TextureTransform") warn_once(name, "TextureTransform is not applied; texture coordinates kept as written");
+    else if (type == "PixelTexture" || type == "MovieTexture") warn_once(name, name + " is not supported; texture skipped");
     else if (!silent.count(type)) warn_once(name, "unknown node '" + name + "' skipped");
     return -1;
   }
@@ -1127,7 +1129,7 @@ int32_t Parser::texture_for(const std::vector<std::string>& urls, uint64_t line)
   for (const std::string& u0 : urls) {
     std::string u = u0;
     if (u.rfind("file://", 0) == 0) u = u.substr(7);
-    if (u.find("://") != std::string::npos) continue;
+    if (u.empty() || u.find("://") != std::string::npos) continue;
     if (uri.empty()) uri = u;
     if (src_.dir.empty()) { path = u; found = true; uri = u; break; }
     const fs::path p = fs::path(u).is_absolute() ? fs::path(u) : (fs::path(src_.dir) / u).lexically_normal();
@@ -1136,10 +1138,10 @@ int32_t Parser::texture_for(const std::vector<std::string>& urls, uint64_t line)
     if (path.empty()) path = p.string();
   }
   if (uri.empty()) {
-    if (!urls.empty()) warn_once("remote " + urls[0], "line " + std::to_string(line) + ": texture url '" + printable(urls[0], 80) + "' is not a local file; texture skipped");
+    if (!urls.empty() && !urls[0].empty()) warn_once("remote " + urls[0], "line " + std::to_string(line) + ": texture url '" + printable(urls[0], 80) + "' is not a local file; texture skipped");
     return -1;
   }
-  if (!found) warn_once("missing " + path, "texture file '" + path + "' not found");
+  if (!found) warn_once("missing " + path, "texture file '" + printable(path, 200) + "' not found");
   const auto it = texture_of_path_.find(path);
   if (it != texture_of_path_.end()) return it->second;
   Texture t;

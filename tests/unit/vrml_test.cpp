@@ -297,6 +297,8 @@ TEST(Vrml, GroupingNodesSwitchLodAndSkippedNodes) {
                               "Inline { url \"other.wrl\" }\n"
                               "Shape { geometry Sphere { radius 2 } }\n"
                               "Shape { geometry Sphere { } }\n"
+                              "Shape { appearance Appearance { textureTransform TextureTransform { scale 2 2 } "
+                              "texture PixelTexture { image 1 1 1 0xFF } } }\n"
                               "Group { children [ Shape { geometry IndexedLineSet { coord Coordinate { point [0 0 0] } coordIndex [0 0] } } ] }\n"
                               "DEF Timer TimeSensor { } DEF Mover PositionInterpolator { key [0 1] keyValue [0 0 0 1 1 1] }\n"
                               "ROUTE Timer.fraction_changed TO Mover.set_fraction\n",
@@ -310,6 +312,8 @@ TEST(Vrml, GroupingNodesSwitchLodAndSkippedNodes) {
   EXPECT_TRUE(has_warning(r, "Sphere geometry is not supported"));
   EXPECT_TRUE(has_warning(r, "IndexedLineSet geometry is not supported"));
   EXPECT_TRUE(has_warning(r, "ROUTE statements"));
+  EXPECT_TRUE(has_warning(r, "TextureTransform is not applied"));
+  EXPECT_TRUE(has_warning(r, "PixelTexture is not supported"));
   int sphere_warnings = 0;
   for (const auto& w : r.warnings) sphere_warnings += w.find("Sphere") != std::string::npos;
   EXPECT_EQ(sphere_warnings, 1);
