@@ -1,0 +1,100 @@
+// OBJ read time: texforge vs tinyobjloader vs assimp, each loading the same file from disk
+// (file read included), best of N runs. Usage: obj_read_bench FILE.obj [runs=5]
+// Writes a generated test file with: obj_read_bench --tile SRC.obj N OUT.obj (N x N copies of SRC,
+// with per-vertex uv and normal corners, so every library parses v, vt, vn and v/vt/vn faces).
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <tiny_obj_loader.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <string>
+
+#include "core/error.hpp"
+#include "io/io.hpp"
+
+using Clock = std::chrono::steady_clock;
+
+static double best_ms(int runs, const std::function<size_t()>& f, size_t& tris) {
+  double best = 1e30;
+  for (int i = 0; i < runs; ++i) {
+    const auto t0 = Clock::now();
+    tris = f();
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (ms < best) best = ms;
+  }
+  return best;
+}
+
+static int tile(const char* src, int n, const char* out_path) {
+  const texforge::Mesh m = texforge::io::read_mesh(src);
+  texforge::Bounds b = texforge::bounds(m);
+  const float dx = (b.max.x - b.min.x) * 1.1f, dy = (b.max.y - b.min.y) * 1.1f;
+  std::ofstream out(out_path, std::ios::binary);
+  char buf[256];
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (const auto& p : m.positions) {
+        out.write(buf, std::snprintf(buf, sizeof buf, "v %.6f %.6f %.6f\n", p.x + i * dx, p.y + j * dy, p.z));
+      }
+  for (int i = 0; i < n * n; ++i)
+    for (const auto& p : m.positions) {
+      out.write(buf, std::snprintf(buf, sizeof buf, "vt %.6f %.6f\n", (p.x - b.min.x) / dx, (p.y - b.min.y) / dy));
+    }
+  for (int i = 0; i < n * n; ++i)
+    for (size_t v = 0; v < m.positions.size(); ++v) {
+      out.write(buf, std::snprintf(buf, sizeof buf, "vn %.6f %.6f %.6f\n", 0.0, 0.6, 0.8));
+    }
+  for (int k = 0; k < n * n; ++k) {
+    const size_t o = k * m.positions.size() + 1;
+    for (const auto& t : m.triangles) {
+      out.write(buf, std::snprintf(buf, sizeof buf, "f %zu/%zu/%zu %zu/%zu/%zu %zu/%zu/%zu\n", t[0] + o, t[0] + o, t[0] + o,
+                                   t[1] + o, t[1] + o, t[1] + o, t[2] + o, t[2] + o, t[2] + o));
+    }
+  }
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    if (argc == 5 && std::string(argv[1]) == "--tile") return tile(argv[2], std::atoi(argv[3]), argv[4]);
+    if (argc < 2) {
+      std::fprintf(stderr, "usage: obj_read_bench FILE.obj [runs]\n");
+      return 2;
+    }
+    const std::string path = argv[1];
+    const int runs = argc > 2 ? std::atoi(argv[2]) : 5;
+    size_t t_tf = 0, t_tiny = 0, t_ai = 0;
+    const double tf = best_ms(runs, [&] { return texforge::io::read_mesh(path).triangles.size(); }, t_tf);
+    const double tiny = best_ms(runs, [&] {
+      tinyobj::attrib_t attrib;
+      std::vector<tinyobj::shape_t> shapes;
+      std::vector<tinyobj::material_t> materials;
+      std::string warn, err;
+      if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, path.c_str(), nullptr, true)) std::abort();
+      size_t n = 0;
+      for (auto& s : shapes) n += s.mesh.num_face_vertices.size();
+      return n;
+    }, t_tiny);
+    const double ai = best_ms(runs, [&] {
+      Assimp::Importer imp;
+      const aiScene* s = imp.ReadFile(path, aiProcess_Triangulate);
+      if (!s) std::abort();
+      size_t n = 0;
+      for (unsigned i = 0; i < s->mNumMeshes; ++i) n += s->mMeshes[i]->mNumFaces;
+      return n;
+    }, t_ai);
+    const double faster = std::min(tiny, ai);
+    std::printf("%s: %zu triangles, best of %d\n", path.c_str(), t_tf, runs);
+    std::printf("  texforge       %8.1f ms\n  tinyobjloader  %8.1f ms  (%zu tris)  %.2fx\n  assimp         %8.1f ms  (%zu tris)  %.2fx\n",
+                tf, tiny, t_tiny, tiny / tf, ai, t_ai, ai / tf);
+    std::printf("  speed-up over the faster peer: %.2fx\n", faster / tf);
+  } catch (const texforge::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
