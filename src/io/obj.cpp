@@ -518,20 +518,23 @@ class ObjReader {
     return next_line(p, e);
   }
 
-  // 1-based or negative OBJ index -> 0-based; `tok` is the corner as written (for messages).
-  uint32_t resolve(int64_t i, size_t count, const char* what, const char* tok, const char* e) const {
+  // 1-based or negative OBJ index -> 0-based; [num, end) is the number as written.
+  uint32_t resolve(int64_t i, size_t count, const char* what, const char* num, const char* end) const {
     if (i > 0 && uint64_t(i) <= count) return uint32_t(i - 1);
     if (i < 0 && uint64_t(-i) <= count) return uint32_t(int64_t(count) + i);
-    bad_index(i, count, what, tok, e);
+    bad_index(i, count, what, std::string_view(num, size_t(end - num)));
   }
 
-  [[noreturn]] [[gnu::noinline]] void bad_index(int64_t i, size_t count, const char* what, const char* tok, const char* e) const {
-    const std::string written = corner_text(tok, e);
-    if (i == 0) fail(std::string(what) + " index 0 in '" + written + "' (obj indices start at 1)");
-    if (count == 0) fail(std::string(what) + " index " + std::to_string(i) + " in '" + written + "', but none is defined before this line");
+  [[noreturn]] [[gnu::noinline]] void bad_index(int64_t i, size_t count, const char* what, std::string_view num) const {
+    const std::string written = printable(num);
+    if (i == 0) fail(std::string(what) + " index 0 is invalid (obj indices start at 1)");
+    if (count == 0) {
+      const std::string plural = std::strcmp(what, "vertex") == 0 ? "vertices" : std::string(what) + "s";
+      fail(std::string(what) + " index " + written + " out of range (no " + plural + " defined before this line)");
+    }
     const std::string n = std::to_string(count);
-    if (i > 0) fail(std::string(what) + " index " + std::to_string(i) + " out of range (1.." + n + ")");
-    fail(std::string(what) + " index " + std::to_string(i) + " out of range (-" + n + "..-1)");
+    if (i > 0) fail(std::string(what) + " index " + written + " out of range (1.." + n + ")");
+    fail(std::string(what) + " index " + written + " out of range (-" + n + "..-1)");
   }
 
   const char* face(const char* p, const char* e) {
@@ -546,18 +549,20 @@ class ObjReader {
       const char* tok = p;
       int64_t i;
       if (!parse_int(p, e, i)) fail("bad vertex index '" + corner_text(tok, e) + "' in 'f' line");
-      cv_.push_back(resolve(i, nv, "vertex", tok, e));
+      cv_.push_back(resolve(i, nv, "vertex", tok, p));
       uint32_t t = kMissing, n = kMissing;
       if (p < e && *p == '/') {
         ++p;
         if (p < e && *p != '/' && !blank(*p) && *p != '\n') {
+          const char* num = p;
           if (!parse_int(p, e, i)) fail("bad texture coordinate index in '" + corner_text(tok, e) + "'");
-          t = resolve(i, nt, "texture coordinate", tok, e);
+          t = resolve(i, nt, "texture coordinate", num, p);
         }
         if (p < e && *p == '/') {
           ++p;
+          const char* num = p;
           if (!parse_int(p, e, i)) fail("bad normal index in '" + corner_text(tok, e) + "'");
-          n = resolve(i, nn, "normal", tok, e);
+          n = resolve(i, nn, "normal", num, p);
         }
       }
       if (!statement_end(p, e) && !blank(*p)) fail("bad face corner '" + corner_text(tok, e) + "'");
