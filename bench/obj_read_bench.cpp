@@ -7,7 +7,9 @@
 #include <assimp/scene.h>
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -19,13 +21,26 @@
 
 using Clock = std::chrono::steady_clock;
 
-static double best_ms(int runs, const std::function<size_t()>& f, size_t& tris) {
-  double best = 1e30;
+// Thread CPU time (kernel time included): robust on a loaded machine, where wall time is not.
+static double cpu_ms() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
+
+struct Timing {
+  double wall = 1e30, cpu = 1e30;
+};
+
+static Timing best_ms(int runs, const std::function<size_t()>& f, size_t& tris) {
+  Timing best;
   for (int i = 0; i < runs; ++i) {
+    const double c0 = cpu_ms();
     const auto t0 = Clock::now();
     tris = f();
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (ms < best) best = ms;
+    best.wall = std::min(best.wall, ms);
+    best.cpu = std::min(best.cpu, cpu_ms() - c0);
   }
   return best;
 }
@@ -69,8 +84,8 @@ int main(int argc, char** argv) {
     const std::string path = argv[1];
     const int runs = argc > 2 ? std::atoi(argv[2]) : 5;
     size_t t_tf = 0, t_tiny = 0, t_ai = 0;
-    const double tf = best_ms(runs, [&] { return texforge::io::read_mesh(path).triangles.size(); }, t_tf);
-    const double tiny = best_ms(runs, [&] {
+    const Timing tf = best_ms(runs, [&] { return texforge::io::read_mesh(path).triangles.size(); }, t_tf);
+    const Timing tiny = best_ms(runs, [&] {
       tinyobj::attrib_t attrib;
       std::vector<tinyobj::shape_t> shapes;
       std::vector<tinyobj::material_t> materials;
@@ -80,7 +95,7 @@ int main(int argc, char** argv) {
       for (auto& s : shapes) n += s.mesh.num_face_vertices.size();
       return n;
     }, t_tiny);
-    const double ai = best_ms(runs, [&] {
+    const Timing ai = best_ms(runs, [&] {
       Assimp::Importer imp;
       const aiScene* s = imp.ReadFile(path, aiProcess_Triangulate);
       if (!s) std::abort();
@@ -88,11 +103,14 @@ int main(int argc, char** argv) {
       for (unsigned i = 0; i < s->mNumMeshes; ++i) n += s->mMeshes[i]->mNumFaces;
       return n;
     }, t_ai);
-    const double faster = std::min(tiny, ai);
-    std::printf("%s: %zu triangles, best of %d\n", path.c_str(), t_tf, runs);
-    std::printf("  texforge       %8.1f ms\n  tinyobjloader  %8.1f ms  (%zu tris)  %.2fx\n  assimp         %8.1f ms  (%zu tris)  %.2fx\n",
-                tf, tiny, t_tiny, tiny / tf, ai, t_ai, ai / tf);
-    std::printf("  speed-up over the faster peer: %.2fx\n", faster / tf);
+    std::printf("%s: %zu triangles, best of %d runs (wall ms / thread cpu ms)\n", path.c_str(), t_tf, runs);
+    std::printf("  texforge       %8.1f / %8.1f\n", tf.wall, tf.cpu);
+    std::printf("  tinyobjloader  %8.1f / %8.1f  (%zu tris)  ratio %.2fx / %.2fx\n", tiny.wall, tiny.cpu, t_tiny,
+                tiny.wall / tf.wall, tiny.cpu / tf.cpu);
+    std::printf("  assimp         %8.1f / %8.1f  (%zu tris)  ratio %.2fx / %.2fx\n", ai.wall, ai.cpu, t_ai,
+                ai.wall / tf.wall, ai.cpu / tf.cpu);
+    std::printf("  speed-up over the faster peer: %.2fx wall, %.2fx cpu\n", std::min(tiny.wall, ai.wall) / tf.wall,
+                std::min(tiny.cpu, ai.cpu) / tf.cpu);
   } catch (const texforge::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -64,7 +64,7 @@ inline const char* token_end(const char* p, const char* e) {
 }
 
 // Slow, exact path: std::from_chars (handles long mantissas, big exponents, nan, inf).
-inline bool parse_float_exact(const char*& p, const char* e, float& out) {
+[[gnu::noinline]] bool parse_float_exact(const char*& p, const char* e, float& out) {
   const char* b = p;
   if (b < e && *b == '+') ++b;
   auto r = std::from_chars(b, e, out);
@@ -89,7 +89,7 @@ constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8
 // a power of ten up to 22 give a correctly rounded double in one operation; rounding that double
 // to float is then exact unless it sits on a float rounding midpoint, which goes to from_chars
 // like everything else unusual.
-inline bool parse_float(const char*& p, const char* e, float& out) {
+[[gnu::always_inline]] inline bool parse_float(const char*& p, const char* e, float& out) {
   skip_blank(p, e);
   const char* s = p;
   bool neg = false;
@@ -135,7 +135,7 @@ inline bool parse_float(const char*& p, const char* e, float& out) {
 
 // Reads floats until the end of the statement (p is left there); returns how many (at most
 // `max`), or -1 when something that is not a number is found (or more than `max` numbers).
-inline int parse_floats(const char*& p, const char* e, float* out, int max) {
+[[gnu::always_inline]] inline int parse_floats(const char*& p, const char* e, float* out, int max) {
   int n = 0;
   for (;;) {
     skip_blank(p, e);
@@ -146,7 +146,7 @@ inline int parse_floats(const char*& p, const char* e, float* out, int max) {
 }
 
 // A signed decimal integer; digits beyond 18 saturate (the range check then fails).
-inline bool parse_int(const char*& p, const char* e, int64_t& out) {
+[[gnu::always_inline]] inline bool parse_int(const char*& p, const char* e, int64_t& out) {
   bool neg = false;
   if (p < e && (*p == '-' || *p == '+')) neg = *p++ == '-';
   const char* s = p;
@@ -199,7 +199,6 @@ bool is_keyword(std::string_view k) {
 
 struct LineCounts {
   size_t v = 0, vt = 0, vn = 0, f = 0;
-  bool continuations = false;  // some line ends with a backslash
 };
 
 LineCounts count_lines(std::string_view bytes) {
@@ -217,10 +216,7 @@ LineCounts count_lines(std::string_view bytes) {
       c.f += blank(c1);
     }
   };
-  auto newline_at = [&](size_t i) {
-    c.continuations |= (i >= 1 && b[i - 1] == '\\') || (i >= 2 && b[i - 1] == '\r' && b[i - 2] == '\\');
-    line_at(i + 1);
-  };
+  auto newline_at = [&](size_t i) { line_at(i + 1); };
   line_at(0);
   size_t i = 0;
 #if defined(__SSE2__)
@@ -238,6 +234,36 @@ LineCounts count_lines(std::string_view bytes) {
     if (b[i] == '\n') newline_at(i);
   }
   return c;
+}
+
+// Line counts for reserve(): exact for small files; for large ones, extrapolated from 16 evenly
+// spread 32 KiB samples (a full extra pass over a big file costs ~10% of the read), with 10%
+// headroom. Only a hint: the arrays still grow if the file is uneven, and every estimate is
+// bounded by what the file size can hold.
+LineCounts estimate_lines(std::string_view bytes) {
+  constexpr size_t kChunk = size_t(1) << 15, kSamples = 16;
+  const size_t n = bytes.size();
+  if (n <= kChunk * kSamples * 2) return count_lines(bytes);
+  LineCounts sum;
+  size_t scanned = 0;
+  for (size_t k = 0; k < kSamples; ++k) {
+    size_t at = k * (n / kSamples);
+    if (k > 0) {
+      const void* nl = std::memchr(bytes.data() + at, '\n', std::min(kChunk, n - at));
+      if (!nl) continue;
+      at = size_t(static_cast<const char*>(nl) - bytes.data()) + 1;
+    }
+    const std::string_view piece = bytes.substr(at, std::min(kChunk, n - at));
+    const LineCounts c = count_lines(piece);
+    sum.v += c.v;
+    sum.vt += c.vt;
+    sum.vn += c.vn;
+    sum.f += c.f;
+    scanned += piece.size();
+  }
+  const double scale = scanned ? 1.1 * double(n) / double(scanned) : 0.0;
+  auto scaled = [&](size_t c, size_t min_line) { return std::min(size_t(double(c) * scale) + 1024, n / min_line + 1); };
+  return {scaled(sum.v, 8), scaled(sum.vt, 5), scaled(sum.vn, 8), scaled(sum.f, 8)};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -378,28 +404,55 @@ class ObjReader {
 
   Mesh read() {
     if (bytes_.empty()) throw Error(src_.name, "empty file");
-    const LineCounts c = count_lines(bytes_);
+    const LineCounts c = estimate_lines(bytes_);
     m_.positions.reserve(c.v);
     uvs_.reserve(c.vt);
     normals_.reserve(c.vn);
     m_.triangles.reserve(c.f + c.f / 8);
-    std::string_view text = bytes_;
-    std::string joined;
-    if (c.continuations) text = join_continuations(joined);
-    const char* p = text.data();
-    const char* e = p + text.size();
+    const char* p = bytes_.data();
+    const char* e = p + bytes_.size();
     text_begin_ = p;
-    while (p < e) {
-      ++line_;
-      line_start_ = p;
-      p = statement(p, e);
+    std::string joined;
+    for (;;) {
+      try {
+        while (p < e) {
+          ++line_;
+          line_start_ = p;
+          p = statement(p, e);
+        }
+        break;
+      } catch (const Continuation&) {
+        // A backslash at the end of a line, found where the statement went wrong (before it
+        // changed anything): parse the rest of the file from a copy with the lines joined.
+        p = join_continuations(joined, line_start_, e);
+        e = p + joined.size();
+        text_begin_ = p;
+        --line_;
+      }
     }
     finish();
     return std::move(m_);
   }
 
  private:
-  [[noreturn]] void fail(const std::string& what) const { throw Error::at_line(src_.name, line_number(), what); }
+  struct Continuation {};
+
+  [[noreturn]] void fail(const std::string& what) const {
+    if (joined_at_.empty() && line_continues()) throw Continuation{};
+    throw Error::at_line(src_.name, line_number(), what);
+  }
+
+  // Does the line being parsed end with a backslash (before "\n" or "\r\n")?
+  bool line_continues() const {
+    const char* e = bytes_.data() + bytes_.size();
+    const char* p = line_start_;
+    if (p < bytes_.data() || p >= e) return false;  // not in the original buffer
+    const void* nl = std::memchr(p, '\n', size_t(e - p));
+    if (!nl) return false;
+    const char* q = static_cast<const char*>(nl);
+    if (q > p && q[-1] == '\r') --q;
+    return q > p && q[-1] == '\\';
+  }
 
   // The line in the file: lines joined by a backslash count as the lines they were.
   uint64_t line_number() const {
@@ -407,9 +460,9 @@ class ObjReader {
     return line_ + uint64_t(std::upper_bound(joined_at_.begin(), joined_at_.end(), at) - joined_at_.begin());
   }
 
-  // A copy of the file with each backslash-newline turned into blanks (rare, so a copy is fine).
-  std::string_view join_continuations(std::string& out) {
-    out.assign(bytes_);
+  // A copy of [p, e) with each backslash-newline turned into blanks (rare, so a copy is fine).
+  const char* join_continuations(std::string& out, const char* p, const char* e) {
+    out.assign(p, e);
     for (size_t i = 0; i < out.size(); ++i) {
       if (out[i] != '\\') continue;
       size_t j = i + 1;
@@ -420,7 +473,8 @@ class ObjReader {
         i = j;
       }
     }
-    return out;
+    if (joined_at_.empty()) joined_at_.push_back(out.size());  // marks "joined" so fail() throws for real
+    return out.data();
   }
 
   // One statement starting at p; returns the start of the next line.
@@ -449,6 +503,9 @@ class ObjReader {
     if (!le) le = e;
     const std::string_view key(p, size_t(q - p));
     const std::string_view rest(q, size_t(le - q));
+    if (joined_at_.empty() && (key == "g" || key == "o" || key == "usemtl" || key == "mtllib") && line_continues()) {
+      throw Continuation{};
+    }
     if (key == "g" || key == "o") {
       // "g a b" puts the faces in groups a and b; texforge keeps one segment named "a b".
       std::string name;
