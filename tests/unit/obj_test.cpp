@@ -404,3 +404,60 @@ TEST(Obj, RealFiles) {
 
 }  // namespace
 }  // namespace texforge
+
+namespace texforge {
+namespace {
+
+TEST(Obj, ContinuedNameStatements) {
+  const Mesh m = read_obj_text("v 0 0 0\nv 1 0 0\nv 0 1 0\ng left \\\n  arm\nusemtl skin\\\r\n_tone\nf 1 2 3\n");
+  ASSERT_EQ(m.segments.size(), 1u);
+  EXPECT_EQ(m.segments[0].name, "left arm");
+  ASSERT_EQ(m.materials.size(), 1u);
+  EXPECT_EQ(m.materials[0].name, "skin   _tone");  // backslash-CR-LF becomes three blanks
+}
+
+TEST(Obj, MutatedInputNeverCrashes) {
+  // A deterministic mini-fuzz: every mutation either loads or throws texforge::Error.
+  const std::string base = std::string("mtllib a.mtl\n") + kSquare +
+                           "g a\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\nf -1 -2 -3\nl 1 2\nf 1//1 2//1 \\\n 3//1\n";
+  std::mt19937 rng(12345);
+  const char alphabet[] = "0123456789-+./\\ \n\r#vtnfgoe\x00\xff";
+  int loaded = 0;
+  for (int i = 0; i < 4000; ++i) {
+    std::string text = base;
+    const int edits = 1 + int(rng() % 4);
+    for (int k = 0; k < edits; ++k) {
+      const size_t at = rng() % text.size();
+      switch (rng() % 4) {
+        case 0: text[at] = alphabet[rng() % (sizeof alphabet - 1)]; break;
+        case 1: text.erase(at, 1 + rng() % 4); break;
+        case 2: text = text.substr(0, at) + alphabet[rng() % (sizeof alphabet - 1)] + text.substr(at); break;
+        case 3: text.resize(at); break;
+      }
+      if (text.empty()) text.push_back('v');
+    }
+    try {
+      io::ReadReport r;
+      read_obj_text(text, &r);
+      ++loaded;
+    } catch (const Error&) {
+    }
+  }
+  EXPECT_GT(loaded, 100);
+}
+
+TEST(Obj, RealFileRoundTrip) {
+  TEXFORGE_REQUIRE_SHARED(path, "meshes/spot/spot_quadrangulated.obj");
+  const Mesh m = io::read_mesh(path);
+  const fs::path dir = test::temp_dir("obj-spot");
+  const std::string out = (dir / "spot.obj").string();
+  io::write_mesh(m, out);
+  const Mesh back = io::read_mesh(out);
+  EXPECT_EQ(back.positions, m.positions);
+  EXPECT_EQ(back.triangles, m.triangles);
+  EXPECT_EQ(back.uv.values, m.uv.values);
+  EXPECT_EQ(back.uv.index, m.uv.index);
+}
+
+}  // namespace
+}  // namespace texforge
