@@ -412,6 +412,7 @@ class ObjReader {
     const char* p = bytes_.data();
     const char* e = p + bytes_.size();
     text_begin_ = p;
+    if (bytes_.substr(0, 3) == "\xEF\xBB\xBF") p += 3;  // UTF-8 byte order mark (Windows tools)
     std::string joined;
     for (;;) {
       try {
@@ -850,6 +851,15 @@ class Out {
   std::string buf_;
 };
 
+// A name on one line: control characters (a newline would end the statement) become '_'.
+std::string one_line(std::string_view name, const char* fallback) {
+  std::string out(name.empty() ? std::string_view(fallback) : name);
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '_';
+  }
+  return out;
+}
+
 std::string extension_for(const Texture& t) {
   if (t.mime_type == "image/png") return "png";
   if (t.mime_type == "image/jpeg") return "jpg";
@@ -914,11 +924,11 @@ void write_mtl(const Mesh& m, const std::string& mtl_path, TextureRefs& refs, Wr
     if (t < 0 || size_t(t) >= m.textures.size()) return;
     text += key;
     text += ' ';
-    text += refs.get(t);
+    text += one_line(refs.get(t), "texture.png");
     text += '\n';
   };
   for (const Material& mat : m.materials) {
-    text += "\nnewmtl " + (mat.name.empty() ? std::string("material") : mat.name) + "\n";
+    text += "\nnewmtl " + one_line(mat.name, "material") + "\n";
     const Vec4f c = mat.base_color;
     char* p = buf;
     p = std::to_chars(p, buf + 40, c.x).ptr;
@@ -992,11 +1002,10 @@ void write_obj(const Mesh& m, const std::string& path, std::ostream& os, const W
       const int32_t previous = current;
       current = m.face_segment[f];
       const Segment& s = m.segments[size_t(current)];
-      out.s("g ").s(s.name.empty() ? std::string_view("default") : std::string_view(s.name));
+      out.s("g ").s(one_line(s.name, "default"));
       out.end_line();
       if (s.material >= 0) {
-        const std::string& name = m.materials[size_t(s.material)].name;
-        out.s("usemtl ").s(name.empty() ? std::string_view("material") : std::string_view(name));
+        out.s("usemtl ").s(one_line(m.materials[size_t(s.material)].name, "material"));
         out.end_line();
       } else if (previous >= 0 && m.segments[size_t(previous)].material >= 0) {
         out.s("usemtl");  // back to no material

@@ -416,6 +416,27 @@ TEST(Obj, ContinuedNameStatements) {
   EXPECT_EQ(m.materials[0].name, "skin   _tone");  // backslash-CR-LF becomes three blanks
 }
 
+TEST(Obj, ByteOrderMarkIsSkipped) {
+  const Mesh m = read_obj_text("\xEF\xBB\xBFv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_EQ(m.triangles.size(), 1u);
+}
+
+TEST(Obj, WriterKeepsNamesOnOneLine) {
+  Mesh m = test::cube();
+  m.materials.resize(1);
+  m.materials[0].name = "two\nlines";
+  m.segments = {{"a\rb", 0}};
+  m.face_segment.assign(m.triangles.size(), 0);
+  const fs::path dir = test::temp_dir("obj-names");
+  const std::string path = (dir / "n.obj").string();
+  io::write_mesh(m, path);
+  const Mesh back = io::read_mesh(path);
+  ASSERT_EQ(back.segments.size(), 1u);
+  EXPECT_EQ(back.segments[0].name, "a_b");
+  ASSERT_EQ(back.materials.size(), 1u);
+  EXPECT_EQ(back.materials[0].name, "two_lines");
+}
+
 TEST(Obj, MutatedInputNeverCrashes) {
   // A deterministic mini-fuzz: every mutation either loads or throws texforge::Error.
   const std::string base = std::string("mtllib a.mtl\n") + kSquare +
