@@ -109,6 +109,26 @@ int main(int argc, char** argv) {
                 tiny.wall / tf.wall, tiny.cpu / tf.cpu);
     std::printf("  assimp         %8.1f / %8.1f  (%zu tris)  ratio %.2fx / %.2fx\n", ai.wall, ai.cpu, t_ai,
                 ai.wall / tf.wall, ai.cpu / tf.cpu);
+    {
+      // Same data? Positions and triangle corners against tinyobjloader's.
+      const texforge::Mesh m = texforge::io::read_mesh(path);
+      tinyobj::attrib_t attrib;
+      std::vector<tinyobj::shape_t> shapes;
+      std::vector<tinyobj::material_t> materials;
+      std::string warn, err;
+      tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, path.c_str(), nullptr, true);
+      size_t value_diff = 0, index_diff = 0, f = 0;
+      for (size_t i = 0; i < std::min(attrib.vertices.size(), m.positions.size() * 3); ++i) {
+        value_diff += attrib.vertices[i] != m.positions[i / 3][int(i % 3)];
+      }
+      for (const auto& s : shapes) {
+        for (size_t k = 0; k + 2 < s.mesh.indices.size() && f < m.triangles.size(); k += 3, ++f) {
+          for (int c = 0; c < 3; ++c) index_diff += uint32_t(s.mesh.indices[k + c].vertex_index) != m.triangles[f][c];
+        }
+      }
+      std::printf("  check vs tinyobjloader: %zu of %zu position values and %zu corner indices differ\n", value_diff,
+                  attrib.vertices.size(), index_diff);
+    }
     std::printf("  speed-up over the faster peer: %.2fx wall, %.2fx cpu\n", std::min(tiny.wall, ai.wall) / tf.wall,
                 std::min(tiny.cpu, ai.cpu) / tf.cpu);
   } catch (const texforge::Error& e) {
