@@ -12,11 +12,13 @@
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <string>
 
 #include "core/error.hpp"
+#include "core/file.hpp"
 #include "io/io.hpp"
 
 using Clock = std::chrono::steady_clock;
@@ -103,8 +105,17 @@ int main(int argc, char** argv) {
       for (unsigned i = 0; i < s->mNumMeshes; ++i) n += s->mMeshes[i]->mNumFaces;
       return n;
     }, t_ai);
+    // Parse only (file already in memory): what the reader itself costs, without read_file's copy.
+    const std::vector<char> bytes = texforge::read_file(path);
+    const std::string dir = std::filesystem::path(path).parent_path().string();
+    size_t t_mem = 0;
+    const Timing mem = best_ms(runs, [&] {
+      return texforge::io::read_mesh(std::string_view(bytes.data(), bytes.size()), texforge::io::MeshFormat::obj,
+                                     {path, dir.empty() ? "." : dir}).triangles.size();
+    }, t_mem);
     std::printf("%s: %zu triangles, best of %d runs (wall ms / thread cpu ms)\n", path.c_str(), t_tf, runs);
     std::printf("  texforge       %8.1f / %8.1f\n", tf.wall, tf.cpu);
+    std::printf("  (parse only    %8.1f / %8.1f  from bytes already in memory)\n", mem.wall, mem.cpu);
     std::printf("  tinyobjloader  %8.1f / %8.1f  (%zu tris)  ratio %.2fx / %.2fx\n", tiny.wall, tiny.cpu, t_tiny,
                 tiny.wall / tf.wall, tiny.cpu / tf.cpu);
     std::printf("  assimp         %8.1f / %8.1f  (%zu tris)  ratio %.2fx / %.2fx\n", ai.wall, ai.cpu, t_ai,
