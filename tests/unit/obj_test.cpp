@@ -258,6 +258,7 @@ TEST(Obj, MtlMaterialsTexturesAndMissingFiles) {
   const Texture& albedo = m.textures[size_t(skin.base_color_texture)];
   EXPECT_EQ(albedo.uri, "maps/albedo.png");
   EXPECT_EQ(albedo.path, (dir / "maps" / "albedo.png").string());
+  EXPECT_EQ(albedo.mime_type, "image/png");
   ASSERT_GE(skin.normal_texture, 0);  // map_Bump naming a normal map
   EXPECT_EQ(m.textures[size_t(skin.normal_texture)].uri, "maps/normal map.png");
   ASSERT_GE(skin.occlusion_texture, 0);
