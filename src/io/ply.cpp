@@ -257,7 +257,8 @@ Header parse_header(std::string_view bytes, const Source& src, ReadReport& repor
       throw Error::at_line(src.name, e.line,
                            "element '" + printable(e.name) + "' count " + std::to_string(e.count) + " needs at least " +
                                std::to_string(e.count) + " x " + std::to_string(item) + " bytes, only " +
-                               std::to_string(available) + " follow the header");
+                               (need == 0 ? std::to_string(available) + " follow the header"
+                                          : std::to_string(available - need) + " remain after the elements before it"));
     }
     need += e.count * item;
   }
@@ -372,16 +373,18 @@ struct AsciiCursor {
   const char* end;
   uint64_t line;
   ItemContext ctx;
+  uint64_t token_line = line;  // line of the last token read: where a truncated item is
 
   void begin_item(uint64_t i) { ctx.item = i; }
   Error error_here(const std::string& what) const { return Error::at_line(*ctx.file, line, what); }
-  Error truncated() const { return error_here(ctx.truncated()); }
+  Error truncated() const { return Error::at_line(*ctx.file, token_line, ctx.truncated()); }
   std::string_view token() {
     while (p < end && (is_space(*p) || *p == '\n')) {
       if (*p == '\n') ++line;
       ++p;
     }
     if (p >= end) throw truncated();
+    token_line = line;
     const char* b = p;
     while (p < end && !is_space(*p) && *p != '\n') ++p;
     return {b, size_t(p - b)};
@@ -565,9 +568,7 @@ bool read_faces_fast(BinaryCursor<Swap>& c, const Element& e, FaceData& f) {
     }
     const uint32_t n = *p;
     if (size_t(end - p) < 1 + 4 * size_t(n)) {
-      c.p = p;
-      c.begin_item(i);
-      throw c.truncated();
+      throw c.error("list count " + std::to_string(n) + " for 'vertex_indices' exceeds the rest of the file", p);
     }
     std::memcpy(poly, p + 1, 4 * size_t(n));
     if constexpr (Swap)
