@@ -302,7 +302,6 @@ TEST(Ply, Errors) {
   EXPECT_EQ(message(good.substr(0, good.size() - 2)), "t.ply: byte 205: list count 3 for 'vertex_indices' exceeds the rest of the file");
   EXPECT_EQ(message(good.substr(0, good.size() - 13)),
             "t.ply:7: element 'face' count 1 needs at least 1 x 1 bytes, only 0 remain after the elements before it");
-  EXPECT_EQ(message(good.substr(0, good.size() - 13)), "t.ply:7: element 'face' count 1 needs at least 1 x 1 bytes, only 0 remain after the elements before it");
   const std::string absurd = make_ply("binary_little_endian", tri_body, with_face({{"uchar", 200}, {"int", 0}, {"int", 1}, {"int", 2}}));
   EXPECT_EQ(message(absurd), "t.ply: byte 205: list count 200 for 'vertex_indices' exceeds the rest of the file");
   // Ascii: line numbers.
