@@ -6,6 +6,7 @@
 // STL stores each triangle's corners separately; identical positions (bit-exact, -0 == 0) are
 // welded into shared vertices so topology (edges, boundaries, components) works. Facet normals
 // are not kept: they are redundant with the winding and often zero.
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <ostream>
@@ -24,18 +25,9 @@ uint32_t le32(const char* p) {
   return v;  // little-endian host
 }
 
-// A binary file may start with "solid" too; the size check decides first. Text-looking bytes
-// (no NUL in the first 512) are required before trusting a "solid" prefix.
-bool looks_ascii(std::string_view bytes) {
-  std::string_view s = bytes.substr(0, 512);
-  size_t i = 0;
-  while (i < s.size() && (is_space(s[i]) || s[i] == '\n')) ++i;
-  if (s.size() - i < 5) return false;
-  for (int k = 0; k < 5; ++k)
-    if (std::tolower(static_cast<unsigned char>(s[i + k])) != "solid"[k]) return false;
-  if (i + 5 < s.size() && !is_space(s[i + 5]) && s[i + 5] != '\n') return false;
-  return s.find('\0') == std::string_view::npos;
-}
+// Text, not binary: no NUL byte in the first 512 (a binary STL's count or floats hold zero bytes
+// unless the count is absurd, and then the size check fails anyway).
+bool looks_like_text(std::string_view bytes) { return bytes.substr(0, 512).find('\0') == std::string_view::npos; }
 
 Mesh read_binary(std::string_view bytes, uint32_t n, ReadReport& report) {
   Mesh m;
@@ -159,18 +151,20 @@ class AsciiStl {
 
 Mesh read_stl(std::string_view bytes, const Source& src, ReadReport& report) {
   if (bytes.empty()) throw Error(src.name, "empty file: expected an STL header");
+  // A binary file may start with "solid" too: the exact size decides first.
   if (bytes.size() >= 84) {
     const uint32_t n = le32(bytes.data() + 80);
     if (84 + 50 * uint64_t(n) == bytes.size()) return read_binary(bytes, n, report);
-    if (!looks_ascii(bytes)) {
-      throw Error::at_byte(src.name, 80,
-                           "binary STL header says " + std::to_string(n) + " triangles (" +
-                               std::to_string(84 + 50 * uint64_t(n)) + " bytes), but the file has " +
-                               std::to_string(bytes.size()) + " bytes");
+  }
+  if (!looks_like_text(bytes)) {
+    if (bytes.size() < 84) {
+      throw Error(src.name, "not an STL file: " + std::to_string(bytes.size()) + " bytes of binary data, a binary STL needs 84 or more");
     }
-  } else if (!looks_ascii(bytes)) {
-    throw Error(src.name, "not an STL file: " + std::to_string(bytes.size()) +
-                              " bytes is too short for binary STL and it does not start with 'solid'");
+    const uint32_t n = le32(bytes.data() + 80);
+    throw Error::at_byte(src.name, 80,
+                         "binary STL header says " + std::to_string(n) + " triangles (" +
+                             std::to_string(84 + 50 * uint64_t(n)) + " bytes), but the file has " +
+                             std::to_string(bytes.size()) + " bytes");
   }
   return AsciiStl(bytes, src).read(report);
 }

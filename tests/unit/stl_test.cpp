@@ -97,7 +97,8 @@ TEST(Stl, UppercaseKeywordsAndSeveralSolids) {
 
 TEST(Stl, Errors) {
   EXPECT_EQ(message(""), "t.stl: empty file: expected an STL header");
-  EXPECT_EQ(message("hello"), "t.stl: not an STL file: 5 bytes is too short for binary STL and it does not start with 'solid'");
+  EXPECT_EQ(message("hello"), "t.stl:1: expected 'solid', found 'hello'");
+  EXPECT_EQ(message(std::string("\0\1", 2)), "t.stl: not an STL file: 2 bytes of binary data, a binary STL needs 84 or more");
   std::string bin = binary_stl(test::cube(), "binary");
   EXPECT_EQ(message(bin.substr(0, bin.size() - 10)),
             "t.stl: byte 80: binary STL header says 12 triangles (684 bytes), but the file has 674 bytes");
