@@ -536,7 +536,6 @@ struct FaceData {
   uint32_t nv = 0;
   std::vector<Tri> triangles;
   std::vector<Tri> uv_index;           // per triangle, when texcoord lists exist
-  std::vector<Vec2f> uv_values;
   std::vector<int64_t> labels;         // per triangle, when a label property exists
   std::vector<uint32_t> poly_corners;  // polygons (n > 3), triangulated once positions are known
   std::vector<uint32_t> poly_uv;
@@ -545,7 +544,7 @@ struct FaceData {
   std::map<uint32_t, uint64_t> arity_big;
   bool texcoord = false, label = false;
   bool missing_texcoord = false;
-  ExactWelder<2> uv_weld{0};
+  ExactWelder<Vec2f> uv_weld{0};
 };
 
 // Fast path: binary faces whose only property is `list uchar int|uint vertex_indices`.
@@ -602,7 +601,7 @@ void read_faces(Cur& c, const Element& e, FaceData& f) {
   std::vector<float> tc;
   std::vector<uint32_t> tc_ids;
   f.triangles.reserve(size_t(e.count));
-  if (f.texcoord) f.uv_weld = ExactWelder<2>(size_t(e.count));
+  if (f.texcoord) f.uv_weld = ExactWelder<Vec2f>(size_t(e.count));
   for (uint64_t i = 0; i < e.count; ++i) {
     c.begin_item(i);
     poly.clear();
@@ -650,9 +649,7 @@ void read_faces(Cur& c, const Element& e, FaceData& f) {
       }
       tc_ids.resize(n);
       for (uint32_t k = 0; k < n; ++k) {
-        bool inserted;
-        tc_ids[k] = f.uv_weld.insert(&tc[2 * k], inserted);
-        if (inserted) f.uv_values.push_back({tc[2 * k], tc[2 * k + 1]});
+        tc_ids[k] = f.uv_weld.insert(Vec2f{tc[2 * k], tc[2 * k + 1]});
       }
     }
     const size_t tris = n - 2;
@@ -854,7 +851,7 @@ Mesh read_ply(std::string_view bytes, const Source& src, ReadReport& report) {
   // texcoords win over per-vertex uv.
   if (!vd.normals.empty()) m.normal = {std::move(vd.normals), m.triangles};
   if (fd.texcoord) {
-    m.uv = {std::move(fd.uv_values), std::move(fd.uv_index)};
+    m.uv = {fd.uv_weld.take_values(), std::move(fd.uv_index)};
     if (fd.missing_texcoord) report.warnings.push_back(src.name + ": some faces have no texcoord list; their uv is (0, 0)");
     if (!vd.uvs.empty()) report.warnings.push_back(src.name + ": per-vertex uv ignored in favour of per-face texcoord");
   } else if (!vd.uvs.empty()) {

@@ -32,19 +32,41 @@ bool looks_like_text(std::string_view bytes) { return bytes.substr(0, 512).find(
 Mesh read_binary(std::string_view bytes, uint32_t n, ReadReport& report) {
   Mesh m;
   m.triangles.resize(n);
-  m.positions.reserve(n / 2 + 16);
-  ExactWelder<3> weld(n / 2 + 16);
+  ExactWelder<Vec3f> weld(n / 2 + 16);  // a closed mesh has about half as many vertices as faces
+  // Consecutive facets usually share an edge (exporters walk the surface), so a corner is first
+  // looked for among the previous facet's corners: that skips the hash table for most corners.
+  uint32_t prev_bits[9] = {};
+  bool have_prev = false;
+  Tri prev{};
   const char* p = bytes.data() + 84;
+  constexpr uint32_t ahead = 8;  // facets between a prefetch and its lookups
   for (uint32_t f = 0; f < n; ++f, p += 50) {
-    float v[9];
-    std::memcpy(v, p + 12, 36);
-    for (int c = 0; c < 3; ++c) {
-      bool inserted;
-      const uint32_t id = weld.insert(v + 3 * c, inserted);
-      if (inserted) m.positions.push_back({v[3 * c], v[3 * c + 1], v[3 * c + 2]});
-      m.triangles[f][c] = id;
+    if (ahead && f + ahead < n) {
+      Vec3f a[3];
+      std::memcpy(a, p + 50 * ahead + 12, 36);
+      for (const Vec3f& x : a) weld.prefetch(x);
     }
+    Vec3f v[3];
+    uint32_t bits[9];
+    std::memcpy(v, p + 12, 36);
+    std::memcpy(bits, p + 12, 36);
+    for (uint32_t& b : bits)
+      if (b == 0x80000000u) b = 0;  // -0.0 == 0.0, as in the welder
+    Tri& t = m.triangles[f];
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t* k = bits + 3 * c;
+      int hit = -1;
+      if (have_prev) {
+        for (int q = 0; q < 3; ++q)
+          if (k[0] == prev_bits[3 * q] && k[1] == prev_bits[3 * q + 1] && k[2] == prev_bits[3 * q + 2]) hit = q;
+      }
+      t[c] = hit >= 0 ? prev[hit] : weld.insert(v[c]);
+    }
+    std::memcpy(prev_bits, bits, sizeof bits);
+    prev = t;
+    have_prev = true;
   }
+  m.positions = weld.take_values();
   if (n) report.faces_by_arity[3] += n;
   return m;
 }
@@ -66,8 +88,7 @@ class AsciiStl {
     // Every facet needs well over 60 bytes of text: a safe bound for reserving.
     const size_t guess = size_t(end_ - p_) / 64 + 1;
     m.triangles.reserve(guess);
-    m.positions.reserve(guess / 2 + 16);
-    ExactWelder<3> weld(guess / 2 + 16);
+    ExactWelder<Vec3f> weld(guess / 2 + 16);
     bool in_solid = false, any_solid = false;
     for (;;) {
       std::string_view tok = token();
@@ -92,11 +113,9 @@ class AsciiStl {
       Tri t;
       for (int c = 0; c < 3; ++c) {
         expect("vertex");
-        float v[3];
-        numbers(v, "vertex");
-        bool inserted;
-        t[c] = weld.insert(v, inserted);
-        if (inserted) m.positions.push_back({v[0], v[1], v[2]});
+        Vec3f v;
+        numbers(&v.x, "vertex");
+        t[c] = weld.insert(v);
       }
       std::string_view after = token();
       if (keyword_is(after, "vertex")) throw fail("facet with more than 3 vertices");
@@ -105,6 +124,7 @@ class AsciiStl {
       m.triangles.push_back(t);
     }
     if (!any_solid) throw Error(src_.name, "empty file: expected 'solid'");
+    m.positions = weld.take_values();
     if (in_solid) report.warnings.push_back(src_.name + ": ascii STL has no 'endsolid' line");
     if (!m.triangles.empty()) report.faces_by_arity[3] += m.triangles.size();
     return m;

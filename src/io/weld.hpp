@@ -1,93 +1,123 @@
 // Internal: exact welding of float tuples (STL positions, PLY per-corner texcoords).
-// Two tuples are the same key when their float bit patterns are equal, except that -0.0 and 0.0
-// are one key. An open-addressing table (linear probing, power-of-two capacity, load <= 1/2)
-// maps each key to a dense id in first-seen order; it stores the key bits in the slot so a probe
-// touches one cache line, which is what makes it several times faster than std::unordered_map.
+// Two values are the same key when their float bit patterns are equal, except that -0.0 and 0.0
+// are one key. Distinct values get dense ids in first-seen order and are kept in that order.
+//
+// Why it is fast (STL welding is most of an STL read): the open-addressing table (linear probing,
+// power-of-two capacity, load <= 1/2) holds only 4-byte ids, so it is small enough to stay in
+// cache; the key is compared against the value array, where a repeated vertex is almost always
+// a recent one (meshes list neighbouring triangles close together) and new ones are appended.
+// The hash is two independent multiplies. std::unordered_map is several times slower.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <cstring>
 #include <vector>
 
 namespace texforge::io::detail {
 
-template <int N>
+// T is a plain struct of N floats (Vec2f, Vec3f).
+template <typename T>
 class ExactWelder {
+  static constexpr int N = int(sizeof(T) / 4);
+  static_assert(N >= 1 && N <= 4 && sizeof(T) == 4 * N);
+
  public:
   static constexpr uint32_t kEmpty = 0xffffffffu;
 
-  // `expected` distinct keys avoid rehashing; more are fine (the table grows).
-  explicit ExactWelder(size_t expected) { resize_table(capacity_for(expected)); }
+  // `expected` distinct values avoid rehashing; more are fine (the table grows).
+  explicit ExactWelder(size_t expected) {
+    values_.reserve(expected);
+    resize_table(capacity_for(expected));
+  }
 
-  // Returns the id of `v` (N floats); `inserted` tells whether it is new (id == previous size()).
-  uint32_t insert(const float* v, bool& inserted) {
-    Slot key;
-    for (int k = 0; k < N; ++k) {
-      uint32_t b;
-      std::memcpy(&b, v + k, 4);
-      key.bits[k] = b == 0x80000000u ? 0u : b;  // -0.0 == 0.0
-    }
-    size_t i = hash(key.bits) & mask_;
+  // The id of `v`; `inserted` tells whether it is new.
+  uint32_t insert(const T& v, bool& inserted) {
+    const Key key = make_key(v);
+    size_t i = slot_of(key);
     for (;;) {
-      Slot& s = slots_[i];
-      if (s.id == kEmpty) {
-        if ((size_ + 1) * 2 > slots_.size()) {
-          grow();
-          return insert(v, inserted);
-        }
-        key.id = size_++;
-        s = key;
-        inserted = true;
-        return key.id;
-      }
-      if (s.bits == key.bits) {
+      const uint32_t id = table_[i];
+      if (id == kEmpty) break;
+      if (make_key(values_[id]) == key) {
         inserted = false;
-        return s.id;
+        return id;
       }
       i = (i + 1) & mask_;
     }
+    if ((values_.size() + 1) * 2 > table_.size()) {
+      grow();
+      i = slot_of(key);
+      while (table_[i] != kEmpty) i = (i + 1) & mask_;
+    }
+    const auto id = uint32_t(values_.size());
+    table_[i] = id;
+    values_.push_back(v);
+    inserted = true;
+    return id;
   }
-  uint32_t size() const { return size_; }
+  uint32_t insert(const T& v) {
+    bool inserted;
+    return insert(v, inserted);
+  }
+
+  // Hint that `v` will be looked up soon: callers go a few values ahead, so the table's cache
+  // misses overlap instead of stalling one after another.
+  void prefetch(const T& v) const { __builtin_prefetch(&table_[slot_of(make_key(v))]); }
+
+  size_t size() const { return values_.size(); }
+  // The distinct values, in id order (each as first seen).
+  std::vector<T> take_values() { return std::move(values_); }
 
  private:
-  struct Slot {
-    std::array<uint32_t, N> bits{};
-    uint32_t id = kEmpty;
+  struct Key {
+    uint32_t b[N];
+    bool operator==(const Key& o) const {
+      bool eq = true;
+      for (int k = 0; k < N; ++k) eq &= b[k] == o.b[k];
+      return eq;
+    }
   };
 
+  static Key make_key(const T& v) {
+    Key key;
+    std::memcpy(key.b, &v, sizeof(T));
+    for (int k = 0; k < N; ++k)
+      if (key.b[k] == 0x80000000u) key.b[k] = 0;  // -0.0 == 0.0
+    return key;
+  }
+  size_t slot_of(const Key& key) const {
+    // Multiplicative hashing: independent multiplies, the well-mixed high bits pick the slot.
+    uint64_t h = 0;
+    constexpr uint64_t mul[4] = {0x9e3779b97f4a7c15ull, 0xc2b2ae3d27d4eb4full, 0x165667b19e3779f9ull,
+                                 0xd6e8feb86659fd93ull};
+    for (int k = 0; k < N; ++k) h += (uint64_t(key.b[k]) + 0x5851f42dull * k) * mul[k];
+    h ^= h >> 31;
+    h *= 0x9e3779b97f4a7c15ull;
+    return size_t(h >> shift_);
+  }
   static size_t capacity_for(size_t n) {
     size_t c = 64;
     while (c < n * 2 + 2) c *= 2;
     return c;
   }
-  static uint64_t hash(const std::array<uint32_t, N>& b) {
-    uint64_t h = 0x9e3779b97f4a7c15ull;
-    for (int k = 0; k < N; ++k) {
-      h ^= b[k];
-      h *= 0xff51afd7ed558ccdull;
-      h ^= h >> 32;
-    }
-    return h;
-  }
   void resize_table(size_t cap) {
-    slots_.assign(cap, Slot{});
+    table_.assign(cap, kEmpty);
     mask_ = cap - 1;
+    shift_ = 64;
+    for (size_t c = cap; c > 1; c >>= 1) --shift_;
   }
   void grow() {
-    std::vector<Slot> old = std::move(slots_);
-    resize_table(old.size() * 2);
-    for (const Slot& s : old) {
-      if (s.id == kEmpty) continue;
-      size_t i = hash(s.bits) & mask_;
-      while (slots_[i].id != kEmpty) i = (i + 1) & mask_;
-      slots_[i] = s;
+    resize_table(table_.size() * 2);
+    for (uint32_t id = 0; id < values_.size(); ++id) {
+      size_t i = slot_of(make_key(values_[id]));
+      while (table_[i] != kEmpty) i = (i + 1) & mask_;
+      table_[i] = id;
     }
   }
 
-  std::vector<Slot> slots_;
+  std::vector<T> values_;
+  std::vector<uint32_t> table_;
   size_t mask_ = 0;
-  uint32_t size_ = 0;
+  int shift_ = 64;
 };
 
 }  // namespace texforge::io::detail
