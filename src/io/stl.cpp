@@ -31,7 +31,7 @@ bool looks_like_text(std::string_view bytes) { return bytes.substr(0, 512).find(
 
 Mesh read_binary(std::string_view bytes, uint32_t n, ReadReport& report) {
   Mesh m;
-  m.triangles.resize(n);
+  m.triangles.reserve(n);  // not resize: zero-filling 12 bytes per facet first costs a pass
   ExactWelder<Vec3f> weld(n / 2 + 16);  // a closed mesh has about half as many vertices as faces
   // Consecutive facets usually share an edge (exporters walk the surface), so a corner is first
   // looked for among the previous facet's corners: that skips the hash table for most corners.
@@ -52,7 +52,7 @@ Mesh read_binary(std::string_view bytes, uint32_t n, ReadReport& report) {
     std::memcpy(bits, p + 12, 36);
     for (uint32_t& b : bits)
       if (b == 0x80000000u) b = 0;  // -0.0 == 0.0, as in the welder
-    Tri& t = m.triangles[f];
+    Tri t;
     for (int c = 0; c < 3; ++c) {
       const uint32_t* k = bits + 3 * c;
       int hit = -1;
@@ -62,6 +62,7 @@ Mesh read_binary(std::string_view bytes, uint32_t n, ReadReport& report) {
       }
       t[c] = hit >= 0 ? prev[hit] : weld.insert(v[c]);
     }
+    m.triangles.push_back(t);
     std::memcpy(prev_bits, bits, sizeof bits);
     prev = t;
     have_prev = true;
