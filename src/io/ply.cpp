@@ -547,12 +547,16 @@ struct FaceData {
   ExactWelder<Vec2f> uv_weld{0};
 };
 
-// Fast path: binary faces whose only property is `list uchar int|uint vertex_indices`.
+template <class Cur>
+void read_faces_from(Cur& c, const Element& e, FaceData& f, uint64_t first);
+
+// Fast path: binary faces whose only property is `list COUNT int|uint vertex_indices` (COUNT is
+// usually uchar; any integer type works).
 template <bool Swap>
 bool read_faces_fast(BinaryCursor<Swap>& c, const Element& e, FaceData& f) {
-  if (e.props.size() != 1 || e.props[0].count_type != Type::u8 ||
-      (e.props[0].type != Type::i32 && e.props[0].type != Type::u32))
-    return false;
+  if (e.props.size() != 1 || (e.props[0].type != Type::i32 && e.props[0].type != Type::u32)) return false;
+  const Type count_type = e.props[0].count_type;
+  const size_t count_size = size_of(count_type);
   const bool is_signed = e.props[0].type == Type::i32;
   f.triangles.reserve(size_t(e.count));
   const uint8_t* p = c.p;
@@ -560,15 +564,23 @@ bool read_faces_fast(BinaryCursor<Swap>& c, const Element& e, FaceData& f) {
   const uint32_t nv = f.nv;
   uint32_t poly[255];
   for (uint64_t i = 0; i < e.count; ++i) {
-    if (p >= end) {
+    if (size_t(end - p) < count_size) {
       c.p = p;
       c.begin_item(i);
       throw c.truncated();
     }
-    const uint32_t n = *p;
-    if (size_t(end - p) < 1 + 4 * size_t(n)) {
-      throw c.error("list count " + std::to_string(n) + " for 'vertex_indices' exceeds the rest of the file", p);
+    const int64_t count = count_type == Type::u8 ? int64_t(*p) : load_as<Swap, int64_t>(count_type, p);
+    if (count < 0) throw c.error("negative list count " + std::to_string(count) + " for 'vertex_indices'", p);
+    if (uint64_t(count) > (size_t(end - p) - count_size) / 4) {
+      throw c.error("list count " + std::to_string(count) + " for 'vertex_indices' exceeds the rest of the file", p);
     }
+    if (count > 255) {  // rare: leave big polygons to the general loop
+      c.p = p;
+      read_faces_from(c, e, f, i);
+      return true;
+    }
+    const auto n = uint32_t(count);
+    p += count_size - 1;  // the loop below was written for a 1-byte count
     std::memcpy(poly, p + 1, 4 * size_t(n));
     if constexpr (Swap)
       for (uint32_t k = 0; k < n; ++k) poly[k] = bswap(poly[k]);
@@ -595,14 +607,15 @@ bool read_faces_fast(BinaryCursor<Swap>& c, const Element& e, FaceData& f) {
   return true;
 }
 
+// The general face loop, from item `first` on (the fast path hands over mid-element).
 template <class Cur>
-void read_faces(Cur& c, const Element& e, FaceData& f) {
+void read_faces_from(Cur& c, const Element& e, FaceData& f, uint64_t first) {
   std::vector<uint32_t> poly;
   std::vector<float> tc;
   std::vector<uint32_t> tc_ids;
   f.triangles.reserve(size_t(e.count));
-  if (f.texcoord) f.uv_weld = ExactWelder<Vec2f>(size_t(e.count));
-  for (uint64_t i = 0; i < e.count; ++i) {
+  if (f.texcoord && first == 0) f.uv_weld = ExactWelder<Vec2f>(size_t(e.count));
+  for (uint64_t i = first; i < e.count; ++i) {
     c.begin_item(i);
     poly.clear();
     tc.clear();
@@ -713,7 +726,7 @@ void read_body(Cur& c, const Header& h, VertexData& vd, FaceData& fd) {
       if constexpr (!std::is_same_v<Cur, AsciiCursor>) {
         if (read_faces_fast(c, e, fd)) continue;
       }
-      read_faces(c, e, fd);
+      read_faces_from(c, e, fd, 0);
     } else {
       skip_element(c, e);
     }

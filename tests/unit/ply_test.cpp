@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -143,6 +144,34 @@ TEST(Ply, FacesBeforeVerticesAndSkippedElementsLast) {
     EXPECT_EQ(m.triangles[0], (Tri{2, 1, 0})) << f;
     EXPECT_EQ(m.positions[2], (Vec3f{0, 1, 0})) << f;
     EXPECT_TRUE(r.warnings.empty() || r.warnings[0].find("'material' ignored") != std::string::npos) << f;
+  }
+}
+
+TEST(Ply, WideListCountsAndBigPolygons) {
+  // `list int uint vertex_indices` (fast path with a 4-byte count) with a 300-gon in the middle
+  // (handed to the general loop) and triangles around it.
+  const uint32_t n = 300;
+  const std::string body = "element vertex " + std::to_string(n) +
+                           "\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 3\nproperty list int uint vertex_indices\n";
+  for (const char* format : {"binary_little_endian", "binary_big_endian", "ascii"}) {
+    std::vector<Row> rows;
+    for (uint32_t i = 0; i < n; ++i)
+      rows.push_back({{"float", std::cos(2 * M_PI * i / n)}, {"float", std::sin(2 * M_PI * i / n)}, {"float", 0}});
+    rows.push_back({{"int", 3}, {"uint", 0}, {"uint", 1}, {"uint", 2}});
+    Row big = {{"int", double(n)}};
+    for (uint32_t i = 0; i < n; ++i) big.push_back({"uint", double(i)});
+    rows.push_back(big);
+    rows.push_back({{"int", 3}, {"uint", 2}, {"uint", 3}, {"uint", 4}});
+    io::ReadReport r;
+    const Mesh m = read_ply_bytes(make_ply(format, body, rows), &r);
+    ASSERT_EQ(m.triangles.size(), 2 + size_t(n - 2)) << format;
+    EXPECT_EQ(r.faces_by_arity.at(n), 1u) << format;
+    EXPECT_EQ(r.faces_by_arity.at(3), 2u) << format;
+    EXPECT_EQ(m.triangles.back(), (Tri{2, 3, 4})) << format;
+    double area = 0;
+    for (size_t f = 1; f + 1 < m.triangles.size(); ++f) area += triangle_area(m, f);
+    EXPECT_NEAR(area, 0.5 * n * std::sin(2 * M_PI / n), 1e-4) << format;
   }
 }
 
