@@ -6,8 +6,15 @@
 // list (2 floats per corner) becomes per-corner uv (welded exactly); an integer face property
 // named label / segment / material_index / texnumber / ... becomes segments.
 // `comment TextureFile NAME` gives one material per texture (MeshLab). Any other element or
-// property is skipped (lists included). texforge also writes `comment segment I M NAME` so segment
-// names and their material (index into the TextureFile list, -1 for none) survive a round trip.
+// property is skipped (lists included), with a warning. Counts are checked against the bytes
+// present before anything is allocated. Binary faces of the common layout (one `list uchar int`)
+// and fixed-size vertex records take memcpy fast paths; big-endian values are byte-swapped.
+// Write: binary little-endian (ascii if WriteOptions::binary is false): vertex x y z [nx ny nz]
+// [red green blue alpha as uchar] [s t], face `list uchar int vertex_indices` [`texcoord` when uvs
+// have seams] [int segment]; textures as `comment TextureFile` relative to the output folder
+// (embedded texture bytes are written beside it). texforge also writes `comment segment I M NAME`
+// so segment names and their material (index into the TextureFile list, -1 for none) survive a
+// round trip.
 #include <algorithm>
 #include <cstring>
 #include <filesystem>

@@ -5,7 +5,7 @@
 //           endfacet / ... / endsolid NAME   (keywords case-insensitive, several solids allowed)
 // STL stores each triangle's corners separately; identical positions (bit-exact, -0 == 0) are
 // welded into shared vertices so topology (edges, boundaries, components) works. Facet normals
-// are not kept: they are redundant with the winding and often zero.
+// are not kept: they are redundant with the winding and often zero. The writer computes them.
 #include <cctype>
 #include <cmath>
 #include <cstring>
