@@ -33,23 +33,26 @@ class ExactWelder {
   // The id of `v`; `inserted` tells whether it is new.
   uint32_t insert(const T& v, bool& inserted) {
     const Key key = make_key(v);
-    size_t i = slot_of(key);
+    const uint64_t h = hash(key);
+    const auto tag = uint32_t(h);  // low bits: the slot comes from the high ones
+    size_t i = size_t(h >> shift_);
     for (;;) {
-      const uint32_t id = table_[i];
-      if (id == kEmpty) break;
-      if (make_key(values_[id]) == key) {
+      const Entry e = table_[i];
+      if (e.id == kEmpty) break;
+      // The tag rejects almost every other key without touching values_ (a cache miss).
+      if (e.tag == tag && make_key(values_[e.id]) == key) {
         inserted = false;
-        return id;
+        return e.id;
       }
       i = (i + 1) & mask_;
     }
     if ((values_.size() + 1) * 2 > table_.size()) {
       grow();
-      i = slot_of(key);
-      while (table_[i] != kEmpty) i = (i + 1) & mask_;
+      i = size_t(h >> shift_);
+      while (table_[i].id != kEmpty) i = (i + 1) & mask_;
     }
     const auto id = uint32_t(values_.size());
-    table_[i] = id;
+    table_[i] = {id, tag};
     values_.push_back(v);
     inserted = true;
     return id;
@@ -61,7 +64,7 @@ class ExactWelder {
 
   // Hint that `v` will be looked up soon: callers go a few values ahead, so the table's cache
   // misses overlap instead of stalling one after another.
-  void prefetch(const T& v) const { __builtin_prefetch(&table_[slot_of(make_key(v))]); }
+  void prefetch(const T& v) const { __builtin_prefetch(&table_[size_t(hash(make_key(v)) >> shift_)]); }
 
   size_t size() const { return values_.size(); }
   // The distinct values, in id order (each as first seen).
@@ -84,15 +87,14 @@ class ExactWelder {
       if (key.b[k] == 0x80000000u) key.b[k] = 0;  // -0.0 == 0.0
     return key;
   }
-  size_t slot_of(const Key& key) const {
-    // Multiplicative hashing: independent multiplies, the well-mixed high bits pick the slot.
+  static uint64_t hash(const Key& key) {
+    // Multiplicative hashing: independent multiplies; the well-mixed high bits pick the slot.
     uint64_t h = 0;
     constexpr uint64_t mul[4] = {0x9e3779b97f4a7c15ull, 0xc2b2ae3d27d4eb4full, 0x165667b19e3779f9ull,
                                  0xd6e8feb86659fd93ull};
     for (int k = 0; k < N; ++k) h += (uint64_t(key.b[k]) + 0x5851f42dull * k) * mul[k];
     h ^= h >> 31;
-    h *= 0x9e3779b97f4a7c15ull;
-    return size_t(h >> shift_);
+    return h * 0x9e3779b97f4a7c15ull;
   }
   static size_t capacity_for(size_t n) {
     size_t c = 64;
@@ -100,7 +102,7 @@ class ExactWelder {
     return c;
   }
   void resize_table(size_t cap) {
-    table_.assign(cap, kEmpty);
+    table_.assign(cap, Entry{});
     mask_ = cap - 1;
     shift_ = 64;
     for (size_t c = cap; c > 1; c >>= 1) --shift_;
@@ -108,14 +110,19 @@ class ExactWelder {
   void grow() {
     resize_table(table_.size() * 2);
     for (uint32_t id = 0; id < values_.size(); ++id) {
-      size_t i = slot_of(make_key(values_[id]));
-      while (table_[i] != kEmpty) i = (i + 1) & mask_;
-      table_[i] = id;
+      const uint64_t h = hash(make_key(values_[id]));
+      size_t i = size_t(h >> shift_);
+      while (table_[i].id != kEmpty) i = (i + 1) & mask_;
+      table_[i] = {id, uint32_t(h)};
     }
   }
 
   std::vector<T> values_;
-  std::vector<uint32_t> table_;
+  struct Entry {
+    uint32_t id = kEmpty;
+    uint32_t tag = 0;
+  };
+  std::vector<Entry> table_;
   size_t mask_ = 0;
   int shift_ = 64;
 };
