@@ -1,5 +1,6 @@
 // Read speed of texforge's PLY and STL readers against assimp (Debian libassimp-dev) on a
-// generated torus of >= 1M triangles. Usage: ply_stl_read_bench [DIR] [RUNS]
+// generated torus of >= 1M triangles, and on any extra files named.
+// Usage: ply_stl_read_bench [DIR] [RUNS] [FILE.ply|FILE.stl ...]
 // Both sides read from a file in the page cache (the first, unmeasured run warms it); the time is
 // the best of RUNS, in thread CPU time. assimp runs with no post-processing (it does not weld STL corners) and, for
 // STL, once more with aiProcess_JoinIdenticalVertices, which gives the welded mesh texforge returns.
@@ -95,6 +96,12 @@ int main(int argc, char** argv) {
   compare("binary PLY", ply, runs, 0, n);
   compare("ascii PLY", ply_ascii, runs, 0, n);
   compare("binary STL", stl, runs, 0, n);
+  // assimp's JoinIdenticalVertices also compares the per-corner facet normals, so it does not
+  // reach the positional weld (and takes about 20x longer); shown for scale when RUNS > 100.
   if (runs > 100) compare("binary STL (assimp welds)", stl, runs, aiProcess_JoinIdenticalVertices, n);
+  for (int i = 3; i < argc; ++i) {
+    const size_t tris = io::read_mesh(argv[i]).triangles.size();
+    compare(std::filesystem::path(argv[i]).filename().string(), argv[i], runs, 0, tris);
+  }
   return 0;
 }

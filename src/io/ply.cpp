@@ -398,17 +398,23 @@ struct AsciiCursor {
   }
   template <typename T>
   T number(Type t) {
-    std::string_view tok = token();
-    const char* b = tok.data();
-    const char* e = b + tok.size();
-    if (b < e && *b == '+') ++b;
-    T v{};
-    const auto res = std::from_chars(b, e, v);
-    if (res.ec != std::errc() || res.ptr != e) {
-      throw error_here("bad number '" + printable(tok) + "' in '" + printable(ctx.element->name) + "' element " +
-                       std::to_string(ctx.item));
+    // Parse straight from the buffer (one scan), then require a separator after the number.
+    while (p < end && (is_space(*p) || *p == '\n')) {
+      if (*p == '\n') ++line;
+      ++p;
     }
-    return v;
+    if (p >= end) throw truncated();
+    token_line = line;
+    const char* b = p < end && *p == '+' ? p + 1 : p;
+    T v{};
+    const auto res = std::from_chars(b, end, v);
+    if (res.ec == std::errc() && (b == p || *b != '-') && (res.ptr == end || is_space(*res.ptr) || *res.ptr == '\n')) {
+      p = res.ptr;
+      return v;
+    }
+    const std::string_view tok = token();
+    throw error_here("bad number '" + printable(tok) + "' in '" + printable(ctx.element->name) + "' element " +
+                     std::to_string(ctx.item));
   }
   double real(Type t) { return is_integer(t) ? double(number<int64_t>(t)) : number<double>(t); }
   float real_f(Type t) {
