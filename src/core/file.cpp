@@ -9,6 +9,9 @@
 #include <fstream>
 #include <random>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/error.hpp"
@@ -28,6 +31,34 @@ std::vector<char> read_file(const std::string& path) {
   std::vector<char> data(static_cast<size_t>(size));
   if (size > 0 && !in.read(data.data(), size)) throw Error(path, "read failed");
   return data;
+}
+
+MappedFile::MappedFile(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(path, "is a directory, not a file");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(path, std::string("cannot open: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    void* p = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+    if (p != MAP_FAILED) {
+      ::madvise(p, size_t(st.st_size), MADV_SEQUENTIAL);  // advice values are not flags:
+      ::madvise(p, size_t(st.st_size), MADV_WILLNEED);    // two calls
+      data_ = static_cast<const char*>(p);
+      size_ = size_t(st.st_size);
+      mapped_ = true;
+    }
+  }
+  ::close(fd);
+  if (!mapped_) {  // empty, a pipe or device, or mmap refused: plain read
+    fallback_ = read_file(path);
+    data_ = fallback_.data();
+    size_ = fallback_.size();
+  }
+}
+
+MappedFile::~MappedFile() {
+  if (mapped_) ::munmap(const_cast<char*>(data_), size_);
 }
 
 namespace {

@@ -6,12 +6,31 @@
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace texforge {
 
 // Whole file into memory. Throws texforge::Error if it cannot be opened or read.
 std::vector<char> read_file(const std::string& path);
+
+// A read-only view of a whole file, memory-mapped when it is a regular file (no copy, no
+// zero-fill: the mesh readers' large inputs go straight from the page cache to the parser),
+// read into memory otherwise. Throws texforge::Error like read_file.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path);
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  std::string_view view() const { return {data_, size_}; }
+
+ private:
+  const char* data_ = nullptr;
+  size_t size_ = 0;
+  bool mapped_ = false;
+  std::vector<char> fallback_;
+};
 
 // Calls `write` on a stream to a temporary file next to `path`, then renames it to `path`.
 // If `write` throws or the stream fails, the temporary is removed and the error propagates.

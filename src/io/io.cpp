@@ -62,10 +62,10 @@ Mesh read_mesh(std::string_view bytes, MeshFormat format, const Source& src, Rea
 
 Mesh read_mesh(const std::string& path, ReadReport* report) {
   const MeshFormat format = format_or_throw(path);
-  const std::vector<char> bytes = read_file(path);
+  const MappedFile file(path);
   std::string dir = std::filesystem::path(path).parent_path().string();
   if (dir.empty()) dir = ".";
-  return read_mesh(std::string_view(bytes.data(), bytes.size()), format, Source{path, dir}, report);
+  return read_mesh(file.view(), format, Source{path, dir}, report);
 }
 
 void write_mesh(const Mesh& mesh, const std::string& path, const WriteOptions& options, WriteReport* report) {

@@ -105,6 +105,14 @@ TEST(File, AtomicWriteLeavesNothingOnFailure) {
   EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "whole");
   EXPECT_THROW(read_file((dir / "missing").string()), Error);
   EXPECT_THROW(read_file(dir.string()), Error);
+  {
+    const MappedFile mapped(path);
+    EXPECT_EQ(mapped.view(), "whole");
+    write_file_atomic((dir / "empty").string(), "", 0);
+    EXPECT_TRUE(MappedFile((dir / "empty").string()).view().empty());
+    EXPECT_THROW(MappedFile((dir / "missing").string()), Error);
+    EXPECT_THROW(MappedFile(dir.string()), Error);
+  }
   EXPECT_EQ(extension_of("a/b/C.OBJ"), "obj");
   EXPECT_EQ(extension_of("noext"), "");
 }
