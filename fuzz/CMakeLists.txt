@@ -1,0 +1,19 @@
+# libFuzzer targets, one per mesh reader plus one for image decoding. Built only with
+# -DTEXFORGE_FUZZ=ON and clang; the top-level CMakeLists already compiles all code with
+# -fsanitize=fuzzer-no-link,address,undefined. Run them through scripts/fuzz.
+set(TEXFORGE_FUZZ_FORMATS obj ply off stl vrml gltf glb)
+set(TEXFORGE_FUZZ_TARGETS "")
+foreach(format IN LISTS TEXFORGE_FUZZ_FORMATS)
+  add_executable(fuzz_${format} fuzz_mesh.cpp)
+  target_compile_definitions(fuzz_${format} PRIVATE TEXFORGE_FUZZ_FORMAT=${format})
+  target_link_libraries(fuzz_${format} PRIVATE texforge_io)
+  target_link_options(fuzz_${format} PRIVATE -fsanitize=fuzzer)
+  list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_${format})
+endforeach()
+
+add_executable(fuzz_image fuzz_image.cpp)
+target_link_libraries(fuzz_image PRIVATE texforge_io)
+target_link_options(fuzz_image PRIVATE -fsanitize=fuzzer)
+list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_image)
+
+add_custom_target(fuzz_all DEPENDS ${TEXFORGE_FUZZ_TARGETS})
