@@ -113,9 +113,8 @@ TEST(Polygon, DegenerateInputStillGivesNMinus2Triangles) {
   EXPECT_EQ(run(line).size(), 7u);
 }
 
-// Regression: a self-intersecting face made ear clipping O(n^3) (found reviewing the reader for
-// fuzz timeouts): a shuffled 5000-gon
-// in a 108 KB OFF file took 3.4 s, 10000 corners minutes. Now the work is bounded.
+// Regression: a self-intersecting face made ear clipping O(n^3) (found while reviewing the readers
+// for fuzz timeouts): a shuffled 2000-gon took 68 ms, a 5000-gon (108 KB OFF file) 3.4 s.
 TEST(Polygon, HugeOrSelfIntersectingFacesAreFast) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Vec3f> big = circle(200000);
