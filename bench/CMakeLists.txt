@@ -1,0 +1,14 @@
+# Read-speed benchmark against peer libraries; built only with -DTEXFORGE_BENCH=ON and run by hand
+# through bench/io_read.sh (not part of CI). Peers: Debian's libtinyobjloader-dev and
+# libassimp-dev.
+find_package(tinyobjloader CONFIG REQUIRED)
+find_package(assimp CONFIG REQUIRED)
+
+add_executable(io_read_bench io_read_bench.cpp)
+target_link_libraries(io_read_bench PRIVATE texforge_io tinyobjloader::tinyobjloader assimp::assimp)
+
+# The OBJ helper's own best-of-N driver (branch obj), when present.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/obj_read_bench.cpp)
+  add_executable(obj_read_bench obj_read_bench.cpp)
+  target_link_libraries(obj_read_bench PRIVATE texforge_io tinyobjloader::tinyobjloader assimp::assimp)
+endif()
