@@ -7,8 +7,9 @@
 # 3. reads each file RUNS times (default 5) with every library that supports the format, each
 #    read in a fresh process, and prints a Markdown table: median ms, max peak-RSS growth, and the
 #    ratio texforge vs the faster peer. A library that fails shows "error" instead of a number.
-# Libraries/flags: see bench/io_read_bench.cpp (assimp: Triangulate | JoinIdenticalVertices;
-# "assimp-nojoin": Triangulate only, shown for reference, not used in the ratio).
+# Libraries/flags: see bench/io_read_bench.cpp (assimp: Triangulate, + JoinIdenticalVertices for
+# OBJ, + DropNormals | JoinIdenticalVertices for STL; "assimp-nojoin" = Triangulate only, shown
+# for OBJ/STL for reference, not used in the ratio).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 runs="${RUNS:-5}"
@@ -33,7 +34,8 @@ fi
 libs_for() {
   case "${1##*.}" in
     obj) echo "texforge tinyobjloader assimp assimp-nojoin" ;;
-    ply|stl|off|gltf|glb) echo "texforge assimp assimp-nojoin" ;;
+    stl) echo "texforge assimp assimp-nojoin" ;;
+    ply|off|gltf|glb) echo "texforge assimp" ;;  # assimp-nojoin would be the same call
     wrl) echo "texforge" ;;  # assimp 5.2 reads VRML 1/2 only through its X3D importer (not built)
     *) echo "texforge" ;;
   esac

@@ -13,13 +13,18 @@
 // vertices welded). So do the peers:
 //   tinyobjloader: ObjReader with triangulate = true (fan), vertex_color = false; it keeps OBJ
 //                  indices (no welding needed). OBJ only.
-//   assimp:        ReadFile with aiProcess_Triangulate | aiProcess_JoinIdenticalVertices (assimp's
-//                  importers emit one vertex per corner; JoinIdenticalVertices makes the mesh
-//                  indexed again, as texforge's is), plus aiProcess_DropNormals for .stl: assimp
-//                  copies the facet normal to each corner, so without dropping it no STL vertex
-//                  is ever shared and JoinIdenticalVertices cannot weld by position as texforge
-//                  does.
-//   assimp-nojoin: aiProcess_Triangulate only (for reference: assimp's raw import cost).
+//   assimp:        ReadFile with aiProcess_Triangulate, plus, for the importers that emit one
+//                  vertex per face corner (OBJ, STL), what makes the
+//                  result an indexed mesh like texforge's:
+//                    .obj  aiProcess_JoinIdenticalVertices (re-indexes v/vt/vn corners)
+//                    .stl  aiProcess_DropNormals | aiProcess_JoinIdenticalVertices (assimp copies
+//                          the facet normal to each corner; without dropping it no STL vertex is
+//                          ever shared, so JoinIdenticalVertices could not weld by position as
+//                          texforge does)
+//                  PLY and OFF: Triangulate only; assimp's importers keep their vertex indexing
+//                  (same vertex count as texforge), so joining would be extra work texforge
+//                  does not do.
+//   assimp-nojoin: aiProcess_Triangulate only, for every format (reference: assimp's raw import).
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -27,6 +32,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cctype>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -204,13 +210,19 @@ Counts read_tinyobj(const std::string& file) {
   return c;
 }
 
+bool has_extension(const std::string& file, const char* ext) {
+  const size_t n = std::strlen(ext);
+  if (file.size() < n) return false;
+  for (size_t i = 0; i < n; ++i)
+    if (std::tolower(static_cast<unsigned char>(file[file.size() - n + i])) != ext[i]) return false;
+  return true;
+}
+
 Counts read_assimp(const std::string& file, bool join) {
   static Assimp::Importer importer;
   unsigned flags = aiProcess_Triangulate;
-  if (join) flags |= aiProcess_JoinIdenticalVertices;
-  const bool stl = file.size() >= 4 && (file.compare(file.size() - 4, 4, ".stl") == 0 ||
-                                        file.compare(file.size() - 4, 4, ".STL") == 0);
-  if (join && stl) flags |= aiProcess_DropNormals;
+  if (join && has_extension(file, ".obj")) flags |= aiProcess_JoinIdenticalVertices;
+  if (join && has_extension(file, ".stl")) flags |= aiProcess_DropNormals | aiProcess_JoinIdenticalVertices;
   const aiScene* scene = importer.ReadFile(file, flags);
   if (!scene) throw std::runtime_error(importer.GetErrorString());
   Counts c;

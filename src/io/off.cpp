@@ -116,6 +116,7 @@ Mesh read_off(std::string_view bytes, const Source& src, ReadReport& report) {
   std::vector<Vec3f> corners;
   std::vector<Tri> local;
   std::vector<uint32_t> scratch;
+  uint64_t small_arity[16] = {};  // faces_by_arity for n < 16 without a map lookup per face
   m.triangles.reserve(size_t(nf));
   for (int64_t f = 0; f < nf; ++f) {
     if (!next_content_line(cur, line)) throw fail("file ends after " + std::to_string(f) + " of " + std::to_string(nf) + " faces");
@@ -131,15 +132,22 @@ Mesh read_off(std::string_view bytes, const Source& src, ReadReport& report) {
       poly.push_back(uint32_t(idx));
     }
     // Anything after the indices is a face colour (ignored).
-    ++report.faces_by_arity[uint32_t(n)];
+    if (n < 16) ++small_arity[n];
+    else ++report.faces_by_arity[uint32_t(n)];
     if (n < 3) continue;
+    if (n == 3) {
+      m.triangles.push_back({poly[0], poly[1], poly[2]});
+      continue;
+    }
     corners.clear();
     for (uint32_t i : poly) corners.push_back(m.positions[i]);
     local.clear();
     triangulate_polygon(corners.data(), uint32_t(n), local, scratch);
     for (const Tri& t : local) m.triangles.push_back({poly[t[0]], poly[t[1]], poly[t[2]]});
   }
-  if (report.faces_by_arity.count(1) || report.faces_by_arity.count(2) || report.faces_by_arity.count(0)) {
+  for (uint32_t a = 0; a < 16; ++a)
+    if (small_arity[a]) report.faces_by_arity[a] += small_arity[a];
+  if (small_arity[0] || small_arity[1] || small_arity[2]) {
     report.warnings.push_back(src.name + ": faces with fewer than 3 vertices were skipped");
   }
 
