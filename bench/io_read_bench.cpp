@@ -1,0 +1,277 @@
+// io_read_bench: reads one mesh file once with one library and prints one JSON line
+//   {"lib", "file", "ms", "vertices", "triangles", "peak_rss_mb", "baseline_rss_mb"}
+// or, when the library fails, {"lib", "file", "error"} (exit status 1).
+//
+//   io_read_bench texforge|tinyobjloader|assimp|assimp-nojoin FILE
+//   io_read_bench --generate DIR [MIN_TRIANGLES]   writes sphere.{obj,ply,stl,off} into DIR
+//
+// ms is wall time of the read call alone. baseline_rss_mb is the peak RSS (getrusage) of the
+// process before the read (program + shared libraries loaded); peak_rss_mb is the growth of the
+// peak during the read, i.e. what reading the file cost, with the result still alive.
+//
+// Comparable work: texforge returns an indexed triangle mesh (polygons triangulated, STL
+// vertices welded). So do the peers:
+//   tinyobjloader: ObjReader with triangulate = true (fan), vertex_color = false; it keeps OBJ
+//                  indices (no welding needed). OBJ only.
+//   assimp:        ReadFile with aiProcess_Triangulate, plus, for the importers that emit one
+//                  vertex per face corner (OBJ, STL), what makes the
+//                  result an indexed mesh like texforge's:
+//                    .obj  aiProcess_JoinIdenticalVertices (re-indexes v/vt/vn corners)
+//                    .stl  aiProcess_DropNormals | aiProcess_JoinIdenticalVertices (assimp copies
+//                          the facet normal to each corner; without dropping it no STL vertex is
+//                          ever shared, so JoinIdenticalVertices could not weld by position as
+//                          texforge does)
+//                  PLY and OFF: Triangulate only; assimp's importers keep their vertex indexing
+//                  (same vertex count as texforge), so joining would be extra work texforge
+//                  does not do.
+//   assimp-nojoin: aiProcess_Triangulate only, for every format (reference: assimp's raw import).
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cctype>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <tiny_obj_loader.h>
+
+#include "core/error.hpp"
+#include "io/io.hpp"
+
+namespace {
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;  // Linux: kilobytes
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') { o += '\\'; o += c; }
+    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
+    else o += c;
+  }
+  return o;
+}
+
+struct Counts {
+  uint64_t vertices = 0, triangles = 0;
+};
+
+// ---- generator: a UV sphere grid, the same surface in every format ----
+
+struct Writer {
+  std::vector<char> buf;
+  void put(std::string_view s) { buf.insert(buf.end(), s.begin(), s.end()); }
+  void num(float x) {
+    char t[32];
+    auto r = std::to_chars(t, t + sizeof t, x);
+    buf.insert(buf.end(), t, r.ptr);
+  }
+  void num(uint64_t x) {
+    char t[32];
+    auto r = std::to_chars(t, t + sizeof t, x);
+    buf.insert(buf.end(), t, r.ptr);
+  }
+  template <typename T>
+  void raw(const T& v) {
+    const char* p = reinterpret_cast<const char*>(&v);
+    buf.insert(buf.end(), p, p + sizeof v);
+  }
+  void save(const std::string& path) {
+    std::ofstream f(path, std::ios::binary);
+    f.write(buf.data(), std::streamsize(buf.size()));
+    if (!f) throw std::runtime_error("cannot write " + path);
+    buf.clear();
+  }
+};
+
+int generate(const std::string& dir, uint64_t min_triangles) {
+  std::filesystem::create_directories(dir);
+  // rings R (latitude) x segments S (longitude); one triangle per quad in the two polar rows.
+  uint32_t R = 4, S = 8;
+  while (uint64_t(S) * (2 * R - 2) < min_triangles) { R *= 2; S *= 2; }
+  const uint32_t cols = S + 1;
+  std::vector<float> pos, uv, nrm;
+  for (uint32_t r = 0; r <= R; ++r) {
+    const double th = M_PI * r / R;
+    for (uint32_t s = 0; s <= S; ++s) {
+      const double ph = 2 * M_PI * s / S;
+      const float n[3] = {float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th))};
+      pos.insert(pos.end(), {n[0], n[1], n[2]});
+      nrm.insert(nrm.end(), {n[0], n[1], n[2]});
+      uv.insert(uv.end(), {float(s) / S, 1.f - float(r) / R});
+    }
+  }
+  std::vector<uint32_t> tri;
+  for (uint32_t r = 0; r < R; ++r) {
+    for (uint32_t s = 0; s < S; ++s) {
+      const uint32_t a = r * cols + s, b = a + 1, c = a + cols, d = c + 1;
+      if (r != 0) tri.insert(tri.end(), {a, c, b});
+      if (r != R - 1) tri.insert(tri.end(), {b, c, d});
+    }
+  }
+  const uint64_t nv = pos.size() / 3, nt = tri.size() / 3;
+  Writer w;
+  // OBJ: v, vt, vn, f v/vt/vn (1-based).
+  w.put("# UV sphere, generated by io_read_bench\n");
+  for (uint64_t i = 0; i < nv; ++i) { w.put("v "); w.num(pos[3*i]); w.put(" "); w.num(pos[3*i+1]); w.put(" "); w.num(pos[3*i+2]); w.put("\n"); }
+  for (uint64_t i = 0; i < nv; ++i) { w.put("vt "); w.num(uv[2*i]); w.put(" "); w.num(uv[2*i+1]); w.put("\n"); }
+  for (uint64_t i = 0; i < nv; ++i) { w.put("vn "); w.num(nrm[3*i]); w.put(" "); w.num(nrm[3*i+1]); w.put(" "); w.num(nrm[3*i+2]); w.put("\n"); }
+  for (uint64_t t = 0; t < nt; ++t) {
+    w.put("f");
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t i = uint64_t(tri[3*t+k]) + 1;
+      w.put(" "); w.num(i); w.put("/"); w.num(i); w.put("/"); w.num(i);
+    }
+    w.put("\n");
+  }
+  w.save(dir + "/sphere.obj");
+  // PLY, binary little-endian: x y z nx ny nz s t, faces as uchar-count int-index lists.
+  w.put("ply\nformat binary_little_endian 1.0\ncomment UV sphere, generated by io_read_bench\nelement vertex ");
+  w.num(nv);
+  w.put("\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+        "property float nz\nproperty float s\nproperty float t\nelement face ");
+  w.num(nt);
+  w.put("\nproperty list uchar int vertex_indices\nend_header\n");
+  for (uint64_t i = 0; i < nv; ++i) {
+    for (int k = 0; k < 3; ++k) w.raw(pos[3*i+k]);
+    for (int k = 0; k < 3; ++k) w.raw(nrm[3*i+k]);
+    w.raw(uv[2*i]); w.raw(uv[2*i+1]);
+  }
+  for (uint64_t t = 0; t < nt; ++t) {
+    w.raw(uint8_t(3));
+    for (int k = 0; k < 3; ++k) w.raw(int32_t(tri[3*t+k]));
+  }
+  w.save(dir + "/sphere.ply");
+  // STL, binary: facet normal + 3 corners, no index sharing (readers must weld).
+  char header[80] = {};
+  std::snprintf(header, sizeof header, "binary STL, UV sphere, generated by io_read_bench");
+  w.buf.insert(w.buf.end(), header, header + 80);
+  w.raw(uint32_t(nt));
+  for (uint64_t t = 0; t < nt; ++t) {
+    const float* p[3] = {&pos[3*tri[3*t]], &pos[3*tri[3*t+1]], &pos[3*tri[3*t+2]]};
+    const float e1[3] = {p[1][0]-p[0][0], p[1][1]-p[0][1], p[1][2]-p[0][2]};
+    const float e2[3] = {p[2][0]-p[0][0], p[2][1]-p[0][1], p[2][2]-p[0][2]};
+    float n[3] = {e1[1]*e2[2]-e1[2]*e2[1], e1[2]*e2[0]-e1[0]*e2[2], e1[0]*e2[1]-e1[1]*e2[0]};
+    const float l = std::sqrt(n[0]*n[0]+n[1]*n[1]+n[2]*n[2]);
+    for (float& x : n) x = l > 0 ? x / l : 0.f;
+    for (float x : n) w.raw(x);
+    for (int k = 0; k < 3; ++k) for (int c = 0; c < 3; ++c) w.raw(p[k][c]);
+    w.raw(uint16_t(0));
+  }
+  w.save(dir + "/sphere.stl");
+  // OFF (ASCII), positions only.
+  w.put("OFF\n"); w.num(nv); w.put(" "); w.num(nt); w.put(" 0\n");
+  for (uint64_t i = 0; i < nv; ++i) { w.num(pos[3*i]); w.put(" "); w.num(pos[3*i+1]); w.put(" "); w.num(pos[3*i+2]); w.put("\n"); }
+  for (uint64_t t = 0; t < nt; ++t) {
+    w.put("3");
+    for (int k = 0; k < 3; ++k) { w.put(" "); w.num(uint64_t(tri[3*t+k])); }
+    w.put("\n");
+  }
+  w.save(dir + "/sphere.off");
+  std::printf("{\"generated\": \"%s/sphere.{obj,ply,stl,off}\", \"vertices\": %llu, \"triangles\": %llu}\n",
+              json_escape(dir).c_str(), (unsigned long long)nv, (unsigned long long)nt);
+  return 0;
+}
+
+// ---- readers ----
+
+Counts read_texforge(const std::string& file) {
+  static texforge::Mesh mesh;  // kept alive past the RSS measurement
+  mesh = texforge::io::read_mesh(file);
+  return {mesh.positions.size(), mesh.triangles.size()};
+}
+
+Counts read_tinyobj(const std::string& file) {
+  static tinyobj::ObjReader reader;
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.vertex_color = false;
+  if (!reader.ParseFromFile(file, config)) {
+    std::string e = reader.Error();
+    while (!e.empty() && (e.back() == '\n' || e.back() == '\r')) e.pop_back();
+    throw std::runtime_error(e.empty() ? "tinyobjloader failed" : e);
+  }
+  Counts c;
+  c.vertices = reader.GetAttrib().vertices.size() / 3;
+  for (const auto& shape : reader.GetShapes()) c.triangles += shape.mesh.num_face_vertices.size();
+  return c;
+}
+
+bool has_extension(const std::string& file, const char* ext) {
+  const size_t n = std::strlen(ext);
+  if (file.size() < n) return false;
+  for (size_t i = 0; i < n; ++i)
+    if (std::tolower(static_cast<unsigned char>(file[file.size() - n + i])) != ext[i]) return false;
+  return true;
+}
+
+Counts read_assimp(const std::string& file, bool join) {
+  static Assimp::Importer importer;
+  unsigned flags = aiProcess_Triangulate;
+  if (join && has_extension(file, ".obj")) flags |= aiProcess_JoinIdenticalVertices;
+  if (join && has_extension(file, ".stl")) flags |= aiProcess_DropNormals | aiProcess_JoinIdenticalVertices;
+  const aiScene* scene = importer.ReadFile(file, flags);
+  if (!scene) throw std::runtime_error(importer.GetErrorString());
+  Counts c;
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+    c.vertices += scene->mMeshes[i]->mNumVertices;
+    for (unsigned f = 0; f < scene->mMeshes[i]->mNumFaces; ++f) c.triangles += scene->mMeshes[i]->mFaces[f].mNumIndices == 3;
+  }
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 3 && std::string(argv[1]) == "--generate") {
+    try {
+      return generate(argv[2], argc >= 4 ? std::stoull(argv[3]) : 1000000);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "io_read_bench: %s\n", e.what());
+      return 1;
+    }
+  }
+  if (argc != 3) {
+    std::fprintf(stderr,
+                 "usage: io_read_bench texforge|tinyobjloader|assimp|assimp-nojoin FILE\n"
+                 "       io_read_bench --generate DIR [MIN_TRIANGLES]\n");
+    return 2;
+  }
+  const std::string lib = argv[1], file = argv[2];
+  const double baseline = peak_rss_mb();
+  Counts c;
+  double ms = 0;
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (lib == "texforge") c = read_texforge(file);
+    else if (lib == "tinyobjloader") c = read_tinyobj(file);
+    else if (lib == "assimp") c = read_assimp(file, true);
+    else if (lib == "assimp-nojoin") c = read_assimp(file, false);
+    else { std::fprintf(stderr, "io_read_bench: unknown library '%s'\n", lib.c_str()); return 2; }
+    const auto t1 = std::chrono::steady_clock::now();
+    ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  } catch (const std::exception& e) {
+    std::printf("{\"lib\": \"%s\", \"file\": \"%s\", \"error\": \"%s\"}\n", json_escape(lib).c_str(),
+                json_escape(file).c_str(), json_escape(e.what()).c_str());
+    return 1;
+  }
+  const double peak = peak_rss_mb();
+  std::printf("{\"lib\": \"%s\", \"file\": \"%s\", \"ms\": %.2f, \"vertices\": %llu, \"triangles\": %llu, "
+              "\"peak_rss_mb\": %.1f, \"baseline_rss_mb\": %.1f}\n",
+              json_escape(lib).c_str(), json_escape(file).c_str(), ms, (unsigned long long)c.vertices,
+              (unsigned long long)c.triangles, peak - baseline, baseline);
+  return 0;
+}
