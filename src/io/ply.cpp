@@ -472,13 +472,16 @@ void prepare_vertices(const Element& e, VertexData& d) {
   if (has[vnx]) d.normals.resize(n);
   if (has[vr]) d.colors.assign(n, Vec4f{0, 0, 0, 1});
   if (has[vu]) d.uvs.resize(n);
-  // Pointer arithmetic on data() is fine for empty arrays: nothing is read when n == 0.
+  // Slots only for arrays that exist: offsetting a null data() pointer is undefined behaviour.
+  auto slot = [](auto& values, int k) {
+    return values.empty() ? nullptr : reinterpret_cast<float*>(values.data()) + k;
+  };
   for (int k = 0; k < 3; ++k) {
-    d.slot[vx + k] = reinterpret_cast<float*>(d.positions.data()) + k, d.stride[vx + k] = 3, d.scale[vx + k] = 1;
-    d.slot[vnx + k] = reinterpret_cast<float*>(d.normals.data()) + k, d.stride[vnx + k] = 3, d.scale[vnx + k] = 1;
+    d.slot[vx + k] = slot(d.positions, k), d.stride[vx + k] = 3, d.scale[vx + k] = 1;
+    d.slot[vnx + k] = slot(d.normals, k), d.stride[vnx + k] = 3, d.scale[vnx + k] = 1;
   }
-  for (int k = 0; k < 4; ++k) d.slot[vr + k] = reinterpret_cast<float*>(d.colors.data()) + k, d.stride[vr + k] = 4;
-  for (int k = 0; k < 2; ++k) d.slot[vu + k] = reinterpret_cast<float*>(d.uvs.data()) + k, d.stride[vu + k] = 2, d.scale[vu + k] = 1;
+  for (int k = 0; k < 4; ++k) d.slot[vr + k] = slot(d.colors, k), d.stride[vr + k] = 4;
+  for (int k = 0; k < 2; ++k) d.slot[vu + k] = slot(d.uvs, k), d.stride[vu + k] = 2, d.scale[vu + k] = 1;
   for (const Property& p : e.props)
     if (p.role >= vr && p.role <= va) d.scale[p.role] = color_divisor(p.type);
 }
