@@ -1,8 +1,1036 @@
-// Placeholder until the gltf reader/writer lands (issue 2); throws so nothing silently succeeds.
+// glTF 2.0 (.gltf JSON and .glb binary), read through tinygltf and written directly.
+//
+// Reading: the default scene's node tree (or every root node when there is no scene) is walked and
+// each mesh instance's primitives are appended with the node's world transform applied. Every
+// primitive becomes one Segment carrying its material. TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN
+// are read; POINTS and LINES are skipped with a warning.
+//
+// Vertices: glTF vertices are unique per (position, normal, uv, ...), so a cube has 24 of them.
+// texforge keeps per-corner attributes with their own index triples, so the reader keeps one
+// uv/normal/tangent value per glTF vertex and *welds positions*: glTF vertices whose transformed
+// position (and colour, which texforge stores per position) are bit-for-bit equal share one
+// texforge vertex. A closed glTF mesh therefore reads as a closed mesh (BoxTextured: 24 glTF
+// vertices, 8 positions, 12 triangles) while uv seams and creases stay exact.
+//
+// UVs: glTF's origin is top-left, texforge's bottom-left: v' = 1 - v on read and on write.
+//
+// Writing: one mesh, one primitive per segment (one in all when there are no segments), sharing
+// one set of vertex accessors. Corners are de-indexed into unique glTF vertices by
+// (position, uv, normal, tangent) index. Textures are embedded (GLB: buffer views; .gltf: data URIs
+// unless WriteOptions::embed_textures is false, then a .bin and external image files are used).
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <tuple>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <sstream>
+#include <unordered_map>
+
 #include "core/error.hpp"
+#include "core/file.hpp"
 #include "io/formats.hpp"
+#include "io/text.hpp"
 
 namespace texforge::io::detail {
-Mesh read_gltf(std::string_view, bool, const Source& s, ReadReport&) { throw Error(s.name, "glTF reader not built yet"); }
-void write_gltf(const Mesh&, const std::string& p, std::ostream&, bool, const WriteOptions&, WriteReport&) { throw Error(p, "glTF writer not built yet"); }
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+// Filesystem access for tinygltf: nothing at all when the Source has no folder (fuzzing).
+struct FsPolicy {
+  bool allowed = false;
+};
+
+bool fs_exists(const std::string& path, void* user) {
+  if (!static_cast<FsPolicy*>(user)->allowed) return false;
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
 }
+std::string fs_expand(const std::string& path, void*) { return path; }
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+  if (!static_cast<FsPolicy*>(user)->allowed) return false;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (err) *err += "cannot open " + path + "\n";
+    return false;
+  }
+  out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return true;
+}
+bool fs_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
+
+// Images are kept encoded: the bytes of embedded ones (data URIs) are stored as is; images in
+// buffer views are read by us later (with bounds checks tinygltf does not make); external files
+// are referenced by path.
+bool keep_encoded(tinygltf::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes,
+                  int size, void*) {
+  if (image->bufferView < 0 && image->uri.empty() && size > 0) image->image.assign(bytes, bytes + size);
+  return true;
+}
+
+// tinygltf reports several lines; texforge wants one.
+std::string one_line(const std::string& text) {
+  std::string out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (line.empty()) continue;
+    if (!out.empty()) out += "; ";
+    out += line;
+  }
+  if (!out.empty() && out.back() == '.') out.pop_back();
+  if (!out.empty()) out[0] = char(std::tolower(static_cast<unsigned char>(out[0])));
+  return printable(out);
+}
+
+uint32_t le32(const char* p) {
+  uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+
+// The GLB container, checked before tinygltf sees it, so that errors carry byte offsets.
+void check_glb(std::string_view b, const Source& src) {
+  if (b.empty()) throw Error(src.name, "empty file: expected a GLB header");
+  if (b.size() < 12) throw Error::at_byte(src.name, 0, "file too short for a GLB header (" + std::to_string(b.size()) + " bytes)");
+  if (b.substr(0, 4) != "glTF") throw Error::at_byte(src.name, 0, "not a GLB file: bad magic '" + printable(b.substr(0, 4)) + "'");
+  if (const uint32_t v = le32(b.data() + 4); v != 2) throw Error::at_byte(src.name, 4, "unsupported GLB version " + std::to_string(v) + " (expected 2)");
+  const uint32_t length = le32(b.data() + 8);
+  if (length != b.size()) {
+    throw Error::at_byte(src.name, 8, "GLB header length " + std::to_string(length) + " does not match the file size " + std::to_string(b.size()));
+  }
+  size_t at = 12;
+  int chunk = 0;
+  while (at < b.size()) {
+    if (b.size() - at < 8) throw Error::at_byte(src.name, at, "truncated GLB chunk header");
+    const uint64_t n = le32(b.data() + at);
+    const uint32_t type = le32(b.data() + at + 4);
+    if (n > b.size() - at - 8) {
+      throw Error::at_byte(src.name, at, "GLB chunk length " + std::to_string(n) + " runs past the end of the file");
+    }
+    if (chunk == 0 && type != 0x4E4F534Au) throw Error::at_byte(src.name, at + 4, "first GLB chunk is not JSON");
+    if (chunk == 0 && n == 0) throw Error::at_byte(src.name, at, "empty GLB JSON chunk");
+    at += 8 + size_t(n);
+    ++chunk;
+  }
+  if (chunk == 0) throw Error::at_byte(src.name, 12, "GLB file has no JSON chunk");
+}
+
+struct Mat4 {
+  std::array<double, 16> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // column-major
+  double& at(int r, int c) { return m[size_t(c * 4 + r)]; }
+  double at(int r, int c) const { return m[size_t(c * 4 + r)]; }
+  friend Mat4 operator*(const Mat4& a, const Mat4& b) {
+    Mat4 out;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) {
+        double s = 0;
+        for (int k = 0; k < 4; ++k) s += a.at(r, k) * b.at(k, c);
+        out.at(r, c) = s;
+      }
+    return out;
+  }
+  bool identity() const { return *this == Mat4{}; }
+  bool operator==(const Mat4&) const = default;
+};
+
+Mat4 local_transform(const tinygltf::Node& n) {
+  Mat4 out;
+  if (n.matrix.size() == 16) {
+    std::copy(n.matrix.begin(), n.matrix.end(), out.m.begin());
+    return out;
+  }
+  Mat4 t, r, s;
+  if (n.translation.size() == 3)
+    for (int i = 0; i < 3; ++i) t.at(i, 3) = n.translation[size_t(i)];
+  if (n.rotation.size() == 4) {
+    const double x = n.rotation[0], y = n.rotation[1], z = n.rotation[2], w = n.rotation[3];
+    r.at(0, 0) = 1 - 2 * (y * y + z * z); r.at(0, 1) = 2 * (x * y - z * w);     r.at(0, 2) = 2 * (x * z + y * w);
+    r.at(1, 0) = 2 * (x * y + z * w);     r.at(1, 1) = 1 - 2 * (x * x + z * z); r.at(1, 2) = 2 * (y * z - x * w);
+    r.at(2, 0) = 2 * (x * z - y * w);     r.at(2, 1) = 2 * (y * z + x * w);     r.at(2, 2) = 1 - 2 * (x * x + y * y);
+  }
+  if (n.scale.size() == 3)
+    for (int i = 0; i < 3; ++i) s.at(i, i) = n.scale[size_t(i)];
+  return t * r * s;
+}
+
+// One accessor's elements, bounds-checked, decoded to floats (normalized integers mapped to
+// [0,1] / [-1,1], as the spec says), with sparse substitution applied.
+class AccessorReader {
+ public:
+  AccessorReader(const tinygltf::Model& model, const Source& src) : model_(model), src_(src) {}
+
+  std::vector<float> floats(int index, int want_min, int want_max, const char* what, int& components) const {
+    const tinygltf::Accessor& a = accessor(index, what);
+    components = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+    if (components < want_min || components > want_max) {
+      throw fail(index, std::string(what) + " has " + std::to_string(components) + " components");
+    }
+    const int csize = component_size(index, a.componentType);
+    if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) throw fail(index, std::string(what) + " cannot be unsigned int");
+    std::vector<float> out;
+    Span s = span(a, index, size_t(csize) * size_t(components));
+    out.resize(a.count * size_t(components), 0.f);
+    if (s.base) {
+      for (size_t i = 0; i < a.count; ++i) decode(s.base + i * s.stride, a.componentType, a.normalized, components, &out[i * size_t(components)]);
+    }
+    if (a.sparse.isSparse) apply_sparse(a, index, csize, components, out);
+    return out;
+  }
+
+  std::vector<uint32_t> indices(int index) const {
+    const tinygltf::Accessor& a = accessor(index, "indices");
+    if (a.type != TINYGLTF_TYPE_SCALAR) throw fail(index, "indices accessor is not scalar");
+    const int ct = a.componentType;
+    if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
+      throw fail(index, "indices must be unsigned byte, short or int");
+    }
+    const int csize = component_size(index, ct);
+    Span s = span(a, index, size_t(csize));
+    std::vector<uint32_t> out(a.count, 0);
+    if (s.base)
+      for (size_t i = 0; i < a.count; ++i) out[i] = read_uint(s.base + i * s.stride, ct);
+    if (a.sparse.isSparse) {
+      std::vector<float> tmp;  // sparse indices are rare: reuse the float path on a copy
+      std::vector<float> f(out.begin(), out.end());
+      apply_sparse(a, index, csize, 1, f);
+      for (size_t i = 0; i < out.size(); ++i) out[i] = uint32_t(f[i]);
+    }
+    return out;
+  }
+
+  size_t count(int index, const char* what) const { return accessor(index, what).count; }
+
+ private:
+  struct Span {
+    const uint8_t* base = nullptr;  // null: no buffer view (all zeros before sparse)
+    size_t stride = 0;
+  };
+
+  Error fail(int index, const std::string& what) const { return Error(src_.name, "accessor " + std::to_string(index) + ": " + what); }
+
+  const tinygltf::Accessor& accessor(int index, const char* what) const {
+    if (index < 0 || size_t(index) >= model_.accessors.size()) {
+      throw Error(src_.name, std::string(what) + " accessor " + std::to_string(index) + " does not exist");
+    }
+    return model_.accessors[size_t(index)];
+  }
+
+  int component_size(int index, int type) const {
+    const int n = tinygltf::GetComponentSizeInBytes(uint32_t(type));
+    if (n <= 0) throw fail(index, "unknown component type " + std::to_string(type));
+    return n;
+  }
+
+  // The bytes [offset, offset + length) of a buffer view, checked against its buffer.
+  const uint8_t* view_bytes(int view, size_t offset, size_t length, int index, size_t* stride_out) const {
+    if (view < 0 || size_t(view) >= model_.bufferViews.size()) throw fail(index, "buffer view " + std::to_string(view) + " does not exist");
+    const tinygltf::BufferView& bv = model_.bufferViews[size_t(view)];
+    if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size()) throw fail(index, "buffer " + std::to_string(bv.buffer) + " does not exist");
+    const tinygltf::Buffer& b = model_.buffers[size_t(bv.buffer)];
+    if (bv.byteOffset > b.data.size() || bv.byteLength > b.data.size() - bv.byteOffset) {
+      throw fail(index, "buffer view " + std::to_string(view) + " (offset " + std::to_string(bv.byteOffset) + ", length " +
+                            std::to_string(bv.byteLength) + ") is outside its buffer of " + std::to_string(b.data.size()) + " bytes");
+    }
+    if (offset > bv.byteLength || length > bv.byteLength - offset) {
+      throw fail(index, "data (offset " + std::to_string(offset) + ", " + std::to_string(length) + " bytes) runs past buffer view " +
+                            std::to_string(view) + " of " + std::to_string(bv.byteLength) + " bytes");
+    }
+    if (stride_out) *stride_out = bv.byteStride;
+    return b.data.data() + bv.byteOffset + offset;
+  }
+
+  Span span(const tinygltf::Accessor& a, int index, size_t element) const {
+    Span s;
+    if (a.bufferView < 0) return s;
+    if (a.count == 0) return s;
+    size_t stride = 0;
+    view_bytes(a.bufferView, 0, 0, index, &stride);
+    if (stride == 0) stride = element;
+    if (stride < element) throw fail(index, "byte stride " + std::to_string(stride) + " is smaller than an element");
+    const tinygltf::BufferView& bv = model_.bufferViews[size_t(a.bufferView)];
+    if (a.count > bv.byteLength / stride + 1) throw fail(index, "count " + std::to_string(a.count) + " does not fit its buffer view");
+    const size_t length = (a.count - 1) * stride + element;
+    s.base = view_bytes(a.bufferView, a.byteOffset, length, index, nullptr);
+    s.stride = stride;
+    return s;
+  }
+
+  static uint32_t read_uint(const uint8_t* p, int type) {
+    switch (type) {
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return p[0];
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t v; std::memcpy(&v, p, 2); return v; }
+      default: { uint32_t v; std::memcpy(&v, p, 4); return v; }
+    }
+  }
+
+  static void decode(const uint8_t* p, int type, bool normalized, int n, float* out) {
+    for (int c = 0; c < n; ++c) {
+      float v = 0;
+      switch (type) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, p + 4 * c, 4); break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = normalized ? p[c] / 255.f : float(p[c]); break;
+        case TINYGLTF_COMPONENT_TYPE_BYTE: { const int8_t x = int8_t(p[c]); v = normalized ? std::max(x / 127.f, -1.f) : float(x); break; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t x; std::memcpy(&x, p + 2 * c, 2); v = normalized ? x / 65535.f : float(x); break; }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t x; std::memcpy(&x, p + 2 * c, 2); v = normalized ? std::max(x / 32767.f, -1.f) : float(x); break; }
+        default: { uint32_t x; std::memcpy(&x, p + 4 * c, 4); v = float(x); break; }
+      }
+      out[c] = v;
+    }
+  }
+
+  void apply_sparse(const tinygltf::Accessor& a, int index, int csize, int n, std::vector<float>& out) const {
+    const auto& sp = a.sparse;
+    if (sp.count < 0 || size_t(sp.count) > a.count) throw fail(index, "sparse count " + std::to_string(sp.count) + " exceeds the accessor count");
+    if (sp.count == 0) return;
+    const int it = sp.indices.componentType;
+    if (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
+      throw fail(index, "sparse indices must be unsigned byte, short or int");
+    }
+    const size_t isize = size_t(tinygltf::GetComponentSizeInBytes(uint32_t(it)));
+    const size_t esize = size_t(csize) * size_t(n);
+    if (sp.indices.byteOffset < 0 || sp.values.byteOffset < 0) throw fail(index, "negative sparse byte offset");
+    const uint8_t* idx = view_bytes(sp.indices.bufferView, size_t(sp.indices.byteOffset), isize * size_t(sp.count), index, nullptr);
+    const uint8_t* val = view_bytes(sp.values.bufferView, size_t(sp.values.byteOffset), esize * size_t(sp.count), index, nullptr);
+    for (size_t i = 0; i < size_t(sp.count); ++i) {
+      const uint32_t target = read_uint(idx + i * isize, it);
+      if (target >= a.count) throw fail(index, "sparse index " + std::to_string(target) + " out of range (0.." + std::to_string(a.count - 1) + ")");
+      decode(val + i * esize, a.componentType, a.normalized, n, &out[size_t(target) * size_t(n)]);
+    }
+  }
+
+  const tinygltf::Model& model_;
+  const Source& src_;
+};
+
+struct PositionKey {
+  std::array<uint32_t, 7> bits;  // x y z, then colour r g b a (or zeros)
+  bool operator==(const PositionKey&) const = default;
+};
+struct PositionKeyHash {
+  size_t operator()(const PositionKey& k) const {
+    uint64_t h = 1469598103934665603ull;
+    for (uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
+    return size_t(h ^ (h >> 29));
+  }
+};
+
+uint32_t float_bits(float f) {
+  f += 0.0f;  // -0 and +0 weld
+  uint32_t b;
+  std::memcpy(&b, &f, 4);
+  return b;
+}
+
+std::string mime_from_uri(const std::string& uri) {
+  const std::string ext = extension_of(uri);
+  if (ext == "png") return "image/png";
+  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
+  if (ext == "webp") return "image/webp";
+  if (ext == "ktx2") return "image/ktx2";
+  return {};
+}
+
+class Reader {
+ public:
+  Reader(const tinygltf::Model& model, const Source& src, ReadReport& report)
+      : model_(model), src_(src), report_(report), acc_(model, src) {}
+
+  Mesh run() {
+    read_materials();
+    walk_scene();
+    finish_attributes();
+    return std::move(mesh_);
+  }
+
+ private:
+  // Cached glTF vertex ranges: a mesh's primitives often share one set of accessors.
+  struct VertexKey {
+    std::array<int, 5> accessors;  // POSITION NORMAL TANGENT TEXCOORD_0 COLOR_0
+    int node;
+    bool operator<(const VertexKey& o) const { return std::tie(accessors, node) < std::tie(o.accessors, o.node); }
+  };
+  struct VertexRange {
+    uint32_t first;                    // first glTF vertex (index into corner values)
+    std::vector<uint32_t> position;    // glTF vertex -> welded texforge position
+    bool uv, normal, tangent, mirrored;
+  };
+
+  void warn(const std::string& what) { report_.warnings.push_back(src_.name + ": " + what); }
+
+  void read_materials() {
+    for (size_t i = 0; i < model_.textures.size(); ++i) mesh_.textures.push_back(read_texture(int(i)));
+    auto tex = [&](int index) -> int32_t {
+      if (index < 0) return -1;
+      if (size_t(index) >= mesh_.textures.size()) {
+        warn("material refers to missing texture " + std::to_string(index));
+        return -1;
+      }
+      return index;
+    };
+    for (const tinygltf::Material& gm : model_.materials) {
+      Material m;
+      m.name = gm.name;
+      const auto& f = gm.pbrMetallicRoughness.baseColorFactor;
+      if (f.size() == 4) m.base_color = {float(f[0]), float(f[1]), float(f[2]), float(f[3])};
+      m.base_color_texture = tex(gm.pbrMetallicRoughness.baseColorTexture.index);
+      m.normal_texture = tex(gm.normalTexture.index);
+      m.occlusion_texture = tex(gm.occlusionTexture.index);
+      mesh_.materials.push_back(std::move(m));
+    }
+  }
+
+  Texture read_texture(int index) {
+    Texture t;
+    const int source = model_.textures[size_t(index)].source;
+    if (source < 0 || size_t(source) >= model_.images.size()) {
+      warn("texture " + std::to_string(index) + " has no image");
+      return t;
+    }
+    const tinygltf::Image& im = model_.images[size_t(source)];
+    t.mime_type = im.mimeType;
+    if (im.bufferView >= 0) {
+      const auto& bv = model_.bufferViews.at(size_t(im.bufferView));  // index checked by tinygltf
+      const auto& b = model_.buffers.at(size_t(bv.buffer));
+      if (bv.byteOffset > b.data.size() || bv.byteLength > b.data.size() - bv.byteOffset) {
+        throw Error(src_.name, "image " + std::to_string(source) + ": buffer view " + std::to_string(im.bufferView) + " is outside its buffer");
+      }
+      t.data.assign(b.data.begin() + std::ptrdiff_t(bv.byteOffset), b.data.begin() + std::ptrdiff_t(bv.byteOffset + bv.byteLength));
+    } else if (!im.uri.empty()) {
+      t.uri = im.uri;
+      if (t.mime_type.empty()) t.mime_type = mime_from_uri(im.uri);
+      if (src_.dir.empty()) {
+        warn("external image '" + printable(im.uri) + "' not resolved (no folder)");
+      } else {
+        std::string decoded;  // percent-decoding of the URI
+        for (size_t i = 0; i < im.uri.size(); ++i) {
+          if (im.uri[i] == '%' && i + 2 < im.uri.size() && std::isxdigit(uint8_t(im.uri[i + 1])) && std::isxdigit(uint8_t(im.uri[i + 2]))) {
+            decoded += char(std::stoi(im.uri.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+          } else {
+            decoded += im.uri[i];
+          }
+        }
+        t.path = (fs::path(src_.dir) / decoded).lexically_normal().string();
+        std::error_code ec;
+        if (!fs::is_regular_file(t.path, ec)) warn("texture file " + t.path + " not found");
+      }
+    } else {
+      t.data.assign(im.image.begin(), im.image.end());
+      if (t.data.empty()) warn("image " + std::to_string(source) + " is empty");
+    }
+    return t;
+  }
+
+  void walk_scene() {
+    std::vector<int> roots;
+    if (!model_.scenes.empty()) {
+      int s = model_.defaultScene;
+      if (s < 0 || size_t(s) >= model_.scenes.size()) s = 0;
+      roots = model_.scenes[size_t(s)].nodes;
+    } else if (!model_.nodes.empty()) {
+      std::vector<bool> child(model_.nodes.size(), false);
+      for (const auto& n : model_.nodes)
+        for (int c : n.children)
+          if (c >= 0 && size_t(c) < child.size()) child[size_t(c)] = true;
+      for (size_t i = 0; i < child.size(); ++i)
+        if (!child[i]) roots.push_back(int(i));
+    } else {
+      for (size_t i = 0; i < model_.meshes.size(); ++i) add_mesh(int(i), Mat4{}, -1);
+      return;
+    }
+    on_path_.assign(model_.nodes.size(), false);
+    for (int r : roots) visit(r, Mat4{});
+  }
+
+  void visit(int node, const Mat4& parent) {
+    if (node < 0 || size_t(node) >= model_.nodes.size()) throw Error(src_.name, "node " + std::to_string(node) + " does not exist");
+    if (on_path_[size_t(node)]) throw Error(src_.name, "node " + std::to_string(node) + " is its own ancestor (cycle)");
+    on_path_[size_t(node)] = true;
+    const tinygltf::Node& n = model_.nodes[size_t(node)];
+    const Mat4 world = parent * local_transform(n);
+    if (n.mesh >= 0) add_mesh(n.mesh, world, node);
+    for (int c : n.children) visit(c, world);
+    on_path_[size_t(node)] = false;
+  }
+
+  void add_mesh(int index, const Mat4& world, int node) {
+    if (size_t(index) >= model_.meshes.size()) throw Error(src_.name, "mesh " + std::to_string(index) + " does not exist");
+    const tinygltf::Mesh& gm = model_.meshes[size_t(index)];
+    for (size_t p = 0; p < gm.primitives.size(); ++p) add_primitive(gm, int(p), world, node);
+  }
+
+  static int attribute(const tinygltf::Primitive& p, const char* name) {
+    const auto it = p.attributes.find(name);
+    return it == p.attributes.end() ? -1 : it->second;
+  }
+
+  const VertexRange& vertices(const tinygltf::Primitive& p, const Mat4& world, int node, int prim_label) {
+    const VertexKey key{{attribute(p, "POSITION"), attribute(p, "NORMAL"), attribute(p, "TANGENT"), attribute(p, "TEXCOORD_0"),
+                         attribute(p, "COLOR_0")},
+                        world.identity() ? -1 : node};
+    if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+    if (key.accessors[0] < 0) throw Error(src_.name, "primitive " + std::to_string(prim_label) + " has no POSITION");
+
+    int nc = 0;
+    const std::vector<float> pos = acc_.floats(key.accessors[0], 3, 3, "POSITION", nc);
+    const size_t count = pos.size() / 3;
+    auto same_count = [&](int a, const char* what) {
+      if (a >= 0 && acc_.count(a, what) != count) {
+        throw Error(src_.name, std::string(what) + " accessor " + std::to_string(a) + " has " + std::to_string(acc_.count(a, what)) +
+                                   " elements, POSITION has " + std::to_string(count));
+      }
+    };
+    same_count(key.accessors[1], "NORMAL");
+    same_count(key.accessors[2], "TANGENT");
+    same_count(key.accessors[3], "TEXCOORD_0");
+    same_count(key.accessors[4], "COLOR_0");
+    if (count > std::numeric_limits<uint32_t>::max() - uv_.size()) throw Error(src_.name, "too many vertices");
+
+    // Linear part for directions: normals use the inverse transpose; a mirror flips winding and
+    // tangent handedness.
+    double l[3][3], nm[3][3];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) l[r][c] = world.at(r, c);
+    const double det = l[0][0] * (l[1][1] * l[2][2] - l[1][2] * l[2][1]) - l[0][1] * (l[1][0] * l[2][2] - l[1][2] * l[2][0]) +
+                       l[0][2] * (l[1][0] * l[2][1] - l[1][1] * l[2][0]);
+    // Cofactor matrix = det * inverse transpose: the right direction up to scale (normalized below).
+    nm[0][0] = l[1][1] * l[2][2] - l[1][2] * l[2][1]; nm[0][1] = l[1][2] * l[2][0] - l[1][0] * l[2][2]; nm[0][2] = l[1][0] * l[2][1] - l[1][1] * l[2][0];
+    nm[1][0] = l[0][2] * l[2][1] - l[0][1] * l[2][2]; nm[1][1] = l[0][0] * l[2][2] - l[0][2] * l[2][0]; nm[1][2] = l[0][1] * l[2][0] - l[0][0] * l[2][1];
+    nm[2][0] = l[0][1] * l[1][2] - l[0][2] * l[1][1]; nm[2][1] = l[0][2] * l[1][0] - l[0][0] * l[1][2]; nm[2][2] = l[0][0] * l[1][1] - l[0][1] * l[1][0];
+    if (det < 0)
+      for (auto& row : nm)
+        for (double& v : row) v = -v;
+    const bool identity = world.identity();
+    auto dir = [&](const double (&m)[3][3], const float* v) {
+      if (identity) return Vec3f{v[0], v[1], v[2]};
+      double o[3];
+      for (int r = 0; r < 3; ++r) o[r] = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
+      const double len = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+      if (len > 0)
+        for (double& x : o) x /= len;
+      return Vec3f{float(o[0]), float(o[1]), float(o[2])};
+    };
+
+    VertexRange range;
+    range.first = uint32_t(uv_.size());
+    range.position.resize(count);
+    std::vector<float> col;
+    int col_n = 0;
+    if (key.accessors[4] >= 0) {
+      col = acc_.floats(key.accessors[4], 3, 4, "COLOR_0", col_n);
+      any_color_ = true;
+    }
+    for (size_t i = 0; i < count; ++i) {
+      const float* p = &pos[3 * i];
+      Vec3f q{p[0], p[1], p[2]};
+      if (!identity) {
+        double o[3];
+        for (int r = 0; r < 3; ++r) o[r] = l[r][0] * p[0] + l[r][1] * p[1] + l[r][2] * p[2] + world.at(r, 3);
+        q = {float(o[0]), float(o[1]), float(o[2])};
+      }
+      Vec4f c{1.f, 1.f, 1.f, 1.f};
+      if (!col.empty()) {
+        const float* s = &col[i * size_t(col_n)];
+        c = {s[0], s[1], s[2], col_n == 4 ? s[3] : 1.f};
+      }
+      PositionKey k{{float_bits(q.x), float_bits(q.y), float_bits(q.z), float_bits(c.x), float_bits(c.y), float_bits(c.z), float_bits(c.w)}};
+      auto [it, inserted] = weld_.try_emplace(k, uint32_t(mesh_.positions.size()));
+      if (inserted) {
+        mesh_.positions.push_back(q);
+        colors_.push_back(c);
+      }
+      range.position[i] = it->second;
+    }
+
+    // Per-corner values: one per glTF vertex; missing attributes get a neutral value.
+    range.uv = key.accessors[3] >= 0;
+    range.normal = key.accessors[1] >= 0;
+    range.tangent = key.accessors[2] >= 0;
+    uv_.resize(uv_.size() + count, Vec2f{0.f, 0.f});
+    normal_.resize(normal_.size() + count, Vec3f{0.f, 0.f, 1.f});
+    tangent_.resize(tangent_.size() + count, Vec4f{1.f, 0.f, 0.f, 1.f});
+    if (range.uv) {
+      const std::vector<float> t = acc_.floats(key.accessors[3], 2, 2, "TEXCOORD_0", nc);
+      for (size_t i = 0; i < count; ++i) uv_[range.first + i] = {t[2 * i], 1.f - t[2 * i + 1]};
+      any_uv_ = true;
+    }
+    if (range.normal) {
+      const std::vector<float> n = acc_.floats(key.accessors[1], 3, 3, "NORMAL", nc);
+      for (size_t i = 0; i < count; ++i) normal_[range.first + i] = dir(nm, &n[3 * i]);
+      any_normal_ = true;
+    }
+    if (range.tangent) {
+      const std::vector<float> t = acc_.floats(key.accessors[2], 4, 4, "TANGENT", nc);
+      for (size_t i = 0; i < count; ++i) {
+        const Vec3f d = dir(l, &t[4 * i]);
+        tangent_[range.first + i] = {d.x, d.y, d.z, det < 0 ? -t[4 * i + 3] : t[4 * i + 3]};
+      }
+      any_tangent_ = true;
+    }
+    range.mirrored = det < 0;
+    return cache_.emplace(key, std::move(range)).first->second;
+  }
+
+  void add_primitive(const tinygltf::Mesh& gm, int p, const Mat4& world, int node) {
+    const tinygltf::Primitive& prim = gm.primitives[size_t(p)];
+    const int label = primitive_counter_++;
+    const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+    if (mode == TINYGLTF_MODE_POINTS || mode == TINYGLTF_MODE_LINE || mode == TINYGLTF_MODE_LINE_LOOP || mode == TINYGLTF_MODE_LINE_STRIP) {
+      if (!warned_lines_) warn("points and lines primitives skipped");
+      warned_lines_ = true;
+      return;
+    }
+    if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+      throw Error(src_.name, "primitive " + std::to_string(label) + " has unknown mode " + std::to_string(mode));
+    }
+    if (prim.material >= 0 && size_t(prim.material) >= model_.materials.size()) {
+      throw Error(src_.name, "primitive " + std::to_string(label) + " uses material " + std::to_string(prim.material) + " that does not exist");
+    }
+    const VertexRange& vr = vertices(prim, world, node, label);
+    const bool mirrored = vr.mirrored;
+    const size_t nverts = vr.position.size();
+
+    std::vector<uint32_t> idx;
+    if (prim.indices >= 0) {
+      idx = acc_.indices(prim.indices);
+      for (uint32_t i : idx)
+        if (i >= nverts) {
+          throw Error(src_.name, "primitive " + std::to_string(label) + ": vertex index " + std::to_string(i) + " out of range (0.." +
+                                     std::to_string(int64_t(nverts) - 1) + ")");
+        }
+    } else {
+      idx.resize(nverts);
+      for (size_t i = 0; i < nverts; ++i) idx[i] = uint32_t(i);
+    }
+
+    const int32_t segment = int32_t(mesh_.segments.size());
+    Segment s;
+    s.name = (gm.name.empty() ? "mesh" : gm.name) + "/" + std::to_string(p);
+    s.material = prim.material;
+    mesh_.segments.push_back(std::move(s));
+
+    auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
+      if (mirrored) std::swap(b, c);
+      mesh_.triangles.push_back({vr.position[a], vr.position[b], vr.position[c]});
+      corner_.push_back({vr.first + a, vr.first + b, vr.first + c});
+      mesh_.face_segment.push_back(segment);
+      ++report_.faces_by_arity[3];
+    };
+    if (mode == TINYGLTF_MODE_TRIANGLES) {
+      if (idx.size() % 3) warn("primitive " + std::to_string(label) + ": index count " + std::to_string(idx.size()) + " is not a multiple of 3");
+      for (size_t i = 0; i + 2 < idx.size(); i += 3) emit(idx[i], idx[i + 1], idx[i + 2]);
+    } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+      for (size_t i = 0; i + 2 < idx.size(); ++i) {
+        const uint32_t a = idx[i], b = idx[i + 1], c = idx[i + 2];
+        if (a == b || b == c || a == c) continue;  // degenerate joins between strips
+        if (i % 2 == 0) emit(a, b, c); else emit(b, a, c);
+      }
+    } else {
+      for (size_t i = 1; i + 1 < idx.size(); ++i) emit(idx[i], idx[i + 1], idx[0]);
+    }
+    if (range_has_all_ && !(vr.uv && vr.normal && vr.tangent)) range_has_all_ = false;
+    missing_uv_ |= !vr.uv;
+    missing_normal_ |= !vr.normal;
+    missing_tangent_ |= !vr.tangent;
+  }
+
+  void finish_attributes() {
+    auto corner = [&](auto& attr, auto& values, bool any, bool missing, const char* what) {
+      if (!any || mesh_.triangles.empty()) return;
+      if (missing) warn(std::string("some primitives have no ") + what + "; default values used there");
+      attr.values = std::move(values);
+      attr.index = corner_;
+    };
+    corner(mesh_.uv, uv_, any_uv_, missing_uv_, "TEXCOORD_0");
+    corner(mesh_.normal, normal_, any_normal_, missing_normal_, "NORMAL");
+    corner(mesh_.tangent, tangent_, any_tangent_, missing_tangent_, "TANGENT");
+    if (any_color_) mesh_.colors = std::move(colors_);
+    if (mesh_.triangles.empty()) {
+      mesh_.face_segment.clear();
+    }
+  }
+
+  const tinygltf::Model& model_;
+  const Source& src_;
+  ReadReport& report_;
+  AccessorReader acc_;
+  Mesh mesh_;
+  std::vector<Tri> corner_;
+  std::vector<Vec2f> uv_;
+  std::vector<Vec3f> normal_;
+  std::vector<Vec4f> tangent_;
+  std::vector<Vec4f> colors_;
+  std::unordered_map<PositionKey, uint32_t, PositionKeyHash> weld_;
+  std::map<VertexKey, VertexRange> cache_;
+  std::vector<bool> on_path_;
+  int primitive_counter_ = 0;
+  bool any_uv_ = false, any_normal_ = false, any_tangent_ = false, any_color_ = false;
+  bool missing_uv_ = false, missing_normal_ = false, missing_tangent_ = false;
+  bool range_has_all_ = true, warned_lines_ = false;
+};
+
+}  // namespace
+
+Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadReport& report) {
+  if (bytes.size() > std::numeric_limits<uint32_t>::max()) throw Error(src.name, "file over 4 GiB");
+  if (binary) {
+    check_glb(bytes, src);
+  } else {
+    size_t i = 0;
+    while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
+    if (i == bytes.size()) throw Error(src.name, "empty file: expected glTF JSON");
+    if (bytes[i] != '{') throw Error::at_byte(src.name, i, "not glTF JSON: expected '{', found '" + printable(bytes.substr(i, 8)) + "'");
+  }
+
+  FsPolicy policy{!src.dir.empty()};
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(keep_encoded, nullptr);
+  loader.SetFsCallbacks(tinygltf::FsCallbacks{fs_exists, fs_expand, fs_read, fs_write, &policy});
+  tinygltf::Model model;
+  std::string err, warn;
+  const std::string base = src.dir;
+  bool ok;
+  try {
+    ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                              unsigned(bytes.size()), base)
+                : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
+  } catch (const std::exception& e) {
+    throw Error(src.name, "glTF parse error: " + one_line(e.what()));
+  }
+  if (!ok || !err.empty()) {
+    std::string what = one_line(err);
+    if (what.empty()) what = "cannot parse glTF";
+    throw Error(src.name, what);
+  }
+  // tinygltf accepts any version string; texforge reads 2.x only.
+  if (model.asset.version.rfind("2.", 0) != 0) {
+    throw Error(src.name, "unsupported glTF version '" + printable(model.asset.version) + "' (expected 2.0)");
+  }
+  for (const std::string& ext : model.extensionsRequired) {
+    if (ext != "KHR_mesh_quantization" && ext != "KHR_materials_emissive_strength" && ext != "KHR_texture_transform") {
+      throw Error(src.name, "required extension " + printable(ext) + " is not supported");
+    }
+  }
+  (void)warn;  // tinygltf's warnings are about images it could not load: we report our own
+  return Reader(model, src, report).run();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+
+namespace {
+
+using nlohmann::json;
+
+struct CornerKey {
+  std::array<uint32_t, 4> i;  // position, uv, normal, tangent (UINT32_MAX when absent)
+  bool operator==(const CornerKey&) const = default;
+};
+struct CornerKeyHash {
+  size_t operator()(const CornerKey& k) const {
+    uint64_t h = 1469598103934665603ull;
+    for (uint32_t b : k.i) h = (h ^ b) * 1099511628211ull;
+    return size_t(h ^ (h >> 31));
+  }
+};
+
+constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+
+// The binary buffer being assembled, with 4-byte alignment of every view.
+struct BinBuilder {
+  std::vector<uint8_t> data;
+  json views = json::array();
+
+  int add(const void* bytes, size_t size, int target, size_t stride = 0) {
+    while (data.size() % 4) data.push_back(0);
+    json v = {{"buffer", 0}, {"byteOffset", data.size()}, {"byteLength", size}};
+    if (target) v["target"] = target;
+    if (stride) v["byteStride"] = stride;
+    const auto* p = static_cast<const uint8_t*>(bytes);
+    data.insert(data.end(), p, p + size);
+    views.push_back(v);
+    return int(views.size() - 1);
+  }
+};
+
+const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+std::string base64(const uint8_t* p, size_t n) {
+  std::string out;
+  out.reserve((n + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < n; i += 3) {
+    const uint32_t v = uint32_t(p[i]) << 16 | uint32_t(p[i + 1]) << 8 | p[i + 2];
+    out += kBase64[v >> 18 & 63]; out += kBase64[v >> 12 & 63]; out += kBase64[v >> 6 & 63]; out += kBase64[v & 63];
+  }
+  if (i + 1 == n) {
+    const uint32_t v = uint32_t(p[i]) << 16;
+    out += kBase64[v >> 18 & 63]; out += kBase64[v >> 12 & 63]; out += "==";
+  } else if (i + 2 == n) {
+    const uint32_t v = uint32_t(p[i]) << 16 | uint32_t(p[i + 1]) << 8;
+    out += kBase64[v >> 18 & 63]; out += kBase64[v >> 12 & 63]; out += kBase64[v >> 6 & 63]; out += '=';
+  }
+  return out;
+}
+
+std::string sniff_mime(const std::vector<uint8_t>& d) {
+  if (d.size() >= 8 && std::memcmp(d.data(), "\x89PNG\r\n\x1a\n", 8) == 0) return "image/png";
+  if (d.size() >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF) return "image/jpeg";
+  return {};
+}
+
+Vec3f unit(Vec3f v, bool& fixed) {
+  const float l2 = v.x * v.x + v.y * v.y + v.z * v.z;
+  if (std::abs(l2 - 1.f) <= 1e-4f) return v;
+  fixed = true;
+  if (!(l2 > 0.f) || !std::isfinite(l2)) return {0.f, 0.f, 1.f};
+  const float l = std::sqrt(l2);
+  return {v.x / l, v.y / l, v.z / l};
+}
+
+}  // namespace
+
+void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool binary, const WriteOptions& o, WriteReport& r) {
+  const bool has_uv = !m.uv.empty(), has_n = !m.normal.empty(), has_t = !m.tangent.empty(), has_c = !m.colors.empty();
+  const bool external = !binary && !o.embed_textures;
+
+  // 1. De-index corners into unique glTF vertices.
+  std::unordered_map<CornerKey, uint32_t, CornerKeyHash> unique;
+  unique.reserve(m.positions.size() * 2);
+  std::vector<uint32_t> corner_vertex(m.triangles.size() * 3);
+  std::vector<CornerKey> vertices;
+  vertices.reserve(m.positions.size());
+  for (size_t f = 0; f < m.triangles.size(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const CornerKey k{{m.triangles[f][c], has_uv ? m.uv.index[f][c] : kNone, has_n ? m.normal.index[f][c] : kNone,
+                         has_t ? m.tangent.index[f][c] : kNone}};
+      auto [it, inserted] = unique.try_emplace(k, uint32_t(vertices.size()));
+      if (inserted) vertices.push_back(k);
+      corner_vertex[f * 3 + size_t(c)] = it->second;
+    }
+  const size_t nv = vertices.size();
+
+  BinBuilder bin;
+  json accessors = json::array();
+  auto add_accessor = [&](int view, int ctype, size_t count, const char* type, size_t offset = 0) {
+    json a = {{"bufferView", view}, {"componentType", ctype}, {"count", count}, {"type", type}};
+    if (offset) a["byteOffset"] = offset;
+    accessors.push_back(a);
+    return int(accessors.size() - 1);
+  };
+
+  // 2. Vertex attributes.
+  json attributes = json::object();
+  if (nv > 0) {
+    std::vector<float> buf(nv * 4);
+    Vec3f lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+    for (size_t v = 0; v < nv; ++v) {
+      const Vec3f p = m.positions[vertices[v].i[0]];
+      for (int k = 0; k < 3; ++k) {
+        buf[v * 3 + size_t(k)] = p[k];
+        lo[k] = std::min(lo[k], p[k]);
+        hi[k] = std::max(hi[k], p[k]);
+      }
+    }
+    int a = add_accessor(bin.add(buf.data(), nv * 12, 34962), 5126, nv, "VEC3");
+    accessors[size_t(a)]["min"] = {lo.x, lo.y, lo.z};
+    accessors[size_t(a)]["max"] = {hi.x, hi.y, hi.z};
+    attributes["POSITION"] = a;
+    bool fixed = false;
+    if (has_n) {
+      for (size_t v = 0; v < nv; ++v) {
+        const Vec3f n = unit(m.normal.values[vertices[v].i[2]], fixed);
+        buf[v * 3] = n.x; buf[v * 3 + 1] = n.y; buf[v * 3 + 2] = n.z;
+      }
+      attributes["NORMAL"] = add_accessor(bin.add(buf.data(), nv * 12, 34962), 5126, nv, "VEC3");
+    }
+    if (has_t) {
+      for (size_t v = 0; v < nv; ++v) {
+        const Vec4f t = m.tangent.values[vertices[v].i[3]];
+        const Vec3f d = unit({t.x, t.y, t.z}, fixed);
+        if (t.w != 1.f && t.w != -1.f) fixed = true;
+        buf[v * 4] = d.x; buf[v * 4 + 1] = d.y; buf[v * 4 + 2] = d.z; buf[v * 4 + 3] = t.w < 0 ? -1.f : 1.f;
+      }
+      attributes["TANGENT"] = add_accessor(bin.add(buf.data(), nv * 16, 34962), 5126, nv, "VEC4");
+    }
+    if (fixed) r.warnings.push_back(path + ": non-unit normals/tangents normalized (glTF requires unit length)");
+    if (has_uv) {
+      for (size_t v = 0; v < nv; ++v) {
+        const Vec2f t = m.uv.values[vertices[v].i[1]];
+        buf[v * 2] = t.x; buf[v * 2 + 1] = 1.f - t.y;
+      }
+      attributes["TEXCOORD_0"] = add_accessor(bin.add(buf.data(), nv * 8, 34962), 5126, nv, "VEC2");
+    }
+    if (has_c) {
+      for (size_t v = 0; v < nv; ++v) {
+        const Vec4f c = m.colors[vertices[v].i[0]];
+        for (int k = 0; k < 4; ++k) buf[v * 4 + size_t(k)] = std::clamp(c[k], 0.f, 1.f);
+      }
+      attributes["COLOR_0"] = add_accessor(bin.add(buf.data(), nv * 16, 34962), 5126, nv, "VEC4");
+    }
+  }
+
+  // 3. One primitive per segment, indices in one element-array view.
+  const bool seg = !m.face_segment.empty() && !m.segments.empty();
+  const size_t groups = seg ? m.segments.size() : 1;
+  std::vector<std::vector<uint32_t>> group_idx(groups);
+  for (size_t f = 0; f < m.triangles.size(); ++f) {
+    const size_t g = seg ? size_t(m.face_segment[f]) : 0;
+    for (int c = 0; c < 3; ++c) group_idx[g].push_back(corner_vertex[f * 3 + size_t(c)]);
+  }
+  const bool small = nv < 65535;
+  std::vector<uint8_t> index_bytes;
+  std::vector<std::pair<size_t, size_t>> group_range(groups);  // byte offset, count
+  for (size_t g = 0; g < groups; ++g) {
+    while (index_bytes.size() % 4) index_bytes.push_back(0);
+    group_range[g] = {index_bytes.size(), group_idx[g].size()};
+    for (uint32_t i : group_idx[g]) {
+      if (small) { const uint16_t s = uint16_t(i); index_bytes.insert(index_bytes.end(), reinterpret_cast<const uint8_t*>(&s), reinterpret_cast<const uint8_t*>(&s) + 2); }
+      else index_bytes.insert(index_bytes.end(), reinterpret_cast<const uint8_t*>(&i), reinterpret_cast<const uint8_t*>(&i) + 4);
+    }
+  }
+  json primitives = json::array();
+  if (!m.triangles.empty()) {
+    const int iview = bin.add(index_bytes.data(), index_bytes.size(), 34963);
+    for (size_t g = 0; g < groups; ++g) {
+      if (group_range[g].second == 0) continue;
+      json p = {{"attributes", attributes}, {"mode", 4}};
+      p["indices"] = add_accessor(iview, small ? 5123 : 5125, group_range[g].second, "SCALAR", group_range[g].first);
+      const int32_t mat = seg ? m.segments[g].material : (m.materials.empty() ? -1 : 0);
+      if (mat >= 0 && size_t(mat) < m.materials.size()) p["material"] = mat;
+      primitives.push_back(p);
+    }
+  }
+
+  // 4. Textures (only those materials use), then materials.
+  json images = json::array(), textures = json::array(), materials = json::array();
+  std::vector<int> texture_slot(m.textures.size(), -2);  // -2 not yet tried, -1 unavailable
+  auto texture = [&](int32_t t) -> int {
+    if (t < 0 || size_t(t) >= m.textures.size()) return -1;
+    if (texture_slot[size_t(t)] != -2) return texture_slot[size_t(t)];
+    const Texture& tex = m.textures[size_t(t)];
+    std::vector<uint8_t> bytes = tex.data;
+    const std::string name = tex.path.empty() ? tex.uri : tex.path;
+    if (bytes.empty() && !tex.path.empty()) {
+      try {
+        const std::vector<char> file = read_file(tex.path);
+        bytes.assign(file.begin(), file.end());
+      } catch (const Error&) {
+        r.warnings.push_back(path + ": texture file " + tex.path + " not found; texture dropped");
+        return texture_slot[size_t(t)] = -1;
+      }
+    }
+    if (bytes.empty()) {
+      r.warnings.push_back(path + ": texture " + std::to_string(t) + " has no image data; dropped");
+      return texture_slot[size_t(t)] = -1;
+    }
+    std::string mime = sniff_mime(bytes);
+    if (mime.empty()) {  // glTF core holds PNG and JPEG only: re-encode anything else as PNG
+      try {
+        bytes = encode_image(decode_image(bytes, name), "png");
+        mime = "image/png";
+      } catch (const Error& e) {
+        r.warnings.push_back(path + ": texture " + printable(name) + " is not PNG or JPEG and cannot be converted; dropped");
+        return texture_slot[size_t(t)] = -1;
+      }
+    }
+    json image;
+    if (binary) {
+      image = {{"bufferView", bin.add(bytes.data(), bytes.size(), 0)}, {"mimeType", mime}};
+    } else if (external) {
+      const std::string file = fs::path(path).stem().string() + "_tex" + std::to_string(t) + (mime == "image/png" ? ".png" : ".jpg");
+      const std::string full = (fs::path(path).parent_path() / file).string();
+      write_file_atomic(full, bytes.data(), bytes.size());
+      r.files_written.push_back(full);
+      image = {{"uri", file}};
+    } else {
+      image = {{"uri", "data:" + mime + ";base64," + base64(bytes.data(), bytes.size())}};
+    }
+    images.push_back(image);
+    textures.push_back({{"source", images.size() - 1}});
+    return texture_slot[size_t(t)] = int(textures.size() - 1);
+  };
+  bool bump_dropped = false;
+  for (const Material& mat : m.materials) {
+    json pbr = {{"baseColorFactor", {mat.base_color.x, mat.base_color.y, mat.base_color.z, mat.base_color.w}},
+                {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}};
+    json jm = json::object();
+    if (!mat.name.empty()) jm["name"] = mat.name;
+    if (int t = texture(mat.base_color_texture); t >= 0) pbr["baseColorTexture"] = {{"index", t}};
+    if (int t = texture(mat.normal_texture); t >= 0) jm["normalTexture"] = {{"index", t}};
+    if (int t = texture(mat.occlusion_texture); t >= 0) jm["occlusionTexture"] = {{"index", t}};
+    if (mat.bump_texture >= 0) bump_dropped = true;
+    jm["pbrMetallicRoughness"] = pbr;
+    materials.push_back(jm);
+  }
+  if (bump_dropped) r.warnings.push_back(path + ": glTF has no bump (height) map slot; bump textures dropped");
+  if (!m.face_chart.empty()) r.warnings.push_back(path + ": glTF cannot store chart ids; dropped");
+
+  // 5. The document.
+  json doc = {{"asset", {{"version", "2.0"}, {"generator", "texforge"}}}, {"scene", 0}};
+  if (!primitives.empty()) {
+    doc["scenes"] = {{{"nodes", {0}}}};
+    doc["nodes"] = {{{"mesh", 0}}};
+    doc["meshes"] = {{{"primitives", primitives}}};
+  } else {
+    doc["scenes"] = {json::object()};
+  }
+  if (!accessors.empty()) doc["accessors"] = accessors;
+  if (!materials.empty()) doc["materials"] = materials;
+  if (!textures.empty()) {
+    doc["textures"] = textures;
+    doc["images"] = images;
+  }
+  while (bin.data.size() % 4) bin.data.push_back(0);
+  if (!bin.data.empty()) {
+    doc["bufferViews"] = bin.views;
+    json buffer = {{"byteLength", bin.data.size()}};
+    if (external) {
+      const std::string file = fs::path(path).stem().string() + ".bin";
+      const std::string full = (fs::path(path).parent_path() / file).string();
+      write_file_atomic(full, bin.data.data(), bin.data.size());
+      r.files_written.push_back(full);
+      buffer["uri"] = file;
+    } else if (!binary) {
+      buffer["uri"] = "data:application/octet-stream;base64," + base64(bin.data.data(), bin.data.size());
+    }
+    doc["buffers"] = {buffer};
+  }
+
+  std::string text = doc.dump(binary ? -1 : 1);
+  if (!binary) {
+    out << text << '\n';
+    return;
+  }
+  while (text.size() % 4) text += ' ';
+  const bool has_bin = !bin.data.empty();
+  const uint64_t total = 12 + 8 + text.size() + (has_bin ? 8 + bin.data.size() : 0);
+  if (total > std::numeric_limits<uint32_t>::max()) throw Error(path, "GLB would exceed 4 GiB");
+  auto put32 = [&](uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+  out.write("glTF", 4);
+  put32(2);
+  put32(uint32_t(total));
+  put32(uint32_t(text.size()));
+  put32(0x4E4F534Au);
+  out.write(text.data(), std::streamsize(text.size()));
+  if (has_bin) {
+    put32(uint32_t(bin.data.size()));
+    put32(0x004E4942u);
+    out.write(reinterpret_cast<const char*>(bin.data.data()), std::streamsize(bin.data.size()));
+  }
+}
+
+}  // namespace texforge::io::detail
