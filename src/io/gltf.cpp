@@ -90,8 +90,14 @@ std::string one_line(const std::string& text) {
     out += line;
   }
   if (!out.empty() && out.back() == '.') out.pop_back();
+  // nlohmann::json's "[json.exception.parse_error.101] parse error at line 1, ..." -> "invalid JSON: ..."
+  if (out.rfind("[json.exception.", 0) == 0) {
+    const size_t close = out.find("] ");
+    if (close != std::string::npos) out = "invalid JSON: " + out.substr(close + 2);
+  }
+  if (out.rfind("File not found : ", 0) == 0) out = "buffer file " + out.substr(17) + " not found";
   if (!out.empty()) out[0] = char(std::tolower(static_cast<unsigned char>(out[0])));
-  return printable(out);
+  return printable(out, 200);
 }
 
 uint32_t le32(const char* p) {
