@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <string_view>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -192,6 +193,13 @@ Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name) {
   enable_openexr();
   if (bytes.empty()) throw Error(name, "cannot decode image: empty file");
   if (normalize_extension(extension_of(name)) == "tga") return decode_tga(bytes, name);
+  // libpng prints to stderr when a PNG is cut short; catch that common case first so a CLI error
+  // stays one line.
+  static const uint8_t png_magic[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() >= 8 && std::memcmp(bytes.data(), png_magic, 8) == 0 &&
+      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()).rfind("IEND") == std::string_view::npos) {
+    throw Error(name, "cannot decode image: truncated PNG");
+  }
   cv::Mat m;
   try {
     m = cv::imdecode(cv::Mat(1, int(std::min<size_t>(bytes.size(), INT32_MAX)), CV_8U, const_cast<uint8_t*>(bytes.data())), cv::IMREAD_UNCHANGED);
@@ -230,6 +238,8 @@ std::vector<uint8_t> encode_image(const Image& img, const std::string& extension
   } else if (ext == "bmp") {
     need(img.type == PixelType::u8, "BMP");
   } else if (ext == "tiff") {
+    // OpenCV's default for float TIFF is SGILOG (lossy LogLuv): ask for lossless LZW instead.
+    if (img.type == PixelType::f32) params = {cv::IMWRITE_TIFF_COMPRESSION, 5};
   } else if (ext == "exr") {
     need(img.type == PixelType::f32, "OpenEXR");
     params = {cv::IMWRITE_EXR_TYPE, cv::IMWRITE_EXR_TYPE_FLOAT};

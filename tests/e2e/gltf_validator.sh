@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Every glTF/GLB texforge writes must pass the Khronos glTF validator with 0 errors.
+# Converts the bundled Spot sample and the shared meshes (when present) to .glb and .gltf,
+# validates each with tests/e2e/gltf_validate.mjs, and reads each back with `texforge info`.
+# Skips (77) when the validator is not installed (npm ci), except under CI, where that fails.
+set -u
+: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
+src="$TEXFORGE_SOURCE_DIR"
+shared="${TEXFORGE_SHARED_DATA:-$src/../shared/data}"
+if [ ! -d "$src/node_modules/gltf-validator" ] || ! command -v node >/dev/null; then
+  if [ -n "${CI:-}" ]; then echo "FAIL: gltf-validator not installed (run npm ci)"; exit 1; fi
+  echo "SKIP: gltf-validator not installed (run npm ci)"; exit 77
+fi
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+inputs=("$src/data/spot/spot.obj")
+for rel in gltf/BoxTextured/glTF/BoxTextured.gltf gltf/BoxTextured/glTF-Binary/BoxTextured.glb \
+           gltf/BoxTextured/glTF-Embedded/BoxTextured.gltf meshes/bunny/bunny.off meshes/horse/horse.ply \
+           meshes/fandisk/fandisk.obj meshes/spot/spot_triangulated.obj meshes/armadillo/armadillo.off; do
+  [ -f "$shared/$rel" ] && inputs+=("$shared/$rel")
+done
+
+fail=0 checked=0
+for in in "${inputs[@]}"; do
+  for ext in glb gltf; do
+    out="$tmp/$(basename "${in%.*}").$ext"
+    if ! "$TEXFORGE" convert "$in" -o "$out" -q >"$tmp/log" 2>&1; then
+      # A reader still being written is not this test's failure.
+      if grep -q "not built yet" "$tmp/log"; then echo "note: $(basename "$in"): $(cat "$tmp/log")"; break; fi
+      echo "FAIL: convert $in -> $ext: $(cat "$tmp/log")"; fail=1; continue
+    fi
+    if ! node "$src/tests/e2e/gltf_validate.mjs" "$out"; then fail=1; fi
+    if ! "$TEXFORGE" info "$out" >/dev/null 2>"$tmp/log"; then echo "FAIL: re-reading $out: $(cat "$tmp/log")"; fail=1; fi
+    checked=$((checked + 1))
+  done
+done
+echo "gltf validator: $checked files checked"
+[ $checked -gt 0 ] || { echo "SKIP: nothing could be converted"; exit 77; }
+exit $fail
