@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -265,6 +266,47 @@ TEST(Gltf, MissingTextureFileOnWriteIsAWarning) {
   EXPECT_NE(wr.warnings[0].find("not found"), std::string::npos);
   const Mesh back = io::read_mesh(path);
   EXPECT_EQ(back.materials.at(0).base_color_texture, -1);
+}
+
+// Everything the writer can emit (two primitives, tangents, colours, a PNG embedded from memory
+// and a TGA from disk re-encoded as PNG) passes the Khronos validator in all three layouts.
+TEST(Gltf, WrittenFilesPassTheKhronosValidator) {
+  const std::string src = TEXFORGE_SOURCE_DIR;
+  if (!fs::exists(src + "/node_modules/gltf-validator")) {
+    if (std::getenv("CI")) FAIL() << "gltf-validator not installed (npm ci)";
+    GTEST_SKIP() << "gltf-validator not installed (npm ci)";
+  }
+  const fs::path dir = test::temp_dir("gltf-valid");
+  Mesh m = rich_cube();
+  Image img = make_image(4, 4, 3, PixelType::u8, ColorSpace::srgb);
+  for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = uint8_t(i * 7);
+  const std::vector<uint8_t> png = io::encode_image(img, "png");
+  m.textures[0].data = png;
+  io::write_image(img, (dir / "n.tga").string());
+  Texture tga;
+  tga.path = (dir / "n.tga").string();
+  m.textures.push_back(tga);
+  m.materials[1].normal_texture = 1;
+  for (const char* name : {"v.glb", "v.gltf", "ext/v.gltf"}) {
+    fs::create_directories(dir / "ext");
+    io::WriteOptions o;
+    o.embed_textures = std::string(name).rfind("ext/", 0) != 0;
+    io::WriteReport wr;
+    const std::string path = (dir / name).string();
+    io::write_mesh(m, path, o, &wr);
+    EXPECT_TRUE(wr.warnings.empty()) << wr.warnings.front();
+    const std::string cmd = "node '" + src + "/tests/e2e/gltf_validate.mjs' '" + path + "' > '" + path + ".log' 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << [&] { const auto l = read_file(path + ".log"); return std::string(l.begin(), l.end()); }();
+    const Mesh back = io::read_mesh(path);
+    expect_same_corners(m, back);
+    ASSERT_EQ(back.textures.size(), 2u);
+    if (o.embed_textures) {
+      EXPECT_EQ(back.textures[0].data, png);
+      EXPECT_EQ(io::decode_image(back.textures[1].data, "t1.png").data, img.data);  // TGA -> PNG, lossless
+    } else {
+      EXPECT_EQ(io::read_image(back.textures[1].path).data, img.data);
+    }
+  }
 }
 
 }  // namespace
