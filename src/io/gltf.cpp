@@ -28,11 +28,11 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <tuple>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <sstream>
-#include <unordered_map>
 
 #include "core/error.hpp"
 #include "core/file.hpp"
@@ -43,6 +43,52 @@ namespace texforge::io::detail {
 namespace fs = std::filesystem;
 
 namespace {
+
+// Open-addressing index of distinct keys: keys live in `keys` (id = position there), the table
+// holds ids. No allocation per element, unlike std::unordered_map; used to weld positions on
+// read and to de-index corners on write.
+template <typename Key, typename Hash>
+class KeyIndex {
+ public:
+  std::vector<Key> keys;
+
+  // The id of `k`, adding it if new; `added` tells which.
+  uint32_t insert(const Key& k, bool& added) {
+    if ((keys.size() + 1) * 2 > slots_.size()) grow();
+    const size_t mask = slots_.size() - 1;
+    for (size_t i = Hash{}(k) & mask;; i = (i + 1) & mask) {
+      const uint32_t id = slots_[i];
+      if (id == kEmpty) {
+        slots_[i] = uint32_t(keys.size());
+        keys.push_back(k);
+        added = true;
+        return slots_[i];
+      }
+      if (keys[id] == k) {
+        added = false;
+        return id;
+      }
+    }
+  }
+  void reserve(size_t n) {
+    keys.reserve(n);
+    while (slots_.size() < n * 2) grow();
+  }
+
+ private:
+  static constexpr uint32_t kEmpty = std::numeric_limits<uint32_t>::max();
+  void grow() {
+    std::vector<uint32_t> bigger(std::max<size_t>(64, slots_.size() * 2), kEmpty);
+    const size_t mask = bigger.size() - 1;
+    for (uint32_t id = 0; id < keys.size(); ++id) {
+      size_t i = Hash{}(keys[id]) & mask;
+      while (bigger[i] != kEmpty) i = (i + 1) & mask;
+      bigger[i] = id;
+    }
+    slots_.swap(bigger);
+  }
+  std::vector<uint32_t> slots_;
+};
 
 // ---------------------------------------------------------------------------------------------
 // Reading
@@ -329,7 +375,9 @@ struct PositionKeyHash {
   size_t operator()(const PositionKey& k) const {
     uint64_t h = 1469598103934665603ull;
     for (uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-    return size_t(h ^ (h >> 29));
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdull;
+    return size_t(h ^ (h >> 33));
   }
 };
 
@@ -553,12 +601,12 @@ class Reader {
         c = {s[0], s[1], s[2], col_n == 4 ? s[3] : 1.f};
       }
       PositionKey k{{float_bits(q.x), float_bits(q.y), float_bits(q.z), float_bits(c.x), float_bits(c.y), float_bits(c.z), float_bits(c.w)}};
-      auto [it, inserted] = weld_.try_emplace(k, uint32_t(mesh_.positions.size()));
-      if (inserted) {
+      bool added;
+      range.position[i] = weld_.insert(k, added);
+      if (added) {
         mesh_.positions.push_back(q);
         colors_.push_back(c);
       }
-      range.position[i] = it->second;
     }
 
     // Per-corner values: one per glTF vertex; missing attributes get a neutral value.
@@ -633,8 +681,15 @@ class Reader {
       mesh_.triangles.push_back({vr.position[a], vr.position[b], vr.position[c]});
       corner_.push_back({vr.first + a, vr.first + b, vr.first + c});
       mesh_.face_segment.push_back(segment);
-      ++report_.faces_by_arity[3];
     };
+    const size_t before = mesh_.triangles.size();
+    const size_t want = before + idx.size();  // an upper bound for every mode
+    if (mesh_.triangles.capacity() < want) {
+      const size_t cap = std::max(want, mesh_.triangles.capacity() * 2);
+      mesh_.triangles.reserve(cap);
+      corner_.reserve(cap);
+      mesh_.face_segment.reserve(cap);
+    }
     if (mode == TINYGLTF_MODE_TRIANGLES) {
       if (idx.size() % 3) warn("primitive " + std::to_string(label) + ": index count " + std::to_string(idx.size()) + " is not a multiple of 3");
       for (size_t i = 0; i + 2 < idx.size(); i += 3) emit(idx[i], idx[i + 1], idx[i + 2]);
@@ -647,6 +702,7 @@ class Reader {
     } else {
       for (size_t i = 1; i + 1 < idx.size(); ++i) emit(idx[i], idx[i + 1], idx[0]);
     }
+    if (mesh_.triangles.size() > before) report_.faces_by_arity[3] += mesh_.triangles.size() - before;
     if (range_has_all_ && !(vr.uv && vr.normal && vr.tangent)) range_has_all_ = false;
     missing_uv_ |= !vr.uv;
     missing_normal_ |= !vr.normal;
@@ -679,7 +735,7 @@ class Reader {
   std::vector<Vec3f> normal_;
   std::vector<Vec4f> tangent_;
   std::vector<Vec4f> colors_;
-  std::unordered_map<PositionKey, uint32_t, PositionKeyHash> weld_;
+  KeyIndex<PositionKey, PositionKeyHash> weld_;
   std::map<VertexKey, VertexRange> cache_;
   std::vector<bool> on_path_;
   int primitive_counter_ = 0;
@@ -749,7 +805,9 @@ struct CornerKeyHash {
   size_t operator()(const CornerKey& k) const {
     uint64_t h = 1469598103934665603ull;
     for (uint32_t b : k.i) h = (h ^ b) * 1099511628211ull;
-    return size_t(h ^ (h >> 31));
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdull;
+    return size_t(h ^ (h >> 33));
   }
 };
 
@@ -814,19 +872,17 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
   const bool external = !binary && !o.embed_textures;
 
   // 1. De-index corners into unique glTF vertices.
-  std::unordered_map<CornerKey, uint32_t, CornerKeyHash> unique;
-  unique.reserve(m.positions.size() * 2);
+  KeyIndex<CornerKey, CornerKeyHash> unique;
+  unique.reserve(m.positions.size() + m.positions.size() / 4);
   std::vector<uint32_t> corner_vertex(m.triangles.size() * 3);
-  std::vector<CornerKey> vertices;
-  vertices.reserve(m.positions.size());
   for (size_t f = 0; f < m.triangles.size(); ++f)
     for (int c = 0; c < 3; ++c) {
       const CornerKey k{{m.triangles[f][c], has_uv ? m.uv.index[f][c] : kNone, has_n ? m.normal.index[f][c] : kNone,
                          has_t ? m.tangent.index[f][c] : kNone}};
-      auto [it, inserted] = unique.try_emplace(k, uint32_t(vertices.size()));
-      if (inserted) vertices.push_back(k);
-      corner_vertex[f * 3 + size_t(c)] = it->second;
+      bool added;
+      corner_vertex[f * 3 + size_t(c)] = unique.insert(k, added);
     }
+  const std::vector<CornerKey>& vertices = unique.keys;
   const size_t nv = vertices.size();
 
   BinBuilder bin;
@@ -921,6 +977,13 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     }
   }
 
+  // Data URIs are written after the JSON is serialized: placeholders now, bytes later.
+  std::vector<std::pair<std::string, std::shared_ptr<std::vector<uint8_t>>>> blobs;
+  auto blob = [&](std::string prefix, const std::vector<uint8_t>& bytes) {
+    blobs.emplace_back(std::move(prefix), std::make_shared<std::vector<uint8_t>>(bytes));
+    return "texforge-blob:" + std::to_string(blobs.size() - 1);
+  };
+
   // 4. Textures (only those materials use), then materials.
   json images = json::array(), textures = json::array(), materials = json::array();
   std::vector<int> texture_slot(m.textures.size(), -2);  // -2 not yet tried, -1 unavailable
@@ -963,7 +1026,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
       r.files_written.push_back(full);
       image = {{"uri", file}};
     } else {
-      image = {{"uri", "data:" + mime + ";base64," + base64(bytes.data(), bytes.size())}};
+      image = {{"uri", blob("data:" + mime + ";base64,", bytes)}};
     }
     images.push_back(image);
     textures.push_back({{"source", images.size() - 1}});
@@ -1011,14 +1074,29 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
       r.files_written.push_back(full);
       buffer["uri"] = file;
     } else if (!binary) {
-      buffer["uri"] = "data:application/octet-stream;base64," + base64(bin.data.data(), bin.data.size());
+      buffer["uri"] = blob("data:application/octet-stream;base64,", bin.data);
     }
     doc["buffers"] = {buffer};
   }
 
   std::string text = doc.dump(binary ? -1 : 1);
   if (!binary) {
-    out << text << '\n';
+    // Splice the data URIs in at the placeholders (nlohmann would escape-scan megabytes of base64).
+    std::vector<std::pair<size_t, size_t>> marks;  // position in text, blob index (JSON keys are sorted)
+    for (size_t i = 0; i < blobs.size(); ++i) marks.emplace_back(text.find("\"texforge-blob:" + std::to_string(i) + "\""), i);
+    std::sort(marks.begin(), marks.end());
+    size_t at = 0;
+    for (const auto& [p, i] : marks) {
+      const size_t mark_size = std::string("\"texforge-blob:" + std::to_string(i) + "\"").size();
+      out.write(text.data() + at, std::streamsize(p - at));
+      out << '"' << blobs[i].first;
+      const std::string b64 = base64(blobs[i].second->data(), blobs[i].second->size());
+      out.write(b64.data(), std::streamsize(b64.size()));
+      out << '"';
+      at = p + mark_size;
+    }
+    out.write(text.data() + at, std::streamsize(text.size() - at));
+    out << '\n';
     return;
   }
   while (text.size() % 4) text += ' ';
