@@ -152,6 +152,26 @@ uint32_t le32(const char* p) {
   return v;
 }
 
+// tinygltf converts "extras" recursively: bound the JSON nesting before it sees the text.
+void check_json_depth(std::string_view j, size_t base, const Source& src) {
+  constexpr int kMaxDepth = 200;
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const char c = j[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '{' || c == '[') {
+      if (++depth > kMaxDepth) throw Error::at_byte(src.name, base + i, "JSON nested deeper than " + std::to_string(kMaxDepth) + " levels");
+    } else if (c == '}' || c == ']') {
+      --depth;
+    }
+  }
+}
+
 // The GLB container, checked before tinygltf sees it, so that errors carry byte offsets.
 void check_glb(std::string_view b, const Source& src) {
   if (b.empty()) throw Error(src.name, "empty file: expected a GLB header");
@@ -173,6 +193,7 @@ void check_glb(std::string_view b, const Source& src) {
     }
     if (chunk == 0 && type != 0x4E4F534Au) throw Error::at_byte(src.name, at + 4, "first GLB chunk is not JSON");
     if (chunk == 0 && n == 0) throw Error::at_byte(src.name, at, "empty GLB JSON chunk");
+    if (chunk == 0) check_json_depth(b.substr(at + 8, size_t(n)), at + 8, src);
     at += 8 + size_t(n);
     ++chunk;
   }
@@ -306,7 +327,13 @@ class AccessorReader {
 
   Span span(const tinygltf::Accessor& a, int index, size_t element) const {
     Span s;
-    if (a.bufferView < 0) return s;
+    if (a.bufferView < 0) {
+      // All zeros plus sparse values: no bytes back the count, so bound it by the data present.
+      size_t bytes = 0;
+      for (const auto& b : model_.buffers) bytes += b.data.size();
+      if (a.count > bytes + 1024) throw fail(index, "count " + std::to_string(a.count) + " without a buffer view exceeds what the file holds");
+      return s;
+    }
     if (a.count == 0) return s;
     size_t stride = 0;
     view_bytes(a.bufferView, 0, 0, index, &stride);
@@ -399,8 +426,13 @@ std::string mime_from_uri(const std::string& uri) {
 
 class Reader {
  public:
-  Reader(const tinygltf::Model& model, const Source& src, ReadReport& report)
-      : model_(model), src_(src), report_(report), acc_(model, src) {}
+  Reader(const tinygltf::Model& model, const Source& src, ReadReport& report, size_t input_bytes)
+      : model_(model), src_(src), report_(report), acc_(model, src) {
+    // Instancing may repeat a mesh, but not without bound: cap the output relative to the input.
+    size_t bytes = input_bytes;
+    for (const auto& b : model.buffers) bytes += b.data.size();
+    max_triangles_ = 8 * bytes + 4096;
+  }
 
   Mesh run() {
     read_materials();
@@ -505,19 +537,25 @@ class Reader {
       for (size_t i = 0; i < model_.meshes.size(); ++i) add_mesh(int(i), Mat4{}, -1);
       return;
     }
-    on_path_.assign(model_.nodes.size(), false);
-    for (int r : roots) visit(r, Mat4{});
-  }
-
-  void visit(int node, const Mat4& parent) {
-    if (node < 0 || size_t(node) >= model_.nodes.size()) throw Error(src_.name, "node " + std::to_string(node) + " does not exist");
-    if (on_path_[size_t(node)]) throw Error(src_.name, "node " + std::to_string(node) + " is its own ancestor (cycle)");
-    on_path_[size_t(node)] = true;
-    const tinygltf::Node& n = model_.nodes[size_t(node)];
-    const Mat4 world = parent * local_transform(n);
-    if (n.mesh >= 0) add_mesh(n.mesh, world, node);
-    for (int c : n.children) visit(c, world);
-    on_path_[size_t(node)] = false;
+    // Depth-first, pre-order, children in file order; iterative so a long chain cannot overflow
+    // the stack. glTF's hierarchy is a forest: a node reached twice means a cycle or a shared
+    // child, both invalid (and a shared child could multiply the geometry exponentially).
+    std::vector<bool> seen(model_.nodes.size(), false);
+    std::vector<std::pair<int, Mat4>> stack;
+    for (auto r = roots.rbegin(); r != roots.rend(); ++r) stack.emplace_back(*r, Mat4{});
+    while (!stack.empty()) {
+      const auto [node, parent] = stack.back();
+      stack.pop_back();
+      if (node < 0 || size_t(node) >= model_.nodes.size()) throw Error(src_.name, "node " + std::to_string(node) + " does not exist");
+      if (seen[size_t(node)]) {
+        throw Error(src_.name, "node " + std::to_string(node) + " is reached twice (a cycle or a node with two parents)");
+      }
+      seen[size_t(node)] = true;
+      const tinygltf::Node& n = model_.nodes[size_t(node)];
+      const Mat4 world = parent * local_transform(n);
+      if (n.mesh >= 0) add_mesh(n.mesh, world, node);
+      for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.emplace_back(*c, world);
+    }
   }
 
   void add_mesh(int index, const Mat4& world, int node) {
@@ -684,6 +722,9 @@ class Reader {
     };
     const size_t before = mesh_.triangles.size();
     const size_t want = before + idx.size();  // an upper bound for every mode
+    if (want / 3 > max_triangles_) {
+      throw Error(src_.name, "node instancing expands to over " + std::to_string(max_triangles_) + " triangles, far more than the file holds");
+    }
     if (mesh_.triangles.capacity() < want) {
       const size_t cap = std::max(want, mesh_.triangles.capacity() * 2);
       mesh_.triangles.reserve(cap);
@@ -737,8 +778,8 @@ class Reader {
   std::vector<Vec4f> colors_;
   KeyIndex<PositionKey, PositionKeyHash> weld_;
   std::map<VertexKey, VertexRange> cache_;
-  std::vector<bool> on_path_;
   int primitive_counter_ = 0;
+  size_t max_triangles_ = 0;
   bool any_uv_ = false, any_normal_ = false, any_tangent_ = false, any_color_ = false;
   bool missing_uv_ = false, missing_normal_ = false, missing_tangent_ = false;
   bool range_has_all_ = true, warned_lines_ = false;
@@ -755,6 +796,7 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
     while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
     if (i == bytes.size()) throw Error(src.name, "empty file: expected glTF JSON");
     if (bytes[i] != '{') throw Error::at_byte(src.name, i, "not glTF JSON: expected '{', found '" + printable(bytes.substr(i, 8)) + "'");
+    check_json_depth(bytes, 0, src);
   }
 
   FsPolicy policy{!src.dir.empty()};
@@ -787,7 +829,7 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
     }
   }
   (void)warn;  // tinygltf's warnings are about images it could not load: we report our own
-  return Reader(model, src, report).run();
+  return Reader(model, src, report, bytes.size()).run();
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -175,6 +175,24 @@ TEST(Gltf, NodeTransformsApplied) {
   EXPECT_EQ(m.segments.size(), 2u);
 }
 
+// A 50000-deep chain of translations must neither overflow the stack nor lose precision badly.
+TEST(Gltf, DeepNodeChainIsIterative) {
+  std::string nodes;
+  const int n = 50000;
+  for (int i = 0; i < n; ++i) {
+    nodes += i + 1 < n ? "{\"translation\":[1,0,0],\"children\":[" + std::to_string(i + 1) + "]}," : "{\"mesh\":0}";
+  }
+  const std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":36,
+    "uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],
+    "bufferViews":[{"buffer":0,"byteLength":36}],
+    "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+    "nodes":[)" + nodes + R"(],"scenes":[{"nodes":[0]}]})";
+  const Mesh m = io::read_mesh(gltf, io::MeshFormat::gltf, {"deep.gltf", ""});
+  ASSERT_EQ(m.triangles.size(), 1u);
+  EXPECT_FLOAT_EQ(m.positions[m.triangles[0][0]].x, float(n - 1));
+}
+
 TEST(Gltf, StripsFansAndLines) {
   // 4 positions, indices 0 1 2 3 as ubyte; the same buffer drawn as strip, fan and lines.
   const std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":52,
