@@ -25,7 +25,6 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -98,21 +97,29 @@ struct FsPolicy {
   bool allowed = false;
 };
 
+// Image files are never read here: the reader records their resolved path and checks that it
+// exists itself, so a 4K texture is not loaded just to be dropped. (A buffer whose file name
+// has an image extension would be refused too; glTF buffers are .bin in practice.)
+bool is_image_name(const std::string& path) {
+  const std::string ext = extension_of(path);
+  return ext == "png" || ext == "jpg" || ext == "jpeg" || ext == "webp" || ext == "ktx2" || ext == "bmp" || ext == "gif";
+}
 bool fs_exists(const std::string& path, void* user) {
-  if (!static_cast<FsPolicy*>(user)->allowed) return false;
+  if (!static_cast<FsPolicy*>(user)->allowed || is_image_name(path)) return false;
   std::error_code ec;
   return fs::is_regular_file(path, ec);
 }
 std::string fs_expand(const std::string& path, void*) { return path; }
 bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
-  if (!static_cast<FsPolicy*>(user)->allowed) return false;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (err) *err += "cannot open " + path + "\n";
+  if (!static_cast<FsPolicy*>(user)->allowed || is_image_name(path)) return false;
+  try {
+    const std::vector<char> bytes = read_file(path);
+    out->assign(bytes.begin(), bytes.end());
+    return true;
+  } catch (const Error& e) {
+    if (err) *err += std::string(e.what()) + "\n";
     return false;
   }
-  out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return true;
 }
 bool fs_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
 
@@ -276,10 +283,9 @@ class AccessorReader {
     if (s.base)
       for (size_t i = 0; i < a.count; ++i) out[i] = read_uint(s.base + i * s.stride, ct);
     if (a.sparse.isSparse) {
-      std::vector<float> tmp;  // sparse indices are rare: reuse the float path on a copy
-      std::vector<float> f(out.begin(), out.end());
-      apply_sparse(a, index, csize, 1, f);
-      for (size_t i = 0; i < out.size(); ++i) out[i] = uint32_t(f[i]);
+      std::vector<uint32_t> targets, values;
+      sparse_entries(a, index, csize, targets, values);
+      for (size_t i = 0; i < targets.size(); ++i) out[targets[i]] = values[i];
     }
     return out;
   }
@@ -370,23 +376,48 @@ class AccessorReader {
     }
   }
 
-  void apply_sparse(const tinygltf::Accessor& a, int index, int csize, int n, std::vector<float>& out) const {
+  // The sparse substitution's bounds-checked index and value bytes.
+  struct Sparse {
+    const uint8_t* idx = nullptr;
+    const uint8_t* val = nullptr;
+    size_t count = 0, isize = 0, esize = 0;
+    int itype = 0;
+  };
+  Sparse sparse(const tinygltf::Accessor& a, int index, size_t esize) const {
     const auto& sp = a.sparse;
+    Sparse s;
     if (sp.count < 0 || size_t(sp.count) > a.count) throw fail(index, "sparse count " + std::to_string(sp.count) + " exceeds the accessor count");
-    if (sp.count == 0) return;
+    if (sp.count == 0) return s;
     const int it = sp.indices.componentType;
     if (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
       throw fail(index, "sparse indices must be unsigned byte, short or int");
     }
-    const size_t isize = size_t(tinygltf::GetComponentSizeInBytes(uint32_t(it)));
-    const size_t esize = size_t(csize) * size_t(n);
     if (sp.indices.byteOffset < 0 || sp.values.byteOffset < 0) throw fail(index, "negative sparse byte offset");
-    const uint8_t* idx = view_bytes(sp.indices.bufferView, size_t(sp.indices.byteOffset), isize * size_t(sp.count), index, nullptr);
-    const uint8_t* val = view_bytes(sp.values.bufferView, size_t(sp.values.byteOffset), esize * size_t(sp.count), index, nullptr);
-    for (size_t i = 0; i < size_t(sp.count); ++i) {
-      const uint32_t target = read_uint(idx + i * isize, it);
-      if (target >= a.count) throw fail(index, "sparse index " + std::to_string(target) + " out of range (0.." + std::to_string(a.count - 1) + ")");
-      decode(val + i * esize, a.componentType, a.normalized, n, &out[size_t(target) * size_t(n)]);
+    s.count = size_t(sp.count);
+    s.isize = size_t(tinygltf::GetComponentSizeInBytes(uint32_t(it)));
+    s.esize = esize;
+    s.itype = it;
+    s.idx = view_bytes(sp.indices.bufferView, size_t(sp.indices.byteOffset), s.isize * s.count, index, nullptr);
+    s.val = view_bytes(sp.values.bufferView, size_t(sp.values.byteOffset), esize * s.count, index, nullptr);
+    return s;
+  }
+  uint32_t sparse_target(const Sparse& s, size_t i, const tinygltf::Accessor& a, int index) const {
+    const uint32_t target = read_uint(s.idx + i * s.isize, s.itype);
+    if (target >= a.count) throw fail(index, "sparse index " + std::to_string(target) + " out of range (0.." + std::to_string(a.count - 1) + ")");
+    return target;
+  }
+
+  void apply_sparse(const tinygltf::Accessor& a, int index, int csize, int n, std::vector<float>& out) const {
+    const Sparse s = sparse(a, index, size_t(csize) * size_t(n));
+    for (size_t i = 0; i < s.count; ++i) {
+      decode(s.val + i * s.esize, a.componentType, a.normalized, n, &out[size_t(sparse_target(s, i, a, index)) * size_t(n)]);
+    }
+  }
+  void sparse_entries(const tinygltf::Accessor& a, int index, int csize, std::vector<uint32_t>& targets, std::vector<uint32_t>& values) const {
+    const Sparse s = sparse(a, index, size_t(csize));
+    for (size_t i = 0; i < s.count; ++i) {
+      targets.push_back(sparse_target(s, i, a, index));
+      values.push_back(read_uint(s.val + i * s.esize, a.componentType));
     }
   }
 
@@ -827,6 +858,9 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
     if (ext != "KHR_mesh_quantization" && ext != "KHR_materials_emissive_strength" && ext != "KHR_texture_transform") {
       throw Error(src.name, "required extension " + printable(ext) + " is not supported");
     }
+  }
+  for (const std::string& ext : model.extensionsUsed) {
+    if (ext == "KHR_texture_transform") report.warnings.push_back(src.name + ": KHR_texture_transform is ignored; uvs are read untransformed");
   }
   (void)warn;  // tinygltf's warnings are about images it could not load: we report our own
   return Reader(model, src, report, bytes.size()).run();

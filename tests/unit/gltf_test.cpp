@@ -193,6 +193,27 @@ TEST(Gltf, DeepNodeChainIsIterative) {
   EXPECT_FLOAT_EQ(m.positions[m.triangles[0][0]].x, float(n - 1));
 }
 
+TEST(Gltf, SparseAccessors) {
+  // POSITION with vertex 2 replaced by (5,5,5); NORMAL sparse-only (zeros but vertex 2).
+  const std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":68,
+    "uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAACAPwAAgD8AAAAAAAECAwIAAAAAAKBAAACgQAAAoEA="}],
+    "bufferViews":[{"buffer":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":4},
+                   {"buffer":0,"byteOffset":52,"byteLength":4},{"buffer":0,"byteOffset":56,"byteLength":12}],
+    "accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3",
+                  "sparse":{"count":1,"indices":{"bufferView":2,"componentType":5123},"values":{"bufferView":3}}},
+                 {"bufferView":1,"componentType":5121,"count":4,"type":"SCALAR"},
+                 {"componentType":5126,"count":4,"type":"VEC3",
+                  "sparse":{"count":1,"indices":{"bufferView":2,"componentType":5123},"values":{"bufferView":3}}}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0,"NORMAL":2},"indices":1,"mode":5}]}],
+    "nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]})";
+  const Mesh m = io::read_mesh(gltf, io::MeshFormat::gltf, {"sp.gltf", ""});
+  ASSERT_EQ(m.triangles.size(), 2u);
+  EXPECT_EQ(m.positions[m.triangles[0][2]], (Vec3f{5, 5, 5}));
+  EXPECT_EQ(m.positions[m.triangles[0][1]], (Vec3f{1, 0, 0}));
+  EXPECT_EQ(m.normal.at(0, 2), (Vec3f{5, 5, 5}));
+  EXPECT_EQ(m.normal.at(0, 0), (Vec3f{0, 0, 0}));
+}
+
 TEST(Gltf, StripsFansAndLines) {
   // 4 positions, indices 0 1 2 3 as ubyte; the same buffer drawn as strip, fan and lines.
   const std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":52,
