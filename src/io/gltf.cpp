@@ -960,6 +960,9 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     }
   const std::vector<CornerKey>& vertices = unique.keys;
   const size_t nv = vertices.size();
+  if (m.triangles.empty() && !m.positions.empty()) {
+    r.warnings.push_back(path + ": no triangles; glTF writer stores triangles only, " + std::to_string(m.positions.size()) + " vertices dropped");
+  }
 
   BinBuilder bin;
   json accessors = json::array();
