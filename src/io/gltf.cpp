@@ -13,6 +13,8 @@
 // vertices, 8 positions, 12 triangles) while uv seams and creases stay exact.
 //
 // UVs: glTF's origin is top-left, texforge's bottom-left: v' = 1 - v on read and on write.
+// Colours: glTF COLOR_0 is linear, texforge's Mesh::colors sRGB-encoded: converted both ways
+// (so a round trip is exact to about 1e-6, not bit for bit).
 //
 // Writing: one mesh, one primitive per segment (one in all when there are no segments), sharing
 // one set of vertex accessors. Corners are de-indexed into unique glTF vertices by
@@ -35,6 +37,7 @@
 
 #include "core/error.hpp"
 #include "core/file.hpp"
+#include "core/image.hpp"
 #include "io/formats.hpp"
 #include "io/text.hpp"
 
@@ -667,7 +670,8 @@ class Reader {
       Vec4f c{1.f, 1.f, 1.f, 1.f};
       if (!col.empty()) {
         const float* s = &col[i * size_t(col_n)];
-        c = {s[0], s[1], s[2], col_n == 4 ? s[3] : 1.f};
+        // glTF vertex colours are linear; texforge stores them sRGB-encoded.
+        c = {linear_to_srgb(s[0]), linear_to_srgb(s[1]), linear_to_srgb(s[2]), col_n == 4 ? s[3] : 1.f};
       }
       PositionKey k{{float_bits(q.x), float_bits(q.y), float_bits(q.z), float_bits(c.x), float_bits(c.y), float_bits(c.z), float_bits(c.w)}};
       bool added;
@@ -1018,7 +1022,10 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     if (has_c) {
       for (size_t v = 0; v < nv; ++v) {
         const Vec4f c = m.colors[vertices[v].i[0]];
-        for (int k = 0; k < 4; ++k) buf[v * 4 + size_t(k)] = std::clamp(c[k], 0.f, 1.f);
+        for (int k = 0; k < 4; ++k) {
+          const float x = std::clamp(c[k], 0.f, 1.f);
+          buf[v * 4 + size_t(k)] = k < 3 ? srgb_to_linear(x) : x;  // glTF COLOR_0 is linear
+        }
       }
       attributes["COLOR_0"] = add_accessor(bin.add(buf.data(), nv * 16, 34962), 5126, nv, "VEC4");
     }

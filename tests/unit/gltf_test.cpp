@@ -59,7 +59,10 @@ void expect_same_corners(const Mesh& a, const Mesh& b) {
       if (!a.uv.empty()) EXPECT_EQ(a.uv.at(f, c), b.uv.at(f, c)) << f << "/" << c;
       if (!a.normal.empty()) EXPECT_EQ(a.normal.at(f, c), b.normal.at(f, c)) << f << "/" << c;
       if (!a.tangent.empty()) EXPECT_EQ(a.tangent.at(f, c), b.tangent.at(f, c)) << f << "/" << c;
-      if (!a.colors.empty()) EXPECT_EQ(a.colors[a.triangles[f][c]], b.colors[b.triangles[f][c]]) << f << "/" << c;
+      if (!a.colors.empty()) {  // linear in the file: sRGB conversions both ways
+        ASSERT_FALSE(b.colors.empty());
+        for (int k = 0; k < 4; ++k) EXPECT_NEAR(a.colors[a.triangles[f][c]][k], b.colors[b.triangles[f][c]][k], 2e-6f) << f << "/" << c;
+      }
     }
 }
 
@@ -75,6 +78,7 @@ TEST_P(GltfRoundTrip, ExactForEveryAttribute) {
   io::ReadReport rr;
   const Mesh out = io::read_mesh(path, &rr);
   EXPECT_EQ(out.positions.size(), 8u);  // welded back (the colours are per position)
+  EXPECT_EQ(out.colors.size(), 8u);
   expect_same_corners(in, out);
   ASSERT_EQ(out.segments.size(), 2u);
   EXPECT_EQ(out.segments[0].material, 0);
@@ -212,6 +216,24 @@ TEST(Gltf, SparseAccessors) {
   EXPECT_EQ(m.positions[m.triangles[0][1]], (Vec3f{1, 0, 0}));
   EXPECT_EQ(m.normal.at(0, 2), (Vec3f{5, 5, 5}));
   EXPECT_EQ(m.normal.at(0, 0), (Vec3f{0, 0, 0}));
+}
+
+TEST(Gltf, NormalizedByteColoursAreLinear) {
+  // COLOR_0 as normalized unsigned bytes, vec3, tightly packed (3 bytes a vertex).
+  const std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":48,
+    "uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA/wCAAP8AAAD/AAAA"}],
+    "bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":9}],
+    "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"},
+                 {"bufferView":1,"componentType":5121,"normalized":true,"count":3,"type":"VEC3"}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0,"COLOR_0":1}}]}],
+    "nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]})";
+  const Mesh m = io::read_mesh(gltf, io::MeshFormat::gltf, {"c.gltf", ""});
+  ASSERT_EQ(m.colors.size(), 3u);
+  const Vec4f c = m.colors[m.triangles[0][0]];
+  EXPECT_NEAR(c.x, 1.f, 1e-6f);
+  EXPECT_EQ(c.y, 0.f);
+  EXPECT_NEAR(c.z, linear_to_srgb(128.f / 255.f), 1e-6f);  // about 0.736: sRGB-encoded in texforge
+  EXPECT_EQ(c.w, 1.f);
 }
 
 TEST(Gltf, StripsFansAndLines) {
