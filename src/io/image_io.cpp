@@ -3,6 +3,7 @@
 //
 // OpenCV works in BGR(A) order; texforge images are RGB(A), so every decode and encode swaps.
 // 8- and 16-bit images are tagged sRGB, float images (EXR, float TIFF) linear.
+// JPEG and BMP hold no alpha (it is dropped on encode); grey+alpha is written as RGBA.
 //
 // OpenEXR: OpenCV 4.6 disables its EXR codec unless the configuration parameter
 // OPENCV_IO_ENABLE_OPENEXR is true. It is read from the environment once, on the first EXR use
@@ -237,6 +238,7 @@ std::vector<uint8_t> encode_image(const Image& img, const std::string& extension
     alpha = false;  // JPEG has no alpha channel
   } else if (ext == "bmp") {
     need(img.type == PixelType::u8, "BMP");
+    alpha = false;  // OpenCV's BMP reader returns 3 channels: store what comes back
   } else if (ext == "tiff") {
     // OpenCV's default for float TIFF is SGILOG (lossy LogLuv): ask for lossless LZW instead.
     if (img.type == PixelType::f32) params = {cv::IMWRITE_TIFF_COMPRESSION, 5};

@@ -174,6 +174,29 @@ TEST(ImageIo, GarbageAndUnsupportedAreErrors) {
   EXPECT_NE(message([&] { io::read_image(dir + "/missing.png"); }).find("missing.png"), std::string::npos);
 }
 
+// Every (format, channels, type) either round-trips with the same size and type or throws a
+// texforge::Error: no OpenCV exception or silent conversion escapes.
+TEST(ImageIo, EveryCombinationRoundTripsOrThrows) {
+  for (const char* ext : {"png", "jpg", "bmp", "tga", "tiff", "exr"})
+    for (int ch = 1; ch <= 4; ++ch)
+      for (PixelType t : {PixelType::u8, PixelType::u16, PixelType::f32}) {
+        const Image in = pattern(5, 3, ch, t);
+        std::vector<uint8_t> bytes;
+        try {
+          bytes = io::encode_image(in, ext);
+        } catch (const Error&) {
+          continue;
+        }
+        const Image out = io::decode_image(bytes, std::string("x.") + ext);
+        SCOPED_TRACE(std::string(ext) + " " + std::to_string(ch));
+        EXPECT_EQ(out.width, 5);
+        EXPECT_EQ(out.height, 3);
+        EXPECT_EQ(out.type, t);
+        const bool no_alpha = std::string(ext) == "jpg" || std::string(ext) == "bmp";
+        EXPECT_EQ(out.channels, no_alpha ? (ch == 4 ? 3 : (ch == 2 ? 1 : ch)) : (ch == 2 ? 4 : ch));
+      }
+}
+
 TEST(ImageIo, GreyAlphaIsWrittenAsRgba) {
   Image ga = make_image(2, 2, 2, PixelType::u8, ColorSpace::srgb);
   ga.data = {10, 200, 20, 100, 30, 0, 40, 255};
