@@ -96,9 +96,87 @@ class KeyIndex {
 // Reading
 
 // Filesystem access for tinygltf: nothing at all when the Source has no folder (fuzzing).
+// Buffer data URIs are decoded by us (tinygltf's base64 decoder does a string search per
+// character, ~10x slower than the rest of reading) and handed to tinygltf as in-memory "files"
+// named kMemPrefix + N.
+constexpr std::string_view kMemPrefix = "texforge-mem:";
+
 struct FsPolicy {
   bool allowed = false;
+  std::vector<std::vector<uint8_t>> memory;  // decoded buffer data URIs
+
+  // The in-memory file a path names (tinygltf prefixes the base folder), or null.
+  const std::vector<uint8_t>* memory_file(const std::string& path) const {
+    const size_t at = path.rfind(kMemPrefix);
+    if (at == std::string::npos || (at > 0 && path[at - 1] != '/')) return nullptr;
+    size_t n = 0;
+    for (size_t i = at + kMemPrefix.size(); i < path.size(); ++i) {
+      if (path[i] < '0' || path[i] > '9' || n > memory.size()) return nullptr;
+      n = n * 10 + size_t(path[i] - '0');
+    }
+    return n < memory.size() ? &memory[n] : nullptr;
+  }
 };
+
+int base64_value(unsigned char c) {
+  if (c >= 'A' && c <= 'Z') return c - 'A';
+  if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+  if (c >= '0' && c <= '9') return c - '0' + 52;
+  if (c == '+') return 62;
+  if (c == '/') return 63;
+  return -1;
+}
+
+// Strict base64 (optional '=' padding at the end only); false on anything else.
+bool decode_base64(std::string_view in, std::vector<uint8_t>& out) {
+  while (!in.empty() && in.back() == '=') in.remove_suffix(1);
+  if (in.size() % 4 == 1) return false;
+  out.clear();
+  out.reserve(in.size() / 4 * 3 + 2);
+  uint32_t acc = 0;
+  int bits = 0;
+  for (const char ch : in) {
+    const int v = base64_value(static_cast<unsigned char>(ch));
+    if (v < 0) return false;
+    acc = (acc << 6) | uint32_t(v);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(uint8_t(acc >> bits));
+    }
+  }
+  return true;
+}
+
+// Replaces every buffer data URI in the JSON text by a memory-file name; URIs that do not decode
+// are left for tinygltf to report.
+std::string extract_buffer_uris(std::string_view json, FsPolicy& policy) {
+  static constexpr std::string_view kinds[] = {"\"data:application/octet-stream;base64,", "\"data:application/gltf-buffer;base64,"};
+  std::string out;
+  size_t copied = 0, at = 0;
+  while (true) {
+    size_t best = std::string_view::npos, len = 0;
+    for (std::string_view k : kinds) {
+      const size_t p = json.find(k, at);
+      if (p < best) { best = p; len = k.size(); }
+    }
+    if (best == std::string_view::npos) break;
+    const size_t end = json.find('"', best + len);
+    if (end == std::string_view::npos) break;
+    std::vector<uint8_t> bytes;
+    if (decode_base64(json.substr(best + len, end - best - len), bytes)) {
+      if (out.empty()) out.reserve(json.size() / 8);
+      out.append(json.substr(copied, best - copied));
+      out.append("\"").append(kMemPrefix).append(std::to_string(policy.memory.size())).append("\"");
+      policy.memory.push_back(std::move(bytes));
+      copied = end + 1;
+    }
+    at = end + 1;
+  }
+  if (policy.memory.empty()) return {};
+  out.append(json.substr(copied));
+  return out;
+}
 
 // Image files are never read here: the reader records their resolved path and checks that it
 // exists itself, so a 4K texture is not loaded just to be dropped. (A buffer whose file name
@@ -108,13 +186,20 @@ bool is_image_name(const std::string& path) {
   return ext == "png" || ext == "jpg" || ext == "jpeg" || ext == "webp" || ext == "ktx2" || ext == "bmp" || ext == "gif";
 }
 bool fs_exists(const std::string& path, void* user) {
-  if (!static_cast<FsPolicy*>(user)->allowed || is_image_name(path)) return false;
+  const auto* policy = static_cast<FsPolicy*>(user);
+  if (policy->memory_file(path)) return true;
+  if (!policy->allowed || is_image_name(path)) return false;
   std::error_code ec;
   return fs::is_regular_file(path, ec);
 }
 std::string fs_expand(const std::string& path, void*) { return path; }
 bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
-  if (!static_cast<FsPolicy*>(user)->allowed || is_image_name(path)) return false;
+  const auto* policy = static_cast<FsPolicy*>(user);
+  if (const auto* mem = policy->memory_file(path)) {
+    *out = *mem;
+    return true;
+  }
+  if (!policy->allowed || is_image_name(path)) return false;
   try {
     const std::vector<char> bytes = read_file(path);
     out->assign(bytes.begin(), bytes.end());
@@ -131,6 +216,7 @@ bool fs_write(std::string*, const std::string&, const std::vector<unsigned char>
 // are referenced by path.
 bool keep_encoded(tinygltf::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes,
                   int size, void*) {
+  if (image->uri.rfind(kMemPrefix, 0) == 0) image->uri.clear();  // a data URI we decoded
   if (image->bufferView < 0 && image->uri.empty() && size > 0) image->image.assign(bytes, bytes + size);
   return true;
 }
@@ -151,6 +237,14 @@ std::string one_line(const std::string& text) {
     const size_t close = out.find("] ");
     if (close != std::string::npos) out = "invalid JSON: " + out.substr(close + 2);
   }
+  // Our in-memory names for decoded data URIs mean nothing to the user.
+  for (size_t p; (p = out.find(kMemPrefix)) != std::string::npos;) {
+    size_t e = p + kMemPrefix.size();
+    while (e < out.size() && std::isdigit(static_cast<unsigned char>(out[e]))) ++e;
+    const size_t b = out.rfind(' ', p) == std::string::npos ? 0 : out.rfind(' ', p) + 1;  // with the folder tinygltf put in front
+    out.replace(b, e - b, "data uri buffer " + out.substr(p + kMemPrefix.size(), e - p - kMemPrefix.size()));
+  }
+  if (out.rfind("Failed to decode 'uri' : data:", 0) == 0) out = "buffer data uri is not valid base64";
   if (out.rfind("File not found : ", 0) == 0) out = "buffer file " + out.substr(17) + " not found";
   if (!out.empty()) out[0] = char(std::tolower(static_cast<unsigned char>(out[0])));
   return printable(out, 200);
@@ -834,7 +928,11 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
     check_json_depth(bytes, 0, src);
   }
 
-  FsPolicy policy{!src.dir.empty()};
+  FsPolicy policy;
+  policy.allowed = !src.dir.empty();
+  std::string rewritten;
+  if (!binary) rewritten = extract_buffer_uris(bytes, policy);
+  const std::string_view text = rewritten.empty() ? bytes : std::string_view(rewritten);
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_encoded, nullptr);
   loader.SetFsCallbacks(tinygltf::FsCallbacks{fs_exists, fs_expand, fs_read, fs_write, &policy});
@@ -845,7 +943,7 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
   try {
     ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
                                               unsigned(bytes.size()), base)
-                : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
+                : loader.LoadASCIIFromString(&model, &err, &warn, text.data(), unsigned(text.size()), base);
   } catch (const std::exception& e) {
     throw Error(src.name, "glTF parse error: " + one_line(e.what()));
   }
