@@ -54,21 +54,25 @@ class KeyIndex {
  public:
   std::vector<Key> keys;
 
-  // The id of `k`, adding it if new; `added` tells which.
+  // The id of `k`, adding it if new; `added` tells which. Slots hold (hash << 32 | id), so a
+  // probe compares keys only when the hashes agree.
   uint32_t insert(const Key& k, bool& added) {
     if ((keys.size() + 1) * 2 > slots_.size()) grow();
+    const uint64_t h = Hash{}(k);
+    const uint64_t tag = h >> 32 << 32;
     const size_t mask = slots_.size() - 1;
-    for (size_t i = Hash{}(k) & mask;; i = (i + 1) & mask) {
-      const uint32_t id = slots_[i];
-      if (id == kEmpty) {
-        slots_[i] = uint32_t(keys.size());
+    for (size_t i = h & mask;; i = (i + 1) & mask) {
+      const uint64_t slot = slots_[i];
+      if (slot == kEmpty) {
+        const uint32_t id = uint32_t(keys.size());
+        slots_[i] = tag | id;
         keys.push_back(k);
         added = true;
-        return slots_[i];
-      }
-      if (keys[id] == k) {
-        added = false;
         return id;
+      }
+      if ((slot & ~uint64_t(0xffffffff)) == tag && keys[uint32_t(slot)] == k) {
+        added = false;
+        return uint32_t(slot);
       }
     }
   }
@@ -78,18 +82,19 @@ class KeyIndex {
   }
 
  private:
-  static constexpr uint32_t kEmpty = std::numeric_limits<uint32_t>::max();
+  static constexpr uint64_t kEmpty = ~uint64_t(0);
   void grow() {
-    std::vector<uint32_t> bigger(std::max<size_t>(64, slots_.size() * 2), kEmpty);
+    std::vector<uint64_t> bigger(std::max<size_t>(64, slots_.size() * 2), kEmpty);
     const size_t mask = bigger.size() - 1;
     for (uint32_t id = 0; id < keys.size(); ++id) {
-      size_t i = Hash{}(keys[id]) & mask;
+      const uint64_t h = Hash{}(keys[id]);
+      size_t i = h & mask;
       while (bigger[i] != kEmpty) i = (i + 1) & mask;
-      bigger[i] = id;
+      bigger[i] = (h >> 32 << 32) | id;
     }
     slots_.swap(bigger);
   }
-  std::vector<uint32_t> slots_;
+  std::vector<uint64_t> slots_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -717,7 +722,7 @@ class Reader {
     same_count(key.accessors[2], "TANGENT");
     same_count(key.accessors[3], "TEXCOORD_0");
     same_count(key.accessors[4], "COLOR_0");
-    if (count > std::numeric_limits<uint32_t>::max() - uv_.size()) throw Error(src_.name, "too many vertices");
+    if (count > std::numeric_limits<uint32_t>::max() - corner_values_) throw Error(src_.name, "too many vertices");
 
     // Linear part for directions: normals use the inverse transpose; a mirror flips winding and
     // tangent handedness.
@@ -745,8 +750,11 @@ class Reader {
     };
 
     VertexRange range;
-    range.first = uint32_t(uv_.size());
+    range.first = uint32_t(corner_values_);
     range.position.resize(count);
+    weld_.reserve(weld_.keys.size() + count);
+    mesh_.positions.reserve(mesh_.positions.size() + count);
+    colors_.reserve(colors_.size() + count);
     std::vector<float> col;
     int col_n = 0;
     if (key.accessors[4] >= 0) {
@@ -780,24 +788,27 @@ class Reader {
     range.uv = key.accessors[3] >= 0;
     range.normal = key.accessors[1] >= 0;
     range.tangent = key.accessors[2] >= 0;
-    uv_.resize(uv_.size() + count, Vec2f{0.f, 0.f});
-    normal_.resize(normal_.size() + count, Vec3f{0.f, 0.f, 1.f});
-    tangent_.resize(tangent_.size() + count, Vec4f{1.f, 0.f, 0.f, 1.f});
+    // Per-corner values: one per glTF vertex; primitives without an attribute get a neutral
+    // value, filled in only once some primitive has that attribute.
+    corner_values_ += count;
     if (range.uv) {
       const std::vector<float> t = acc_.floats(key.accessors[3], 2, 2, "TEXCOORD_0", nc);
-      for (size_t i = 0; i < count; ++i) uv_[range.first + i] = {t[2 * i], 1.f - t[2 * i + 1]};
+      uv_.resize(range.first, Vec2f{0.f, 0.f});
+      for (size_t i = 0; i < count; ++i) uv_.push_back({t[2 * i], 1.f - t[2 * i + 1]});
       any_uv_ = true;
     }
     if (range.normal) {
       const std::vector<float> n = acc_.floats(key.accessors[1], 3, 3, "NORMAL", nc);
-      for (size_t i = 0; i < count; ++i) normal_[range.first + i] = dir(nm, &n[3 * i]);
+      normal_.resize(range.first, Vec3f{0.f, 0.f, 1.f});
+      for (size_t i = 0; i < count; ++i) normal_.push_back(dir(nm, &n[3 * i]));
       any_normal_ = true;
     }
     if (range.tangent) {
       const std::vector<float> t = acc_.floats(key.accessors[2], 4, 4, "TANGENT", nc);
+      tangent_.resize(range.first, Vec4f{1.f, 0.f, 0.f, 1.f});
       for (size_t i = 0; i < count; ++i) {
         const Vec3f d = dir(l, &t[4 * i]);
-        tangent_[range.first + i] = {d.x, d.y, d.z, det < 0 ? -t[4 * i + 3] : t[4 * i + 3]};
+        tangent_.push_back({d.x, d.y, d.z, det < 0 ? -t[4 * i + 3] : t[4 * i + 3]});
       }
       any_tangent_ = true;
     }
@@ -880,6 +891,9 @@ class Reader {
   }
 
   void finish_attributes() {
+    if (any_uv_) uv_.resize(corner_values_, Vec2f{0.f, 0.f});
+    if (any_normal_) normal_.resize(corner_values_, Vec3f{0.f, 0.f, 1.f});
+    if (any_tangent_) tangent_.resize(corner_values_, Vec4f{1.f, 0.f, 0.f, 1.f});
     auto corner = [&](auto& attr, auto& values, bool any, bool missing, const char* what) {
       if (!any || mesh_.triangles.empty()) return;
       if (missing) warn(std::string("some primitives have no ") + what + "; default values used there");
@@ -908,6 +922,7 @@ class Reader {
   KeyIndex<PositionKey, PositionKeyHash> weld_;
   std::map<VertexKey, VertexRange> cache_;
   int primitive_counter_ = 0;
+  size_t corner_values_ = 0;  // glTF vertices read so far (the length of uv_/normal_/tangent_ when present)
   size_t max_triangles_ = 0;
   bool any_uv_ = false, any_normal_ = false, any_tangent_ = false, any_color_ = false;
   bool missing_uv_ = false, missing_normal_ = false, missing_tangent_ = false;
