@@ -20,6 +20,14 @@
 // one set of vertex accessors. Corners are de-indexed into unique glTF vertices by
 // (position, uv, normal, tangent) index. Textures are embedded (GLB: buffer views; .gltf: data URIs
 // unless WriteOptions::embed_textures is false, then a .bin and external image files are used).
+// Textures that are not PNG or JPEG (the only glTF core image types) are re-encoded as PNG.
+// Materials are written with metallicFactor 0 and roughnessFactor 1 (glTF's default of a fully
+// metallic surface would make every OBJ-sourced asset look like chrome).
+//
+// Safety (tinygltf trusts its input more than texforge does): the GLB container, JSON nesting
+// depth, every accessor/buffer-view range, sparse indices, vertex indices, node cycles and shared
+// children, and the output size of node instancing are checked here before use. Images in buffer
+// views are copied by us with bounds checks (tinygltf's own copy does not check them).
 #include <tiny_gltf.h>
 
 #include <algorithm>
