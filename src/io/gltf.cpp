@@ -48,6 +48,7 @@
 #include "core/image.hpp"
 #include "io/formats.hpp"
 #include "io/text.hpp"
+#include "io/weld.hpp"
 
 namespace texforge::io::detail {
 namespace fs = std::filesystem;
@@ -549,6 +550,11 @@ struct PositionKeyHash {
   }
 };
 
+// Application-specific attribute (glTF 2.0 section 3.7.2.1: names start with "_") holding, per
+// glTF vertex, the index of the texforge vertex it came from, as VEC2 unsigned short (low, high
+// 16 bits): attributes may not use UNSIGNED_INT, and float would be exact only below 2^24.
+constexpr const char* kVertexIdAttribute = "_TEXFORGE_VERTEX";
+
 uint32_t float_bits(float f) {
   f += 0.0f;  // -0 and +0 weld
   uint32_t b;
@@ -585,7 +591,7 @@ class Reader {
  private:
   // Cached glTF vertex ranges: a mesh's primitives often share one set of accessors.
   struct VertexKey {
-    std::array<int, 5> accessors;  // POSITION NORMAL TANGENT TEXCOORD_0 COLOR_0
+    std::array<int, 6> accessors;  // POSITION NORMAL TANGENT TEXCOORD_0 COLOR_0 _TEXFORGE_VERTEX
     int node;
     bool operator<(const VertexKey& o) const { return std::tie(accessors, node) < std::tie(o.accessors, o.node); }
   };
@@ -712,7 +718,7 @@ class Reader {
 
   const VertexRange& vertices(const tinygltf::Primitive& p, const Mat4& world, int node, int prim_label) {
     const VertexKey key{{attribute(p, "POSITION"), attribute(p, "NORMAL"), attribute(p, "TANGENT"), attribute(p, "TEXCOORD_0"),
-                         attribute(p, "COLOR_0")},
+                         attribute(p, "COLOR_0"), attribute(p, kVertexIdAttribute)},
                         world.identity() ? -1 : node};
     if (auto it = cache_.find(key); it != cache_.end()) return it->second;
     if (key.accessors[0] < 0) throw Error(src_.name, "primitive " + std::to_string(prim_label) + " has no POSITION");
@@ -730,6 +736,20 @@ class Reader {
     same_count(key.accessors[2], "TANGENT");
     same_count(key.accessors[3], "TEXCOORD_0");
     same_count(key.accessors[4], "COLOR_0");
+    same_count(key.accessors[5], kVertexIdAttribute);
+    // texforge's own files carry the original vertex of each glTF vertex, so coincident but
+    // distinct vertices (a mesh's own seams, touching parts) are not welded on the way back.
+    std::vector<uint32_t> ids;
+    if (key.accessors[5] >= 0) {
+      int id_n = 0;
+      const std::vector<float> halves = acc_.floats(key.accessors[5], 2, 2, kVertexIdAttribute, id_n);
+      ids.resize(count);
+      for (size_t i = 0; i < count; ++i) {
+        const float lo = halves[2 * i], hi = halves[2 * i + 1];
+        if (!(lo >= 0 && lo < 65536 && hi >= 0 && hi < 65536)) throw Error(src_.name, std::string(kVertexIdAttribute) + " value out of range");
+        ids[i] = uint32_t(lo) | (uint32_t(hi) << 16);
+      }
+    }
     if (count > std::numeric_limits<uint32_t>::max() - corner_values_) throw Error(src_.name, "too many vertices");
 
     // Linear part for directions: normals use the inverse transpose; a mirror flips winding and
@@ -783,7 +803,10 @@ class Reader {
         // glTF vertex colours are linear; texforge stores them sRGB-encoded.
         c = {linear_to_srgb(s[0]), linear_to_srgb(s[1]), linear_to_srgb(s[2]), col_n == 4 ? s[3] : 1.f};
       }
-      PositionKey k{{float_bits(q.x), float_bits(q.y), float_bits(q.z), float_bits(c.x), float_bits(c.y), float_bits(c.z), float_bits(c.w)}};
+      // An id key (vertex id, node, NaN pattern) can never equal a position key: positions are finite.
+      const PositionKey k = ids.empty()
+          ? PositionKey{{float_bits(q.x), float_bits(q.y), float_bits(q.z), float_bits(c.x), float_bits(c.y), float_bits(c.z), float_bits(c.w)}}
+          : PositionKey{{ids[i], uint32_t(key.node), 0x7fc00000u, 0, 0, 0, 0}};
       bool added;
       range.position[i] = weld_.insert(k, added);
       if (added) {
@@ -1066,6 +1089,18 @@ Vec3f unit(Vec3f v, bool& fixed) {
   return {v.x / l, v.y / l, v.z / l};
 }
 
+// True when two vertices share a position: a reader that welds by position (ours included)
+// would merge them, so the writer then records vertex ids.
+bool has_coincident_vertices(const Mesh& m) {
+  ExactWelder<Vec3f> welder(m.positions.size());
+  bool inserted = false;
+  for (const Vec3f& p : m.positions) {
+    welder.insert(p, inserted);
+    if (!inserted) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool binary, const WriteOptions& o, WriteReport& r) {
@@ -1115,6 +1150,14 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     accessors[size_t(a)]["min"] = {lo.x, lo.y, lo.z};
     accessors[size_t(a)]["max"] = {hi.x, hi.y, hi.z};
     attributes["POSITION"] = a;
+    if (has_coincident_vertices(m)) {
+      std::vector<uint16_t> ids(2 * nv);
+      for (size_t v = 0; v < nv; ++v) {
+        ids[2 * v] = uint16_t(vertices[v].i[0] & 0xffffu);
+        ids[2 * v + 1] = uint16_t(vertices[v].i[0] >> 16);
+      }
+      attributes[kVertexIdAttribute] = add_accessor(bin.add(ids.data(), nv * 4, 34962), 5123, nv, "VEC2");
+    }
     bool fixed = false;
     if (has_n) {
       for (size_t v = 0; v < nv; ++v) {

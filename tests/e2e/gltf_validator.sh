@@ -17,7 +17,7 @@ trap 'rm -rf "$tmp"' EXIT
 inputs=("$src/data/spot/spot.obj")
 for rel in gltf/BoxTextured/glTF/BoxTextured.gltf gltf/BoxTextured/glTF-Binary/BoxTextured.glb \
            gltf/BoxTextured/glTF-Embedded/BoxTextured.gltf meshes/bunny/bunny.off meshes/horse/horse.ply \
-           meshes/fandisk/fandisk.obj meshes/spot/spot_triangulated.obj meshes/armadillo/armadillo.off; do
+           meshes/fandisk/fandisk.obj meshes/teapot/teapot.obj meshes/spot/spot_triangulated.obj meshes/armadillo/armadillo.off; do
   [ -f "$shared/$rel" ] && inputs+=("$shared/$rel")
 done
 

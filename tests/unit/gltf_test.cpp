@@ -123,6 +123,39 @@ TEST(Gltf, ExternalBufferAndTextureWhenNotEmbedded) {
   EXPECT_THROW(io::read_mesh(path), Error);
 }
 
+TEST(Gltf, CoincidentVerticesSurviveARoundTrip) {
+  // Two triangles touching along an edge through duplicated (coincident) vertices: distinct in
+  // the source mesh, so they must stay distinct after writing and reading our own glTF.
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+  m.triangles = {{0, 1, 2}, {3, 5, 4}};
+  const fs::path dir = test::temp_dir("gltf-coincident");
+  for (const char* name : {"a.glb", "a.gltf"}) {
+    const std::string path = (dir / name).string();
+    io::write_mesh(m, path);
+    const Mesh back = io::read_mesh(path);
+    EXPECT_EQ(back.positions.size(), 6u) << name;  // vertex order may change, count may not
+    ASSERT_EQ(back.triangles.size(), 2u) << name;
+    for (size_t f = 0; f < 2; ++f)
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(back.positions[back.triangles[f][c]], m.positions[m.triangles[f][c]]) << name;
+  }
+  // A foreign file without the id attribute is welded by position (the shared edge closes up).
+  Mesh welded = m;
+  welded.triangles = {{0, 1, 2}, {1, 5, 2}};
+  welded.positions = {m.positions[0], m.positions[1], m.positions[2], {}, {}, m.positions[5]};
+  const std::string path = (dir / "foreign.glb").string();
+  io::write_mesh(m, path);
+  std::vector<char> bytes = read_file(path);
+  std::string text(bytes.begin(), bytes.end());
+  const size_t at = text.find("_TEXFORGE_VERTEX");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 16, "_SOMETHING_ELSE_");  // same length: the GLB chunk sizes stay valid
+  write_file_atomic(path, text.data(), text.size());
+  const Mesh foreign = io::read_mesh(path);
+  EXPECT_EQ(foreign.positions.size(), 4u);
+  EXPECT_EQ(foreign.triangles.size(), 2u);
+}
+
 TEST(Gltf, UvVIsFlipped) {
   Mesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
