@@ -21,6 +21,7 @@
 
 #include "core/error.hpp"
 #include "core/file.hpp"
+#include "io/image_header.hpp"
 #include "io/io.hpp"
 
 namespace texforge::io {
@@ -190,6 +191,30 @@ cv::Mat to_mat(const Image& img, bool keep_alpha) {
 
 }  // namespace
 
+namespace {
+
+// The PNG without its iCCP chunks, or empty when it has none. libpng prints warnings about
+// many real-world ICC profiles straight to stderr ("iCCP: known incorrect sRGB profile"), which
+// would break the CLI's one-line diagnostics; texforge tags 8/16-bit images sRGB regardless.
+std::vector<uint8_t> without_icc_profile(const std::vector<uint8_t>& png) {
+  std::vector<uint8_t> out;
+  size_t i = 8;
+  while (i + 12 <= png.size()) {
+    const size_t len = size_t(png[i]) << 24 | size_t(png[i + 1]) << 16 | size_t(png[i + 2]) << 8 | png[i + 3];
+    if (len > png.size() - i - 12) break;  // damaged: leave it to the decoder to report
+    if (std::memcmp(png.data() + i + 4, "iCCP", 4) == 0) {
+      if (out.empty()) out.assign(png.begin(), png.begin() + long(i));
+    } else if (!out.empty()) {
+      out.insert(out.end(), png.begin() + long(i), png.begin() + long(i + 12 + len));
+    }
+    i += 12 + len;
+  }
+  if (!out.empty()) out.insert(out.end(), png.begin() + long(i), png.end());
+  return out;
+}
+
+}  // namespace
+
 Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name) {
   enable_openexr();
   if (bytes.empty()) throw Error(name, "cannot decode image: empty file");
@@ -201,9 +226,17 @@ Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name) {
       std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()).rfind("IEND") == std::string_view::npos) {
     throw Error(name, "cannot decode image: truncated PNG");
   }
+  // Only the formats texforge supports reach OpenCV, and only with a size their bytes can hold.
+  const detail::ImageHeader header = detail::read_image_header(bytes, name);
+  if (header.container == detail::ImageContainer::unknown) {
+    throw Error(name, "cannot decode image: not a PNG, JPEG, BMP, TIFF, EXR or TGA file");
+  }
+  detail::check_image_budget(header, bytes.size(), name);
+  const std::vector<uint8_t> stripped = header.container == detail::ImageContainer::png ? without_icc_profile(bytes) : std::vector<uint8_t>();
+  const std::vector<uint8_t>& data = stripped.empty() ? bytes : stripped;
   cv::Mat m;
   try {
-    m = cv::imdecode(cv::Mat(1, int(std::min<size_t>(bytes.size(), INT32_MAX)), CV_8U, const_cast<uint8_t*>(bytes.data())), cv::IMREAD_UNCHANGED);
+    m = cv::imdecode(cv::Mat(1, int(std::min<size_t>(data.size(), INT32_MAX)), CV_8U, const_cast<uint8_t*>(data.data())), cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
     throw Error(name, "cannot decode image");
   }

@@ -142,6 +142,40 @@ TEST(ImageIo, TgaRleAndBottomLeftOrigin) {
   EXPECT_THROW(io::decode_image(f, "rle.tga"), Error);
 }
 
+TEST(ImageIo, DeclaredSizesBeyondTheBytesAreRefusedBeforeDecoding) {
+  auto message = [](const std::vector<uint8_t>& bytes, const std::string& name) {
+    try {
+      io::decode_image(bytes, name);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // A BMP header claiming 10000 x 10000 24-bit pixels in 58 bytes.
+  std::vector<uint8_t> bmp(58, 0);
+  bmp[0] = 'B', bmp[1] = 'M', bmp[14] = 40;
+  auto put32 = [&](size_t at, uint32_t v) { for (int k = 0; k < 4; ++k) bmp[at + k] = uint8_t(v >> (8 * k)); };
+  put32(18, 10000), put32(22, 10000), bmp[26] = 1, bmp[28] = 24;
+  EXPECT_EQ(message(bmp, "bomb.bmp"), "bomb.bmp: cannot decode image: BMP declares 10000x10000 pixels but holds only 58 bytes");
+  // A real PNG whose IHDR is patched to 60000 x 60000.
+  std::vector<uint8_t> png = io::encode_image(pattern(8, 8, 3, PixelType::u8), "png");
+  for (size_t at : {16u, 20u}) png[at] = 0, png[at + 1] = 0, png[at + 2] = 0xea, png[at + 3] = 0x60;
+  EXPECT_EQ(message(png, "big.png"), "big.png: cannot decode image: declared size 60000x60000 is over the 2^28-pixel limit");
+  for (size_t at : {16u, 20u}) png[at + 2] = 0x27, png[at + 3] = 0x10;  // 10000 x 10000
+  EXPECT_EQ(message(png, "big.png"),
+            "big.png: cannot decode image: declared size 10000x10000 is impossible for a file of " + std::to_string(png.size()) + " bytes");
+}
+
+TEST(ImageIo, PngColourProfileWarningsDoNotReachStderr) {
+  // spot_texture.png carries an iCCP chunk that libpng warns about on stderr; texforge drops the
+  // chunk (it tags 8-bit images sRGB anyway), so a CLI error stays the only stderr line.
+  const std::string path = std::string(TEXFORGE_SOURCE_DIR) + "/data/spot/spot_texture.png";
+  testing::internal::CaptureStderr();
+  const Image img = io::read_image(path);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(img.width, 1024);
+}
+
 TEST(ImageIo, GarbageAndUnsupportedAreErrors) {
   std::mt19937 rng(3);
   std::vector<uint8_t> junk(300);
@@ -154,7 +188,8 @@ TEST(ImageIo, GarbageAndUnsupportedAreErrors) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(message([&] { io::decode_image(junk, "junk.png"); }), "junk.png: cannot decode image");
+  EXPECT_EQ(message([&] { io::decode_image(junk, "junk.png"); }),
+            "junk.png: cannot decode image: not a PNG, JPEG, BMP, TIFF, EXR or TGA file");
   EXPECT_EQ(message([&] { io::decode_image({}, "e.png"); }), "e.png: cannot decode image: empty file");
   EXPECT_NE(message([&] { io::decode_image(junk, "junk.tga"); }), "no error");
   // A valid PNG cut in half.
