@@ -100,7 +100,12 @@ void print_text(const nlohmann::ordered_json& j) {
   std::printf("  attributes: %s\n", attrs.empty() ? "positions only" : attrs.c_str());
   if (!j["uv_charts"].is_null()) std::printf("  uv charts %s\n", j["uv_charts"].dump().c_str());
   for (const auto& s : j["segments"]) std::printf("  segment %s (%s triangles)\n", s["name"].dump().c_str(), s["triangles"].dump().c_str());
-  for (const auto& t : j["textures"]) std::printf("  texture %s\n", t["uri"].get<std::string>().c_str());
+  for (const auto& t : j["textures"]) {
+    if (t["embedded_bytes"].get<size_t>() > 0)
+      std::printf("  texture (embedded, %zu bytes)\n", t["embedded_bytes"].get<size_t>());
+    else
+      std::printf("  texture %s\n", t["uri"].get<std::string>().c_str());
+  }
 }
 
 }  // namespace

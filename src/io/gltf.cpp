@@ -881,7 +881,11 @@ class Reader {
 
     const int32_t segment = int32_t(mesh_.segments.size());
     Segment s;
-    s.name = (gm.name.empty() ? "mesh" : gm.name) + "/" + std::to_string(p);
+    // Segment name: the primitive's extras.name (texforge writes it), else mesh name / index.
+    if (const tinygltf::Value& n = prim.extras.Get("name"); prim.extras.IsObject() && n.IsString() && !n.Get<std::string>().empty())
+      s.name = n.Get<std::string>();
+    else
+      s.name = (gm.name.empty() ? "mesh" : gm.name) + "/" + std::to_string(p);
     s.material = prim.material;
     mesh_.segments.push_back(std::move(s));
 
@@ -1223,6 +1227,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
       p["indices"] = add_accessor(iview, small ? 5123 : 5125, group_range[g].second, "SCALAR", group_range[g].first);
       const int32_t mat = seg ? m.segments[g].material : (m.materials.empty() ? -1 : 0);
       if (mat >= 0 && size_t(mat) < m.materials.size()) p["material"] = mat;
+      if (seg && !m.segments[g].name.empty()) p["extras"] = {{"name", m.segments[g].name}};  // glTF primitives have no name
       primitives.push_back(p);
     }
   }
