@@ -834,7 +834,7 @@ int32_t Parser::parse_node_body(std::string_view type, uint64_t line, std::strin
         else if (is_grid && name == "xSpacing") xspacing = float(read_double(field));
         else if (is_grid && name == "zSpacing") zspacing = float(read_double(field));
         else if (is_grid && name == "height") read_float_array(values, 1, field);
-        else if (is_grid && (name == "coord" || name.size() > 5 && name.substr(name.size() - 5) == "Index")) skip_value(depth);
+        else if (is_grid && (name == "coord" || (name.size() > 5 && name.substr(name.size() - 5) == "Index"))) skip_value(depth);
         else if (name == "coord") { coord = parse_sfnode(depth); attr_line[0] = f.line; }
         else if (name == "texCoord") { tex = parse_sfnode(depth); attr_line[1] = f.line; }
         else if (name == "normal") { nrm = parse_sfnode(depth); attr_line[2] = f.line; }

@@ -56,9 +56,15 @@ void expect_same_corners(const Mesh& a, const Mesh& b) {
   for (size_t f = 0; f < a.triangles.size(); ++f)
     for (int c = 0; c < 3; ++c) {
       EXPECT_EQ(a.positions[a.triangles[f][c]], b.positions[b.triangles[f][c]]) << f << "/" << c;
-      if (!a.uv.empty()) EXPECT_EQ(a.uv.at(f, c), b.uv.at(f, c)) << f << "/" << c;
-      if (!a.normal.empty()) EXPECT_EQ(a.normal.at(f, c), b.normal.at(f, c)) << f << "/" << c;
-      if (!a.tangent.empty()) EXPECT_EQ(a.tangent.at(f, c), b.tangent.at(f, c)) << f << "/" << c;
+      if (!a.uv.empty()) {
+        EXPECT_EQ(a.uv.at(f, c), b.uv.at(f, c)) << f << "/" << c;
+      }
+      if (!a.normal.empty()) {
+        EXPECT_EQ(a.normal.at(f, c), b.normal.at(f, c)) << f << "/" << c;
+      }
+      if (!a.tangent.empty()) {
+        EXPECT_EQ(a.tangent.at(f, c), b.tangent.at(f, c)) << f << "/" << c;
+      }
       if (!a.colors.empty()) {  // linear in the file: sRGB conversions both ways
         ASSERT_FALSE(b.colors.empty());
         for (int k = 0; k < 4; ++k) EXPECT_NEAR(a.colors[a.triangles[f][c]][k], b.colors[b.triangles[f][c]][k], 2e-6f) << f << "/" << c;

@@ -110,7 +110,9 @@ TEST(Ply, AllThreeEncodingsGiveTheSameMesh) {
   // Corner uv follows its vertex through triangulation: vertex 2 of the quad has uv (1, 1).
   for (size_t f = 0; f < 2; ++f)
     for (int c = 0; c < 3; ++c)
-      if (a.triangles[f][c] == 2) EXPECT_EQ(a.uv.at(f, c), (Vec2f{1, 1}));
+      if (a.triangles[f][c] == 2) {
+        EXPECT_EQ(a.uv.at(f, c), (Vec2f{1, 1}));
+      }
   EXPECT_EQ(a.uv.at(2, 1), (Vec2f{0.5f, 0.5f}));  // the triangle face's corner 1 is vertex 2
   ASSERT_EQ(a.face_segment.size(), 3u);
   EXPECT_EQ(a.face_segment[0], 2);
@@ -250,9 +252,10 @@ void expect_same_mesh(const Mesh& a, const Mesh& b) {
   EXPECT_EQ(a.triangles, b.triangles);
   EXPECT_EQ(a.colors, b.colors);
   ASSERT_EQ(a.uv.empty(), b.uv.empty());
-  if (!a.uv.empty())
+  if (!a.uv.empty()) {
     for (size_t f = 0; f < a.triangles.size(); ++f)
       for (int c = 0; c < 3; ++c) EXPECT_EQ(a.uv.at(f, c), b.uv.at(f, c)) << f << " " << c;
+  }
   EXPECT_EQ(a.face_segment, b.face_segment);
   ASSERT_EQ(a.segments.size(), b.segments.size());
   for (size_t s = 0; s < a.segments.size(); ++s) EXPECT_EQ(a.segments[s].name, b.segments[s].name);
