@@ -299,12 +299,7 @@ TEST(Gltf, StripsFansAndLines) {
 
 TEST(Gltf, ErrorsNameTheFile) {
   auto message = [](const std::string& text, bool binary) {
-    try {
-      io::read_mesh(text, binary ? io::MeshFormat::glb : io::MeshFormat::gltf, {"e.gltf", ""});
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return test::error_of([&] { io::read_mesh(text, binary ? io::MeshFormat::glb : io::MeshFormat::gltf, {"e.gltf", ""}); });
   };
   EXPECT_EQ(message("", false), "e.gltf: empty file: expected glTF JSON");
   EXPECT_EQ(message(R"({"asset":{"version":"1.0"}})", false), "e.gltf: unsupported glTF version '1.0' (expected 2.0)");

@@ -144,12 +144,7 @@ TEST(ImageIo, TgaRleAndBottomLeftOrigin) {
 
 TEST(ImageIo, DeclaredSizesBeyondTheBytesAreRefusedBeforeDecoding) {
   auto message = [](const std::vector<uint8_t>& bytes, const std::string& name) {
-    try {
-      io::decode_image(bytes, name);
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return test::error_of([&] { io::decode_image(bytes, name); });
   };
   // A BMP header claiming 10000 x 10000 24-bit pixels in 58 bytes.
   std::vector<uint8_t> bmp(58, 0);
@@ -181,12 +176,7 @@ TEST(ImageIo, GarbageAndUnsupportedAreErrors) {
   std::vector<uint8_t> junk(300);
   for (uint8_t& b : junk) b = uint8_t(rng());
   auto message = [](auto&& f) {
-    try {
-      f();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return test::error_of([&] { f(); });
   };
   EXPECT_EQ(message([&] { io::decode_image(junk, "junk.png"); }),
             "junk.png: cannot decode image: not a PNG, JPEG, BMP, TIFF, EXR or TGA file");

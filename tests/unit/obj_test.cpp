@@ -19,12 +19,7 @@ Mesh read_obj_text(const std::string& text, io::ReadReport* r = nullptr, const s
 }
 
 std::string message(const std::string& text) {
-  try {
-    read_obj_text(text);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::error_of([&] { read_obj_text(text); });
 }
 
 bool has_warning(const io::ReadReport& r, const std::string& part) {

@@ -34,12 +34,7 @@ TEST(Off, CountsOnHeaderLineAndNormals) {
 
 TEST(Off, ErrorsNameTheLine) {
   auto message = [](const std::string& text) {
-    try {
-      read_off_text(text);
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return test::error_of([&] { read_off_text(text); });
   };
   EXPECT_EQ(message(""), "t.off: empty file: expected an OFF header");
   EXPECT_EQ(message("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"), "t.off:6: vertex index 7 out of range (0..2)");

@@ -59,12 +59,7 @@ Mesh read_ply_bytes(const std::string& bytes, io::ReadReport* r = nullptr, const
 }
 
 std::string message(const std::string& bytes) {
-  try {
-    read_ply_bytes(bytes);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::error_of([&] { read_ply_bytes(bytes); });
 }
 
 // Odd property order and types, an unknown element with a list between vertex and face, a quad,

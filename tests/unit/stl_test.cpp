@@ -14,12 +14,7 @@ Mesh read_stl_bytes(const std::string& bytes, io::ReadReport* r = nullptr) {
 }
 
 std::string message(const std::string& bytes) {
-  try {
-    read_stl_bytes(bytes);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::error_of([&] { read_stl_bytes(bytes); });
 }
 
 std::string ascii_stl(const Mesh& m) {

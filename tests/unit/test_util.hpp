@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "core/error.hpp"
 #include "core/mesh.hpp"
 
 namespace texforge::test {
@@ -12,6 +13,16 @@ namespace texforge::test {
 std::string shared_data(const std::string& rel);
 // A fresh empty folder under the system temp dir, removed by nobody (CTest runs are short-lived).
 std::filesystem::path temp_dir(const std::string& name);
+// The message `f` throws as texforge::Error, or "no error" when it returns normally.
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
 // Unit cube as 12 triangles, outward-facing, 8 vertices.
 Mesh cube();
 

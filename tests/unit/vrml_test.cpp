@@ -20,12 +20,7 @@ Mesh read_wrl(const std::string& text, io::ReadReport* r = nullptr, const std::s
 }
 
 std::string message(const std::string& text) {
-  try {
-    read_wrl(text);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::error_of([&] { read_wrl(text); });
 }
 
 bool has_warning(const io::ReadReport& r, const std::string& part) {
