@@ -1098,27 +1098,38 @@ void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_no
 // ---------------------------------------------------------------------------------------------
 // Walking the scene graph
 
-void Parser::walk(int32_t id, const Affine& xf, int depth) {
-  if (id < 0) return;
-  if (depth >= kMaxWalkDepth) throw Error(src_.name, "scene graph nested deeper than " + std::to_string(kMaxWalkDepth) + " through USE");
-  if (++visits_ > kMaxVisits) throw Error(src_.name, "scene graph expands to more than " + std::to_string(kMaxVisits) + " node instances (DEF/USE)");
-  const Node& n = nodes_[size_t(id)];
-  switch (n.kind) {
-    case Kind::group:
-    case Kind::switch_:
-    case Kind::lod:
-      for (int32_t c : n.children) walk(c, xf, depth + 1);
-      break;
-    case Kind::transform: {
-      const Affine child = xf * transforms_[size_t(n.aux)];
-      for (int32_t c : n.children) walk(c, child, depth + 1);
-      break;
+void Parser::walk(int32_t root, const Affine& root_xf, int root_depth) {
+  // Iterative depth-first walk (an explicit stack, children pushed in reverse so Shapes are
+  // emitted in file order): USE chains may nest kMaxWalkDepth deep, which as recursion would
+  // overflow the stack under sanitizers.
+  struct Item {
+    int32_t id;
+    Affine xf;
+    int depth;
+  };
+  std::vector<Item> stack{{root, root_xf, root_depth}};
+  while (!stack.empty()) {
+    const Item it = std::move(stack.back());
+    stack.pop_back();
+    if (it.id < 0) continue;
+    if (it.depth >= kMaxWalkDepth) throw Error(src_.name, "scene graph nested deeper than " + std::to_string(kMaxWalkDepth) + " through USE");
+    if (++visits_ > kMaxVisits) throw Error(src_.name, "scene graph expands to more than " + std::to_string(kMaxVisits) + " node instances (DEF/USE)");
+    const Node& n = nodes_[size_t(it.id)];
+    switch (n.kind) {
+      case Kind::group:
+      case Kind::switch_:
+      case Kind::lod:
+      case Kind::transform: {
+        const Affine child = n.kind == Kind::transform ? it.xf * transforms_[size_t(n.aux)] : it.xf;
+        for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.push_back({*c, child, it.depth + 1});
+        break;
+      }
+      case Kind::shape: emit_shape(n, it.xf); break;
+      default:
+        warn_once(std::string("stray ") + kind_name(n.kind),
+                  std::string(kind_name(n.kind)) + " node outside a Shape ignored");
+        break;
     }
-    case Kind::shape: emit_shape(n, xf); break;
-    default:
-      warn_once(std::string("stray ") + kind_name(n.kind),
-                std::string(kind_name(n.kind)) + " node outside a Shape ignored");
-      break;
   }
 }
 
