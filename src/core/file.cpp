@@ -57,6 +57,10 @@ MappedFile::MappedFile(const std::string& path) {
   }
 }
 
+void MappedFile::release_pages() const {
+  if (mapped_) ::madvise(const_cast<char*>(data_), size_, MADV_DONTNEED);
+}
+
 MappedFile::~MappedFile() {
   if (mapped_) ::munmap(const_cast<char*>(data_), size_);
 }

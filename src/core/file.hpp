@@ -24,6 +24,9 @@ class MappedFile {
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;
   std::string_view view() const { return {data_, size_}; }
+  // Drops the mapped pages from this process's memory (they are re-read from the file on any
+  // later access, so the view stays valid). No effect when the file was not mapped.
+  void release_pages() const;
 
  private:
   const char* data_ = nullptr;

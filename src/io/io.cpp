@@ -65,7 +65,7 @@ Mesh read_mesh(const std::string& path, ReadReport* report) {
   const MappedFile file(path);
   std::string dir = std::filesystem::path(path).parent_path().string();
   if (dir.empty()) dir = ".";
-  return read_mesh(file.view(), format, Source{path, dir}, report);
+  return read_mesh(file.view(), format, Source{path, dir, [&file] { file.release_pages(); }}, report);
 }
 
 void write_mesh(const Mesh& mesh, const std::string& path, const WriteOptions& options, WriteReport* report) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -35,6 +36,10 @@ struct ReadReport {
 struct Source {
   std::string name;
   std::string dir;
+  // Optional: a reader calls it once it no longer touches `bytes` but still has work to do
+  // (triangulation, building attributes), so a memory-mapped file stops counting towards the
+  // peak memory. The bytes stay readable after the call.
+  std::function<void()> done_reading;
 };
 
 Mesh read_mesh(const std::string& path, ReadReport* report = nullptr);

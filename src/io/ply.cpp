@@ -839,6 +839,7 @@ Mesh read_ply(std::string_view bytes, const Source& src, ReadReport& report) {
     }
   }
   if (trailing) report.warnings.push_back(src.name + ": " + std::to_string(trailing) + " bytes after the last element ignored");
+  if (src.done_reading) src.done_reading();  // the rest works on the parsed arrays only
 
   Mesh m;
   m.positions = std::move(vd.positions);
