@@ -108,6 +108,8 @@ TEST(File, AtomicWriteLeavesNothingOnFailure) {
   {
     const MappedFile mapped(path);
     EXPECT_EQ(mapped.view(), "whole");
+    mapped.release_pages();  // pages dropped, the view still reads the file
+    EXPECT_EQ(mapped.view(), "whole");
     write_file_atomic((dir / "empty").string(), "", 0);
     EXPECT_TRUE(MappedFile((dir / "empty").string()).view().empty());
     EXPECT_THROW(MappedFile((dir / "missing").string()), Error);
