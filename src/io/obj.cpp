@@ -63,73 +63,13 @@ inline const char* token_end(const char* p, const char* e) {
   return p;
 }
 
-// Slow, exact path: std::from_chars (handles long mantissas, big exponents, nan, inf).
-[[gnu::noinline]] bool parse_float_exact(const char*& p, const char* e, float& out) {
-  const char* b = p;
-  if (b < e && *b == '+') ++b;
-  auto r = std::from_chars(b, e, out);
-  if (r.ec == std::errc::result_out_of_range) {
-    // Underflow/overflow of float (1e-50, 1e39): take the double and let it round to 0 or inf.
-    double d;
-    r = std::from_chars(b, e, d);
-    if (r.ec != std::errc()) return false;
-    out = float(d);
-  } else if (r.ec != std::errc()) {
-    return false;
-  }
-  if (r.ptr < e && !blank(*r.ptr) && *r.ptr != '#' && *r.ptr != '\n') return false;  // "1.5x"
-  p = r.ptr;
-  return true;
-}
-
-constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                             1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-
-// A decimal number, correctly rounded to float. Fast path (Clinger): a mantissa below 2^53 and
-// a power of ten up to 22 give a correctly rounded double in one operation; rounding that double
-// to float is then exact unless it sits on a float rounding midpoint, which goes to from_chars
-// like everything else unusual.
+// A number must end at a blank, a comment or the end of the line ("1.5x" and "1/2" are not
+// numbers). The parsing itself is text.hpp's parse_float.
 [[gnu::always_inline]] inline bool parse_float(const char*& p, const char* e, float& out) {
   skip_blank(p, e);
-  const char* s = p;
-  bool neg = false;
-  if (s < e && (*s == '-' || *s == '+')) neg = *s++ == '-';
-  uint64_t w = 0;
-  int digits = 0, frac = 0;
-  while (s < e && unsigned(*s - '0') < 10u) { w = w * 10 + unsigned(*s++ - '0'); ++digits; }
-  if (s < e && *s == '.') {
-    ++s;
-    while (s < e && unsigned(*s - '0') < 10u) { w = w * 10 + unsigned(*s++ - '0'); ++digits; ++frac; }
-  }
-  if (digits == 0 || digits > 19) return parse_float_exact(p, e, out);
-  int exp10 = 0;
-  if (s < e && (*s == 'e' || *s == 'E')) {
-    const char* t = s + 1;
-    bool eneg = false;
-    if (t < e && (*t == '-' || *t == '+')) eneg = *t++ == '-';
-    if (t == e || unsigned(*t - '0') >= 10u) return parse_float_exact(p, e, out);
-    while (t < e && unsigned(*t - '0') < 10u) {
-      if (exp10 < 100000) exp10 = exp10 * 10 + int(*t - '0');
-      ++t;
-    }
-    if (eneg) exp10 = -exp10;
-    s = t;
-  }
-  if (s < e && !blank(*s) && *s != '#' && *s != '\n') return false;  // "1.5x", "1/2"
-  const int k = exp10 - frac;
-  if (w == 0) {
-    out = neg ? -0.f : 0.f;
-  } else {
-    if (w > (uint64_t(1) << 53) || k < -22 || k > 22) return parse_float_exact(p, e, out);
-    double d = double(w);
-    d = k < 0 ? d / kPow10[-k] : d * kPow10[k];
-    uint64_t bits;
-    std::memcpy(&bits, &d, sizeof bits);
-    const uint64_t below = bits & ((uint64_t(1) << 29) - 1);  // the bits a float drops
-    if (below - ((uint64_t(1) << 28) - 1) <= 2 || d < 1.2e-38 || d > 3.4e38) return parse_float_exact(p, e, out);
-    out = float(neg ? -d : d);
-  }
-  p = s;
+  const char* q = detail::parse_float(p, e, out);
+  if (!q || (q < e && !blank(*q) && *q != '#' && *q != '\n')) return false;
+  p = q;
   return true;
 }
 
