@@ -45,6 +45,9 @@ struct Case {
   PixelType type;
 };
 
+// Readable parameter text in test listings (instead of a byte dump).
+void PrintTo(const Case& c, std::ostream* os) { *os << c.ext << ", " << c.channels << " channels"; }
+
 class ImageRoundTrip : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ImageRoundTrip, LosslessFormatsAreExact) {
