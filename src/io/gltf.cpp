@@ -536,19 +536,24 @@ class AccessorReader {
   const Source& src_;
 };
 
-struct PositionKey {
-  std::array<uint32_t, 7> bits;  // x y z, then colour r g b a (or zeros)
-  bool operator==(const PositionKey&) const = default;
+// A key of N 32-bit words for KeyIndex, hashed with FNV-1a and a murmur finalizer.
+template <size_t N>
+struct WordKey {
+  std::array<uint32_t, N> i;
+  bool operator==(const WordKey&) const = default;
 };
-struct PositionKeyHash {
-  size_t operator()(const PositionKey& k) const {
+struct WordKeyHash {
+  template <size_t N>
+  size_t operator()(const WordKey<N>& k) const {
     uint64_t h = 1469598103934665603ull;
-    for (uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
+    for (uint32_t b : k.i) h = (h ^ b) * 1099511628211ull;
     h ^= h >> 33;
     h *= 0xff51afd7ed558ccdull;
     return size_t(h ^ (h >> 33));
   }
 };
+using PositionKey = WordKey<7>;  // x y z, then colour r g b a (or zeros); or a vertex id key
+using CornerKey = WordKey<4>;    // position, uv, normal, tangent index (kNone when absent)
 
 // Application-specific attribute (glTF 2.0 section 3.7.2.1: names start with "_") holding, per
 // glTF vertex, the index of the texforge vertex it came from, as VEC2 unsigned short (low, high
@@ -954,7 +959,7 @@ class Reader {
   std::vector<Vec3f> normal_;
   std::vector<Vec4f> tangent_;
   std::vector<Vec4f> colors_;
-  KeyIndex<PositionKey, PositionKeyHash> weld_;
+  KeyIndex<PositionKey, WordKeyHash> weld_;
   std::map<VertexKey, VertexRange> cache_;
   int primitive_counter_ = 0;
   size_t corner_values_ = 0;  // glTF vertices read so far (the length of uv_/normal_/tangent_ when present)
@@ -1025,19 +1030,6 @@ namespace {
 
 using nlohmann::json;
 
-struct CornerKey {
-  std::array<uint32_t, 4> i;  // position, uv, normal, tangent (UINT32_MAX when absent)
-  bool operator==(const CornerKey&) const = default;
-};
-struct CornerKeyHash {
-  size_t operator()(const CornerKey& k) const {
-    uint64_t h = 1469598103934665603ull;
-    for (uint32_t b : k.i) h = (h ^ b) * 1099511628211ull;
-    h ^= h >> 33;
-    h *= 0xff51afd7ed558ccdull;
-    return size_t(h ^ (h >> 33));
-  }
-};
 
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 
@@ -1112,7 +1104,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
   const bool external = !binary && !o.embed_textures;
 
   // 1. De-index corners into unique glTF vertices.
-  KeyIndex<CornerKey, CornerKeyHash> unique;
+  KeyIndex<CornerKey, WordKeyHash> unique;
   unique.reserve(m.positions.size() + m.positions.size() / 4);
   std::vector<uint32_t> corner_vertex(m.triangles.size() * 3);
   for (size_t f = 0; f < m.triangles.size(); ++f)
