@@ -216,7 +216,8 @@ Header parse_header(std::string_view bytes, const Source& src, ReadReport& repor
       drop_partial({vnx, vny, vnz}, "normal");
       drop_partial({vr, vg, vb}, "colour");
       drop_partial({vu, vv}, "uv");
-      if (!seen[vr] && seen[va])
+      // Alpha only goes with a complete colour (red without green was dropped just above).
+      if (!(seen[vr] && seen[vg] && seen[vb]) && seen[va])
         for (Property& p : e.props)
           if (p.role == va) p.role = skip;
     } else if (e.name == "face") {
@@ -469,9 +470,10 @@ void prepare_vertices(const Element& e, VertexData& d) {
   for (const Property& p : e.props)
     if (p.role != skip) has[p.role] = true;
   d.positions.resize(n);
-  if (has[vnx]) d.normals.resize(n);
-  if (has[vr]) d.colors.assign(n, Vec4f{0, 0, 0, 1});
-  if (has[vu]) d.uvs.resize(n);
+  // An array exists when any of its properties is read, so no slot below is ever null in use.
+  if (has[vnx] || has[vny] || has[vnz]) d.normals.resize(n);
+  if (has[vr] || has[vg] || has[vb] || has[va]) d.colors.assign(n, Vec4f{0, 0, 0, 1});
+  if (has[vu] || has[vv]) d.uvs.resize(n);
   // Slots only for arrays that exist: offsetting a null data() pointer is undefined behaviour.
   auto slot = [](auto& values, int k) {
     return values.empty() ? nullptr : reinterpret_cast<float*>(values.data()) + k;

@@ -124,6 +124,29 @@ TEST(Ply, AllThreeEncodingsGiveTheSameMesh) {
   }
 }
 
+TEST(Ply, IncompleteColourGroupsAreDroppedWithTheirAlpha) {
+  // red, alpha, blue without green (a fuzz finding: alpha was kept with no colour array behind
+  // it). Every partial group is dropped with a warning, in every encoding.
+  for (const char* format : {"ascii", "binary_little_endian"}) {
+    const std::string ply = make_ply(format,
+                                     "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                                     "property uchar red\nproperty uchar alpha\nproperty uchar blue\nproperty float ny\n"
+                                     "property float s\n"
+                                     "element face 1\nproperty list uchar int vertex_indices\n",
+                                     {{{"float", 0}, {"float", 0}, {"float", 0}, {"uchar", 9}, {"uchar", 9}, {"uchar", 9}, {"float", 1}, {"float", 0.5}},
+                                      {{"float", 1}, {"float", 0}, {"float", 0}, {"uchar", 9}, {"uchar", 9}, {"uchar", 9}, {"float", 1}, {"float", 0.5}},
+                                      {{"float", 0}, {"float", 1}, {"float", 0}, {"uchar", 9}, {"uchar", 9}, {"uchar", 9}, {"float", 1}, {"float", 0.5}},
+                                      {{"uchar", 3}, {"int", 0}, {"int", 1}, {"int", 2}}});
+    io::ReadReport r;
+    const Mesh m = read_ply_bytes(ply, &r);
+    EXPECT_EQ(m.triangles.size(), 1u) << format;
+    EXPECT_TRUE(m.colors.empty()) << format;
+    EXPECT_TRUE(m.normal.empty()) << format;
+    EXPECT_TRUE(m.uv.empty()) << format;
+    EXPECT_GE(r.warnings.size(), 3u) << format;
+  }
+}
+
 TEST(Ply, FacesBeforeVerticesAndSkippedElementsLast) {
   const std::string body =
       "element face 1\nproperty list uchar int vertex_index\n"
