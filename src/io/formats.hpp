@@ -18,6 +18,10 @@ Mesh read_stl(std::string_view bytes, const Source& src, ReadReport& report);
 Mesh read_vrml(std::string_view bytes, const Source& src, ReadReport& report);
 Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadReport& report);
 
+// MIME type of an image file from its name's extension ("image/png" for "a/B.PNG"), or "" when
+// unknown. Shared by every reader that records texture references.
+std::string image_mime_type(const std::string& name);
+
 // `path` is the final output path (for naming companions and messages); the main file's bytes
 // go to `out`.
 void write_obj(const Mesh& m, const std::string& path, std::ostream& out, const WriteOptions& o, WriteReport& r);

@@ -567,15 +567,6 @@ uint32_t float_bits(float f) {
   return b;
 }
 
-std::string mime_from_uri(const std::string& uri) {
-  const std::string ext = extension_of(uri);
-  if (ext == "png") return "image/png";
-  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
-  if (ext == "webp") return "image/webp";
-  if (ext == "ktx2") return "image/ktx2";
-  return {};
-}
-
 class Reader {
  public:
   Reader(const tinygltf::Model& model, const Source& src, ReadReport& report, size_t input_bytes)
@@ -648,7 +639,7 @@ class Reader {
       t.data.assign(b.data.begin() + std::ptrdiff_t(bv.byteOffset), b.data.begin() + std::ptrdiff_t(bv.byteOffset + bv.byteLength));
     } else if (!im.uri.empty()) {
       t.uri = im.uri;
-      if (t.mime_type.empty()) t.mime_type = mime_from_uri(im.uri);
+      if (t.mime_type.empty()) t.mime_type = image_mime_type(im.uri);
       if (src_.dir.empty()) {
         warn("external image '" + printable(im.uri) + "' not resolved (no folder)");
       } else {

@@ -34,6 +34,23 @@ const char* format_name(MeshFormat f) {
   return "?";
 }
 
+namespace detail {
+
+std::string image_mime_type(const std::string& name) {
+  const std::string ext = extension_of(name);
+  if (ext == "png") return "image/png";
+  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
+  if (ext == "bmp") return "image/bmp";
+  if (ext == "tga") return "image/x-tga";
+  if (ext == "tif" || ext == "tiff") return "image/tiff";
+  if (ext == "exr") return "image/x-exr";
+  if (ext == "webp") return "image/webp";
+  if (ext == "ktx2") return "image/ktx2";
+  return {};
+}
+
+}  // namespace detail
+
 namespace {
 
 MeshFormat format_or_throw(const std::string& path) {

@@ -288,9 +288,7 @@ void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable
       Texture t;
       t.path = std::move(resolved);
       t.uri = std::string(file);
-      const std::string ext = extension_of(t.uri);
-      if (ext == "png") t.mime_type = "image/png";
-      else if (ext == "jpg" || ext == "jpeg") t.mime_type = "image/jpeg";
+      t.mime_type = image_mime_type(t.uri);
       table.m.textures.push_back(std::move(t));
     }
     return it->second;

@@ -751,17 +751,6 @@ void read_body(Cur& c, const Header& h, VertexData& vd, FaceData& fd) {
   }
 }
 
-std::string mime_from_name(const std::string& name) {
-  const std::string ext = extension_of(name);
-  if (ext == "png") return "image/png";
-  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
-  if (ext == "bmp") return "image/bmp";
-  if (ext == "tga") return "image/x-tga";
-  if (ext == "tif" || ext == "tiff") return "image/tiff";
-  if (ext == "exr") return "image/x-exr";
-  return {};
-}
-
 // Labels per triangle -> Mesh::segments + face_segment.
 void build_segments(Mesh& m, const Header& h, const std::vector<int64_t>& labels, const std::string& label_name) {
   const int32_t nmat = int32_t(m.materials.size());
@@ -894,7 +883,7 @@ Mesh read_ply(std::string_view bytes, const Source& src, ReadReport& report) {
   for (const std::string& name : h.texture_files) {
     Texture t;
     t.uri = name;
-    t.mime_type = mime_from_name(name);
+    t.mime_type = image_mime_type(name);
     if (src.dir.empty()) {
       t.path = name;
     } else {

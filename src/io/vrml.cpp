@@ -1158,9 +1158,7 @@ int32_t Parser::texture_for(const std::vector<std::string>& urls, uint64_t line)
   Texture t;
   t.path = path;
   t.uri = uri;
-  const std::string ext = extension_of(uri);
-  if (ext == "png") t.mime_type = "image/png";
-  else if (ext == "jpg" || ext == "jpeg") t.mime_type = "image/jpeg";
+  t.mime_type = image_mime_type(uri);
   mesh_.textures.push_back(std::move(t));
   const int32_t id = int32_t(mesh_.textures.size() - 1);
   texture_of_path_[path] = id;
