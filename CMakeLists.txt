@@ -44,12 +44,22 @@ find_package(TinyGLTF CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(TBB REQUIRED)
+find_package(Eigen3 3.4 CONFIG REQUIRED)
+find_package(CGAL CONFIG REQUIRED)
+# CHOLMOD (SuiteSparse) has no CMake package on Debian 12: find the header and libraries.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+add_library(texforge_cholmod INTERFACE)
+target_include_directories(texforge_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(texforge_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 
 include(cmake/texforge_module.cmake)
 
 add_subdirectory(src/core)
 add_subdirectory(src/topology)
 add_subdirectory(src/io)
+add_subdirectory(src/unwrap)
 add_subdirectory(src/apps)
 
 if(TEXFORGE_TESTS)

@@ -1,0 +1,137 @@
+// unwrap: cut a mesh into charts, flatten each chart, pack the charts into an atlas, and measure
+// the distortion of any UV layout.
+//
+//   Mesh m = io::read_mesh("in.obj");
+//   UnwrapReport r = unwrap(m, UnwrapOptions{});   // fills m.uv and m.face_chart
+//   DistortionReport d = measure_distortion(m);    // the same numbers for any mesh with UVs
+//
+// Contract of unwrap(): every triangle gets UVs inside [0,1]^2; every chart keeps the surface's
+// winding (counter-clockwise triangles stay counter-clockwise in UV: no mirrored charts); no
+// triangle is flipped and no two triangles overlap in UV. Charts that a method cannot flatten that
+// way are flattened again with a robust method or split until they can.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+
+namespace texforge {
+
+// Flattening methods (texforge unwrap --method NAME). All take a disk-topology chart.
+enum class FlattenMethod {
+  abf,          // ABF++ angle-based flattening, UVs rebuilt from the angles
+  linear_abf,   // linearized ABF (Zayer et al. 2007)
+  lscm,         // least-squares conformal maps, two pinned vertices
+  dcp,          // discrete conformal (cotangent Dirichlet - area), natural boundary
+  authalic,     // discrete authalic (area-preserving) map, free boundary
+  harmonic,     // cotangent weights, boundary fixed on a circle by arc length
+  tutte,        // uniform weights, boundary on a circle
+  floater,      // shape-preserving weights, boundary on a circle
+  mean_value,   // mean-value weights, boundary on a circle
+  stretch,      // stretch-minimizing iterations (Sander et al.) from a Floater start
+  arap,         // as-rigid-as-possible, local/global from LSCM
+  slim,         // symmetric Dirichlet, locally injective (SLIM) from Tutte
+  planar,       // orthographic projection onto an axis or the best-fit plane
+  perspective,  // projection from an eye point
+};
+
+// Name <-> method ("abf", "linear-abf", "mean-value", ...). parse returns nullopt on unknown names.
+std::optional<FlattenMethod> parse_flatten_method(std::string_view name);
+std::string_view flatten_method_name(FlattenMethod m);
+std::vector<std::string_view> flatten_method_names();
+
+struct ChartOptions {
+  enum class Source {
+    automatic,  // region growing on normal deviation, planarity and compactness
+    segments,   // one block per Mesh segment (OBJ group/material, PLY label); charts cut inside
+    seams,      // keep the mesh's existing UV charts (seams), recompute the UVs
+  };
+  Source source = Source::automatic;
+  double max_normal_deviation_deg = 55.0;  // a chart's faces stay within this cone of its mean normal
+  double max_stretch = 1.03;               // a chart whose L2 stretch exceeds this is split
+  uint32_t min_chart_faces = 8;            // smaller charts are merged into a neighbour when possible
+};
+
+struct FlattenOptions {
+  FlattenMethod method = FlattenMethod::lscm;
+  // planar: projection axis (0,0,0 = best-fit plane of each chart); perspective: eye point.
+  Vec3d axis{0, 0, 0};
+  Vec3d eye{0, 0, 0};
+  uint32_t iterations = 0;  // iterative methods (abf, stretch, arap, slim); 0 = method default
+};
+
+struct PackOptions {
+  uint32_t resolution = 1024;  // atlas width and height in texels
+  double texel_density = 0;    // texels per mesh unit; 0 = as large as fits in max_atlases atlases
+  uint32_t padding = 2;        // free texels between charts
+  uint32_t max_atlases = 1;
+  bool rotate = true;          // try the chart's principal orientation and 90 degree steps
+};
+
+struct UnwrapOptions {
+  ChartOptions charts;
+  FlattenOptions flatten;
+  PackOptions pack;
+};
+
+// Distortion and packing numbers of a UV layout; definitions follow ../shared/tools/uvmetrics.py
+// (angles over all non-degenerate corners; Sander et al. 2001 stretch after scaling the total UV
+// area to the 3D area; overlaps by rasterizing at `raster_resolution`).
+struct DistortionStats {
+  uint32_t faces = 0;
+  double angle_rms_deg = 0, angle_max_deg = 0;
+  double l2_stretch = 1, linf_stretch = 1;
+  double area_distortion = 0;  // area-weighted mean |log(A_uv / A_3d)|
+  uint32_t flipped = 0;        // triangles whose UV orientation is the minority in their chart
+  uint32_t mirrored_faces = 0; // faces of charts whose majority orientation is clockwise
+  uint32_t degenerate_uv = 0;
+};
+
+struct ChartReport {
+  uint32_t id = 0;
+  uint32_t atlas = 0;
+  int32_t segment = -1;
+  DistortionStats stats;
+};
+
+struct DistortionReport {
+  DistortionStats mesh;
+  std::vector<ChartReport> charts;  // per chart (Mesh::face_chart, or UV-connected components)
+  uint32_t chart_count = 0;
+  uint32_t raster_resolution = 2048;
+  uint64_t overlap_texels = 0;
+  double overlap_fraction = 0;
+  double utilization = 0;           // covered texels / resolution^2
+  double seam_ratio = 0;            // 3D length of UV seams / total 3D edge length
+  bool uv_in_unit_square = true;
+};
+
+// Measures a mesh's UVs. Throws texforge::Error when the mesh has no UVs.
+DistortionReport measure_distortion(const Mesh& mesh, uint32_t raster_resolution = 2048);
+
+struct StageTime {
+  std::string stage;
+  double seconds = 0;
+};
+
+struct UnwrapReport {
+  uint32_t charts = 0;
+  uint32_t atlases = 0;
+  double texel_density = 0;           // texels per mesh unit used by the packer
+  uint32_t split_charts = 0;          // charts split because flattening was invalid or stretched
+  uint32_t repaired_charts = 0;       // charts re-flattened by the fallback method
+  std::vector<uint32_t> chart_atlas;  // per chart: which atlas it is in
+  std::vector<StageTime> times;
+};
+
+// Replaces mesh.uv and mesh.face_chart with a new atlas. Throws texforge::Error for a mesh with no
+// triangles. Non-manifold edges and vertices are cut; degenerate triangles get tiny charts of
+// their own.
+UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options = {}, const ProgressCallback& progress = {});
+
+}  // namespace texforge
