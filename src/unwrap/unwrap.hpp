@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "core/image.hpp"
 #include "core/progress.hpp"
 
 namespace texforge {
@@ -133,5 +134,18 @@ struct UnwrapReport {
 // triangles. Non-manifold edges and vertices are cut; degenerate triangles get tiny charts of
 // their own.
 UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options = {}, const ProgressCallback& progress = {});
+
+}  // namespace texforge
+
+namespace texforge {
+
+// The picture a texture artist edits on: every chart filled in a colour of its segment (or of its
+// own when the mesh has no segments), chart outlines in black, segment names at their centres.
+// RGB, `size` x `size`, sRGB. Throws texforge::Error when the mesh has no UVs.
+Image draw_uv_layout(const Mesh& mesh, int size);
+
+// A checkerboard with `squares` x `squares` cells and a colour ramp across it, so stretch,
+// rotation and mirroring show on the model. RGB, sRGB.
+Image checker_texture(int size, int squares);
 
 }  // namespace texforge

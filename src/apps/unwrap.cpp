@@ -1,0 +1,155 @@
+// texforge unwrap IN -o OUT: charts, flattening, packing; optional checker texture, layout picture
+// and distortion report.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+#include "core/file.hpp"
+#include "io/io.hpp"
+#include "unwrap/unwrap.hpp"
+
+namespace texforge::cli {
+
+nlohmann::ordered_json stats_json(const DistortionStats& s);
+nlohmann::ordered_json distortion_json(const DistortionReport& r, bool per_chart);
+
+namespace {
+
+// Attaches `image` as the base colour texture of every material (adding one material and one
+// segment when the mesh has none), embedded as PNG bytes.
+void attach_checker(Mesh& m, const Image& image) {
+  Texture t;
+  t.uri = "checker.png";
+  t.mime_type = "image/png";
+  t.data = io::encode_image(image, ".png");
+  m.textures.push_back(std::move(t));
+  const int32_t tex = int32_t(m.textures.size() - 1);
+  if (m.materials.empty()) {
+    Material mat;
+    mat.name = "checker";
+    m.materials.push_back(mat);
+    if (m.segments.empty()) {
+      m.segments.push_back({"mesh", 0});
+      m.face_segment.assign(m.triangles.size(), 0);
+    }
+    for (Segment& s : m.segments)
+      if (s.material < 0) s.material = 0;
+  }
+  for (Material& mat : m.materials) mat.base_color_texture = tex;
+}
+
+}  // namespace
+
+Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
+  struct Opts {
+    std::string input, output, method = "lscm", charts = "auto", report, layout;
+    std::string checker;
+    UnwrapOptions u;
+    int layout_size = 2048;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  std::string methods;
+  for (std::string_view n : flatten_method_names()) methods += (methods.empty() ? "" : ", ") + std::string(n);
+  app.add_option("INPUT", o->input, "Input mesh (.obj .ply .off .stl .wrl .gltf .glb)")->required();
+  app.add_option("-o,--output", o->output, "Output mesh with UVs (.obj .ply .gltf .glb)")->required();
+  app.add_option("--method", o->method, "Flattening method: " + methods)->capture_default_str();
+  app.add_option("--charts", o->charts, "Chart source: auto, segments (groups/materials/labels), seams (keep UV seams)")
+      ->check(CLI::IsMember({"auto", "segments", "seams"}))
+      ->capture_default_str();
+  app.add_option("--max-angle", o->u.charts.max_normal_deviation_deg, "Largest normal deviation inside a chart (degrees)")
+      ->check(CLI::Range(1.0, 179.0))
+      ->capture_default_str();
+  app.add_option("--max-stretch", o->u.charts.max_stretch, "Split charts whose L2 stretch exceeds this")
+      ->check(CLI::Range(1.0, 1e9))
+      ->capture_default_str();
+  app.add_option("--resolution", o->u.pack.resolution, "Atlas width and height in texels")
+      ->check(CLI::Range(8, 65536))
+      ->capture_default_str();
+  app.add_option("--texel-density", o->u.pack.texel_density, "Texels per mesh unit (default: as large as fits)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--padding", o->u.pack.padding, "Free texels between charts")->check(CLI::Range(0, 64))->capture_default_str();
+  app.add_option("--max-atlases", o->u.pack.max_atlases, "Atlases to use when one is full")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app.add_option("--axis", [o](const CLI::results_t& r) {
+       if (r.size() != 3) return false;
+       o->u.flatten.axis = {std::stod(r[0]), std::stod(r[1]), std::stod(r[2])};
+       return true;
+     }, "planar: projection axis X Y Z (default: best-fit plane per chart)")->expected(3);
+  app.add_option("--eye", [o](const CLI::results_t& r) {
+       if (r.size() != 3) return false;
+       o->u.flatten.eye = {std::stod(r[0]), std::stod(r[1]), std::stod(r[2])};
+       return true;
+     }, "perspective: eye point X Y Z")->expected(3);
+  app.add_option("--iterations", o->u.flatten.iterations, "Iterations of iterative methods (0 = method default)");
+  app.add_option("--report", o->report, "Write a JSON report (distortion per mesh and chart, times)");
+  app.add_option("--checker", o->checker, "Attach a checkerboard texture of this many squares (e.g. 32)")
+      ->expected(0, 1)
+      ->default_str("32");
+  app.add_option("--layout", o->layout, "Draw the UV layout into this PNG");
+  app.add_option("--layout-size", o->layout_size, "Layout picture size in pixels")->check(CLI::Range(16, 16384));
+  app.add_flag("--json", o->json, "Print the report as JSON on stdout");
+  return [o, &g, &app]() {
+    if (!io::mesh_format_from_path(o->output))
+      throw Error(o->output, "unknown output extension (expected .obj .ply .gltf or .glb)");
+    const std::optional<FlattenMethod> method = parse_flatten_method(o->method);
+    if (!method) throw Error("unknown --method '" + o->method + "'");
+    o->u.flatten.method = *method;
+    o->u.charts.source = o->charts == "segments" ? ChartOptions::Source::segments
+                         : o->charts == "seams"  ? ChartOptions::Source::seams
+                                                 : ChartOptions::Source::automatic;
+    const ProgressCallback progress = progress_bar(g);
+    io::ReadReport rr;
+    Mesh mesh = io::read_mesh(o->input, &rr);
+    for (const std::string& w : rr.warnings) print_warning(w);
+    if (mesh.triangles.empty()) throw Error(o->input, "mesh has no triangles to unwrap");
+    const UnwrapReport ur = unwrap(mesh, o->u, progress);
+    if (app.count("--checker")) {
+      const int squares = o->checker.empty() ? 32 : std::stoi(o->checker);
+      attach_checker(mesh, checker_texture(1024, std::max(1, squares)));
+    }
+    io::WriteReport wr;
+    io::write_mesh(mesh, o->output, {}, &wr);
+    for (const std::string& w : wr.warnings) print_warning(w);
+    if (!o->layout.empty()) io::write_image(draw_uv_layout(mesh, o->layout_size), o->layout);
+
+    nlohmann::ordered_json j;
+    j["input"] = o->input;
+    j["output"] = o->output;
+    j["method"] = o->method;
+    j["charts"] = ur.charts;
+    j["atlases"] = ur.atlases;
+    j["resolution"] = o->u.pack.resolution;
+    j["texel_density"] = ur.texel_density;
+    j["split_charts"] = ur.split_charts;
+    j["repaired_charts"] = ur.repaired_charts;
+    nlohmann::ordered_json times = nlohmann::ordered_json::object();
+    double total = 0;
+    for (const StageTime& t : ur.times) times[t.stage] = t.seconds, total += t.seconds;
+    times["total"] = total;
+    j["seconds"] = times;
+    if (!o->report.empty() || o->json) {
+      const DistortionReport dr = measure_distortion(mesh);
+      j["distortion"] = distortion_json(dr, !o->report.empty());
+    }
+    if (!o->report.empty()) {
+      const std::string text = j.dump(1) + "\n";
+      write_file_atomic(o->report, text.data(), text.size());
+    }
+    if (o->json) {
+      j["distortion"].erase("charts");
+      std::printf("%s\n", j.dump(1).c_str());
+    } else if (!g.quiet) {
+      std::fprintf(stderr, "wrote %s: %u charts in %u atlas(es), %.3f s\n", o->output.c_str(), ur.charts, ur.atlases,
+                   total);
+    }
+    return 0;
+  };
+}
+
+}  // namespace texforge::cli

@@ -1,0 +1,197 @@
+// The unwrap pipeline: charts -> disk charts -> flatten + check (repair or split) -> pack -> UVs.
+#include "unwrap/unwrap.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "core/error.hpp"
+#include "topology/topology.hpp"
+#include "unwrap/chart.hpp"
+#include "unwrap/flatten.hpp"
+#include "unwrap/pack.hpp"
+#include "unwrap/segment.hpp"
+#include "unwrap/validity.hpp"
+
+namespace texforge {
+namespace {
+
+using namespace unwrap_impl;
+
+struct Flat {  // a finished chart: local triangles and UVs, and where they come from
+  std::vector<uint32_t> faces;    // mesh faces, in local face order
+  std::vector<Tri> triangles;     // local vertex ids
+  std::vector<Vec2d> uv;          // per local vertex
+  uint32_t block = 0;
+};
+
+struct ChartStats {
+  uint32_t splits = 0, repairs = 0;
+};
+
+class Timer {
+ public:
+  void stage(UnwrapReport& r, const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    r.times.push_back({name, std::chrono::duration<double>(now - last_).count()});
+    last_ = now;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+struct Context {
+  const Mesh& mesh;
+  const Topology& topo;
+  const FaceGeometry& geo;
+  const UnwrapOptions& options;
+};
+
+// Flattens `faces` as one chart if that gives an injective map within the stretch limit;
+// otherwise splits it in two and recurses. A single non-degenerate triangle always succeeds.
+void flatten_or_split(const Context& cx, std::vector<uint32_t> faces, uint32_t block, std::vector<Flat>& out,
+                      ChartStats& st) {
+  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces);
+  if (chart) {
+    UV uv = flatten(*chart, cx.options.flatten);
+    bool ok = check_chart(*chart, uv).injective();
+    if (!ok && cx.options.flatten.method != FlattenMethod::lscm) {
+      uv = lscm(*chart);  // the method failed on this chart: the conformal map often works
+      ok = check_chart(*chart, uv).injective();
+      st.repairs += ok;
+    }
+    if (ok && (faces.size() == 1 || l2_stretch(*chart, uv) <= cx.options.charts.max_stretch)) {
+      normalize_area(*chart, uv);
+      Flat f;
+      f.faces.resize(chart->face_count());
+      for (uint32_t i = 0; i < chart->face_count(); ++i) f.faces[i] = chart->mesh_face(i);
+      f.triangles = chart->triangles();
+      f.uv = std::move(uv);
+      f.block = block;
+      out.push_back(std::move(f));
+      return;
+    }
+  }
+  if (faces.size() == 1) {
+    // Not a disk on its own can only mean a degenerate triangle; it gets a tiny chart later.
+    Flat f;
+    f.faces = faces;
+    f.block = block;
+    out.push_back(std::move(f));
+    return;
+  }
+  ++st.splits;
+  auto halves = split_chart(cx.topo, cx.geo, faces);
+  faces.clear();
+  faces.shrink_to_fit();
+  for (auto& h : halves)
+    if (!h.empty()) flatten_or_split(cx, std::move(h), block, out, st);
+}
+
+// A degenerate triangle gets its own small right triangle of `size` mesh units, so it has area in
+// UV space and a winding.
+void degenerate_chart(Flat& f, double size) {
+  f.triangles = {Tri{0, 1, 2}};
+  f.uv = {{0, 0}, {size, 0}, {0, size}};
+}
+
+}  // namespace
+
+UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCallback& progress) {
+  if (mesh.triangles.empty()) throw Error("mesh has no triangles to unwrap");
+  UnwrapReport result;
+  Timer timer;
+  report(progress, "charts", 0);
+  const Topology topo = build_topology(mesh);
+  const FaceGeometry geo = face_geometry(mesh);
+  const uint32_t nf = uint32_t(mesh.triangles.size());
+
+  // Initial charts, each tagged with its block (user segment or 0).
+  FaceGroups groups;
+  std::vector<std::vector<uint32_t>> initial;
+  switch (options.charts.source) {
+    case ChartOptions::Source::automatic:
+      initial = grow_charts(mesh, topo, geo, groups, options.charts);
+      break;
+    case ChartOptions::Source::segments:
+      if (mesh.face_segment.empty()) throw Error("the mesh has no segments (groups, materials or face labels)");
+      groups.assign(mesh.face_segment.begin(), mesh.face_segment.end());
+      initial = connected_groups(topo, geo, groups);
+      break;
+    case ChartOptions::Source::seams: {
+      if (mesh.uv.empty()) throw Error("the mesh has no UVs whose seams could be kept");
+      std::vector<uint32_t> face_chart;
+      uv_chart_count(mesh, topo, &face_chart);
+      groups = std::move(face_chart);
+      initial = connected_groups(topo, geo, groups);
+      break;
+    }
+  }
+  timer.stage(result, "charts");
+
+  // Flatten every chart (in parallel; each chart's result is deterministic).
+  report(progress, "flatten", 0);
+  const Context cx{mesh, topo, geo, options};
+  std::vector<std::vector<Flat>> flats(initial.size());
+  std::vector<ChartStats> stats(initial.size());
+  tbb::parallel_for(size_t(0), initial.size(), [&](size_t i) {
+    const uint32_t block = groups.empty() ? 0 : groups[initial[i][0]];
+    flatten_or_split(cx, std::move(initial[i]), block, flats[i], stats[i]);
+  });
+  std::vector<Flat> charts;
+  for (size_t i = 0; i < flats.size(); ++i) {
+    result.split_charts += stats[i].splits;
+    result.repaired_charts += stats[i].repairs;
+    for (Flat& f : flats[i]) charts.push_back(std::move(f));
+  }
+  double mean_area = 0;
+  uint32_t good = 0;
+  for (uint32_t f = 0; f < nf; ++f)
+    if (!geo.degenerate[f]) mean_area += geo.area[f], ++good;
+  const double tiny = good ? 0.5 * std::sqrt(mean_area / good) : 1.0;
+  for (uint32_t f = 0; f < nf; ++f)
+    if (geo.degenerate[f]) {
+      Flat d;
+      d.faces = {f};
+      d.block = groups.empty() ? 0 : groups[f];
+      charts.push_back(std::move(d));
+    }
+  for (Flat& f : charts)
+    if (f.uv.empty()) degenerate_chart(f, tiny);
+  timer.stage(result, "flatten");
+
+  // Pack.
+  report(progress, "pack", 0);
+  std::vector<PackChart> pack;
+  pack.reserve(charts.size());
+  for (Flat& f : charts) pack.push_back({&f.uv, &f.triangles, f.block});
+  const PackResult packed = pack_charts(pack, options.pack, options.charts.source != ChartOptions::Source::automatic);
+  timer.stage(result, "pack");
+
+  // Write the atlas into the mesh: one UV value per chart-local vertex.
+  mesh.uv.values.clear();
+  mesh.uv.index.assign(nf, Tri{0, 0, 0});
+  mesh.face_chart.assign(nf, 0);
+  for (uint32_t c = 0; c < charts.size(); ++c) {
+    const Flat& f = charts[c];
+    const uint32_t base = uint32_t(mesh.uv.values.size());
+    for (Vec2d p : f.uv) mesh.uv.values.push_back({float(p.x), float(p.y)});
+    for (size_t i = 0; i < f.faces.size(); ++i) {
+      const Tri& t = f.triangles[i];
+      mesh.uv.index[f.faces[i]] = {base + t[0], base + t[1], base + t[2]};
+      mesh.face_chart[f.faces[i]] = int32_t(c);
+    }
+  }
+  result.charts = uint32_t(charts.size());
+  result.atlases = packed.atlases;
+  result.texel_density = packed.texel_density;
+  result.chart_atlas = packed.chart_atlas;
+  timer.stage(result, "write");
+  report(progress, "pack", 1);
+  return result;
+}
+
+}  // namespace texforge
