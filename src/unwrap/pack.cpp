@@ -128,48 +128,64 @@ struct Spot {
   double score = std::numeric_limits<double>::infinity();
 };
 
-// Best place of a profile over a horizon of width W and height limit H (dilated top <= H).
-Spot best_spot(const Profile& p, const std::vector<int>& horizon, int H) {
+// Best place of a profile over a horizon of width W and height limit H (raw top <= H). The score
+// is 3 x the height the chart's top reaches times its width, plus the area wasted below it.
+// `prefix` holds prefix sums of the horizon; columns of a profile are contiguous (charts are
+// connected and dilated), so the wasted area is a window sum.
+Spot best_spot(const Profile& p, const std::vector<int>& horizon, const std::vector<int64_t>& prefix, int H,
+               std::vector<int>& y) {
   const int W = int(horizon.size());
   Spot best;
   if (p.width > W) return best;
-  int max_top = 0;
-  for (int x = 0; x < p.width; ++x)
+  int max_top = 0, first = p.width, last = -1;
+  int64_t bottom_sum = 0;
+  for (int x = 0; x < p.width; ++x) {
     if (p.top[x] != kEmpty) max_top = std::max(max_top, p.top[x]);
-  std::vector<int> y(W - p.width + 1, 0);
-  for (int dx = 0; dx < p.width; ++dx) {
-    if (p.bottom[dx] == kEmpty) continue;
-    const int b = p.bottom[dx];
-    for (int X = 0; X + p.width <= W; ++X) y[X] = std::max(y[X], horizon[X + dx] - b);
+    if (p.bottom[x] != kEmpty) first = std::min(first, x), last = x, bottom_sum += p.bottom[x];
   }
-  for (int X = 0; X + p.width <= W; ++X) {
+  if (last < 0) return best;
+  const int n = W - p.width + 1;
+  y.assign(n, 0);
+  for (int dx = first; dx <= last; ++dx) {
+    const int b = p.bottom[dx];
+    if (b == kEmpty) continue;
+    const int* h = horizon.data() + dx;
+    int* yy = y.data();
+    for (int X = 0; X < n; ++X) yy[X] = std::max(yy[X], h[X] - b);
+  }
+  const int cols = last - first + 1;
+  for (int X = 0; X < n; ++X) {
     const int Y = y[X];
-    if (Y + max_top > H) continue;  // raw texels inside the atlas; padding may reach its border
-    double waste = 0;
-    for (int dx = 0; dx < p.width; ++dx)
-      if (p.bottom[dx] != kEmpty) waste += Y + p.bottom[dx] - horizon[X + dx];
-    const double score = double(Y + max_top) * p.width + waste;
+    if (Y + max_top > H) continue;
+    const int64_t under = prefix[X + last + 1] - prefix[X + first];
+    const double waste = double(int64_t(Y) * cols + bottom_sum - under);
+    const double score = 3.0 * double(Y + max_top) * p.width + waste;  // weight 3: measured best of 0.1..100
     if (score < best.score) best = {X, Y, score};
   }
   return best;
 }
 
-void raise_horizon(const Profile& p, Spot s, std::vector<int>& horizon) {
+void raise_horizon(const Profile& p, Spot s, std::vector<int>& horizon, std::vector<int64_t>& prefix) {
   for (int dx = 0; dx < p.width; ++dx)
     if (p.top[dx] != kEmpty) horizon[s.x + dx] = std::max(horizon[s.x + dx], s.y + p.top[dx]);
+  for (size_t x = size_t(s.x); x < horizon.size(); ++x) prefix[x + 1] = prefix[x] + horizon[x];
 }
 
 struct Attempt {
   bool fits = false;
+  int height = 0;  // highest horizon in the last atlas
   uint32_t atlases = 0;
   std::vector<uint32_t> atlas;
   std::vector<Transform> transform;  // local -> atlas texel
 };
 
 // One packing at a fixed density.
+// One packing at a fixed density. With `strip`, a single atlas of unlimited height (to measure
+// how high the charts stack); otherwise atlases of o.resolution^2.
 Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>& base_angle,
-                const std::vector<double>& area, const PackOptions& o, double density) {
+                const std::vector<double>& area, const PackOptions& o, double density, bool strip) {
   const int R = int(o.resolution), pad = int(o.padding);
+  const int H = strip ? std::numeric_limits<int>::max() / 2 : R;
   const size_t n = charts.size();
   const int rotations = o.rotate ? 4 : 1;
   std::vector<std::vector<Item>> items(n);
@@ -188,32 +204,35 @@ Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>&
   Attempt at;
   at.atlas.assign(n, 0);
   at.transform.resize(n);
-  std::vector<int> horizon(R, 0);
+  std::vector<int> horizon(R, 0), scratch;
+  std::vector<int64_t> prefix(R + 1, 0);
   at.atlases = 1;
+  auto place = [&](uint32_t i, Spot& best, int& best_r) {
+    for (int r = 0; r < rotations; ++r) {
+      const Spot s = best_spot(items[i][r].profile, horizon, prefix, H, scratch);
+      if (s.score < best.score) best = s, best_r = r;
+    }
+  };
   for (uint32_t i : order) {
     Spot best;
     int best_r = 0;
-    for (int r = 0; r < rotations; ++r) {
-      const Spot s = best_spot(items[i][r].profile, horizon, R);
-      if (s.score < best.score) best = s, best_r = r;
-    }
+    place(i, best, best_r);
     if (!std::isfinite(best.score)) {
-      if (at.atlases >= o.max_atlases) return at;
+      if (strip || at.atlases >= o.max_atlases) return at;
       ++at.atlases;
       std::fill(horizon.begin(), horizon.end(), 0);
-      for (int r = 0; r < rotations; ++r) {
-        const Spot s = best_spot(items[i][r].profile, horizon, R);
-        if (s.score < best.score) best = s, best_r = r;
-      }
+      std::fill(prefix.begin(), prefix.end(), 0);
+      place(i, best, best_r);
       if (!std::isfinite(best.score)) return at;  // one chart larger than an atlas
     }
-    raise_horizon(items[i][best_r].profile, best, horizon);
+    raise_horizon(items[i][best_r].profile, best, horizon, prefix);
     Transform t = items[i][best_r].transform;
     t.tx += best.x, t.ty += best.y;
     at.transform[i] = t;
     at.atlas[i] = at.atlases - 1;
   }
-  at.fits = true;
+  at.height = *std::max_element(horizon.begin(), horizon.end());
+  at.fits = at.height <= R;
   return at;
 }
 
@@ -238,25 +257,53 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
 
   Attempt best;
   double density = o.texel_density;
+  const double R = o.resolution;
   if (density > 0) {
-    best = pack_at(charts, base_angle, area, o, density);
+    best = pack_at(charts, base_angle, area, o, density, false);
     if (!best.fits)
       throw Error("the charts do not fit in " + std::to_string(o.max_atlases) + " atlas(es) of " +
                   std::to_string(o.resolution) + "^2 texels at texel density " + std::to_string(density));
+  } else if (o.max_atlases == 1) {
+    // The stack height of a strip of width R grows like density^2: a few secant steps on
+    // sqrt(height) find the largest density whose strip fits in R rows.
+    double s = std::sqrt(0.6 * R * R / total);
+    double best_s = 0, fail_s = std::numeric_limits<double>::infinity();
+    for (int it = 0; it < 10; ++it) {
+      Attempt a = pack_at(charts, base_angle, area, o, s, true);
+      if (a.fits) {
+        if (s > best_s) best_s = s, best = std::move(a);
+      } else {
+        fail_s = std::min(fail_s, s);
+      }
+      if (best_s > 0 && fail_s < best_s * 1.01) break;
+      const double ratio = a.height > 0 ? std::sqrt(R / a.height) : 2.0;
+      double next = s * std::clamp(ratio * 0.998, 0.5, 2.0);
+      if (!(next > best_s && next < fail_s))  // outside the bracket: bisect it
+        next = best_s > 0 && std::isfinite(fail_s) ? std::sqrt(best_s * fail_s) : (best_s > 0 ? best_s * 1.05 : s * 0.8);
+      if (best_s > 0 && std::abs(next / best_s - 1) < 0.003) break;
+      s = next;
+    }
+    for (int it = 0; best_s == 0; ++it) {  // still nothing fits: shrink until it does
+      s *= 0.9;
+      Attempt a = pack_at(charts, base_angle, area, o, s, true);
+      if (a.fits) best_s = s, best = std::move(a);
+      if (it > 200) throw Error("cannot pack the charts into one atlas");
+    }
+    density = best_s;
   } else {
-    // Largest density that fits: bisection between a certain fit and a certain overflow.
-    const double texels = double(o.resolution) * o.resolution * o.max_atlases;
+    // Several atlases: largest density that fits, by bisection.
+    const double texels = R * R * o.max_atlases;
     double hi = std::sqrt(texels / total), lo = hi * 0.5;
     Attempt a;
-    while (!(a = pack_at(charts, base_angle, area, o, lo)).fits) {
+    while (!(a = pack_at(charts, base_angle, area, o, lo, false)).fits) {
       hi = lo, lo *= 0.5;
-      if (lo < 1e-12 * std::sqrt(texels / total)) throw Error("cannot pack the charts (too many for the atlas)");
+      if (lo < 1e-12 * std::sqrt(texels / total)) throw Error("cannot pack the charts (too many for the atlases)");
     }
     best = std::move(a);
     density = lo;
     for (int it = 0; it < 7; ++it) {
       const double mid = 0.5 * (lo + hi);
-      Attempt m = pack_at(charts, base_angle, area, o, mid);
+      Attempt m = pack_at(charts, base_angle, area, o, mid, false);
       if (m.fits)
         lo = mid, best = std::move(m), density = mid;
       else

@@ -5,7 +5,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <optional>
+#include <set>
 
 #include "core/error.hpp"
 #include "topology/topology.hpp"
@@ -91,6 +93,92 @@ void flatten_or_split(const Context& cx, std::vector<uint32_t> faces, uint32_t b
     if (!h.empty()) flatten_or_split(cx, std::move(h), block, out, st);
 }
 
+// Flattens `faces` as one chart; nullopt unless the map is injective and within the stretch limit.
+std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> faces, uint32_t block) {
+  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces);
+  if (!chart) return std::nullopt;
+  UV uv = flatten(*chart, cx.options.flatten);
+  if (!(l2_stretch(*chart, uv) <= cx.options.charts.max_stretch)) return std::nullopt;
+  if (!check_chart(*chart, uv).injective()) return std::nullopt;
+  normalize_area(*chart, uv);
+  Flat f;
+  f.faces.resize(chart->face_count());
+  for (uint32_t i = 0; i < chart->face_count(); ++i) f.faces[i] = chart->mesh_face(i);
+  f.triangles = chart->triangles();
+  f.uv = std::move(uv);
+  f.block = block;
+  return f;
+}
+
+// Merges neighbouring charts while the union still flattens well: in each round, a greedy
+// matching of neighbour pairs by shared boundary (relative to the smaller perimeter) is tried in
+// parallel and the successful unions replace their two charts. Fewer charts mean shorter seams
+// and less padding in the atlas.
+uint32_t merge_charts(const Context& cx, std::vector<Flat>& charts, uint32_t rounds) {
+  const Mesh& mesh = cx.mesh;
+  const uint32_t nf = uint32_t(mesh.triangles.size());
+  uint32_t merged_total = 0;
+  std::set<std::pair<uint32_t, uint32_t>> failed;  // pairs of (smallest face id) that did not flatten
+  for (uint32_t round = 0; round < rounds; ++round) {
+    std::vector<uint32_t> chart_of(nf, kNone);
+    for (uint32_t c = 0; c < charts.size(); ++c)
+      for (uint32_t f : charts[c].faces) chart_of[f] = c;
+    std::vector<double> perimeter(charts.size(), 0.0);
+    std::map<std::pair<uint32_t, uint32_t>, double> shared;
+    for (uint32_t f = 0; f < nf; ++f) {
+      const uint32_t a = chart_of[f];
+      if (a == kNone || charts[a].uv.empty()) continue;
+      const Tri& t = mesh.triangles[f];
+      for (int k = 0; k < 3; ++k) {
+        const double len = length(to_double(mesh.positions[t[k]]) - to_double(mesh.positions[t[(k + 1) % 3]]));
+        const uint32_t o = cx.topo.opposite[3 * size_t(f) + k];
+        const uint32_t b = o == kNone ? kNone : chart_of[o / 3];
+        if (b == a) continue;
+        perimeter[a] += len;
+        if (b != kNone && b > a && !charts[b].uv.empty() && charts[a].block == charts[b].block) shared[{a, b}] += len;
+      }
+    }
+    struct Pair {
+      double score;
+      uint32_t a, b;
+    };
+    std::vector<Pair> pairs;
+    for (const auto& [ab, len] : shared) {
+      const auto key = std::minmax(charts[ab.first].faces.front(), charts[ab.second].faces.front());
+      if (failed.count(key)) continue;
+      pairs.push_back({len / std::min(perimeter[ab.first], perimeter[ab.second]), ab.first, ab.second});
+    }
+    std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.score > y.score; });
+    std::vector<uint8_t> used(charts.size(), 0);
+    std::vector<Pair> matching;
+    for (const Pair& p : pairs)
+      if (p.score > 0.1 && !used[p.a] && !used[p.b]) used[p.a] = used[p.b] = 1, matching.push_back(p);
+    if (matching.empty()) break;
+    std::vector<std::optional<Flat>> result(matching.size());
+    tbb::parallel_for(size_t(0), matching.size(), [&](size_t i) {
+      std::vector<uint32_t> faces = charts[matching[i].a].faces;
+      faces.insert(faces.end(), charts[matching[i].b].faces.begin(), charts[matching[i].b].faces.end());
+      std::sort(faces.begin(), faces.end());
+      result[i] = try_flatten(cx, faces, charts[matching[i].a].block);
+    });
+    uint32_t merged = 0;
+    for (size_t i = 0; i < matching.size(); ++i) {
+      const Pair& p = matching[i];
+      if (!result[i]) {
+        failed.insert(std::minmax(charts[p.a].faces.front(), charts[p.b].faces.front()));
+        continue;
+      }
+      charts[p.a] = std::move(*result[i]);
+      charts[p.b].faces.clear();
+      ++merged;
+    }
+    std::erase_if(charts, [](const Flat& f) { return f.faces.empty(); });
+    merged_total += merged;
+    if (merged == 0) break;
+  }
+  return merged_total;
+}
+
 // A degenerate triangle gets its own small right triangle of `size` mesh units, so it has area in
 // UV space and a winding.
 void degenerate_chart(Flat& f, double size) {
@@ -147,6 +235,7 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
     result.repaired_charts += stats[i].repairs;
     for (Flat& f : flats[i]) charts.push_back(std::move(f));
   }
+  merge_charts(cx, charts, 6);
   double mean_area = 0;
   uint32_t good = 0;
   for (uint32_t f = 0; f < nf; ++f)

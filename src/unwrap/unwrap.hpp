@@ -53,8 +53,8 @@ struct ChartOptions {
     seams,      // keep the mesh's existing UV charts (seams), recompute the UVs
   };
   Source source = Source::automatic;
-  double max_normal_deviation_deg = 55.0;  // a chart's faces stay within this cone of its mean normal
-  double max_stretch = 1.03;               // a chart whose L2 stretch exceeds this is split
+  double max_normal_deviation_deg = 60.0;  // a chart's faces stay within this cone of its mean normal
+  double max_stretch = 1.005;              // a chart whose L2 stretch exceeds this is split
   uint32_t min_chart_faces = 8;            // smaller charts are merged into a neighbour when possible
 };
 
