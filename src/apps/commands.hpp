@@ -22,6 +22,7 @@ using Run = std::function<int()>;
 
 Run add_info(CLI::App& app, const GlobalOptions& g);
 Run add_convert(CLI::App& app, const GlobalOptions& g);
+Run add_stats(CLI::App& app, const GlobalOptions& g);
 
 // A ProgressCallback drawing a bar on stderr when it is a terminal and --quiet is not set;
 // an empty callback otherwise.

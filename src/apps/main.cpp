@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   };
   add("info", "Describe a mesh: counts, topology, attributes, UV charts, textures", add_info);
   add("convert", "Convert a mesh between OBJ, PLY, OFF, STL, VRML 2.0, glTF and GLB", add_convert);
+  add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,109 @@
+// texforge stats MESH [--json] [--resolution N]: UV distortion and packing report of a mesh's UVs
+// (measure_distortion; the definitions are those of ../shared/tools/uvmetrics.py).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+#include "io/io.hpp"
+#include "unwrap/unwrap.hpp"
+
+namespace texforge::cli {
+namespace {
+
+void put_stats(nlohmann::ordered_json& j, const DistortionStats& s) {
+  j["faces"] = s.faces;
+  j["angle_rms_deg"] = s.angle_rms_deg;
+  j["angle_max_deg"] = s.angle_max_deg;
+  j["l2_stretch"] = s.l2_stretch;
+  j["linf_stretch"] = s.linf_stretch;
+  j["area_distortion"] = s.area_distortion;
+  j["flipped"] = s.flipped;
+  j["mirrored_faces"] = s.mirrored_faces;
+  j["degenerate_uv"] = s.degenerate_uv;
+}
+
+// Top-level keys use uvmetrics' names where the quantity is the same ("charts" is the count).
+nlohmann::ordered_json to_json(const std::string& path, const Mesh& m, const DistortionReport& r) {
+  nlohmann::ordered_json j;
+  j["file"] = path;
+  j["vertices"] = m.positions.size();
+  j["uv_vertices"] = m.uv.values.size();
+  put_stats(j, r.mesh);
+  j["charts"] = r.chart_count;
+  j["uv_in_unit_square"] = r.uv_in_unit_square;
+  j["raster_res"] = r.raster_resolution;
+  j["utilization"] = r.utilization;
+  j["overlap_texels"] = r.overlap_texels;
+  j["overlap_fraction"] = r.overlap_fraction;
+  j["seam_ratio"] = r.seam_ratio;
+  j["chart_source"] = m.face_chart.empty() ? "uv_edges" : "face_chart";
+  nlohmann::ordered_json charts = nlohmann::ordered_json::array();
+  for (const ChartReport& c : r.charts) {
+    nlohmann::ordered_json cj;
+    cj["id"] = c.id;
+    cj["atlas"] = c.atlas;
+    cj["segment"] = c.segment;
+    put_stats(cj, c.stats);
+    charts.push_back(std::move(cj));
+  }
+  j["per_chart"] = std::move(charts);
+  return j;
+}
+
+void print_text(const std::string& path, const DistortionReport& r) {
+  const DistortionStats& s = r.mesh;
+  std::printf("%s: %u triangles, %u UV charts\n", path.c_str(), s.faces, r.chart_count);
+  std::printf("  angle error: rms %.3f deg, max %.3f deg\n", s.angle_rms_deg, s.angle_max_deg);
+  std::printf("  stretch: L2 %.4f, Linf %.4f (1 = none); area distortion %.4f\n", s.l2_stretch, s.linf_stretch,
+              s.area_distortion);
+  std::printf("  flipped %u, mirrored %u, degenerate %u triangles\n", s.flipped, s.mirrored_faces, s.degenerate_uv);
+  std::printf("  atlas %u x %u: utilization %.2f%%, overlap %llu texels (%.3f%% of covered)%s\n", r.raster_resolution,
+              r.raster_resolution, 100 * r.utilization, static_cast<unsigned long long>(r.overlap_texels),
+              100 * r.overlap_fraction, r.uv_in_unit_square ? "" : "; UVs outside [0,1]^2");
+  std::printf("  seams: %.2f%% of the 3D edge length\n", 100 * r.seam_ratio);
+  // The worst chart by L2 stretch, when there are several: where to look first.
+  const ChartReport* worst = nullptr;
+  for (const ChartReport& c : r.charts)
+    if (!worst || c.stats.l2_stretch > worst->stats.l2_stretch) worst = &c;
+  if (worst && r.charts.size() > 1)
+    std::printf("  most stretched chart: %u (%u triangles, L2 %.4f, angle rms %.3f deg)\n", worst->id,
+                worst->stats.faces, worst->stats.l2_stretch, worst->stats.angle_rms_deg);
+}
+
+}  // namespace
+
+Run add_stats(CLI::App& app, const GlobalOptions&) {
+  struct Opts {
+    std::string input;
+    bool json = false;
+    uint32_t resolution = 2048;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("MESH", o->input, "Mesh file with UVs (.obj .ply .off .stl .wrl .gltf .glb)")->required();
+  app.add_flag("--json", o->json, "Print a JSON report (with one entry per chart) instead of text");
+  app.add_option("--resolution", o->resolution, "Raster size for overlap and utilization (texels per side)")
+      ->check(CLI::Range(1u, 16384u));
+  return [o]() {
+    io::ReadReport report;
+    const Mesh mesh = io::read_mesh(o->input, &report);
+    if (mesh.uv.empty()) throw Error(o->input, "mesh has no UVs (texture coordinates)");
+    DistortionReport r;
+    try {
+      r = measure_distortion(mesh, o->resolution);
+    } catch (const Error& e) {
+      throw Error(o->input, e.message());
+    }
+    if (o->json) {
+      std::printf("%s\n", to_json(o->input, mesh, r).dump(2).c_str());
+    } else {
+      for (const std::string& w : report.warnings) print_warning(w);
+      print_text(o->input, r);
+    }
+    return 0;
+  };
+}
+
+}  // namespace texforge::cli
