@@ -16,6 +16,8 @@
 // sum is serial in face order and the raster result does not depend on the order of hits.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -129,7 +131,7 @@ std::vector<uint32_t> weld_positions(const std::vector<Vec3f>& p, std::vector<ui
     if (p[a].y != p[b].y) return p[a].y < p[b].y;
     return p[a].z < p[b].z;
   };
-  std::sort(order.begin(), order.end(), less);
+  tbb::parallel_sort(order.begin(), order.end(), less);  // ties are bit-identical: any order is fine
   std::vector<uint32_t> welded(p.size());
   rep.clear();
   for (size_t i = 0; i < order.size(); ++i) {
@@ -156,22 +158,26 @@ double seam_ratio(const Mesh& m) {
   }
   std::vector<uint32_t> offsets, order;
   bucket_by_key(va, rep.size(), offsets, order);
-  double total = 0, seams = 0;
-  for (size_t a = 0; a < rep.size(); ++a) {
-    auto* b = order.data() + offsets[a];
-    auto* e = order.data() + offsets[a + 1];
-    std::sort(b, e, [&](uint32_t x, uint32_t y) { return vb[x] < vb[y] || (vb[x] == vb[y] && x < y); });
-    for (auto* run = b; run < e;) {
-      auto* end = run + 1;
-      bool same_uv = true;
-      for (; end < e && vb[*end] == vb[*run]; ++end) same_uv &= ta[*end] == ta[*run] && tb[*end] == tb[*run];
-      const Vec3d d = to_double(m.positions[rep[a]]) - to_double(m.positions[rep[vb[*run]]]);
-      const double len = length(d);
-      total += len;
-      if (end - run >= 2 && !same_uv) seams += len;
-      run = end;
+  // Per slot of `order`: the edge's length at the first use of each unique edge (0 elsewhere),
+  // negative for seams; summed serially in key order below so the result is deterministic.
+  std::vector<double> edge_length(nh, 0.0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, rep.size(), 2048), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t a = r.begin(); a != r.end(); ++a) {
+      auto* b = order.data() + offsets[a];
+      auto* e = order.data() + offsets[a + 1];
+      std::sort(b, e, [&](uint32_t x, uint32_t y) { return vb[x] < vb[y] || (vb[x] == vb[y] && x < y); });
+      for (auto* run = b; run < e;) {
+        auto* end = run + 1;
+        bool same_uv = true;
+        for (; end < e && vb[*end] == vb[*run]; ++end) same_uv &= ta[*end] == ta[*run] && tb[*end] == tb[*run];
+        const double len = length(to_double(m.positions[rep[a]]) - to_double(m.positions[rep[vb[*run]]]));
+        edge_length[size_t(run - order.data())] = end - run >= 2 && !same_uv ? -len : len;
+        run = end;
+      }
     }
-  }
+  });
+  double total = 0, seams = 0;
+  for (double len : edge_length) total += std::abs(len), seams += len < 0 ? -len : 0.0;
   return total > 0 ? seams / total : 0.0;
 }
 
@@ -271,6 +277,19 @@ std::vector<DistortionStats> group_stats(const TriangleMeasures& t, const Labels
     if (t.flags[f] & kDegenerateUv) continue;
     (t.area_uv[f] > 0 ? pos : neg)[orient.of_face[f]]++;
   }
+  // The per-face terms that need the group's scale s (log, sqrt) in parallel; sums stay serial.
+  std::vector<double> l2_term(nf, 0), linf_term(nf, 0), area_term(nf, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nf, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t f = r.begin(); f != r.end(); ++f) {
+      if (!valid(t, f)) continue;
+      const uint32_t g = out.of_face[f];
+      const double scale2 = total_uv[g] > 0 ? total3d[g] / total_uv[g] : 1.0;  // s^2
+      const double w = t.area3d[f];
+      l2_term[f] = w * (t.sigma_sq_sum[f] / scale2) / 2;
+      linf_term[f] = t.sigma_max[f] / std::sqrt(scale2);
+      area_term[f] = w * std::abs(std::log(std::abs(t.area_uv[f]) * scale2 / w));
+    }
+  });
   struct Sums {
     uint64_t corners = 0;
     double angle_sq = 0, weight = 0, l2 = 0, area = 0;
@@ -289,16 +308,14 @@ std::vector<DistortionStats> group_stats(const TriangleMeasures& t, const Labels
     }
     if (pos[o] > neg[o] ? t.area_uv[f] < 0 : t.area_uv[f] > 0) ++s.flipped;
     if (!valid(t, f)) continue;
-    const double scale2 = total_uv[g] > 0 ? total3d[g] / total_uv[g] : 1.0;  // s^2
-    const double w = t.area3d[f];
     Sums& u = sums[g];
     u.corners += 3;
     u.angle_sq += t.angle_sq_deg[f];
     s.angle_max_deg = std::max(s.angle_max_deg, t.angle_max_deg[f]);
-    u.weight += w;
-    u.l2 += w * (t.sigma_sq_sum[f] / scale2) / 2;
-    s.linf_stretch = std::max(s.linf_stretch, t.sigma_max[f] / std::sqrt(scale2));
-    u.area += w * std::abs(std::log(std::abs(t.area_uv[f]) * scale2 / w));
+    u.weight += t.area3d[f];
+    u.l2 += l2_term[f];
+    s.linf_stretch = std::max(s.linf_stretch, linf_term[f]);
+    u.area += area_term[f];
   }
   for (uint32_t g = 0; g < out.count; ++g) {
     DistortionStats& s = stats[g];
@@ -366,6 +383,15 @@ Coverage rasterize(const Mesh& m, const TriangleMeasures& t, const Labels& chart
   std::vector<uint8_t> state(texels, kEmpty);
   const uint32_t band_rows = 32;
   const uint32_t bands = (res + band_rows - 1) / band_rows;
+  // Triangles at most band_rows rows tall, by first band (a band also scans the band before it);
+  // taller ones in one list every band scans. O(triangles) memory, each short triangle seen twice.
+  std::vector<uint32_t> start_band(nf, bands), short_offsets, short_order, tall;
+  for (uint32_t f = 0; f < nf; ++f) {
+    if (x0[f] > x1[f] || y0[f] > y1[f]) continue;
+    if (y1[f] - y0[f] < int32_t(band_rows)) start_band[f] = uint32_t(y0[f]) / band_rows;
+    else tall.push_back(f);
+  }
+  bucket_by_key(start_band, bands + 1, short_offsets, short_order);  // bucket `bands`: skipped ones
   std::vector<Coverage> band_coverage(bands);
   auto benign = [&](uint32_t a, uint32_t b) {
     return charts.of_face[a] == charts.of_face[b] && shared_uv_indices(m.uv.index[a], m.uv.index[b]) >= 2 &&
@@ -398,8 +424,8 @@ Coverage rasterize(const Mesh& m, const TriangleMeasures& t, const Labels& chart
           }
         }
       };
-      for (uint32_t f = 0; f < nf; ++f) {
-        if (y0[f] > row1 || y1[f] < row0 || x0[f] > x1[f]) continue;
+      auto draw = [&](uint32_t f) {
+        if (y0[f] > row1 || y1[f] < row0) return;
         double px[3], py[3];
         for (int k = 0; k < 3; ++k) {
           const Vec2f u = m.uv.at(f, k);
@@ -428,7 +454,9 @@ Coverage rasterize(const Mesh& m, const TriangleMeasures& t, const Labels& chart
             if (inside) hit(row + size_t(x), f);
           }
         }
-      }
+      };
+      for (uint32_t i = short_offsets[band > 0 ? band - 1 : 0]; i < short_offsets[band + 1]; ++i) draw(short_order[i]);
+      for (uint32_t f : tall) draw(f);
       Coverage& c = band_coverage[band];
       for (size_t i = size_t(row0) * res; i < size_t(row1 + 1) * res; ++i) {
         c.covered += state[i] != kEmpty;
@@ -474,18 +502,9 @@ std::vector<int32_t> chart_segments(const Mesh& m, const Labels& charts) {
   return seg;
 }
 
-}  // namespace
-}  // namespace texforge::unwrap_impl
-
-namespace texforge {
-
-DistortionReport measure_distortion(const Mesh& mesh, uint32_t raster_resolution) {
-  using namespace unwrap_impl;
-  if (mesh.uv.empty()) throw Error("mesh has no UVs");
-  if (raster_resolution == 0) throw Error("raster resolution must be at least 1");
-  if (mesh.uv.index.size() != mesh.triangles.size()) throw Error("uv index count differs from the triangle count");
-  DistortionReport report;
-  report.raster_resolution = raster_resolution;
+// Everything but the seam ratio and the unit-square test.
+void measure_layout(const Mesh& mesh, DistortionReport& report) {
+  const uint32_t raster_resolution = report.raster_resolution;
 
   const Labels uv_charts = uv_edge_components(mesh.uv.index, mesh.uv.values.size());
   report.chart_count = uv_charts.count;
@@ -513,7 +532,22 @@ DistortionReport measure_distortion(const Mesh& mesh, uint32_t raster_resolution
   report.overlap_texels = cov.overlapped;
   report.overlap_fraction = cov.covered ? double(cov.overlapped) / double(cov.covered) : 0.0;
   report.utilization = double(cov.covered) / (double(raster_resolution) * double(raster_resolution));
-  report.seam_ratio = seam_ratio(mesh);
+}
+
+}  // namespace
+}  // namespace texforge::unwrap_impl
+
+namespace texforge {
+
+DistortionReport measure_distortion(const Mesh& mesh, uint32_t raster_resolution) {
+  using namespace unwrap_impl;
+  if (mesh.uv.empty()) throw Error("mesh has no UVs");
+  if (raster_resolution == 0) throw Error("raster resolution must be at least 1");
+  if (mesh.uv.index.size() != mesh.triangles.size()) throw Error("uv index count differs from the triangle count");
+  DistortionReport report;
+  report.raster_resolution = raster_resolution;
+  // The seam ratio needs nothing else: it runs beside the rest.
+  tbb::parallel_invoke([&] { report.seam_ratio = seam_ratio(mesh); }, [&] { measure_layout(mesh, report); });
   report.uv_in_unit_square = uvs_in_unit_square(mesh);
   return report;
 }
