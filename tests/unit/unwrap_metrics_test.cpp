@@ -224,6 +224,31 @@ TEST(UnwrapMetrics, DegenerateUvTrianglesAreExcluded) {
   EXPECT_LT(r.mesh.angle_max_deg, 1e-9);  // the remaining triangles are isometric
 }
 
+TEST(UnwrapMetrics, NonFiniteAndHugeUvsGiveFiniteNumbers) {
+  auto all_finite = [](const DistortionReport& r) {
+    for (double v : {r.mesh.angle_rms_deg, r.mesh.angle_max_deg, r.mesh.l2_stretch, r.mesh.linf_stretch,
+                     r.mesh.area_distortion, r.utilization, r.overlap_fraction, r.seam_ratio})
+      if (!std::isfinite(v)) return false;
+    return true;
+  };
+  Mesh m = grid_square();
+  m.uv.values.push_back({std::nanf(""), 0.f});
+  m.uv.index[1] = {0, 4, 9};  // NaN corner: treated as UV-degenerate
+  const DistortionReport r = measure_distortion(m, 64);
+  EXPECT_EQ(r.mesh.degenerate_uv, 1u);
+  EXPECT_FALSE(r.uv_in_unit_square);
+  EXPECT_TRUE(all_finite(r));
+  EXPECT_LT(r.mesh.angle_max_deg, 1e-9);
+  // A huge finite triangle (a wedge through the grid); next to its area (~1e60) the unit triangles
+  // fall under the relative degeneracy threshold (1e-12 of the total UV area), as in uvmetrics.
+  m.uv.values.push_back({1e30f, 1e30f});
+  m.uv.index[2] = {1, 2, 10};
+  const DistortionReport h = measure_distortion(m, 64);
+  EXPECT_TRUE(all_finite(h));
+  EXPECT_EQ(h.mesh.degenerate_uv, 7u);
+  EXPECT_GT(h.utilization, 0.0);
+}
+
 TEST(UnwrapMetrics, MeshWithoutUvsThrows) {
   const Mesh m = test::cube();
   EXPECT_EQ(test::error_of([&] { measure_distortion(m); }), "mesh has no UVs");
