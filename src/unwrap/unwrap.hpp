@@ -92,17 +92,22 @@ struct DistortionStats {
   uint32_t degenerate_uv = 0;
 };
 
+// One chart's numbers: stretch and area are normalized over the chart alone (its UV area scaled to
+// its 3D area); flips are the chart's minority orientation.
 struct ChartReport {
-  uint32_t id = 0;
-  uint32_t atlas = 0;
-  int32_t segment = -1;
+  uint32_t id = 0;      // the Mesh::face_chart value, or the UV component's index
+  uint32_t atlas = 0;   // 0: a Mesh does not record atlases
+  int32_t segment = -1; // the Mesh::face_segment most of the chart's faces carry; -1 without segments
   DistortionStats stats;
 };
 
 struct DistortionReport {
   DistortionStats mesh;
-  std::vector<ChartReport> charts;  // per chart (Mesh::face_chart, or UV-connected components)
-  uint32_t chart_count = 0;
+  // Per chart, ascending id: grouped by Mesh::face_chart when it is set, by UV-connected
+  // components otherwise. chart_count, mesh.flipped, mesh.mirrored_faces and the overlap rule
+  // always use the UV-connected components (uvmetrics' "charts"), so they match the tool.
+  std::vector<ChartReport> charts;
+  uint32_t chart_count = 0;         // UV-connected components: faces sharing a pair of uv indices
   uint32_t raster_resolution = 2048;
   uint64_t overlap_texels = 0;
   double overlap_fraction = 0;
@@ -111,7 +116,9 @@ struct DistortionReport {
   bool uv_in_unit_square = true;
 };
 
-// Measures a mesh's UVs. Throws texforge::Error when the mesh has no UVs.
+// Measures a mesh's UVs. Throws texforge::Error when the mesh has no UVs or raster_resolution is 0.
+// Triangles with a non-finite UV count as UV-degenerate. Memory beyond the mesh: O(triangles) plus
+// 5 bytes per texel. The report does not depend on the TBB thread count.
 DistortionReport measure_distortion(const Mesh& mesh, uint32_t raster_resolution = 2048);
 
 struct StageTime {
