@@ -51,6 +51,17 @@ namespace unwrap_impl {
 UV flatten(const DiskChart& chart, const FlattenOptions& o) {
   switch (o.method) {
     case FlattenMethod::lscm: return lscm(chart);
+    case FlattenMethod::dcp: return dcp(chart);
+    case FlattenMethod::authalic: return authalic(chart);
+    case FlattenMethod::harmonic: return fixed_boundary(chart, BoundaryWeights::cotangent);
+    case FlattenMethod::tutte: return fixed_boundary(chart, BoundaryWeights::uniform);
+    case FlattenMethod::floater: return fixed_boundary(chart, BoundaryWeights::floater);
+    case FlattenMethod::mean_value: return fixed_boundary(chart, BoundaryWeights::mean_value);
+    case FlattenMethod::stretch: return stretch_minimizing(chart, o.iterations);
+    case FlattenMethod::arap: return arap(chart, o.iterations);
+    case FlattenMethod::slim: return slim(chart, o.iterations);
+    case FlattenMethod::planar: return planar(chart, o.axis);
+    case FlattenMethod::perspective: return perspective(chart, o.eye);
     default: break;
   }
   throw Error("flattening method '" + std::string(flatten_method_name(o.method)) + "' is not available yet");

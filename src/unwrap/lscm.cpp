@@ -6,52 +6,10 @@
 #include <cmath>
 
 #include "unwrap/flatten.hpp"
+#include "unwrap/flatten_util.hpp"
 #include "unwrap/sparse.hpp"
 
 namespace texforge::unwrap_impl {
-namespace {
-
-// Two boundary vertices far apart: the boundary vertex farthest from an arbitrary one, then the
-// one farthest from that.
-std::pair<uint32_t, uint32_t> far_boundary_pair(const DiskChart& chart) {
-  const auto& p = chart.positions();
-  const auto& b = chart.boundary();
-  auto farthest = [&](uint32_t from) {
-    uint32_t best = b[0];
-    double bd = -1;
-    for (uint32_t v : b) {
-      const Vec3d d = p[v] - p[from];
-      const double dd = dot(d, d);
-      if (dd > bd) bd = dd, best = v;
-    }
-    return best;
-  };
-  const uint32_t a = farthest(b[0]);
-  const uint32_t c = farthest(a);
-  return {a, c};
-}
-
-}  // namespace
-
-// Gradients of the three barycentric functions of triangle f in its local frame, and its area.
-// Returns false for a degenerate triangle.
-static bool triangle_gradients(const DiskChart& chart, uint32_t f, double g[3][2], double& area) {
-  const auto& p = chart.positions();
-  const Tri& t = chart.triangles()[f];
-  const Vec3d e1 = p[t[1]] - p[t[0]], e2 = p[t[2]] - p[t[0]];
-  const double l1 = length(e1);
-  const double twice_area = length(cross(e1, e2));
-  if (!(l1 > 0) || !(twice_area > 0)) return false;
-  const double q[3][2] = {{0, 0}, {l1, 0}, {dot(e1, e2) / l1, twice_area / l1}};
-  for (int k = 0; k < 3; ++k) {
-    const double* a = q[(k + 1) % 3];
-    const double* b = q[(k + 2) % 3];
-    g[k][0] = -(b[1] - a[1]) / twice_area;
-    g[k][1] = (b[0] - a[0]) / twice_area;
-  }
-  area = 0.5 * twice_area;
-  return true;
-}
 
 UV lscm(const DiskChart& chart) {
   const uint32_t n = chart.vertex_count();
