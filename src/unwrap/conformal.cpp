@@ -7,7 +7,11 @@
 // The discrete authalic map (Chi energy) alone is ill-posed with a free boundary: with two pins and
 // no coupling between u and v, the minimizer collapses onto the line through the pins (v = 0). So
 // authalic() solves Desbrun's combined system lambda * conformal + mu * authalic, lambda = 1 and mu
-// small (kAuthalicWeight, made scale-free by the mean squared edge length), with the same pins.
+// small (kAuthalicWeight = 0.1, made scale-free by the mean squared edge length), with the same
+// pins. The Chi rows are applied at interior vertices only: at a free boundary vertex they do not
+// vanish even for a flat chart (they pull the boundary inward; applied there, the cap test chart
+// collapsed to L2 stretch 6), while conformal + interior Chi keeps a flat chart exactly. Measured
+// on the test cap, the Chi term does not lower area distortion below LSCM's (it rises with mu).
 #include <cmath>
 
 #include <Eigen/SparseLU>
@@ -21,7 +25,7 @@ namespace {
 using Triplets = std::vector<Eigen::Triplet<double>>;
 
 // Relative weight of the authalic term against the conformal one (see the file comment).
-constexpr double kAuthalicWeight = 0.5;
+constexpr double kAuthalicWeight = 0.1;
 
 // The pins of lscm(): far_boundary_pair() at (0,0) and (d,0), d their 3D distance.
 struct Pins {
@@ -69,6 +73,7 @@ Triplets authalic_operator(const DiskChart& chart, double scale) {
       for (int dj : {1, 2}) {
         const int cj = (ci + dj) % 3;
         const uint32_t i = t[ci], j = t[cj];
+        if (chart.on_boundary(i)) continue;
         const Vec3d e = p[i] - p[j];
         const double l2 = dot(e, e);
         if (!(l2 > 0)) continue;

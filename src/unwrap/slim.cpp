@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 
 #include "unwrap/flatten_util.hpp"
