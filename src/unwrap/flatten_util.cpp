@@ -50,15 +50,18 @@ std::pair<uint32_t, uint32_t> far_boundary_pair(const DiskChart& chart) {
 }
 
 std::vector<EdgeWeight> cotangent_weights(const DiskChart& chart) {
-  const std::vector<double> cot = corner_cotangents(chart);
   std::vector<EdgeWeight> out;
   out.reserve(6 * size_t(chart.face_count()));
   for (uint32_t f = 0; f < chart.face_count(); ++f) {
+    Vec2d q[3];
+    if (!triangle_layout(chart, f, q)) continue;
     const Tri& t = chart.triangles()[f];
     for (int c = 0; c < 3; ++c) {
       // The corner's angle is opposite the edge between the other two corners.
+      const Vec2d e1 = q[(c + 1) % 3] - q[c], e2 = q[(c + 2) % 3] - q[c];
+      const double w = 0.5 * (e1.x * e2.x + e1.y * e2.y) / cross(e1, e2);
+      if (!std::isfinite(w)) continue;
       const uint32_t a = t[(c + 1) % 3], b = t[(c + 2) % 3];
-      const double w = 0.5 * cot[3 * size_t(f) + c];
       out.push_back({a, b, w});
       out.push_back({b, a, w});
     }

@@ -29,8 +29,9 @@ bool triangle_gradients(const DiskChart& chart, uint32_t f, double g[3][2], doub
 std::pair<uint32_t, uint32_t> far_boundary_pair(const DiskChart& chart);
 
 // Cotangent weights (cot alpha + cot beta) / 2 of every edge, both directions (i->j and j->i), one
-// entry per face side (an interior edge appears twice per direction; sum duplicates). Uses
-// corner_cotangents(), so slivers stay finite; weights can be negative (obtuse triangles).
+// entry per face side (an interior edge appears twice per direction; sum duplicates). Exact
+// cotangents from each triangle's layout (large but finite on slivers, as LSCM's gradients are);
+// degenerate triangles are skipped, as lscm() skips them. Weights can be negative (obtuse angles).
 std::vector<EdgeWeight> cotangent_weights(const DiskChart& chart);
 
 // Boundary vertices on a circle, counter-clockwise in walking order, spaced by 3D arc length, with

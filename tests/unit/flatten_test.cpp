@@ -198,6 +198,8 @@ TEST(Flatten, FlatGridIsReproducedIsometrically) {
     EXPECT_LT(max_edge_length_error(c, uv), tol) << name;
     EXPECT_EQ(flips(c, uv), 0u) << name << ": a mirrored or folded copy is not the grid";
   }
+  for (uint32_t it : {5u, 10u, 20u, 40u})
+    std::printf("  slim from Tutte, %u iterations: max edge length error %.2e\n", it, max_edge_length_error(c, slim(c, it)));
   // The fixed-boundary maps put a square on a circle: not isometric.
   EXPECT_GT(max_edge_length_error(c, fixed_boundary(c, BoundaryWeights::floater)), 0.05);
 }
@@ -286,7 +288,7 @@ TEST(Flatten, ShapePreservingWeightsHaveLinearPrecision) {
 }
 
 TEST(Flatten, DcpEqualsLscm) {
-  for (const DiskChart& c : {cap_chart(), bumpy_chart(), cylinder_chart(), flat_chart()}) {
+  for (const DiskChart& c : {cap_chart(), bumpy_chart(), cylinder_chart(), flat_chart(), sliver_chart()}) {
     const UV a = lscm(c), b = dcp(c);
     ASSERT_TRUE(all_finite(c, a));
     ASSERT_TRUE(all_finite(c, b));
@@ -295,6 +297,7 @@ TEST(Flatten, DcpEqualsLscm) {
       extent = std::max({extent, std::abs(a[v].x), std::abs(a[v].y)});
       diff = std::max(diff, std::hypot(a[v].x - b[v].x, a[v].y - b[v].y));
     }
+    std::printf("  |dcp - lscm| / extent = %.2e\n", diff / extent);
     EXPECT_LT(diff, 1e-6 * extent);
   }
 }
@@ -375,6 +378,7 @@ TEST(Flatten, SliverGivesNoNaN) {
   for (const auto& [name, uv] : results) {
     EXPECT_TRUE(uv.empty() || all_finite(c, uv)) << name;
     EXPECT_FALSE(uv.empty()) << name;
+    if (!uv.empty()) std::printf("  sliver %-12s flips %u\n", name, flips(c, uv));
   }
 }
 
@@ -441,6 +445,25 @@ TEST(Flatten, DispatchReachesEveryImplementedMethod) {
     const UV uv = flatten(c, o);
     EXPECT_TRUE(all_finite(c, uv)) << flatten_method_name(method);
     EXPECT_EQ(flips(c, uv), 0u) << flatten_method_name(method);
+  }
+}
+
+// One triangle (no interior vertex, no free variable beyond the third vertex) and a 2 x 1 strip.
+TEST(Flatten, TinyChartsFlattenWithoutFlips) {
+  Mesh one;
+  one.positions = {{0, 0, 0}, {1, 0, 0}, {0.2f, 0.7f, 0.1f}};
+  one.triangles = {{0, 1, 2}};
+  for (const DiskChart& c : {chart_of(one), chart_of(grid(2, 1, [](double s, double t) { return Vec3d{s, t, s * t}; }))}) {
+    for (FlattenMethod method : {FlattenMethod::lscm, FlattenMethod::dcp, FlattenMethod::authalic,
+                                 FlattenMethod::harmonic, FlattenMethod::tutte, FlattenMethod::floater,
+                                 FlattenMethod::mean_value, FlattenMethod::stretch, FlattenMethod::arap,
+                                 FlattenMethod::slim, FlattenMethod::planar}) {
+      FlattenOptions o;
+      o.method = method;
+      const UV uv = flatten(c, o);
+      ASSERT_TRUE(all_finite(c, uv)) << flatten_method_name(method);
+      EXPECT_EQ(flips(c, uv), 0u) << flatten_method_name(method);
+    }
   }
 }
 
