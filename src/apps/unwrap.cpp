@@ -2,7 +2,10 @@
 // and distortion report.
 #include <CLI/CLI.hpp>
 
+#include <cctype>
+#include <charconv>
 #include <cstdio>
+#include <map>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -39,12 +42,45 @@ void attach_checker(Mesh& m, const Image& image) {
   for (Material& mat : m.materials) mat.base_color_texture = tex;
 }
 
+// One integer label per triangle, whitespace separated, in triangle order; labels become segments
+// named "label N".
+void read_face_labels(const std::string& path, Mesh& m) {
+  const std::vector<char> bytes = read_file(path);
+  std::vector<int64_t> labels;
+  const char* p = bytes.data();
+  const char* end = p + bytes.size();
+  uint64_t line = 1;
+  while (p < end) {
+    if (*p == '\n') ++line;
+    if (std::isspace(static_cast<unsigned char>(*p))) {
+      ++p;
+      continue;
+    }
+    int64_t v = 0;
+    const auto r = std::from_chars(p, end, v);
+    if (r.ec != std::errc() || (r.ptr < end && !std::isspace(static_cast<unsigned char>(*r.ptr))))
+      throw Error::at_line(path, line, "expected an integer face label");
+    labels.push_back(v);
+    p = r.ptr;
+  }
+  if (labels.size() != m.triangles.size())
+    throw Error(path, std::to_string(labels.size()) + " labels for " + std::to_string(m.triangles.size()) + " triangles");
+  std::map<int64_t, int32_t> ids;
+  m.segments.clear();
+  m.face_segment.resize(labels.size());
+  for (size_t f = 0; f < labels.size(); ++f) {
+    auto [it, fresh] = ids.emplace(labels[f], int32_t(ids.size()));
+    if (fresh) m.segments.push_back({"label " + std::to_string(labels[f]), -1});
+    m.face_segment[f] = it->second;
+  }
+}
+
 }  // namespace
 
 Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string input, output, method = "lscm", charts = "auto", report, layout;
-    std::string checker;
+    std::string checker, labels;
     UnwrapOptions u;
     int layout_size = 2048;
     bool json = false;
@@ -58,6 +94,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--charts", o->charts, "Chart source: auto, segments (groups/materials/labels), seams (keep UV seams)")
       ->check(CLI::IsMember({"auto", "segments", "seams"}))
       ->capture_default_str();
+  app.add_option("--labels", o->labels, "Text file with one segment label (integer) per triangle; implies --charts segments");
   app.add_option("--max-angle", o->u.charts.max_normal_deviation_deg, "Largest normal deviation inside a chart (degrees)")
       ->check(CLI::Range(1.0, 179.0))
       ->capture_default_str();
@@ -105,11 +142,19 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     Mesh mesh = io::read_mesh(o->input, &rr);
     for (const std::string& w : rr.warnings) print_warning(w);
     if (mesh.triangles.empty()) throw Error(o->input, "mesh has no triangles to unwrap");
+    if (!o->labels.empty()) {
+      read_face_labels(o->labels, mesh);
+      o->u.charts.source = ChartOptions::Source::segments;
+    }
     const UnwrapReport ur = unwrap(mesh, o->u, progress);
     if (app.count("--checker")) {
       const int squares = o->checker.empty() ? 32 : std::stoi(o->checker);
       attach_checker(mesh, checker_texture(1024, std::max(1, squares)));
     }
+    std::optional<DistortionReport> dr;
+    if (!o->report.empty() || o->json) dr = measure_distortion(mesh);
+    // The charts are implicit in the UV seams; no output format stores the ids.
+    mesh.face_chart.clear();
     io::WriteReport wr;
     io::write_mesh(mesh, o->output, {}, &wr);
     for (const std::string& w : wr.warnings) print_warning(w);
@@ -130,10 +175,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     for (const StageTime& t : ur.times) times[t.stage] = t.seconds, total += t.seconds;
     times["total"] = total;
     j["seconds"] = times;
-    if (!o->report.empty() || o->json) {
-      const DistortionReport dr = measure_distortion(mesh);
-      j["distortion"] = distortion_json(o->output, mesh, dr);
-    }
+    if (dr) j["distortion"] = distortion_json(o->output, mesh, *dr);
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";
       write_file_atomic(o->report, text.data(), text.size());

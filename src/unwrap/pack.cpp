@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
 
 #include "core/error.hpp"
@@ -179,36 +180,22 @@ struct Attempt {
   std::vector<Transform> transform;  // local -> atlas texel
 };
 
-// One packing at a fixed density.
-// One packing at a fixed density. With `strip`, a single atlas of unlimited height (to measure
-// how high the charts stack); otherwise atlases of o.resolution^2.
-Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>& base_angle,
-                const std::vector<double>& area, const PackOptions& o, double density, bool strip) {
-  const int R = int(o.resolution), pad = int(o.padding);
-  const int H = strip ? std::numeric_limits<int>::max() / 2 : R;
-  const size_t n = charts.size();
-  const int rotations = o.rotate ? 4 : 1;
-  std::vector<std::vector<Item>> items(n);
-  tbb::parallel_for(size_t(0), n, [&](size_t i) {
-    for (int r = 0; r < rotations; ++r)
-      items[i].push_back(rasterize(*charts[i].uv, *charts[i].triangles, density, base_angle[i] + r * std::numbers::pi / 2, pad));
-  });
-  std::vector<uint32_t> order(n);
-  for (uint32_t i = 0; i < n; ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    const Profile& pa = items[a][0].profile;
-    const Profile& pb = items[b][0].profile;
-    return std::max(pa.width, pa.height) != std::max(pb.width, pb.height) ? std::max(pa.width, pa.height) > std::max(pb.width, pb.height)
-                                                                         : area[a] > area[b];
-  });
-  Attempt at;
-  at.atlas.assign(n, 0);
-  at.transform.resize(n);
-  std::vector<int> horizon(R, 0), scratch;
-  std::vector<int64_t> prefix(R + 1, 0);
-  at.atlases = 1;
+struct Placed {
+  uint32_t atlas = 0;
+  int rotation = 0, x = 0, y = 0;
+};
+
+// Places items (each with its candidate rotations) in `order` into atlases of width W and height
+// H, opening a new atlas when one is full (up to max_atlases). False when they do not fit.
+bool place_items(const std::vector<std::vector<Item>>& items, const std::vector<uint32_t>& order, int W, int H,
+                 uint32_t max_atlases, std::vector<Placed>& out, uint32_t& atlases, int& height) {
+  out.assign(items.size(), {});
+  std::vector<int> horizon(W, 0), scratch;
+  std::vector<int64_t> prefix(W + 1, 0);
+  atlases = 1;
+  height = 0;
   auto place = [&](uint32_t i, Spot& best, int& best_r) {
-    for (int r = 0; r < rotations; ++r) {
+    for (int r = 0; r < int(items[i].size()); ++r) {
       const Spot s = best_spot(items[i][r].profile, horizon, prefix, H, scratch);
       if (s.score < best.score) best = s, best_r = r;
     }
@@ -218,20 +205,118 @@ Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>&
     int best_r = 0;
     place(i, best, best_r);
     if (!std::isfinite(best.score)) {
-      if (strip || at.atlases >= o.max_atlases) return at;
-      ++at.atlases;
+      if (atlases >= max_atlases) return false;
+      ++atlases;
       std::fill(horizon.begin(), horizon.end(), 0);
       std::fill(prefix.begin(), prefix.end(), 0);
       place(i, best, best_r);
-      if (!std::isfinite(best.score)) return at;  // one chart larger than an atlas
+      if (!std::isfinite(best.score)) return false;  // one item larger than an atlas
     }
     raise_horizon(items[i][best_r].profile, best, horizon, prefix);
-    Transform t = items[i][best_r].transform;
-    t.tx += best.x, t.ty += best.y;
-    at.transform[i] = t;
-    at.atlas[i] = at.atlases - 1;
+    out[i] = {atlases - 1, best_r, best.x, best.y};
   }
-  at.height = *std::max_element(horizon.begin(), horizon.end());
+  height = *std::max_element(horizon.begin(), horizon.end());
+  return true;
+}
+
+std::vector<uint32_t> largest_first(const std::vector<std::vector<Item>>& items, const std::vector<double>& area) {
+  std::vector<uint32_t> order(items.size());
+  for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto extent = [&](uint32_t i) { return std::max(items[i][0].profile.width, items[i][0].profile.height); };
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    return extent(a) != extent(b) ? extent(a) > extent(b) : area[a] > area[b];
+  });
+  return order;
+}
+
+// The charts of one block packed into a strip of their own, as one item: its profile is the
+// union of the charts' profiles at their places.
+Item block_item(const std::vector<std::vector<Item>>& items, const std::vector<uint32_t>& members,
+                const std::vector<double>& area, double density, std::vector<Placed>& placed) {
+  std::vector<std::vector<Item>> sub;
+  std::vector<double> sub_area;
+  double texels = 0;
+  int min_width = 1;
+  for (uint32_t i : members) {
+    sub.push_back(items[i]);
+    sub_area.push_back(area[i]);
+    int w = std::numeric_limits<int>::max();
+    for (const Item& it : items[i]) w = std::min(w, it.profile.width);
+    min_width = std::max(min_width, w);
+    texels += area[i] * density * density + 4.0 * std::sqrt(area[i]) * density;  // area + padding ring
+  }
+  const int W = std::max(min_width, int(std::ceil(std::sqrt(texels / 0.6))));
+  uint32_t atlases = 0;
+  int height = 0;
+  place_items(sub, largest_first(sub, sub_area), W, std::numeric_limits<int>::max() / 2, 1, placed, atlases, height);
+  Item block;
+  block.profile.width = W;
+  block.profile.bottom.assign(W, kEmpty);
+  block.profile.top.assign(W, kEmpty);
+  for (size_t k = 0; k < sub.size(); ++k) {
+    const Profile& p = sub[k][placed[k].rotation].profile;
+    block.profile.height = std::max(block.profile.height, placed[k].y + p.height);
+    for (int x = 0; x < p.width; ++x) {
+      const int X = placed[k].x + x;
+      if (p.bottom[x] != kEmpty) block.profile.bottom[X] = std::min(block.profile.bottom[X], placed[k].y + p.bottom[x]);
+      if (p.top[x] != kEmpty)
+        block.profile.top[X] = block.profile.top[X] == kEmpty ? placed[k].y + p.top[x] : std::max(block.profile.top[X], placed[k].y + p.top[x]);
+    }
+  }
+  return block;
+}
+
+// One packing at a fixed density. With `strip`, a single atlas of unlimited height (to measure
+// how high the charts stack); otherwise atlases of o.resolution^2. With `by_block`, the charts of
+// each block are first packed together and the blocks are packed as units.
+Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>& base_angle,
+                const std::vector<double>& area, const PackOptions& o, double density, bool strip, bool by_block) {
+  const int R = int(o.resolution), pad = int(o.padding);
+  const int H = strip ? std::numeric_limits<int>::max() / 2 : R;
+  const uint32_t max_atlases = strip ? 1 : o.max_atlases;
+  const size_t n = charts.size();
+  const int rotations = o.rotate ? 4 : 1;
+  std::vector<std::vector<Item>> items(n);
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    for (int r = 0; r < rotations; ++r)
+      items[i].push_back(rasterize(*charts[i].uv, *charts[i].triangles, density, base_angle[i] + r * std::numbers::pi / 2, pad));
+  });
+  Attempt at;
+  at.atlas.assign(n, 0);
+  at.transform.resize(n);
+  std::vector<Placed> placed;
+  if (!by_block) {
+    if (!place_items(items, largest_first(items, area), R, H, max_atlases, placed, at.atlases, at.height)) return at;
+    for (size_t i = 0; i < n; ++i) {
+      Transform t = items[i][placed[i].rotation].transform;
+      t.tx += placed[i].x, t.ty += placed[i].y;
+      at.transform[i] = t, at.atlas[i] = placed[i].atlas;
+    }
+  } else {
+    std::map<uint32_t, std::vector<uint32_t>> members;
+    for (uint32_t i = 0; i < n; ++i) members[charts[i].block].push_back(i);
+    std::vector<std::vector<Item>> blocks;
+    std::vector<std::vector<Placed>> inner;
+    std::vector<double> block_area;
+    for (const auto& [block, list] : members) {
+      inner.emplace_back();
+      blocks.push_back({block_item(items, list, area, density, inner.back())});
+      double a = 0;
+      for (uint32_t i : list) a += area[i];
+      block_area.push_back(a);
+    }
+    if (!place_items(blocks, largest_first(blocks, block_area), R, H, max_atlases, placed, at.atlases, at.height)) return at;
+    size_t b = 0;
+    for (const auto& [block, list] : members) {
+      for (size_t k = 0; k < list.size(); ++k) {
+        const uint32_t i = list[k];
+        Transform t = items[i][inner[b][k].rotation].transform;
+        t.tx += inner[b][k].x + placed[b].x, t.ty += inner[b][k].y + placed[b].y;
+        at.transform[i] = t, at.atlas[i] = placed[b].atlas;
+      }
+      ++b;
+    }
+  }
   at.fits = at.height <= R;
   return at;
 }
@@ -259,7 +344,7 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
   double density = o.texel_density;
   const double R = o.resolution;
   if (density > 0) {
-    best = pack_at(charts, base_angle, area, o, density, false);
+    best = pack_at(charts, base_angle, area, o, density, false, by_block);
     if (!best.fits)
       throw Error("the charts do not fit in " + std::to_string(o.max_atlases) + " atlas(es) of " +
                   std::to_string(o.resolution) + "^2 texels at texel density " + std::to_string(density));
@@ -269,7 +354,7 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
     double s = std::sqrt(0.6 * R * R / total);
     double best_s = 0, fail_s = std::numeric_limits<double>::infinity();
     for (int it = 0; it < 10; ++it) {
-      Attempt a = pack_at(charts, base_angle, area, o, s, true);
+      Attempt a = pack_at(charts, base_angle, area, o, s, true, by_block);
       if (a.fits) {
         if (s > best_s) best_s = s, best = std::move(a);
       } else {
@@ -285,7 +370,7 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
     }
     for (int it = 0; best_s == 0; ++it) {  // still nothing fits: shrink until it does
       s *= 0.9;
-      Attempt a = pack_at(charts, base_angle, area, o, s, true);
+      Attempt a = pack_at(charts, base_angle, area, o, s, true, by_block);
       if (a.fits) best_s = s, best = std::move(a);
       if (it > 200) throw Error("cannot pack the charts into one atlas");
     }
@@ -295,7 +380,7 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
     const double texels = R * R * o.max_atlases;
     double hi = std::sqrt(texels / total), lo = hi * 0.5;
     Attempt a;
-    while (!(a = pack_at(charts, base_angle, area, o, lo, false)).fits) {
+    while (!(a = pack_at(charts, base_angle, area, o, lo, false, by_block)).fits) {
       hi = lo, lo *= 0.5;
       if (lo < 1e-12 * std::sqrt(texels / total)) throw Error("cannot pack the charts (too many for the atlases)");
     }
@@ -303,7 +388,7 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
     density = lo;
     for (int it = 0; it < 7; ++it) {
       const double mid = 0.5 * (lo + hi);
-      Attempt m = pack_at(charts, base_angle, area, o, mid, false);
+      Attempt m = pack_at(charts, base_angle, area, o, mid, false, by_block);
       if (m.fits)
         lo = mid, best = std::move(m), density = mid;
       else
@@ -320,7 +405,6 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
   result.atlases = best.atlases;
   result.texel_density = density;
   result.chart_atlas = std::move(best.atlas);
-  (void)by_block;
   return result;
 }
 

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -52,33 +53,42 @@ struct Context {
   const UnwrapOptions& options;
 };
 
-// Flattens `faces` as one chart if that gives an injective map within the stretch limit;
-// otherwise splits it in two and recurses. A single non-degenerate triangle always succeeds.
+// Flattens `faces` as one chart; nullopt unless the map is injective and within the stretch limit
+// (a single triangle is always accepted). When the chosen method's map is not injective, LSCM is
+// tried as the repair (counted in *repairs).
+std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> faces, uint32_t block,
+                                uint32_t* repairs = nullptr) {
+  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces);
+  if (!chart) return std::nullopt;
+  const double limit = faces.size() == 1 ? std::numeric_limits<double>::infinity() : cx.options.charts.max_stretch;
+  UV uv = flatten(*chart, cx.options.flatten);
+  bool ok = l2_stretch(*chart, uv) <= limit && check_chart(*chart, uv).injective();
+  if (!ok && cx.options.flatten.method != FlattenMethod::lscm) {
+    uv = lscm(*chart);
+    ok = l2_stretch(*chart, uv) <= limit && check_chart(*chart, uv).injective();
+    if (ok && repairs) ++*repairs;
+  }
+  if (!ok) return std::nullopt;
+  normalize_area(*chart, uv);
+  Flat f;
+  f.faces.resize(chart->face_count());
+  for (uint32_t i = 0; i < chart->face_count(); ++i) f.faces[i] = chart->mesh_face(i);
+  f.triangles = chart->triangles();
+  f.uv = std::move(uv);
+  f.block = block;
+  return f;
+}
+
+// Flattens `faces` as one chart when try_flatten accepts it; otherwise splits it in two and
+// recurses. A face that cannot be a chart on its own (degenerate) gets an empty Flat, filled in
+// later with a tiny triangle.
 void flatten_or_split(const Context& cx, std::vector<uint32_t> faces, uint32_t block, std::vector<Flat>& out,
                       ChartStats& st) {
-  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces);
-  if (chart) {
-    UV uv = flatten(*chart, cx.options.flatten);
-    bool ok = check_chart(*chart, uv).injective();
-    if (!ok && cx.options.flatten.method != FlattenMethod::lscm) {
-      uv = lscm(*chart);  // the method failed on this chart: the conformal map often works
-      ok = check_chart(*chart, uv).injective();
-      st.repairs += ok;
-    }
-    if (ok && (faces.size() == 1 || l2_stretch(*chart, uv) <= cx.options.charts.max_stretch)) {
-      normalize_area(*chart, uv);
-      Flat f;
-      f.faces.resize(chart->face_count());
-      for (uint32_t i = 0; i < chart->face_count(); ++i) f.faces[i] = chart->mesh_face(i);
-      f.triangles = chart->triangles();
-      f.uv = std::move(uv);
-      f.block = block;
-      out.push_back(std::move(f));
-      return;
-    }
+  if (std::optional<Flat> f = try_flatten(cx, faces, block, &st.repairs)) {
+    out.push_back(std::move(*f));
+    return;
   }
   if (faces.size() == 1) {
-    // Not a disk on its own can only mean a degenerate triangle; it gets a tiny chart later.
     Flat f;
     f.faces = faces;
     f.block = block;
@@ -91,23 +101,6 @@ void flatten_or_split(const Context& cx, std::vector<uint32_t> faces, uint32_t b
   faces.shrink_to_fit();
   for (auto& h : halves)
     if (!h.empty()) flatten_or_split(cx, std::move(h), block, out, st);
-}
-
-// Flattens `faces` as one chart; nullopt unless the map is injective and within the stretch limit.
-std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> faces, uint32_t block) {
-  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces);
-  if (!chart) return std::nullopt;
-  UV uv = flatten(*chart, cx.options.flatten);
-  if (!(l2_stretch(*chart, uv) <= cx.options.charts.max_stretch)) return std::nullopt;
-  if (!check_chart(*chart, uv).injective()) return std::nullopt;
-  normalize_area(*chart, uv);
-  Flat f;
-  f.faces.resize(chart->face_count());
-  for (uint32_t i = 0; i < chart->face_count(); ++i) f.faces[i] = chart->mesh_face(i);
-  f.triangles = chart->triangles();
-  f.uv = std::move(uv);
-  f.block = block;
-  return f;
 }
 
 // Merges neighbouring charts while the union still flattens well: in each round, a greedy
@@ -209,6 +202,8 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
       groups.assign(mesh.face_segment.begin(), mesh.face_segment.end());
       initial = connected_groups(topo, geo, groups);
       break;
+    // (segments whose part does not flatten as one chart are cut by region growing inside it,
+    // below)
     case ChartOptions::Source::seams: {
       if (mesh.uv.empty()) throw Error("the mesh has no UVs whose seams could be kept");
       std::vector<uint32_t> face_chart;
@@ -225,17 +220,40 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
   const Context cx{mesh, topo, geo, options};
   std::vector<std::vector<Flat>> flats(initial.size());
   std::vector<ChartStats> stats(initial.size());
-  tbb::parallel_for(size_t(0), initial.size(), [&](size_t i) {
-    const uint32_t block = groups.empty() ? 0 : groups[initial[i][0]];
-    flatten_or_split(cx, std::move(initial[i]), block, flats[i], stats[i]);
-  });
+  if (options.charts.source == ChartOptions::Source::segments) {
+    // A segment part is kept whole when it flattens well; the others are cut into grown charts
+    // (region growing never crosses a segment border).
+    std::vector<uint8_t> whole(initial.size(), 0);
+    tbb::parallel_for(size_t(0), initial.size(), [&](size_t i) {
+      std::optional<Flat> f = try_flatten(cx, initial[i], groups[initial[i][0]]);
+      if (f) flats[i].push_back(std::move(*f)), whole[i] = 1;
+    });
+    std::vector<uint8_t> keep(nf, 0);
+    for (size_t i = 0; i < initial.size(); ++i)
+      if (!whole[i])
+        for (uint32_t f : initial[i]) keep[f] = 1;
+    std::vector<std::vector<uint32_t>> grown = grow_charts(mesh, topo, geo, groups, options.charts);
+    std::erase_if(grown, [&](const std::vector<uint32_t>& c) { return !keep[c[0]]; });
+    flats.resize(initial.size() + grown.size());
+    stats.resize(flats.size());
+    tbb::parallel_for(size_t(0), grown.size(), [&](size_t i) {
+      const size_t k = initial.size() + i;
+      const uint32_t block = groups[grown[i][0]];
+      flatten_or_split(cx, std::move(grown[i]), block, flats[k], stats[k]);
+    });
+  } else {
+    tbb::parallel_for(size_t(0), initial.size(), [&](size_t i) {
+      const uint32_t block = groups.empty() ? 0 : groups[initial[i][0]];
+      flatten_or_split(cx, std::move(initial[i]), block, flats[i], stats[i]);
+    });
+  }
   std::vector<Flat> charts;
   for (size_t i = 0; i < flats.size(); ++i) {
     result.split_charts += stats[i].splits;
     result.repaired_charts += stats[i].repairs;
     for (Flat& f : flats[i]) charts.push_back(std::move(f));
   }
-  merge_charts(cx, charts, 6);
+  merge_charts(cx, charts, options.charts.merge_rounds);
   double mean_area = 0;
   uint32_t good = 0;
   for (uint32_t f = 0; f < nf; ++f)
