@@ -50,6 +50,8 @@ namespace unwrap_impl {
 
 UV flatten(const DiskChart& chart, const FlattenOptions& o) {
   switch (o.method) {
+    case FlattenMethod::abf: return abf(chart, o.iterations);
+    case FlattenMethod::linear_abf: return linear_abf(chart);
     case FlattenMethod::lscm: return lscm(chart);
     default: break;
   }

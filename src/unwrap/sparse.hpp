@@ -3,6 +3,8 @@
 // CHOLMOD's setup costs more than the solve.
 #pragma once
 
+#include <memory>
+
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -13,5 +15,25 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 // Solves A x = b (every column of b) for symmetric positive definite A, given in full (both
 // triangles). Returns false when the factorization fails or the solution is not finite.
 bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x);
+
+// The same solvers for a sequence of SPD matrices with one sparsity pattern (Newton iterations):
+// the fill-reducing ordering and symbolic analysis are done once by analyze(), each factorize()
+// only recomputes the numbers. Only the lower triangle of A is read (A may hold just that).
+// Every call returns false on failure (not analyzed, not positive definite, non-finite result).
+class SpdFactorization {
+ public:
+  SpdFactorization();
+  ~SpdFactorization();
+  SpdFactorization(const SpdFactorization&) = delete;
+  SpdFactorization& operator=(const SpdFactorization&) = delete;
+
+  bool analyze(const SparseMatrix& A);
+  bool factorize(const SparseMatrix& A);  // A has the analyzed pattern
+  bool solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace texforge::unwrap_impl
