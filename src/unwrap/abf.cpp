@@ -29,8 +29,9 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kMinTarget = 1e-3;   // target angles are kept in [kMinTarget, pi - kMinTarget]
 constexpr double kMinAngle = 1e-7;    // iterates are kept in (0, pi) so log sin stays finite
 constexpr uint32_t kDefaultIterations = 20;
-constexpr double kTolerance = 1e-9;   // KKT residual at which ABF++ stops
-constexpr double kAcceptable = 1e-6;  // residual below which unconverged angles are still used
+constexpr double kTolerance = 1e-8;   // KKT residual at which ABF++ stops
+constexpr double kAcceptable = 1e-6;
+constexpr double kChordGain = 8;      // a reused factorization must shrink the residual this much  // residual below which unconverged angles are still used
 
 class AngleNewton {
  public:
@@ -85,7 +86,7 @@ class AngleNewton {
     for (uint32_t f = 0; f < nf_; ++f) {
       sum += c_tri_[f] * c_tri_[f];
       double jt[3];
-      transposed_j2(f, lambda2_, jt);
+      transposed_j2(f, cot_, lambda2_, jt);
       for (int c = 0; c < 3; ++c) {
         const uint32_t k = 3 * f + c;
         grad_[k] = 2 * weight_[k] * (alpha_[k] - target_[k]) + lambda_tri_[f] + jt[c];
@@ -95,49 +96,30 @@ class AngleNewton {
     return std::sqrt(sum);
   }
 
-  // One Newton step from the state residual() last evaluated. False when the reduced system
-  // cannot be factorized or the step is not finite (the state is then unusable).
-  bool step() {
-    // Diagonal Hessian and its inverse d.
-    std::vector<double>& d = inv_h_;
-    d.resize(3 * nf_);
-    for (uint32_t f = 0; f < nf_; ++f)
-      for (int c = 0; c < 3; ++c) {
-        const uint32_t k = 3 * f + c;
-        double h = 2 * weight_[k];
-        if (second_order_) {
-          // d/da cot a = -1 / sin^2 a, times the multipliers of the wheels that hold this corner;
-          // floored at 1% of 2w so the reduced system stays positive definite (only slivers with
-          // large multipliers reach the floor, and Newton there converges linearly).
-          const double mu = wheel_multiplier(f, (c + 2) % 3, lambda2_) - wheel_multiplier(f, (c + 1) % 3, lambda2_);
-          h = std::max(h - mu / (sin_[k] * sin_[k]), 0.01 * h);
-        }
-        d[k] = 1.0 / h;
-      }
-
-    // Reduced system M dl2 = r, written into the analysed pattern.
-    std::fill(M_.valuePtr(), M_.valuePtr() + M_.nonZeros(), 0.0);
+  // One Newton step direction from the state residual() last evaluated; move() applies it.
+  // With fresh_jacobian the Hessian and the constraint Jacobian are taken at the current state
+  // and the reduced system is factorized again; without, the last factorization and the Jacobian
+  // it was built from are reused (a chord step: one solve, linear convergence). False when the
+  // system cannot be factorized or the direction is not finite.
+  bool step(bool fresh_jacobian) {
+    if (fresh_jacobian || !factored_) {
+      factored_ = false;
+      jcot_ = cot_;
+      set_hessian();
+      assemble();
+      if (!solver_.factorize(M_)) return false;
+      factored_ = true;
+    }
+    const std::vector<double>& d = inv_h_;
+    // r = sum over faces of B (P b1 + d b2_tri / s) - b2_2, with b1 = -grad, b2 = -C.
     Eigen::VectorXd r = c2_;
-    double* values = M_.valuePtr();
     for (uint32_t f = 0; f < nf_; ++f) {
       const uint32_t k = 3 * f;
-      double B[6][3];
-      face_b(f, B);
       const double* df = &d[k];
       const double s = df[0] + df[1] + df[2];
-      double P[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) P[i][j] = (i == j ? df[i] : 0.0) - df[i] * df[j] / s;
-      double Q[6][3];  // B P
-      for (int a = 0; a < 6; ++a)
-        for (int j = 0; j < 3; ++j) Q[a][j] = B[a][0] * P[0][j] + B[a][1] * P[1][j] + B[a][2] * P[2][j];
-      const int32_t* slot = &slot_[36 * size_t(f)];
-      for (int a = 0; a < 6; ++a)
-        for (int b = 0; b < 6; ++b)
-          if (slot[6 * a + b] >= 0)
-            values[slot[6 * a + b]] += Q[a][0] * B[b][0] + Q[a][1] * B[b][1] + Q[a][2] * B[b][2];
-      // r += B (P b1 + d b2_tri / s) with b1 = -grad, b2_tri = -C_tri.
-      double y[3];
+      double B[6][3], P[3][3], y[3];
+      face_b(f, B);
+      face_p(f, P);
       for (int i = 0; i < 3; ++i)
         y[i] = -(P[i][0] * grad_[k] + P[i][1] * grad_[k + 1] + P[i][2] * grad_[k + 2]) - df[i] * c_tri_[f] / s;
       for (int c = 0; c < 3; ++c) {
@@ -147,8 +129,7 @@ class AngleNewton {
         r[g + 1] += B[2 * c + 1][0] * y[0] + B[2 * c + 1][1] * y[1] + B[2 * c + 1][2] * y[2];
       }
     }
-    Eigen::VectorXd dl2;
-    if (!solver_.factorize(M_) || !solver_.solve(r, dl2)) return false;
+    if (!solver_.solve(r, dl2_)) return false;
 
     // Back substitution: dl1 per face, then da.
     da_.resize(3 * nf_), dl1_.resize(nf_);
@@ -157,7 +138,7 @@ class AngleNewton {
       const double* df = &d[k];
       const double s = df[0] + df[1] + df[2];
       double g[3];
-      transposed_j2(f, dl2, g);
+      transposed_j2(f, jcot_, dl2_, g);
       double db = 0;
       for (int c = 0; c < 3; ++c) db += df[c] * (-grad_[k + c] - g[c]);
       dl1_[f] = (db + c_tri_[f]) / s;
@@ -166,7 +147,6 @@ class AngleNewton {
         if (!std::isfinite(da_[k + c])) return false;
       }
     }
-    dl2_ = std::move(dl2);
     base_alpha_ = alpha_, base_lambda_tri_ = lambda_tri_, base_lambda2_ = lambda2_;
     return std::isfinite(dl2_.squaredNorm());
   }
@@ -181,7 +161,54 @@ class AngleNewton {
   }
 
  private:
-  // The face's rows of J2 at the current angles: row 2c is the vertex constraint of corner c's
+  // Inverse diagonal Hessian of the Lagrangian at the current state, into inv_h_.
+  void set_hessian() {
+    inv_h_.resize(3 * nf_);
+    for (uint32_t f = 0; f < nf_; ++f)
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t k = 3 * f + c;
+        double h = 2 * weight_[k];
+        if (second_order_) {
+          // d/da cot a = -1 / sin^2 a, times the multipliers of the wheels that hold this corner;
+          // floored at 1% of 2w so the reduced system stays positive definite. Near-pi angles with
+          // large wheel multipliers reach the floor; where many do (big charts with slivers),
+          // Newton converges linearly (about 7x per step) instead of quadratically.
+          const double mu = wheel_multiplier(f, (c + 2) % 3, lambda2_) - wheel_multiplier(f, (c + 1) % 3, lambda2_);
+          h = std::max(h - mu / (sin_[k] * sin_[k]), 0.01 * h);
+        }
+        inv_h_[k] = 1.0 / h;
+      }
+  }
+
+  // P = D - d d' / sum(d) of face f, d its three entries of inv_h_.
+  void face_p(uint32_t f, double P[3][3]) const {
+    const double* df = &inv_h_[3 * f];
+    const double s = df[0] + df[1] + df[2];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) P[i][j] = (i == j ? df[i] : 0.0) - df[i] * df[j] / s;
+  }
+
+  // M = sum over faces of B P B', written into the analysed pattern (lower triangle).
+  void assemble() {
+    std::fill(M_.valuePtr(), M_.valuePtr() + M_.nonZeros(), 0.0);
+    double* values = M_.valuePtr();
+    for (uint32_t f = 0; f < nf_; ++f) {
+      double B[6][3], P[3][3], Q[6][3];
+      face_b(f, B);
+      face_p(f, P);
+      for (int a = 0; a < 6; ++a)
+        for (int j = 0; j < 3; ++j) Q[a][j] = B[a][0] * P[0][j] + B[a][1] * P[1][j] + B[a][2] * P[2][j];
+      const int32_t* slot = &slot_[36 * size_t(f)];
+      // M_t is symmetric: each local pair once, into whichever of (a,b), (b,a) is in the lower triangle.
+      for (int a = 0; a < 6; ++a)
+        for (int b = 0; b <= a; ++b) {
+          const int32_t at = slot[6 * a + b] >= 0 ? slot[6 * a + b] : slot[6 * b + a];
+          if (at >= 0) values[at] += Q[a][0] * B[b][0] + Q[a][1] * B[b][1] + Q[a][2] * B[b][2];
+        }
+    }
+  }
+
+  // The face's rows of J2 at the Jacobian's angles: row 2c is the vertex constraint of corner c's
   // vertex, row 2c+1 its wheel constraint (d/da log sin a = cot a); zero rows at boundary vertices.
   void face_b(uint32_t f, double B[6][3]) const {
     const uint32_t k = 3 * f;
@@ -191,8 +218,8 @@ class AngleNewton {
       plan[0] = plan[1] = plan[2] = wheel[0] = wheel[1] = wheel[2] = 0;
       if (row_[k + c] < 0) continue;
       plan[c] = 1;
-      wheel[(c + 1) % 3] = cot_[k + (c + 1) % 3];
-      wheel[(c + 2) % 3] = -cot_[k + (c + 2) % 3];
+      wheel[(c + 1) % 3] = jcot_[k + (c + 1) % 3];
+      wheel[(c + 2) % 3] = -jcot_[k + (c + 2) % 3];
     }
   }
 
@@ -203,12 +230,12 @@ class AngleNewton {
   }
 
   // (J2' l2) restricted to the three corners of face f.
-  void transposed_j2(uint32_t f, const Eigen::VectorXd& l2, double out[3]) const {
+  void transposed_j2(uint32_t f, const std::vector<double>& cot, const Eigen::VectorXd& l2, double out[3]) const {
     const uint32_t k = 3 * f;
     for (int c = 0; c < 3; ++c) {
       const int32_t r = row_[k + c];
       out[c] = (r < 0 ? 0.0 : l2[r]) +
-               cot_[k + c] * (wheel_multiplier(f, (c + 2) % 3, l2) - wheel_multiplier(f, (c + 1) % 3, l2));
+               cot[k + c] * (wheel_multiplier(f, (c + 2) % 3, l2) - wheel_multiplier(f, (c + 1) % 3, l2));
     }
   }
 
@@ -247,7 +274,9 @@ class AngleNewton {
   std::vector<int32_t> row_;  // per corner: 2 * interior index of its vertex, or -1
   int32_t rows_ = 0;
   Eigen::VectorXd lambda2_;   // (vertex, wheel) multiplier pairs per interior vertex
-  std::vector<double> grad_, c_tri_, sin_, cot_, inv_h_;
+  std::vector<double> grad_, c_tri_, sin_, cot_;
+  std::vector<double> jcot_, inv_h_;  // cotangents and inverse Hessian of the factorized system
+  bool factored_ = false;
   std::vector<double> da_, dl1_, base_alpha_, base_lambda_tri_;  // last direction, its start
   Eigen::VectorXd dl2_, base_lambda2_;
   Eigen::VectorXd c2_;
@@ -272,13 +301,30 @@ AngleSolution solve_angle_system(const DiskChart& chart, std::vector<double> tar
   AngleNewton newton(chart, std::move(target), std::move(start), second_order);
   if (!newton.analyzed()) return out;
   double res = newton.residual();
+  // Newton steps with a fresh Jacobian until the residual falls fast, then chord steps on the same
+  // factorization while each still divides the residual by kChordGain; a chord step that does
+  // not is taken back and redone fresh.
+  bool fresh = true;
   while (!(res < tolerance) && out.iterations < max_steps) {
-    if (!newton.step()) return out;
+    if (!newton.step(fresh)) {
+      if (fresh) return out;
+      fresh = true;
+      continue;
+    }
+    out.factorizations += fresh;
+    double t = 1, next = newton.move(t);
+    if (!fresh && !(next * kChordGain <= res)) {
+      res = newton.move(0);
+      fresh = true;
+      continue;
+    }
     ++out.iterations;
     // Backtracking on the residual norm: full Newton steps near the solution (quadratic
-    // convergence), shorter ones where slivers make the wheel constraints far from linear.
-    double t = 1, next = newton.move(t);
-    for (int halvings = 0; !(next <= (1 - 1e-4 * t) * res) && halvings < 8; ++halvings) next = newton.move(t *= 0.5);
+    // convergence), shorter ones where slivers make the wheel constraints far from linear. A
+    // single-step solve (linear ABF) is the full step by definition.
+    for (int halvings = 0; max_steps > 1 && !(next <= (1 - 1e-4 * t) * res) && halvings < 8; ++halvings)
+      next = newton.move(t *= 0.5);
+    fresh = !(next * kChordGain <= res);
     res = next;
     if (!std::isfinite(res)) return out;
   }

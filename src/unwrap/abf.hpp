@@ -18,7 +18,8 @@ namespace texforge::unwrap_impl {
 
 struct AngleSolution {
   std::vector<double> angles;  // 3 per face; empty when the solve failed
-  uint32_t iterations = 0;     // Newton steps taken (linear ABF: 1, or 0 when already flat)
+  uint32_t iterations = 0;     // Newton steps taken (linear ABF: 1)
+  uint32_t factorizations = 0; // of the reduced system (steps after the first fast ones reuse one)
   double residual = 0;         // 2-norm of the KKT residual (ABF) or of the constraint
                                // violation (linear ABF) at `angles`
   bool converged = false;
@@ -27,8 +28,9 @@ struct AngleSolution {
 // Newton's method on the Lagrangian of sum w (a - t)^2, w = 1 / t^2, subject to the three
 // constraint families, from a = start with zero multipliers; each step solved through the ABF++
 // reduced system (2 unknowns per interior vertex, SPD, one CHOLMOD/LDLT factorization per step
-// over a pattern analysed once). At most max_steps steps; stops early once the residual is
-// below tolerance. With second_order the Hessian keeps the wheel constraints' curvature (exact
+// over a pattern analysed once; once steps converge fast, further steps reuse the last
+// factorization). At most max_steps steps, each shortened by backtracking on the residual norm
+// when max_steps > 1; stops early once the residual is below tolerance. With second_order the Hessian keeps the wheel constraints' curvature (exact
 // Newton, safeguarded to stay positive); without it the Hessian is 2w (the linearized problem).
 // `target` and `start` have 3 angles per face in (0, pi).
 AngleSolution solve_angle_system(const DiskChart& chart, std::vector<double> target, std::vector<double> start,
@@ -38,7 +40,7 @@ AngleSolution solve_angle_system(const DiskChart& chart, std::vector<double> tar
 // corners subject to the three constraint families, b being the 3D angles scaled to sum 2 pi
 // at interior vertices. Newton's method on the Lagrangian from a = b, each step solved through
 // the ABF++ reduced system (2 unknowns per interior vertex, SPD). Stops when the residual is
-// below 1e-9 or after max_iterations (0 = 20) steps; converged says which.
+// below 1e-8 or after max_iterations (0 = 20) steps; converged says which.
 AngleSolution abf_angles(const DiskChart& chart, uint32_t max_iterations);
 
 // Linearized ABF (Zayer, Levy, Seidel 2007): the minimum-norm correction e (weights 1/b^2, b the

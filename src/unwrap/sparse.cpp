@@ -2,7 +2,6 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCholesky>
-#include <cstdlib>
 
 namespace texforge::unwrap_impl {
 
@@ -23,15 +22,14 @@ bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd&
   return x.allFinite();
 }
 
-// Small systems: Eigen's simplicial LDLT; large ones: CHOLMOD supernodal LLT (same threshold as
-// solve_spd).
+// Small systems: Eigen's simplicial LDLT; large ones: CHOLMOD supernodal LLT (the threshold of
+// solve_spd). CHOLMOD's simplicial LDLT was measured no faster than Eigen's on ~1000 rows.
 struct SpdFactorization::Impl {
   Eigen::Index rows = -1;
   bool factored = false;
-  int kind = 0;
   Eigen::SimplicialLDLT<SparseMatrix> small;
-  Eigen::CholmodSimplicialLDLT<SparseMatrix> mid;
   Eigen::CholmodSupernodalLLT<SparseMatrix> large;
+  bool use_large() const { return rows >= 4000; }
 };
 
 SpdFactorization::SpdFactorization() : impl_(std::make_unique<Impl>()) {}
@@ -40,24 +38,25 @@ SpdFactorization::~SpdFactorization() = default;
 bool SpdFactorization::analyze(const SparseMatrix& A) {
   impl_->rows = A.rows();
   impl_->factored = false;
-  impl_->kind = A.rows() >= 4000 ? 2 : 0;
-  if (getenv("SPD_KIND")) impl_->kind = atoi(getenv("SPD_KIND"));
   if (A.rows() == 0) return true;
-  switch (impl_->kind) {
-    case 0: impl_->small.analyzePattern(A); return impl_->small.info() == Eigen::Success;
-    case 1: impl_->mid.analyzePattern(A); return impl_->mid.info() == Eigen::Success;
-    default: impl_->large.analyzePattern(A); return impl_->large.info() == Eigen::Success;
+  if (impl_->use_large()) {
+    impl_->large.analyzePattern(A);
+    return impl_->large.info() == Eigen::Success;
   }
+  impl_->small.analyzePattern(A);
+  return impl_->small.info() == Eigen::Success;
 }
 
 bool SpdFactorization::factorize(const SparseMatrix& A) {
   impl_->factored = false;
   if (impl_->rows < 0 || A.rows() != impl_->rows) return false;
   if (A.rows() == 0) return impl_->factored = true;
-  switch (impl_->kind) {
-    case 0: impl_->small.factorize(A); impl_->factored = impl_->small.info() == Eigen::Success; break;
-    case 1: impl_->mid.factorize(A); impl_->factored = impl_->mid.info() == Eigen::Success; break;
-    default: impl_->large.factorize(A); impl_->factored = impl_->large.info() == Eigen::Success; break;
+  if (impl_->use_large()) {
+    impl_->large.factorize(A);
+    impl_->factored = impl_->large.info() == Eigen::Success;
+  } else {
+    impl_->small.factorize(A);
+    impl_->factored = impl_->small.info() == Eigen::Success;
   }
   return impl_->factored;
 }
@@ -68,11 +67,11 @@ bool SpdFactorization::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const
     x.resize(0);
     return true;
   }
-  switch (impl_->kind) {
-    case 0: x = impl_->small.solve(b); break;
-    case 1: x = impl_->mid.solve(b); break;
-    default: x = impl_->large.solve(b); break;
-  }
+  if (impl_->use_large())
+    x = impl_->large.solve(b);
+  else
+    x = impl_->small.solve(b);
   return x.allFinite();
 }
+
 }  // namespace texforge::unwrap_impl

@@ -19,7 +19,7 @@ bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd&
 // The same solvers for a sequence of SPD matrices with one sparsity pattern (Newton iterations):
 // the fill-reducing ordering and symbolic analysis are done once by analyze(), each factorize()
 // only recomputes the numbers. Only the lower triangle of A is read (A may hold just that).
-// Every call returns false on failure (not analyzed, not positive definite, non-finite result).
+// Every call returns false on failure (not analyzed, factorization failed, non-finite result).
 class SpdFactorization {
  public:
   SpdFactorization();

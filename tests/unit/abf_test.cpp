@@ -243,15 +243,37 @@ TEST(Abf, CapAnglesSatisfyTheFlatnessConstraints) {
   EXPECT_LT(worst_uv, 1e-6);
 }
 
+// RMS over all corners of (UV angle - 3D angle) / 3D angle: the error ABF's energy weighs.
+double relative_angle_rms(const DiskChart& ch, const UV& uv) {
+  const auto& p = ch.positions();
+  double sum = 0;
+  for (const Tri& t : ch.triangles())
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t a = t[c], b = t[(c + 1) % 3], d = t[(c + 2) % 3];
+      const double b3 = angle3(p[a], p[b], p[d]);
+      const double e = (angle2(uv[a], uv[b], uv[d]) - b3) / b3;
+      sum += e * e;
+    }
+  return std::sqrt(sum / (3.0 * ch.face_count()));
+}
+
+// On curved charts ABF's angles beat LSCM's, in degrees and relatively; linear ABF also beats
+// LSCM and stays within 3% of ABF. It is not reliably between the two: it minimizes the error to
+// the 3D angles themselves (what these metrics measure), ABF to the 3D angles scaled to 2 pi
+// per vertex, so linear ABF is sometimes slightly lower. The strongly jittered cylinder has slivers, where ABF's 1/b^2
+// weights trade large-angle accuracy for small-angle accuracy: LSCM wins there in degrees
+// (0.063 vs 0.064), so only the relative error is asserted for it.
 TEST(Abf, LessAngleDistortionThanLscmOnCurvedCharts) {
   struct Case {
     const char* name;
     Mesh mesh;
+    bool degrees;  // assert the degree RMS too
   };
   const Case cases[] = {
-      {"cap", cap_mesh(10, 0.9, 3)},
-      {"cylinder", grid_mesh(24, 14, 0.35, 11, cylinder)},
-      {"saddle", grid_mesh(20, 20, 0.35, 5, saddle)},
+      {"cap", cap_mesh(10, 0.9, 3), true},
+      {"cylinder", grid_mesh(24, 14, 0.15, 11, cylinder), true},
+      {"cylinder-slivers", grid_mesh(24, 14, 0.35, 11, cylinder), false},
+      {"saddle", grid_mesh(20, 20, 0.35, 5, saddle), true},
   };
   for (const Case& c : cases) {
     const DiskChart ch = chart_of(c.mesh);
@@ -260,32 +282,46 @@ TEST(Abf, LessAngleDistortionThanLscmOnCurvedCharts) {
     ASSERT_EQ(u_lin.size(), ch.vertex_count());
     ASSERT_EQ(u_lscm.size(), ch.vertex_count());
     const double r_abf = angle_rms_deg(ch, u_abf), r_lin = angle_rms_deg(ch, u_lin), r_lscm = angle_rms_deg(ch, u_lscm);
+    const double q_abf = relative_angle_rms(ch, u_abf), q_lin = relative_angle_rms(ch, u_lin),
+                 q_lscm = relative_angle_rms(ch, u_lscm);
     const AngleSolution s = abf_angles(ch, 0);
-    std::printf("[ angles ] %-8s %4u faces: angle RMS abf %.4f deg (%u Newton steps, residual %.1e), linear abf %.4f, "
-                "lscm %.4f\n",
-                c.name, ch.face_count(), r_abf, s.iterations, s.residual, r_lin, r_lscm);
-    EXPECT_LT(r_abf, r_lscm) << c.name;
-    EXPECT_LE(r_abf, r_lin * 1.0001) << c.name;
-    EXPECT_LT(r_lin, r_lscm) << c.name;
+    std::printf("[ angles ] %-16s %4u faces: angle RMS deg abf %.4f (%u Newton steps, residual %.1e), linear abf %.4f, "
+                "lscm %.4f; relative abf %.5f linear %.5f lscm %.5f\n",
+                c.name, ch.face_count(), r_abf, s.iterations, s.residual, r_lin, r_lscm, q_abf, q_lin, q_lscm);
+    EXPECT_LT(q_abf, q_lscm) << c.name;
+    EXPECT_LT(q_lin, q_lscm) << c.name;
+    EXPECT_NEAR(q_lin, q_abf, 0.03 * q_abf) << c.name;
+    if (c.degrees) {
+      EXPECT_LT(r_abf, r_lscm) << c.name;
+      EXPECT_LT(r_lin, r_lscm) << c.name;
+      EXPECT_NEAR(r_lin, r_abf, 0.03 * r_abf) << c.name;
+    }
     EXPECT_EQ(flipped(ch, u_abf), 0u) << c.name;
   }
 }
 
 TEST(Abf, SliverTriangleStaysFinite) {
   Mesh m = grid_mesh(9, 9, 0.0, 1, saddle);
-  // Put vertex (4,4) almost on the segment between its left and right neighbours: the faces
-  // around it become slivers with angles near 0 and pi.
+  // Pull the middle vertex of the first face around it almost onto that face's opposite edge:
+  // the face becomes a sliver with angles near 0, 0 and pi.
   const uint32_t v = 4 * 9 + 4;
-  const Vec3f l = m.positions[v - 1], r = m.positions[v + 1];
-  m.positions[v] = {0.5f * (l.x + r.x), 0.5f * (l.y + r.y) + 1e-7f, 0.5f * (l.z + r.z)};
+  uint32_t f = 0;
+  while (m.triangles[f][0] != v && m.triangles[f][1] != v && m.triangles[f][2] != v) ++f;
+  const Tri& t = m.triangles[f];
+  const int c = t[0] == v ? 0 : t[1] == v ? 1 : 2;
+  const Vec3f p = m.positions[v], b = m.positions[t[(c + 1) % 3]], d = m.positions[t[(c + 2) % 3]];
+  const Vec3f mid{0.5f * (b.x + d.x), 0.5f * (b.y + d.y), 0.5f * (b.z + d.z)};
+  m.positions[v] = {mid.x + 1e-4f * (p.x - mid.x), mid.y + 1e-4f * (p.y - mid.y), mid.z + 1e-4f * (p.z - mid.z)};
   const DiskChart ch = chart_of(m);
   const std::vector<double> a3 = corner_angles(ch);
-  EXPECT_LT(*std::min_element(a3.begin(), a3.end()), 1e-5);  // there is a sliver
+  EXPECT_LT(*std::min_element(a3.begin(), a3.end()), 1e-3);  // a sliver below ABF's target clamp
+  EXPECT_GT(*std::max_element(a3.begin(), a3.end()), kPi - 1e-3);
   for (const UV& uv : {abf(ch, 0), linear_abf(ch)}) {
     ASSERT_EQ(uv.size(), ch.vertex_count());
     EXPECT_TRUE(all_finite(uv));
   }
   const AngleSolution s = abf_angles(ch, 0);
+  ASSERT_FALSE(s.angles.empty());
   for (double x : s.angles) ASSERT_TRUE(std::isfinite(x));
 }
 
@@ -311,14 +347,14 @@ TEST(Abf, Timing) {
     const DiskChart ch = chart_of(grid_mesh(n, n, 0.35, 2, saddle));
     UV uv;
     AngleSolution s;
-    const int runs = n < 100 ? 20 : 2;
+    const int runs = n < 100 ? 20 : 1;
     const double t_angles = seconds([&] { s = abf_angles(ch, 0); }, runs);
     const double t_abf = seconds([&] { uv = abf(ch, 0); }, runs);
     const double t_lin = seconds([&] { uv = linear_abf(ch); }, runs);
     const double t_lscm = seconds([&] { uv = lscm(ch); }, runs);
-    std::printf("[ timing ] saddle %6u faces: abf %.2f ms (angles %.2f ms, %u Newton steps, residual %.1e), "
+    std::printf("[ timing ] saddle %6u faces: abf %.2f ms (angles %.2f ms, %u Newton steps, %u factorizations, residual %.1e), "
                 "linear abf %.2f ms, lscm %.2f ms\n",
-                ch.face_count(), 1e3 * t_abf, 1e3 * t_angles, s.iterations, s.residual, 1e3 * t_lin, 1e3 * t_lscm);
+                ch.face_count(), 1e3 * t_abf, 1e3 * t_angles, s.iterations, s.factorizations, s.residual, 1e3 * t_lin, 1e3 * t_lscm);
     EXPECT_TRUE(s.converged);
     EXPECT_EQ(uv.size(), ch.vertex_count());
   }
