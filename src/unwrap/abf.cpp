@@ -56,7 +56,7 @@ class AngleNewton {
     grad_.resize(nc);
     c_tri_.resize(nf_);
     c2_.resize(rows_);
-    sin_.resize(nc), cot_.resize(nc);
+    sin_.resize(nc), cot_.resize(nc), log_sin_.resize(nc);
     build_pattern();
   }
 
@@ -69,6 +69,7 @@ class AngleNewton {
     for (uint32_t k = 0; k < nc; ++k) {
       sin_[k] = std::sin(alpha_[k]);
       cot_[k] = std::cos(alpha_[k]) / sin_[k];
+      log_sin_[k] = std::log(sin_[k]);
     }
     c2_.setZero();
     for (uint32_t f = 0; f < nf_; ++f) {
@@ -78,7 +79,7 @@ class AngleNewton {
         const int32_t r = row_[k + c];
         if (r < 0) continue;
         c2_[r] += alpha_[k + c];
-        c2_[r + 1] += std::log(sin_[k + (c + 1) % 3]) - std::log(sin_[k + (c + 2) % 3]);
+        c2_[r + 1] += log_sin_[k + (c + 1) % 3] - log_sin_[k + (c + 2) % 3];
       }
     }
     for (int32_t r = 0; r < rows_; r += 2) c2_[r] -= 2 * kPi;
@@ -274,7 +275,7 @@ class AngleNewton {
   std::vector<int32_t> row_;  // per corner: 2 * interior index of its vertex, or -1
   int32_t rows_ = 0;
   Eigen::VectorXd lambda2_;   // (vertex, wheel) multiplier pairs per interior vertex
-  std::vector<double> grad_, c_tri_, sin_, cot_;
+  std::vector<double> grad_, c_tri_, sin_, cot_, log_sin_;
   std::vector<double> jcot_, inv_h_;  // cotangents and inverse Hessian of the factorized system
   bool factored_ = false;
   std::vector<double> da_, dl1_, base_alpha_, base_lambda_tri_;  // last direction, its start
@@ -341,7 +342,7 @@ AngleSolution abf_angles(const DiskChart& chart, uint32_t max_iterations) {
   // log sin (the wheel constraint) explode.
   std::vector<double> start = corner_angles(chart);
   for (double& a : start) a = std::clamp(a, kMinTarget, kPi - kMinTarget);
-  std::vector<double> beta = corner_angles(chart);
+  std::vector<double> beta = start;
   std::vector<double> sum(chart.vertex_count(), 0.0);
   const auto& tri = chart.triangles();
   for (uint32_t k = 0; k < beta.size(); ++k) sum[tri[k / 3][k % 3]] += beta[k];

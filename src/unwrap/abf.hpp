@@ -37,8 +37,9 @@ AngleSolution solve_angle_system(const DiskChart& chart, std::vector<double> tar
                                  uint32_t max_steps, double tolerance, bool second_order);
 
 // ABF++ (Sheffer, Levy, Mogilnitsky, Bogomyakov 2005): minimizes sum (a - b)^2 / b^2 over all
-// corners subject to the three constraint families, b being the 3D angles scaled to sum 2 pi
-// at interior vertices. Newton's method on the Lagrangian from a = b, each step solved through
+// corners subject to the three constraint families, b being the 3D angles (clamped to
+// [1e-3, pi - 1e-3] so slivers keep finite weights) scaled to sum 2 pi
+// at interior vertices. Newton's method on the Lagrangian from the (clamped) 3D angles, each step through
 // the ABF++ reduced system (2 unknowns per interior vertex, SPD). Stops when the residual is
 // below 1e-8 or after max_iterations (0 = 20) steps; converged says which.
 AngleSolution abf_angles(const DiskChart& chart, uint32_t max_iterations);
