@@ -30,8 +30,8 @@ constexpr double kMinTarget = 1e-3;   // target angles are kept in [kMinTarget, 
 constexpr double kMinAngle = 1e-7;    // iterates are kept in (0, pi) so log sin stays finite
 constexpr uint32_t kDefaultIterations = 20;
 constexpr double kTolerance = 1e-8;   // KKT residual at which ABF++ stops
-constexpr double kAcceptable = 1e-6;
-constexpr double kChordGain = 8;      // a reused factorization must shrink the residual this much  // residual below which unconverged angles are still used
+constexpr double kAcceptable = 1e-6;  // residual below which unconverged angles are still used
+constexpr double kChordGain = 8;      // a reused factorization must shrink the residual this much
 
 class AngleNewton {
  public:
@@ -155,7 +155,8 @@ class AngleNewton {
   // The state at fraction t of the last step() direction, from the state step() started at;
   // returns residual() there.
   double move(double t) {
-    for (size_t k = 0; k < alpha_.size(); ++k) alpha_[k] = std::clamp(base_alpha_[k] + t * da_[k], kMinAngle, kPi - kMinAngle);
+    for (size_t k = 0; k < alpha_.size(); ++k)
+      alpha_[k] = std::clamp(base_alpha_[k] + t * da_[k], kMinAngle, kPi - kMinAngle);
     for (uint32_t f = 0; f < nf_; ++f) lambda_tri_[f] = base_lambda_tri_[f] + t * dl1_[f];
     lambda2_ = base_lambda2_ + t * dl2_;
     return residual();
@@ -351,8 +352,8 @@ AngleSolution abf_angles(const DiskChart& chart, uint32_t max_iterations) {
     if (!chart.on_boundary(v) && sum[v] > 0) beta[k] *= 2 * kPi / sum[v];
     beta[k] = std::clamp(beta[k], kMinTarget, kPi - kMinTarget);
   }
-  return solve_angle_system(chart, std::move(beta), std::move(start), max_iterations ? max_iterations : kDefaultIterations,
-                            kTolerance, true);
+  const uint32_t steps = max_iterations ? max_iterations : kDefaultIterations;
+  return solve_angle_system(chart, std::move(beta), std::move(start), steps, kTolerance, true);
 }
 
 // When Newton fails (singular step, non-finite values, residual above kAcceptable after the

@@ -30,17 +30,18 @@ struct AngleSolution {
 // reduced system (2 unknowns per interior vertex, SPD, one CHOLMOD/LDLT factorization per step
 // over a pattern analysed once; once steps converge fast, further steps reuse the last
 // factorization). At most max_steps steps, each shortened by backtracking on the residual norm
-// when max_steps > 1; stops early once the residual is below tolerance. With second_order the Hessian keeps the wheel constraints' curvature (exact
-// Newton, safeguarded to stay positive); without it the Hessian is 2w (the linearized problem).
+// when max_steps > 1; stops early once the residual is below tolerance. With second_order the
+// Hessian keeps the wheel constraints' curvature (exact Newton, safeguarded to stay positive);
+// without it the Hessian is 2w (the linearized problem).
 // `target` and `start` have 3 angles per face in (0, pi).
 AngleSolution solve_angle_system(const DiskChart& chart, std::vector<double> target, std::vector<double> start,
                                  uint32_t max_steps, double tolerance, bool second_order);
 
 // ABF++ (Sheffer, Levy, Mogilnitsky, Bogomyakov 2005): minimizes sum (a - b)^2 / b^2 over all
 // corners subject to the three constraint families, b being the 3D angles (clamped to
-// [1e-3, pi - 1e-3] so slivers keep finite weights) scaled to sum 2 pi
-// at interior vertices. Newton's method on the Lagrangian from the (clamped) 3D angles, each step through
-// the ABF++ reduced system (2 unknowns per interior vertex, SPD). Stops when the residual is
+// [1e-3, pi - 1e-3] so slivers keep finite weights) scaled to sum 2 pi at interior vertices.
+// Newton's method on the Lagrangian from the (clamped) 3D angles, each step through the ABF++
+// reduced system (2 unknowns per interior vertex, SPD). Stops when the residual is
 // below 1e-8 or after max_iterations (0 = 20) steps; converged says which.
 AngleSolution abf_angles(const DiskChart& chart, uint32_t max_iterations);
 

@@ -100,7 +100,8 @@ UV uv_from_angles(const DiskChart& chart, const std::vector<double>& angles) {
   Eigen::MatrixXd x;
   if (!solve_spd(A, rhs, x)) return {};
   UV uv(n);
-  for (uint32_t i = 0; i < 2 * n; ++i) uv[i % n][i >= n ? 1 : 0] = free_index[i] >= 0 ? x(free_index[i], 0) : pin_value(i);
+  for (uint32_t i = 0; i < 2 * n; ++i)
+    uv[i % n][i >= n ? 1 : 0] = free_index[i] >= 0 ? x(free_index[i], 0) : pin_value(i);
 
   // Scale about the first pin so the UV area matches the 3D area.
   double uv_area = 0;

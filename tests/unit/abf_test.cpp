@@ -24,7 +24,8 @@ constexpr double kPi = std::numbers::pi;
 // An (nx x ny)-vertex grid over [0,1]^2, interior vertices jittered by up to `jitter` of the
 // spacing, each quad split along a random diagonal, lifted to 3D by `lift` (counter-clockwise in
 // the (x, y) plane).
-Mesh grid_mesh(uint32_t nx, uint32_t ny, double jitter, uint32_t seed, const std::function<Vec3d(double, double)>& lift) {
+Mesh grid_mesh(uint32_t nx, uint32_t ny, double jitter, uint32_t seed,
+               const std::function<Vec3d(double, double)>& lift) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Mesh m;
@@ -65,7 +66,8 @@ Mesh cap_mesh(int k, double theta_max, uint32_t seed) {
       if (!rim) x += u(rng), y += u(rng);
       const double rho = std::hypot(x, y) / k, phi = std::atan2(y, x), th = rho * theta_max;
       index(q, r) = int(m.positions.size());
-      m.positions.push_back({float(std::sin(th) * std::cos(phi)), float(std::sin(th) * std::sin(phi)), float(std::cos(th))});
+      const double st = std::sin(th);
+      m.positions.push_back({float(st * std::cos(phi)), float(st * std::sin(phi)), float(std::cos(th))});
     }
   for (int q = -k; q <= k; ++q)
     for (int r = -k; r <= k; ++r) {
@@ -352,9 +354,10 @@ TEST(Abf, Timing) {
     const double t_abf = seconds([&] { uv = abf(ch, 0); }, runs);
     const double t_lin = seconds([&] { uv = linear_abf(ch); }, runs);
     const double t_lscm = seconds([&] { uv = lscm(ch); }, runs);
-    std::printf("[ timing ] saddle %6u faces: abf %.2f ms (angles %.2f ms, %u Newton steps, %u factorizations, residual %.1e), "
-                "linear abf %.2f ms, lscm %.2f ms\n",
-                ch.face_count(), 1e3 * t_abf, 1e3 * t_angles, s.iterations, s.factorizations, s.residual, 1e3 * t_lin, 1e3 * t_lscm);
+    std::printf("[ timing ] saddle %6u faces: abf %.2f ms (angles %.2f ms, %u Newton steps, %u factorizations, "
+                "residual %.1e), linear abf %.2f ms, lscm %.2f ms\n",
+                ch.face_count(), 1e3 * t_abf, 1e3 * t_angles, s.iterations, s.factorizations, s.residual, 1e3 * t_lin,
+                1e3 * t_lscm);
     EXPECT_TRUE(s.converged);
     EXPECT_EQ(uv.size(), ch.vertex_count());
   }
