@@ -16,12 +16,14 @@ UV lscm(const DiskChart& chart) {
   const auto [pa, pb] = far_boundary_pair(chart);
   if (pa == pb) return {};
   const double d = length(chart.positions()[pb] - chart.positions()[pa]);
-  // Variables: u_i -> i, v_i -> n + i; pinned ones are moved to the right-hand side.
+  // Variables: u_i -> i, v_i -> n + i; pinned ones are moved to the right-hand side. The free
+  // ones are numbered in pairs (u and v of a vertex at 2k, 2k+1) for the paired ordering.
   std::vector<int> free_index(2 * size_t(n), -1);
   int nfree = 0;
-  for (uint32_t i = 0; i < 2 * n; ++i) {
-    const uint32_t v = i % n;
-    if (v != pa && v != pb) free_index[i] = nfree++;
+  for (uint32_t v = 0; v < n; ++v) {
+    if (v == pa || v == pb) continue;
+    free_index[v] = nfree++;
+    free_index[n + v] = nfree++;
   }
   double pinned[4] = {0, 0, d, 0};  // u_a, v_a, u_b, v_b
   auto pin_value = [&](uint32_t var) {
@@ -62,7 +64,7 @@ UV lscm(const DiskChart& chart) {
   SparseMatrix A(nfree, nfree);
   A.setFromTriplets(trip.begin(), trip.end());
   Eigen::MatrixXd x;
-  if (!solve_spd(A, rhs, x)) return {};
+  if (!solve_spd(A, rhs, x, /*pairs=*/true)) return {};
   UV uv(n);
   for (uint32_t i = 0; i < 2 * n; ++i) {
     const double value = free_index[i] >= 0 ? x(free_index[i], 0) : pin_value(i);

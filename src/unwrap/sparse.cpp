@@ -5,12 +5,44 @@
 
 namespace texforge::unwrap_impl {
 
-bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x) {
+namespace {
+
+// Fill-reducing ordering for systems whose unknowns come in pairs (2k, 2k+1: the u and v of one
+// vertex): AMD on the graph of pairs, expanded. Half the nodes and a quarter of the edges of the
+// plain AMD, with the same fill on such systems.
+struct PairAMDOrdering {
+  template <typename MatrixType>
+  void operator()(const MatrixType& mat, Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>& perm) {
+    const Eigen::Index n = mat.rows() / 2;
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(size_t(mat.nonZeros()) / 4 + 16);
+    for (Eigen::Index c = 0; c < mat.outerSize(); ++c)
+      for (typename MatrixType::InnerIterator it(mat, c); it; ++it)
+        if ((it.row() & 1) == 0 && (c & 1) == 0) t.emplace_back(int(it.row() / 2), int(c / 2), 1.0);
+    SparseMatrix pairs(n, n);
+    pairs.setFromTriplets(t.begin(), t.end());
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> p;
+    Eigen::AMDOrdering<int>()(pairs, p);
+    perm.resize(2 * n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      perm.indices()[2 * i] = 2 * p.indices()[i];
+      perm.indices()[2 * i + 1] = 2 * p.indices()[i] + 1;
+    }
+  }
+};
+
+}  // namespace
+
+bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x, bool pairs) {
   if (A.rows() == 0) {
     x.resize(0, b.cols());
     return true;
   }
-  if (A.rows() < 4000) {
+  if (pairs && A.rows() % 2 == 0 && A.rows() < 4000) {
+    Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, PairAMDOrdering> solver(A);
+    if (solver.info() != Eigen::Success) return false;
+    x = solver.solve(b);
+  } else if (A.rows() < 4000) {
     Eigen::SimplicialLDLT<SparseMatrix> solver(A);
     if (solver.info() != Eigen::Success) return false;
     x = solver.solve(b);

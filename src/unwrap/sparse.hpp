@@ -14,7 +14,9 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 
 // Solves A x = b (every column of b) for symmetric positive definite A, given in full (both
 // triangles). Returns false when the factorization fails or the solution is not finite.
-bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x);
+// `pairs`: the unknowns come in pairs 2k, 2k+1 coupled alike (u and v of a vertex), which makes
+// the fill-reducing ordering cheaper.
+bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x, bool pairs = false);
 
 // The same solvers for a sequence of SPD matrices with one sparsity pattern (Newton iterations):
 // the fill-reducing ordering and symbolic analysis are done once by analyze(), each factorize()
