@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -14,6 +15,7 @@ namespace texforge::unwrap_impl {
 namespace {
 
 constexpr int kEmpty = std::numeric_limits<int>::max();
+constexpr size_t kBitmapCharts = 300;  // up to this many charts, pack by 2D masks (slower)
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
 // row above the highest raw texel (what the horizon rises to). kEmpty = no texel in that column.
@@ -28,9 +30,59 @@ struct Transform {
   Vec2d apply(Vec2d p) const { return {c * p.x - s * p.y + tx, s * p.x + c * p.y + ty}; }
 };
 
+// A texel mask, row-major, 64 texels per word.
+struct BitMask {
+  int width = 0, height = 0, words = 0;
+  std::vector<uint64_t> bits;
+  void resize(int w, int h) {
+    width = w, height = h, words = (w + 63) / 64;
+    bits.assign(size_t(words) * h, 0);
+  }
+  void set(int x, int y) { bits[size_t(y) * words + (x >> 6)] |= uint64_t(1) << (x & 63); }
+  uint64_t* row(int y) { return bits.data() + size_t(y) * words; }
+  const uint64_t* row(int y) const { return bits.data() + size_t(y) * words; }
+};
+
+// 64 bits of `row` starting at bit `offset` (bits past the row's end read as zero).
+uint64_t bits_at(const uint64_t* row, int words, int offset) {
+  const int i = offset >> 6, s = offset & 63;
+  uint64_t v = i < words ? row[i] >> s : 0;
+  if (s && i + 1 < words) v |= row[i + 1] << (64 - s);
+  return v;
+}
+
+// Square (Chebyshev) dilation by `pad` texels.
+BitMask dilate(const BitMask& m, int pad) {
+  BitMask h;
+  h.resize(m.width, m.height);
+  for (int y = 0; y < m.height; ++y) {
+    const uint64_t* src = m.row(y);
+    uint64_t* dst = h.row(y);
+    for (int k = 0; k < m.words; ++k) {
+      uint64_t v = src[k];
+      for (int d = 1; d <= pad; ++d) {
+        v |= src[k] << d | src[k] >> d;
+        if (k > 0) v |= src[k - 1] >> (64 - d);
+        if (k + 1 < m.words) v |= src[k + 1] << (64 - d);
+      }
+      dst[k] = v;
+    }
+  }
+  BitMask out;
+  out.resize(m.width, m.height);
+  for (int y = 0; y < m.height; ++y)
+    for (int d = -pad; d <= pad; ++d) {
+      const int yy = y + d;
+      if (yy < 0 || yy >= m.height) continue;
+      for (int k = 0; k < m.words; ++k) out.row(y)[k] |= h.row(yy)[k];
+    }
+  return out;
+}
+
 struct Item {  // one chart at one rotation, or one block
   Profile profile;
   Transform transform;  // local -> item texel coordinates (charts only)
+  BitMask raw, dilated; // 2D masks (only for the bitmap packer)
 };
 
 // Orientation of the minimum-area bounding rectangle of the points' convex hull.
@@ -69,7 +121,8 @@ double principal_angle(const std::vector<Vec2d>& pts) {
 
 // Conservative column profile of triangles under `tr`: for every texel column, the range of rows
 // whose squares touch a triangle. Then dilated by `pad` texels.
-Item rasterize(const std::vector<Vec2d>& uv, const std::vector<Tri>& tris, double density, double angle, int pad) {
+Item rasterize(const std::vector<Vec2d>& uv, const std::vector<Tri>& tris, double density, double angle, int pad,
+               bool masks) {
   Item item;
   Transform& tr = item.transform;
   tr.c = density * std::cos(angle), tr.s = density * std::sin(angle);
@@ -83,6 +136,7 @@ Item rasterize(const std::vector<Vec2d>& uv, const std::vector<Tri>& tris, doubl
   const int raw_w = int(std::floor(x1) - std::floor(x0)) + 1;
   const int raw_h = int(std::floor(y1) - std::floor(y0)) + 1;
   std::vector<int> lo(raw_w + 2 * pad, kEmpty), hi(raw_w + 2 * pad, -kEmpty);
+  if (masks) item.raw.resize(raw_w + 2 * pad, raw_h + 2 * pad);
   constexpr double eps = 1e-7;
   for (const Tri& t : tris) {
     Vec2d v[3];
@@ -104,8 +158,11 @@ Item rasterize(const std::vector<Vec2d>& uv, const std::vector<Tri>& tris, doubl
       }
       if (ylo > yhi) continue;
       const int ci = std::clamp(col, 0, int(lo.size()) - 1);
-      lo[ci] = std::min(lo[ci], int(std::floor(ylo - eps)));
-      hi[ci] = std::max(hi[ci], int(std::floor(yhi + eps)));
+      const int r0 = int(std::floor(ylo - eps)), r1 = int(std::floor(yhi + eps));
+      lo[ci] = std::min(lo[ci], r0);
+      hi[ci] = std::max(hi[ci], r1);
+      if (masks)
+        for (int r = std::max(r0, 0); r <= std::min(r1, item.raw.height - 1); ++r) item.raw.set(ci, r);
     }
   }
   Profile& pr = item.profile;
@@ -121,6 +178,7 @@ Item rasterize(const std::vector<Vec2d>& uv, const std::vector<Tri>& tris, doubl
       pr.bottom[x] = std::min(pr.bottom[x], std::max(0, lo[xx] - pad));
     }
   }
+  if (masks) item.dilated = dilate(item.raw, pad);
   return item;
 }
 
@@ -219,6 +277,132 @@ bool place_items(const std::vector<std::vector<Item>>& items, const std::vector<
   return true;
 }
 
+// Bit x of out is set when texels x .. x+len-1 of `row` (W texels) are all free.
+void free_runs(const uint64_t* row, int words, int W, int len, std::vector<uint64_t>& out, std::vector<uint64_t>& tmp) {
+  out.assign(words, 0);
+  for (int k = 0; k < words; ++k) out[k] = ~row[k];
+  if (W % 64) out[words - 1] &= (uint64_t(1) << (W % 64)) - 1;
+  tmp.resize(words);
+  auto and_shifted = [&](int sh) {  // out &= out >> sh (towards lower bits)
+    const int ws = sh >> 6, bs = sh & 63;
+    for (int k = 0; k < words; ++k) {
+      const int i = k + ws;
+      uint64_t v = i < words ? out[i] >> bs : 0;
+      if (bs && i + 1 < words) v |= out[i + 1] << (64 - bs);
+      tmp[k] = v;
+    }
+    for (int k = 0; k < words; ++k) out[k] &= tmp[k];
+  };
+  int have = 1;
+  while (have * 2 <= len) and_shifted(have), have *= 2;
+  if (have < len) and_shifted(len - have);
+}
+
+// The same contract as place_items (one strip or atlas), on real 2D masks: each item goes to the
+// lowest row (then leftmost column) where its dilated mask misses every placed raw mask, so small
+// charts fill the holes and notches of big ones. The Tetris spot over the horizon is always valid
+// and bounds the search; positions are scanned on a grid of about 1/8 of the mask's size, then
+// refined around the first hit.
+bool place_items_bitmap(const std::vector<std::vector<Item>>& items, const std::vector<uint32_t>& order, int W, int H,
+                        std::vector<Placed>& out, int& height) {
+  out.assign(items.size(), {});
+  BitMask occ;
+  occ.resize(W, 0);
+  std::vector<int> horizon(W, 0), scratch;
+  std::vector<int64_t> prefix(W + 1, 0);
+  std::vector<uint64_t> runs, runs_tmp;
+  auto fits = [&](const BitMask& m, int X, int Y) {
+    if (X < 0 || Y < 0 || X + m.width > W) return false;
+    for (int r = 0; r < m.height; ++r) {
+      const int y = Y + r;
+      if (y >= occ.height) return true;
+      const uint64_t* a = occ.row(y);
+      const uint64_t* b = m.row(r);
+      for (int k = 0; k < m.words; ++k)
+        if (b[k] && (bits_at(a, occ.words, X + 64 * k) & b[k])) return false;
+    }
+    return true;
+  };
+  for (uint32_t i : order) {
+    int best_r = -1, bx = 0, by = 0;
+    long best_score = std::numeric_limits<long>::max();
+    for (int r = 0; r < int(items[i].size()); ++r) {
+      const Item& it = items[i][r];
+      const BitMask& m = it.dilated;
+      const Spot t = best_spot(it.profile, horizon, prefix, H, scratch);
+      if (!std::isfinite(t.score)) continue;
+      int X = t.x, Y = t.y;
+      const int step = std::max(1, std::min(m.width, m.height) / 16);
+      bool hit = false;
+      // Candidate columns per row: where the first run of the mask's bottom row finds free
+      // texels (bit-parallel), then the full test.
+      int r0 = 0;
+      while (r0 < m.height && std::all_of(m.row(r0), m.row(r0) + m.words, [](uint64_t w) { return w == 0; })) ++r0;
+      if (r0 == m.height) continue;
+      int a = 0;
+      while (!((m.row(r0)[a >> 6] >> (a & 63)) & 1)) ++a;
+      int run = 0;
+      while (a + run < m.width && ((m.row(r0)[(a + run) >> 6] >> ((a + run) & 63)) & 1)) ++run;
+      for (int y = 0; y < t.y && !hit; y += step) {
+        if (long(y) + m.height >= best_score) break;
+        if (y + r0 >= occ.height) {  // above everything placed
+          X = 0, Y = y, hit = fits(m, 0, y);
+          if (hit) break;
+          continue;
+        }
+        free_runs(occ.row(y + r0), occ.words, W, run, runs, runs_tmp);
+        for (int k = 0; k < occ.words && !hit; ++k) {
+          for (uint64_t bitsk = runs[k]; bitsk; bitsk &= bitsk - 1) {
+            const int x = 64 * k + std::countr_zero(bitsk) - a;
+            if (x < 0) continue;
+            if (x + m.width > W) break;
+            if (step > 1 && x % step) continue;
+            if (fits(m, x, y)) {
+              X = x, Y = y, hit = true;
+              break;
+            }
+          }
+        }
+      }
+      if (hit && step > 1) {  // refine: lowest, then leftmost, valid position near the hit
+        const int x0 = X, y0 = Y;
+        for (int y = std::max(0, y0 - step + 1); y <= y0; ++y) {
+          bool found = false;
+          for (int x = std::max(0, x0 - step + 1); x <= x0 + step - 1; ++x)
+            if (fits(m, x, y)) {
+              X = x, Y = y, found = true;
+              break;
+            }
+          if (found) break;
+        }
+      }
+      const long score = long(Y) + m.height;
+      if (score < best_score) best_score = score, best_r = r, bx = X, by = Y;
+    }
+    if (best_r < 0) return false;
+    const Item& it = items[i][best_r];
+    const BitMask& raw = it.raw;
+    if (by + raw.height > occ.height) {
+      occ.bits.resize(size_t(occ.words) * (by + raw.height), 0);
+      occ.height = by + raw.height;
+    }
+    for (int y = 0; y < raw.height; ++y) {
+      uint64_t* a = occ.row(by + y);
+      const uint64_t* b = raw.row(y);
+      for (int k = 0; k < raw.words; ++k) {
+        if (!b[k]) continue;
+        const int off = bx + 64 * k, w = off >> 6, sft = off & 63;
+        a[w] |= b[k] << sft;
+        if (sft && w + 1 < occ.words) a[w + 1] |= b[k] >> (64 - sft);
+      }
+    }
+    raise_horizon(it.profile, {bx, by, 0}, horizon, prefix);
+    out[i] = {0, best_r, bx, by};
+  }
+  height = *std::max_element(horizon.begin(), horizon.end());
+  return height <= H;
+}
+
 std::vector<uint32_t> largest_first(const std::vector<std::vector<Item>>& items, const std::vector<double>& area) {
   std::vector<uint32_t> order(items.size());
   for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -277,16 +461,27 @@ Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>&
   const size_t n = charts.size();
   const int rotations = o.rotate ? 4 : 1;
   std::vector<std::vector<Item>> items(n);
+  // Few charts: real-shape bitmap placement (strip packing only); many: the Tetris horizon.
+  const bool bitmap = !by_block && strip && n <= kBitmapCharts;
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     for (int r = 0; r < rotations; ++r)
-      items[i].push_back(rasterize(*charts[i].uv, *charts[i].triangles, density, base_angle[i] + r * std::numbers::pi / 2, pad));
+      items[i].push_back(rasterize(*charts[i].uv, *charts[i].triangles, density, base_angle[i] + r * std::numbers::pi / 2,
+                                   pad, bitmap));
   });
   Attempt at;
   at.atlas.assign(n, 0);
   at.transform.resize(n);
   std::vector<Placed> placed;
   if (!by_block) {
-    if (!place_items(items, largest_first(items, area), R, H, max_atlases, placed, at.atlases, at.height)) return at;
+    const auto order = largest_first(items, area);
+    bool ok;
+    if (bitmap) {
+      at.atlases = 1;
+      ok = place_items_bitmap(items, order, R, H, placed, at.height);
+    } else {
+      ok = place_items(items, order, R, H, max_atlases, placed, at.atlases, at.height);
+    }
+    if (!ok) return at;
     for (size_t i = 0; i < n; ++i) {
       Transform t = items[i][placed[i].rotation].transform;
       t.tx += placed[i].x, t.ty += placed[i].y;
