@@ -35,6 +35,14 @@ for in in "${inputs[@]}"; do
     checked=$((checked + 1))
   done
 done
+# Unwrapped GLBs with a checker texture (new UVs, new material and texture).
+for in in "$src/data/spot/spot.obj" "$shared/meshes/fandisk/fandisk.obj"; do
+  [ -f "$in" ] || continue
+  out="$tmp/$(basename "${in%.*}")_unwrapped.glb"
+  if ! "$TEXFORGE" unwrap "$in" -o "$out" --checker -q 2>"$tmp/log"; then echo "FAIL: unwrap $in: $(cat "$tmp/log")"; fail=1; continue; fi
+  if ! node "$src/tests/e2e/gltf_validate.mjs" "$out"; then fail=1; fi
+  checked=$((checked + 1))
+done
 echo "gltf validator: $checked files checked"
 [ $checked -gt 0 ] || { echo "SKIP: nothing could be converted"; exit 77; }
 exit $fail
