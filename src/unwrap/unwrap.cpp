@@ -285,7 +285,9 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
   for (uint32_t c = 0; c < charts.size(); ++c) {
     const Flat& f = charts[c];
     const uint32_t base = uint32_t(mesh.uv.values.size());
-    for (Vec2d p : f.uv) mesh.uv.values.push_back({float(p.x), float(p.y)});
+    // Atlas k occupies the UDIM tile u in [k, k+1] (a single atlas is the unit square).
+    const double tile = packed.chart_atlas.empty() ? 0.0 : double(packed.chart_atlas[c]);
+    for (Vec2d p : f.uv) mesh.uv.values.push_back({float(p.x + tile), float(p.y)});
     for (size_t i = 0; i < f.faces.size(); ++i) {
       const Tri& t = f.triangles[i];
       mesh.uv.index[f.faces[i]] = {base + t[0], base + t[1], base + t[2]};

@@ -5,7 +5,8 @@
 //   UnwrapReport r = unwrap(m, UnwrapOptions{});   // fills m.uv and m.face_chart
 //   DistortionReport d = measure_distortion(m);    // the same numbers for any mesh with UVs
 //
-// Contract of unwrap(): every triangle gets UVs inside [0,1]^2; every chart keeps the surface's
+// Contract of unwrap(): every triangle gets UVs inside [0,1]^2 (inside UDIM tile k for atlas k
+// when PackOptions::max_atlases > 1 is needed); every chart keeps the surface's
 // winding (counter-clockwise triangles stay counter-clockwise in UV: no mirrored charts); no
 // triangle is flipped and no two triangles overlap in UV. Charts that a method cannot flatten that
 // way are flattened again with a robust method or split until they can.
@@ -138,7 +139,8 @@ struct UnwrapReport {
   std::vector<StageTime> times;
 };
 
-// Replaces mesh.uv and mesh.face_chart with a new atlas. Throws texforge::Error for a mesh with no
+// Replaces mesh.uv and mesh.face_chart with a new atlas. With several atlases, atlas k is the UDIM
+// tile k: its UVs are u in [k, k+1], v in [0, 1]. Throws texforge::Error for a mesh with no
 // triangles. Non-manifold edges and vertices are cut; degenerate triangles get tiny charts of
 // their own.
 UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options = {}, const ProgressCallback& progress = {});

@@ -245,3 +245,44 @@ TEST(Unwrap, SharedMeshesMeetTheQualityGoals) {
 
 }  // namespace
 }  // namespace texforge
+
+namespace texforge {
+namespace {
+
+// A texel density too high for one atlas spills into more, each its own UDIM tile, no overlap.
+TEST(Unwrap, SeveralAtlasesAreUdimTiles) {
+  Mesh m;  // 40 separate unit right triangles
+  for (int i = 0; i < 40; ++i) {
+    const uint32_t b = uint32_t(m.positions.size());
+    m.positions.push_back({float(2 * i), 0, 0});
+    m.positions.push_back({float(2 * i + 1), 0, 0});
+    m.positions.push_back({float(2 * i), 1, 0});
+    m.triangles.push_back({b, b + 1, b + 2});
+  }
+  UnwrapOptions o;
+  o.pack.resolution = 64;
+  o.pack.texel_density = 20;  // each triangle about 20 texels wide: a 64^2 atlas holds a few
+  o.pack.max_atlases = 12;
+  const UnwrapReport r = unwrap(m, o);
+  ASSERT_GT(r.atlases, 1u);
+  ASSERT_EQ(r.chart_atlas.size(), r.charts);
+  std::vector<int> faces_per_tile(r.atlases, 0);
+  for (size_t f = 0; f < m.triangles.size(); ++f) {
+    const int tile = int(std::floor(m.uv.at(f, 0).x));
+    ASSERT_GE(tile, 0);
+    ASSERT_LT(tile, int(r.atlases));
+    for (int c = 1; c < 3; ++c) EXPECT_EQ(int(std::floor(m.uv.at(f, c).x)), tile);
+    ++faces_per_tile[size_t(tile)];
+  }
+  for (int n : faces_per_tile) EXPECT_GT(n, 0);
+  const DistortionReport d = measure_distortion(m, 256);
+  EXPECT_EQ(d.mesh.flipped, 0u);
+  EXPECT_FALSE(d.uv_in_unit_square);
+  // Too dense for the atlases allowed: a clear error.
+  Mesh m2 = m;
+  o.pack.max_atlases = 2;
+  EXPECT_NE(test::error_of([&] { unwrap(m2, o); }).find("do not fit"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace texforge
