@@ -101,6 +101,10 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--max-stretch", o->u.charts.max_stretch, "Split charts whose L2 stretch exceeds this")
       ->check(CLI::Range(1.0, 1e9))
       ->capture_default_str();
+  app.add_option("--max-angle-rms", o->u.charts.max_angle_rms_deg,
+                 "Split charts whose angle distortion RMS exceeds this (degrees; 0 = no limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--resolution", o->u.pack.resolution, "Atlas width and height in texels")
       ->check(CLI::Range(8, 65536))
       ->capture_default_str();

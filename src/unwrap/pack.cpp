@@ -15,7 +15,7 @@ namespace texforge::unwrap_impl {
 namespace {
 
 constexpr int kEmpty = std::numeric_limits<int>::max();
-constexpr size_t kBitmapCharts = 300;  // up to this many charts, pack by 2D masks (slower)
+constexpr size_t kBitmapCharts = 120;  // up to this many charts, refine with 2D masks (slower)
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
 // row above the highest raw texel (what the horizon rises to). kEmpty = no texel in that column.
@@ -454,7 +454,8 @@ Item block_item(const std::vector<std::vector<Item>>& items, const std::vector<u
 // how high the charts stack); otherwise atlases of o.resolution^2. With `by_block`, the charts of
 // each block are first packed together and the blocks are packed as units.
 Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>& base_angle,
-                const std::vector<double>& area, const PackOptions& o, double density, bool strip, bool by_block) {
+                const std::vector<double>& area, const PackOptions& o, double density, bool strip, bool by_block,
+                bool use_bitmap = false) {
   const int R = int(o.resolution), pad = int(o.padding);
   const int H = strip ? std::numeric_limits<int>::max() / 2 : R;
   const uint32_t max_atlases = strip ? 1 : o.max_atlases;
@@ -462,7 +463,7 @@ Attempt pack_at(const std::vector<PackChart>& charts, const std::vector<double>&
   const int rotations = o.rotate ? 4 : 1;
   std::vector<std::vector<Item>> items(n);
   // Few charts: real-shape bitmap placement (strip packing only); many: the Tetris horizon.
-  const bool bitmap = !by_block && strip && n <= kBitmapCharts;
+  const bool bitmap = use_bitmap && !by_block && strip;
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     for (int r = 0; r < rotations; ++r)
       items[i].push_back(rasterize(*charts[i].uv, *charts[i].triangles, density, base_angle[i] + r * std::numbers::pi / 2,
@@ -568,6 +569,24 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
       Attempt a = pack_at(charts, base_angle, area, o, s, true, by_block);
       if (a.fits) best_s = s, best = std::move(a);
       if (it > 200) throw Error("cannot pack the charts into one atlas");
+    }
+    // Few charts: the real-shape bitmap packer fits them denser than the Tetris horizon; grow the
+    // density from the Tetris result while it still fits (it is slower, so only a few passes).
+    if (!by_block && n <= kBitmapCharts) {
+      double lo = 0, hi = std::numeric_limits<double>::infinity(), t = best_s;
+      for (int it = 0; it < 4; ++it) {
+        Attempt a = pack_at(charts, base_angle, area, o, t, true, by_block, true);
+        if (a.fits) {
+          lo = t;
+          if (t >= best_s) best_s = t, best = std::move(a);
+        } else {
+          hi = t;
+        }
+        double next = a.height > 0 ? t * std::sqrt(double(R) / a.height) * 0.995 : t;
+        if (!(next > lo && next < hi)) next = std::isfinite(hi) ? std::sqrt(std::max(lo, best_s) * hi) : lo * 1.03;
+        if (std::abs(next / t - 1) < 0.003) break;
+        t = next;
+      }
     }
     density = best_s;
   } else {

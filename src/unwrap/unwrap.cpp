@@ -62,10 +62,15 @@ std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> fac
   if (!chart) return std::nullopt;
   const double limit = faces.size() == 1 ? std::numeric_limits<double>::infinity() : cx.options.charts.max_stretch;
   UV uv = flatten(*chart, cx.options.flatten);
-  bool ok = l2_stretch(*chart, uv) <= limit && check_chart(*chart, uv).injective();
+  const double angle_limit = cx.options.charts.max_angle_rms_deg;
+  auto good = [&](const UV& m) {
+    return l2_stretch(*chart, m) <= limit && (angle_limit <= 0 || faces.size() == 1 || angle_rms_deg(*chart, m) <= angle_limit) &&
+           check_chart(*chart, m).injective();
+  };
+  bool ok = good(uv);
   if (!ok && cx.options.flatten.method != FlattenMethod::lscm) {
     uv = lscm(*chart);
-    ok = l2_stretch(*chart, uv) <= limit && check_chart(*chart, uv).injective();
+    ok = good(uv);
     if (ok && repairs) ++*repairs;
   }
   if (!ok) return std::nullopt;

@@ -111,6 +111,19 @@ double l2_stretch(const DiskChart& chart, const UV& uv) {
   return wsum > 0 ? std::sqrt(sum / wsum / s2) : 1.0;
 }
 
+double angle_rms_deg(const DiskChart& chart, const UV& uv) {
+  const std::vector<double> a3 = corner_angles(chart);
+  double sum = 0;
+  size_t k = 0;
+  for (const Tri& t : chart.triangles()) {
+    for (int c = 0; c < 3; ++c, ++k) {
+      const double d = uv_angle(uv[t[c]], uv[t[(c + 1) % 3]], uv[t[(c + 2) % 3]]) - a3[k];
+      sum += d * d;
+    }
+  }
+  return k ? std::sqrt(sum / double(k)) * 180 / std::numbers::pi : 0.0;
+}
+
 void normalize_area(const DiskChart& chart, UV& uv) {
   double area_uv = 0;
   for (const Tri& t : chart.triangles()) area_uv += 0.5 * std::abs(cross(uv[t[1]] - uv[t[0]], uv[t[2]] - uv[t[0]]));

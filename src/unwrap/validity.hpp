@@ -23,6 +23,9 @@ ChartCheck check_chart(const DiskChart& chart, const UV& uv);
 // with zero or non-finite area.
 double l2_stretch(const DiskChart& chart, const UV& uv);
 
+// RMS over the chart's corners of (UV angle - 3D angle), in degrees.
+double angle_rms_deg(const DiskChart& chart, const UV& uv);
+
 // Scales uv about the origin so that its total (absolute) area equals the chart's 3D area.
 void normalize_area(const DiskChart& chart, UV& uv);
 
