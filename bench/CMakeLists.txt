@@ -6,3 +6,9 @@ find_package(assimp CONFIG REQUIRED)
 
 add_executable(io_read_bench io_read_bench.cpp)
 target_link_libraries(io_read_bench PRIVATE texforge_io tinyobjloader::tinyobjloader assimp::assimp)
+
+# Mesh decimation for bench/unwrap.sh's "decimated to 4,500 faces" cases (Debian's
+# libmeshoptimizer-dev).
+find_package(meshoptimizer CONFIG REQUIRED)
+add_executable(decimate decimate.cpp)
+target_link_libraries(decimate PRIVATE texforge_io meshoptimizer::meshoptimizer)
