@@ -6,6 +6,9 @@
 #include <string>
 
 #include "core/progress.hpp"
+#include "unwrap/unwrap.hpp"
+
+#include <nlohmann/json_fwd.hpp>
 
 namespace CLI {
 class App;
@@ -23,6 +26,10 @@ using Run = std::function<int()>;
 Run add_info(CLI::App& app, const GlobalOptions& g);
 Run add_convert(CLI::App& app, const GlobalOptions& g);
 Run add_unwrap(CLI::App& app, const GlobalOptions& g);
+Run add_stats(CLI::App& app, const GlobalOptions& g);
+
+// The JSON form of a distortion report (texforge stats --json, texforge unwrap --report).
+nlohmann::ordered_json distortion_json(const std::string& path, const Mesh& mesh, const DistortionReport& report);
 
 // A ProgressCallback drawing a bar on stderr when it is a terminal and --quiet is not set;
 // an empty callback otherwise.

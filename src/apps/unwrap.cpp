@@ -14,9 +14,6 @@
 
 namespace texforge::cli {
 
-nlohmann::ordered_json stats_json(const DistortionStats& s);
-nlohmann::ordered_json distortion_json(const DistortionReport& r, bool per_chart);
-
 namespace {
 
 // Attaches `image` as the base colour texture of every material (adding one material and one
@@ -135,18 +132,20 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     j["seconds"] = times;
     if (!o->report.empty() || o->json) {
       const DistortionReport dr = measure_distortion(mesh);
-      j["distortion"] = distortion_json(dr, !o->report.empty());
+      j["distortion"] = distortion_json(o->output, mesh, dr);
     }
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";
       write_file_atomic(o->report, text.data(), text.size());
     }
     if (o->json) {
-      j["distortion"].erase("charts");
+      j["distortion"].erase("per_chart");
       std::printf("%s\n", j.dump(1).c_str());
     } else if (!g.quiet) {
-      std::fprintf(stderr, "wrote %s: %u charts in %u atlas(es), %.3f s\n", o->output.c_str(), ur.charts, ur.atlases,
-                   total);
+      std::string stages;
+      for (const StageTime& t : ur.times) stages += " " + t.stage + " " + std::to_string(int(t.seconds * 1000)) + " ms";
+      std::fprintf(stderr, "wrote %s: %u charts in %u atlas(es), %.3f s (%s)\n", o->output.c_str(), ur.charts,
+                   ur.atlases, total, stages.c_str() + 1);
     }
     return 0;
   };
