@@ -16,7 +16,7 @@
 #    measured here.
 # Time: texforge = sum of the unwrap stages it prints ("wrote ...: N charts ..., T s"), plus the
 # process wall time in its own column; Blender = the unwrap + pack operators only (no import or
-# export), plus process wall (Blender's own start-up is ~4 s of that).
+# export), plus process wall (including Blender's start-up).
 # With no MESH arguments the default set below is used; a MESH argument is a path (name = file name).
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -40,7 +40,7 @@ if [ ! -f $build/build.ninja ]; then
 fi
 cmake --build $build --target texforge decimate -- -j2 >/dev/null || { echo "unwrap.sh: build failed" >&2; exit 1; }
 grep -q 'CMAKE_BUILD_TYPE:STRING=Release' $build/CMakeCache.txt || { echo "unwrap.sh: $build is not Release" >&2; exit 1; }
-tf=$repo/$build/src/apps/texforge
+tf=$repo/$build/texforge
 dec=$repo/$build/bench/decimate
 
 mkdir -p "$out/in" "$out/out" "$out/log"
@@ -74,8 +74,8 @@ for c in "${cases[@]}"; do
   slug=${name// /_}
   in="$out/in/$slug.obj"
   case "$kind" in
-    plain) "$tf" convert "$src" "$in" >/dev/null 2>"$out/log/$slug.prep" ;;
-    x4) "$tf" convert "$src" "$out/in/$slug.base.obj" 2>"$out/log/$slug.prep" &&
+    plain) "$tf" convert "$src" -o "$in" >/dev/null 2>"$out/log/$slug.prep" ;;
+    x4) "$tf" convert "$src" -o "$out/in/$slug.base.obj" 2>"$out/log/$slug.prep" &&
       $py bench/subdivide.py "$out/in/$slug.base.obj" "$in" >>"$out/log/$slug.prep" ;;
     d4500) "$dec" "$src" "$in" 4500 >"$out/log/$slug.prep" 2>&1 ;;
   esac
@@ -90,12 +90,13 @@ for c in "${cases[@]}"; do
       --resolution "$res" --padding "$pad" >/dev/null 2>"$out/log/$slug.tf.log$i"
     rc=$?
     line=$(grep -o 'wrote .*: [0-9]* charts in [0-9]* atlas(es), [0-9.]* s' "$out/log/$slug.tf.log$i" | tail -n 1)
+    stages=$(grep -o 'atlas(es), [0-9.]* s (.*)' "$out/log/$slug.tf.log$i" | tail -n 1 | sed 's/.*(\(.*\))/\1/')
     [ $rc -eq 0 ] && [ -n "$line" ] || { stage_list=(); break; }
-    stage_list+=("$(sed 's/.* \([0-9.]*\) s$/\1/' <<<"$line") $(wall_of "$out/log/$slug.tf.time$i") $(rss_of "$out/log/$slug.tf.time$i")")
+    stage_list+=("$(sed 's/.* \([0-9.]*\) s$/\1/' <<<"$line") $(wall_of "$out/log/$slug.tf.time$i") $(rss_of "$out/log/$slug.tf.time$i") $stages")
   done
   if [ ${#stage_list[@]} -gt 0 ]; then
-    read -r s w r <<<"$(printf '%s\n' "${stage_list[@]}" | sort -n | sed -n "$(((${#stage_list[@]} + 1) / 2))p")"
-    echo "{\"mesh\": \"$name\", \"tool\": \"texforge\", \"triangles\": $tris, \"unwrap_s\": $s, \"wall_s\": $w, \"rss_mb\": $r, \"runs\": ${#stage_list[@]}, \"out\": \"$out/out/$slug.texforge.obj\"}" >>"$results"
+    read -r s w r st <<<"$(printf '%s\n' "${stage_list[@]}" | sort -n | sed -n "$(((${#stage_list[@]} + 1) / 2))p")"
+    echo "{\"mesh\": \"$name\", \"tool\": \"texforge\", \"triangles\": $tris, \"unwrap_s\": $s, \"wall_s\": $w, \"rss_mb\": $r, \"stages\": \"$st\", \"runs\": ${#stage_list[@]}, \"out\": \"$out/out/$slug.texforge.obj\"}" >>"$results"
   else
     echo "{\"mesh\": \"$name\", \"tool\": \"texforge\", \"triangles\": $tris, \"error\": \"exit status $rc\"}" >>"$results"
   fi
@@ -172,7 +173,7 @@ for m in meshes:
         lines.append(f"| {m} | | *xatlas (issue, quoted)* | *{ms}* | | *{ch}* | *{rms:.2f}* | | *{l2:.3f}* | | | | | *{100 * ut:.0f}%* | | |")
 note = (f"\ntexforge: `unwrap --resolution {res} --padding {pad}`, ms = sum of its printed unwrap stages (median of "
         f"its runs); Blender: unwrap + pack operators only, island margin {pad}/{res} of the UV square; process wall = whole "
-        "process (Blender start-up ~4 s included); peak MB = max RSS of the process (/usr/bin/time -v). Metrics: "
+        "process (Blender's start-up included); peak MB = max RSS of the process (/usr/bin/time -v). Metrics: "
         "uvmetrics.py at 2048^2. *Italic rows: xatlas reference numbers quoted from the issue, not measured here.*\n")
 md = '\n'.join(lines) + '\n' + note
 open(out + '/unwrap.md', 'w').write(md)
