@@ -1,6 +1,6 @@
 """Blender UV unwrap driver for bench/unwrap.sh (Blender 3.4; run by hand, not in CI).
 
-  blender -b --factory-startup --python bench/blender_unwrap.py -- MODE IN.obj OUT.obj [MARGIN]
+  blender -b --factory-startup --python bench/blender_unwrap.py -- MODE IN.obj OUT.obj [MARGIN] [--weld]
 
 MODE
   smart      Smart UV Project: angle limit 66 degrees, island margin MARGIN as a fraction of the
@@ -12,12 +12,14 @@ MODE
 MARGIN: fraction of the UV square between islands; bench/unwrap.sh passes texforge's
 padding / resolution (2 / 1024 by default).
 
-Before unwrapping, vertices with bit-identical positions are merged (OBJ writers split vertices
-along UV seams; without the merge Blender would see every chart as a separate piece of mesh).
+--weld: before unwrapping, merge vertices with bit-identical positions (for OBJ files whose writer
+split vertices along UV seams, which would make every chart a separate piece of mesh). Off by
+default: texforge's OBJ output keeps its input's vertices, so without --weld Blender unwraps
+exactly the mesh texforge unwrapped (some inputs, e.g. teapot, have distinct coincident vertices).
 
-Prints one line 'BLENDER_RESULT {json}' with: faces, vertices, merged (vertices removed by the
-merge), seams (edges marked, abf_seams only), unwrap_s (wall clock of the unwrap + pack operators
-only: no import, merge, seam marking or export), total_s (script start to after export).
+Prints one line 'BLENDER_RESULT {json}' with: faces, vertices, merged (vertices removed by --weld),
+seams (edges marked, abf_seams only), unwrap_s (wall clock of the unwrap + pack operators only: no
+import, merge, seam marking or export), total_s (script start to after export).
 Axes pass through unchanged (import and export with forward Y, up Z).
 """
 import json
@@ -33,9 +35,11 @@ T_START = time.perf_counter()
 
 def parse_args():
     argv = sys.argv[sys.argv.index('--') + 1:] if '--' in sys.argv else []
+    weld = '--weld' in argv
+    argv = [a for a in argv if a != '--weld']
     if len(argv) not in (3, 4) or argv[0] not in ('smart', 'abf_seams'):
         sys.exit(__doc__)
-    return argv[0], argv[1], argv[2], float(argv[3]) if len(argv) == 4 else 2.0 / 1024.0
+    return argv[0], argv[1], argv[2], float(argv[3]) if len(argv) == 4 else 2.0 / 1024.0, weld
 
 
 def import_one_mesh(path):
@@ -89,12 +93,12 @@ def mark_seams_from_uv_discontinuities(bm):
 
 
 def main():
-    mode, inp, outp, margin = parse_args()
+    mode, inp, outp, margin, weld = parse_args()
     obj = import_one_mesh(inp)
     me = obj.data
     bm = bmesh.new()
     bm.from_mesh(me)
-    merged = merge_identical_vertices(bm)
+    merged = merge_identical_vertices(bm) if weld else 0
     bm.verts.index_update()
     seams = mark_seams_from_uv_discontinuities(bm) if mode == 'abf_seams' else 0
     bm.to_mesh(me)

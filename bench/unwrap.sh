@@ -39,7 +39,10 @@ if [ ! -f $build/build.ninja ]; then
     -DTEXFORGE_SHARED_DATA="$data" >/dev/null || exit 1
 fi
 cmake --build $build --target texforge decimate -- -j2 >/dev/null || { echo "unwrap.sh: build failed" >&2; exit 1; }
-grep -q 'CMAKE_BUILD_TYPE:STRING=Release' $build/CMakeCache.txt || { echo "unwrap.sh: $build is not Release" >&2; exit 1; }
+grep -q 'CMAKE_BUILD_TYPE:STRING=Release' $build/CMakeCache.txt || {
+  echo "unwrap.sh: $build is not Release" >&2
+  exit 1
+}
 tf=$repo/$build/texforge
 dec=$repo/$build/bench/decimate
 
@@ -65,7 +68,19 @@ else
 fi
 
 # wall seconds and peak RSS MB from a /usr/bin/time -v report
-wall_of() { awk -F': ' '/Elapsed \(wall clock\)/ {n = split($2, a, ":"); s = 0; for (i = 1; i <= n; i++) s = s * 60 + a[i]; print s}' "$1"; }
+wall_of() {
+  awk -F': ' '/Elapsed \(wall clock\)/ {n = split($2, a, ":"); s = 0
+    for (i = 1; i <= n; i++) s = s * 60 + a[i]; print s}' "$1"
+}
+# emit KEY=STRING or KEY:=JSON ...: appends one JSON record (plus mesh name and triangles) to $results
+emit() {
+  $py -c 'import json, sys
+r = {"mesh": sys.argv[1], "triangles": int(sys.argv[2])}
+for a in sys.argv[3:]:
+    k, v = a.split("=", 1)
+    r[k.rstrip(":")] = json.loads(v) if k.endswith(":") else v
+print(json.dumps(r))' "$name" "$tris" "$@" >>"$results"
+}
 rss_of() { awk -F': ' '/Maximum resident set size/ {printf "%.1f", $2 / 1024}' "$1"; }
 
 margin=$($py -c "print($pad / $res)")
@@ -86,26 +101,29 @@ for c in "${cases[@]}"; do
   # texforge: TF_RUNS runs, the median stage time is reported (with that run's wall and RSS)
   stage_list=()
   for ((i = 1; i <= tf_runs; i++)); do
-    /usr/bin/time -v -o "$out/log/$slug.tf.time$i" timeout "$btimeout" "$tf" unwrap "$in" -o "$out/out/$slug.texforge.obj" \
-      --resolution "$res" --padding "$pad" >/dev/null 2>"$out/log/$slug.tf.log$i"
+    /usr/bin/time -v -o "$out/log/$slug.tf.time$i" timeout "$btimeout" \
+      "$tf" unwrap "$in" -o "$out/out/$slug.texforge.obj" --resolution "$res" --padding "$pad" \
+      >/dev/null 2>"$out/log/$slug.tf.log$i"
     rc=$?
     line=$(grep -o 'wrote .*: [0-9]* charts in [0-9]* atlas(es), [0-9.]* s' "$out/log/$slug.tf.log$i" | tail -n 1)
     stages=$(grep -o 'atlas(es), [0-9.]* s (.*)' "$out/log/$slug.tf.log$i" | tail -n 1 | sed 's/.*(\(.*\))/\1/')
     [ $rc -eq 0 ] && [ -n "$line" ] || { stage_list=(); break; }
-    stage_list+=("$(sed 's/.* \([0-9.]*\) s$/\1/' <<<"$line") $(wall_of "$out/log/$slug.tf.time$i") $(rss_of "$out/log/$slug.tf.time$i") $stages")
+    t="$out/log/$slug.tf.time$i"
+    stage_list+=("$(sed 's/.* \([0-9.]*\) s$/\1/' <<<"$line") $(wall_of "$t") $(rss_of "$t") $stages")
   done
   if [ ${#stage_list[@]} -gt 0 ]; then
     read -r s w r st <<<"$(printf '%s\n' "${stage_list[@]}" | sort -n | sed -n "$(((${#stage_list[@]} + 1) / 2))p")"
-    echo "{\"mesh\": \"$name\", \"tool\": \"texforge\", \"triangles\": $tris, \"unwrap_s\": $s, \"wall_s\": $w, \"rss_mb\": $r, \"stages\": \"$st\", \"runs\": ${#stage_list[@]}, \"out\": \"$out/out/$slug.texforge.obj\"}" >>"$results"
+    emit tool=texforge unwrap_s:=$s wall_s:=$w rss_mb:=$r "stages=$st" runs:=${#stage_list[@]} \
+      "out=$out/out/$slug.texforge.obj"
   else
-    echo "{\"mesh\": \"$name\", \"tool\": \"texforge\", \"triangles\": $tris, \"error\": \"exit status $rc\"}" >>"$results"
+    emit tool=texforge "error=exit status $rc"
   fi
 
   for mode in smart abf_seams; do
     bin="$in"
     if [ $mode = abf_seams ]; then
       bin="$out/out/$slug.texforge.obj"
-      [ -s "$bin" ] || { echo "{\"mesh\": \"$name\", \"tool\": \"blender-$mode\", \"triangles\": $tris, \"error\": \"no texforge charts\"}" >>"$results"; continue; }
+      [ -s "$bin" ] || { emit tool=blender-$mode "error=no texforge charts"; continue; }
     fi
     o="$out/out/$slug.blender-$mode.obj"
     rm -f "$o"
@@ -114,11 +132,13 @@ for c in "${cases[@]}"; do
     rc=$?
     r=$(grep '^BLENDER_RESULT ' "$out/log/$slug.$mode.log" | tail -n 1 | cut -d' ' -f2-)
     if [ $rc -eq 124 ]; then
-      echo "{\"mesh\": \"$name\", \"tool\": \"blender-$mode\", \"triangles\": $tris, \"error\": \"timeout\", \"wall_s\": $btimeout}" >>"$results"
+      emit tool=blender-$mode error=timeout wall_s:=$btimeout
     elif [ $rc -ne 0 ] || [ -z "$r" ] || [ ! -s "$o" ]; then
-      echo "{\"mesh\": \"$name\", \"tool\": \"blender-$mode\", \"triangles\": $tris, \"error\": \"exit status $rc\"}" >>"$results"
+      emit tool=blender-$mode "error=exit status $rc"
     else
-      echo "{\"mesh\": \"$name\", \"tool\": \"blender-$mode\", \"triangles\": $tris, \"unwrap_s\": $($py -c "import json,sys; print(json.loads(sys.argv[1])['unwrap_s'])" "$r"), \"wall_s\": $(wall_of "$out/log/$slug.$mode.time"), \"rss_mb\": $(rss_of "$out/log/$slug.$mode.time"), \"blender\": $r, \"out\": \"$o\"}" >>"$results"
+      emit tool=blender-$mode "unwrap_s:=$($py -c 'import json,sys; print(json.loads(sys.argv[1])["unwrap_s"])' "$r")" \
+        wall_s:=$(wall_of "$out/log/$slug.$mode.time") rss_mb:=$(rss_of "$out/log/$slug.$mode.time") \
+        "blender:=$r" "out=$o"
     fi
   done
 done
