@@ -14,19 +14,26 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 
 // Solves A x = b (every column of b) for symmetric positive definite A, given in full (both
 // triangles). Returns false when the factorization fails or the solution is not finite.
-bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x);
+// `pairs`: the unknowns come in pairs 2k, 2k+1 coupled alike (u and v of a vertex), which makes
+// the fill-reducing ordering cheaper.
+bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x, bool pairs = false);
 
-// A factorization of one SPD matrix (given in full), reused for many right-hand sides: the same
-// solver choice as solve_spd. solve() returns false before a successful compute() or when the
-// solution is not finite.
+// The same solvers for a sequence of SPD matrices with one sparsity pattern (Newton iterations):
+// the fill-reducing ordering and symbolic analysis are done once by analyze(), each factorize()
+// only recomputes the numbers. Only the lower triangle of A is read (A may hold just that).
+// Every call returns false on failure (not analyzed, factorization failed, non-finite result).
 class SpdFactorization {
  public:
   SpdFactorization();
   ~SpdFactorization();
   SpdFactorization(const SpdFactorization&) = delete;
   SpdFactorization& operator=(const SpdFactorization&) = delete;
-  bool compute(const SparseMatrix& A);
-  bool solve(const Eigen::MatrixXd& b, Eigen::MatrixXd& x) const;
+
+  bool analyze(const SparseMatrix& A);
+  bool compute(const SparseMatrix& A) { return analyze(A) && factorize(A); }  // both at once
+  bool factorize(const SparseMatrix& A);  // A has the analyzed pattern
+  bool solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+  bool solve(const Eigen::MatrixXd& b, Eigen::MatrixXd& x) const;  // every column
 
  private:
   struct Impl;
