@@ -7,6 +7,9 @@ namespace texforge::unwrap_impl {
 
 namespace {
 
+// CHOLMOD reports failures through our return values; keep it from printing to stderr.
+void quiet(cholmod_common& c) { c.print = 0; c.error_handler = nullptr; }
+
 // Fill-reducing ordering for systems whose unknowns come in pairs (2k, 2k+1: the u and v of one
 // vertex): AMD on the graph of pairs, expanded. Half the nodes and a quarter of the edges of the
 // plain AMD, with the same fill on such systems.
@@ -47,9 +50,18 @@ bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd&
     if (solver.info() != Eigen::Success) return false;
     x = solver.solve(b);
   } else {
-    Eigen::CholmodSupernodalLLT<SparseMatrix> solver(A);
-    if (solver.info() != Eigen::Success) return false;
-    x = solver.solve(b);
+    Eigen::CholmodSupernodalLLT<SparseMatrix> solver;
+    quiet(solver.cholmod());
+    solver.compute(A);
+    if (solver.info() == Eigen::Success) {
+      x = solver.solve(b);
+    } else {
+      // Nearly singular systems (slivers) can lose positive pivots to rounding in an optimized
+      // BLAS; the simplicial LDLT still solves them.
+      Eigen::SimplicialLDLT<SparseMatrix> fallback(A);
+      if (fallback.info() != Eigen::Success) return false;
+      x = fallback.solve(b);
+    }
   }
   return x.allFinite();
 }
@@ -72,6 +84,7 @@ bool SpdFactorization::analyze(const SparseMatrix& A) {
   impl_->factored = false;
   if (A.rows() == 0) return true;
   if (impl_->use_large()) {
+    quiet(impl_->large.cholmod());
     impl_->large.analyzePattern(A);
     return impl_->large.info() == Eigen::Success;
   }

@@ -85,6 +85,7 @@ ChartCheck check_chart(const DiskChart& chart, const UV& uv) {
 }
 
 double l2_stretch(const DiskChart& chart, const UV& uv) {
+  if (uv.size() != chart.vertex_count()) return std::numeric_limits<double>::infinity();  // a failed method
   const auto& p = chart.positions();
   double area3 = 0, area_uv = 0;
   for (const Tri& t : chart.triangles()) {
@@ -112,6 +113,7 @@ double l2_stretch(const DiskChart& chart, const UV& uv) {
 }
 
 double angle_rms_deg(const DiskChart& chart, const UV& uv) {
+  if (uv.size() != chart.vertex_count()) return std::numeric_limits<double>::infinity();
   const std::vector<double> a3 = corner_angles(chart);
   double sum = 0;
   size_t k = 0;
@@ -125,6 +127,7 @@ double angle_rms_deg(const DiskChart& chart, const UV& uv) {
 }
 
 void normalize_area(const DiskChart& chart, UV& uv) {
+  if (uv.size() != chart.vertex_count()) return;
   double area_uv = 0;
   for (const Tri& t : chart.triangles()) area_uv += 0.5 * std::abs(cross(uv[t[1]] - uv[t[0]], uv[t[2]] - uv[t[0]]));
   if (!(area_uv > 0) || !std::isfinite(area_uv)) return;

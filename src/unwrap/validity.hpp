@@ -20,7 +20,7 @@ struct ChartCheck {
 ChartCheck check_chart(const DiskChart& chart, const UV& uv);
 
 // Sander et al. L2 stretch of the map after scaling the UV area to the 3D area; +inf for a map
-// with zero or non-finite area.
+// with zero or non-finite area, or a UV vector of the wrong size (a method that failed).
 double l2_stretch(const DiskChart& chart, const UV& uv);
 
 // RMS over the chart's corners of (UV angle - 3D angle), in degrees.

@@ -286,3 +286,21 @@ TEST(Unwrap, SeveralAtlasesAreUdimTiles) {
 
 }  // namespace
 }  // namespace texforge
+
+namespace texforge {
+namespace {
+
+// A method that fails on a chart (perspective from an eye among the faces: points behind it give
+// no projection) must not crash or leave a hole: the chart is repaired by LSCM.
+TEST(Unwrap, FailedMethodIsRepaired) {
+  Mesh m = grid(10, 3.0);
+  UnwrapOptions o;
+  o.flatten.method = FlattenMethod::perspective;
+  o.flatten.eye = {0, 0.5, 0.2};
+  const UnwrapReport r = unwrap(m, o);
+  expect_valid_atlas(m, r, "perspective from inside");
+  EXPECT_GT(r.repaired_charts, 0u);
+}
+
+}  // namespace
+}  // namespace texforge
