@@ -16,6 +16,7 @@ namespace {
 
 constexpr int kEmpty = std::numeric_limits<int>::max();
 constexpr size_t kBitmapCharts = 120;  // up to this many charts, refine with 2D masks (slower)
+constexpr int kBitmapPasses = 3;       // bitmap packings tried after the Tetris density search
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
 // row above the highest raw texel (what the horizon rises to). kEmpty = no texel in that column.
@@ -574,7 +575,7 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
     // density from the Tetris result while it still fits (it is slower, so only a few passes).
     if (!by_block && n <= kBitmapCharts) {
       double lo = 0, hi = std::numeric_limits<double>::infinity(), t = best_s;
-      for (int it = 0; it < 4; ++it) {
+      for (int it = 0; it < kBitmapPasses; ++it) {
         Attempt a = pack_at(charts, base_angle, area, o, t, true, by_block, true);
         if (a.fits) {
           lo = t;

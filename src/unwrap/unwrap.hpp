@@ -56,7 +56,7 @@ struct ChartOptions {
   Source source = Source::automatic;
   double max_normal_deviation_deg = 60.0;  // a chart's faces stay within this cone of its mean normal
   double max_stretch = 1.005;              // a chart whose L2 stretch exceeds this is split
-  double max_angle_rms_deg = 0;            // split charts whose corner angle RMS exceeds this (0 = no limit)
+  double max_angle_rms_deg = 1.5;          // split charts whose corner angle RMS exceeds this (0 = no limit)
   uint32_t merge_rounds = 5;               // rounds of merging neighbour charts whose union flattens well
   uint32_t min_chart_faces = 8;            // smaller charts are merged into a neighbour when possible
 };
