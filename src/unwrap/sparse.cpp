@@ -3,9 +3,19 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCholesky>
 
+#include <mutex>
+
 namespace texforge::unwrap_impl {
 
 namespace {
+
+// CHOLMOD's supernodal code calls the system BLAS, which need not be thread-safe (Debian's serial
+// OpenBLAS is built without locking: concurrent calls corrupt its buffers). Charts are flattened
+// on TBB threads, so every CHOLMOD call holds this lock; Eigen's own solvers run in parallel.
+std::mutex& blas_mutex() {
+  static std::mutex m;
+  return m;
+}
 
 // CHOLMOD reports failures through our return values; keep it from printing to stderr.
 void quiet(cholmod_common& c) { c.print = 0; c.error_handler = nullptr; }
@@ -52,10 +62,14 @@ bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd&
   } else {
     Eigen::CholmodSupernodalLLT<SparseMatrix> solver;
     quiet(solver.cholmod());
-    solver.compute(A);
-    if (solver.info() == Eigen::Success) {
-      x = solver.solve(b);
-    } else {
+    bool ok;
+    {
+      std::lock_guard<std::mutex> lock(blas_mutex());
+      solver.compute(A);
+      ok = solver.info() == Eigen::Success;
+      if (ok) x = solver.solve(b);
+    }
+    if (!ok) {
       // Nearly singular systems (slivers) can lose positive pivots to rounding in an optimized
       // BLAS; the simplicial LDLT still solves them.
       Eigen::SimplicialLDLT<SparseMatrix> fallback(A);
@@ -85,6 +99,7 @@ bool SpdFactorization::analyze(const SparseMatrix& A) {
   if (A.rows() == 0) return true;
   if (impl_->use_large()) {
     quiet(impl_->large.cholmod());
+    std::lock_guard<std::mutex> lock(blas_mutex());
     impl_->large.analyzePattern(A);
     return impl_->large.info() == Eigen::Success;
   }
@@ -97,6 +112,7 @@ bool SpdFactorization::factorize(const SparseMatrix& A) {
   if (impl_->rows < 0 || A.rows() != impl_->rows) return false;
   if (A.rows() == 0) return impl_->factored = true;
   if (impl_->use_large()) {
+    std::lock_guard<std::mutex> lock(blas_mutex());
     impl_->large.factorize(A);
     impl_->factored = impl_->large.info() == Eigen::Success;
   } else {
@@ -112,10 +128,12 @@ bool SpdFactorization::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const
     x.resize(0);
     return true;
   }
-  if (impl_->use_large())
+  if (impl_->use_large()) {
+    std::lock_guard<std::mutex> lock(blas_mutex());
     x = impl_->large.solve(b);
-  else
+  } else {
     x = impl_->small.solve(b);
+  }
   return x.allFinite();
 }
 
@@ -125,10 +143,12 @@ bool SpdFactorization::solve(const Eigen::MatrixXd& b, Eigen::MatrixXd& x) const
     x.resize(0, b.cols());
     return true;
   }
-  if (impl_->use_large())
+  if (impl_->use_large()) {
+    std::lock_guard<std::mutex> lock(blas_mutex());
     x = impl_->large.solve(b);
-  else
+  } else {
     x = impl_->small.solve(b);
+  }
   return x.allFinite();
 }
 

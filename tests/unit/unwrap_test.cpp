@@ -304,3 +304,32 @@ TEST(Unwrap, FailedMethodIsRepaired) {
 
 }  // namespace
 }  // namespace texforge
+
+namespace texforge {
+namespace {
+
+// Several charts big enough for CHOLMOD (>= 4000 unknowns) flattened at once: the BLAS under it
+// need not be thread-safe (serial OpenBLAS is not), so the result must not depend on threads.
+TEST(Unwrap, LargeChartsAreThreadSafeAndDeterministic) {
+  Mesh a;
+  for (int k = 0; k < 4; ++k) {  // four separate bent sheets of 60 x 60 quads
+    Mesh g = grid(60, 1.0 + 0.3 * k);
+    const uint32_t base = uint32_t(a.positions.size());
+    for (Vec3f p : g.positions) a.positions.push_back({p.x + 3.f * k, p.y, p.z});
+    for (Tri t : g.triangles) a.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  }
+  Mesh b = a;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    unwrap(a);
+  }
+  for (int run = 0; run < 2; ++run) {
+    Mesh c = b;
+    unwrap(c);
+    ASSERT_EQ(a.uv.values.size(), c.uv.values.size());
+    for (size_t i = 0; i < a.uv.values.size(); ++i) ASSERT_EQ(a.uv.values[i], c.uv.values[i]) << i;
+  }
+}
+
+}  // namespace
+}  // namespace texforge
