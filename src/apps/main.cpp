@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   add("info", "Describe a mesh: counts, topology, attributes, UV charts, textures", add_info);
   add("convert", "Convert a mesh between OBJ, PLY, OFF, STL, VRML 2.0, glTF and GLB", add_convert);
   add("unwrap", "Cut into charts, flatten with low distortion and pack into a UV atlas", add_unwrap);
+  add("bake", "Bake a high-poly mesh into normal, AO, height, position, curvature, thickness and colour maps", add_bake);
   add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
 
   try {

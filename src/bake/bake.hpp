@@ -41,6 +41,9 @@ struct BakeOptions {
   NormalConvention convention = NormalConvention::opengl;
   int padding = -1;             // gutter dilation in texels; -1 = fill the whole background
   uint32_t seed = 1;            // AO / thickness ray sequence (results are deterministic)
+  // Decoded images of high.textures (same indices), for the colour map; null or empty entries
+  // fall back to vertex colours or the material colour.
+  const std::vector<Image>* high_textures = nullptr;
 };
 
 // A baked map. Normals are stored encoded (n * 0.5 + 0.5); AO, curvature and thickness in [0, 1];
@@ -61,7 +64,7 @@ struct BakeReport {
   uint64_t total_samples = 0;
   float ray_distance = 0.f;       // the distance used
   std::vector<std::string> warnings;
-  double seconds_setup = 0, seconds_transfer = 0, seconds_maps = 0, seconds_dilate = 0;
+  double seconds_setup = 0, seconds_transfer = 0, seconds_dilate = 0;  // BVH build, rays + maps, gutters
 };
 
 // Bakes `options.maps` of `high` onto `low`'s UVs. `low` must have UVs (throws Error otherwise);

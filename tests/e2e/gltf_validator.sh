@@ -43,6 +43,16 @@ for in in "$src/data/spot/spot.obj" "$shared/meshes/fandisk/fandisk.obj"; do
   if ! node "$src/tests/e2e/gltf_validate.mjs" "$out"; then fail=1; fi
   checked=$((checked + 1))
 done
+# A baked GLB: tangents plus normal, occlusion and base-colour textures.
+out="$tmp/spot_baked.glb"
+if "$TEXFORGE" unwrap "$src/data/spot/spot.obj" -o "$tmp/spot_u.obj" -q 2>"$tmp/log" &&
+   "$TEXFORGE" bake --high "$src/data/spot/spot.obj" --low "$tmp/spot_u.obj" --maps normal,ao,color --ao-rays 8 \
+     --resolution 256 -o "$out" -q 2>"$tmp/log"; then
+  if ! node "$src/tests/e2e/gltf_validate.mjs" "$out"; then fail=1; fi
+  checked=$((checked + 1))
+else
+  echo "FAIL: bake spot: $(cat "$tmp/log")"; fail=1
+fi
 echo "gltf validator: $checked files checked"
 [ $checked -gt 0 ] || { echo "SKIP: nothing could be converted"; exit 77; }
 exit $fail

@@ -1,0 +1,1 @@
+texforge_module(bake DEPENDS core PRIVATE_LIBS embree TBB::tbb)
