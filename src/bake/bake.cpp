@@ -102,6 +102,33 @@ class RayScene {
     return h;
   }
 
+  static void set_ray(RTCRayHit& rh, Vec3f org, Vec3f dir, float tfar) {
+    rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
+    rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
+    rh.ray.tnear = 0.f;
+    rh.ray.tfar = tfar;
+    rh.ray.time = 0.f;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  }
+  static Hit hit_of(const RTCRayHit& rh) {
+    Hit h;
+    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) h = {rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar};
+    return h;
+  }
+  // Traces n rays of neighbouring samples together (coherent stream).
+  void intersect_stream(RTCRayHit* rays, size_t n) const {
+    if (n == 0) return;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    rtcIntersect1M(scene_, &ctx, rays, unsigned(n), sizeof(RTCRayHit));
+  }
+
   bool occluded(Vec3f org, Vec3f dir, float tfar) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
@@ -513,56 +540,118 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
       for (auto& [k, v] : local_overlaps) overlaps[k] += v;
     }
 
+    // Gather the tile's samples: per texel those inside a triangle, else the border fallback.
     uint64_t n_rays = 0, n_missed = 0, n_total = 0, n_covered = 0;
+    std::vector<SampleRef> list;
+    std::vector<uint32_t> texel_start;  // per covered texel of the tile: first sample in `list`
+    std::vector<uint32_t> texel_index;  // its image index
+    list.reserve(samples.size());
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         const size_t ti = size_t(y - y0) * tw + (x - x0);
-        SampleRef list[64];
-        int k = 0;
+        const size_t before = list.size();
         for (int s = 0; s < S; ++s)
-          if (samples[ti * S + s].face >= 0) list[k++] = samples[ti * S + s];
-        if (k == 0 && fallback[ti].face >= 0) list[k++] = fallback[ti];
-        if (k == 0) continue;
+          if (samples[ti * S + s].face >= 0) list.push_back(samples[ti * S + s]);
+        if (list.size() == before && fallback[ti].face >= 0) list.push_back(fallback[ti]);
+        if (list.size() == before) continue;
+        texel_start.push_back(uint32_t(before));
+        texel_index.push_back(uint32_t(size_t(y) * W + x));
+      }
+    texel_start.push_back(uint32_t(list.size()));
+    const size_t M = list.size();
+    if (M == 0) {
+      tiles_done++;
+      return;
+    }
+    // Transfer rays, as streams (Embree traces coherent neighbours together): with a cage, cage
+    // -> low; otherwise (and where the cage ray finds nothing) forward along n, then backward no
+    // farther than the forward hit. The hit nearest the low-poly surface wins, signed along n.
+    std::vector<Vec3f> sp(M), sn(M);
+    for (size_t i = 0; i < M; ++i) {
+      const SampleRef& r = list[i];
+      const uint32_t f = uint32_t(r.face);
+      const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
+      const Tri& t = low.triangles[f];
+      sp[i] = interp(low.positions[t[0]], low.positions[t[1]], low.positions[t[2]], w0, w1, w2);
+      sn[i] = normalized(interp(low.normal.at(f, 0), low.normal.at(f, 1), low.normal.at(f, 2), w0, w1, w2));
+    }
+    std::vector<RayScene::Hit> hits(M);
+    std::vector<float> signed_ts(M, 0.f);
+    std::vector<RTCRayHit> stream(M);
+    std::vector<uint32_t> todo;  // samples that still need the two-sided search
+    todo.reserve(M);
+    if (o.cage) {
+      std::vector<float> len(M, 0.f);
+      std::vector<uint32_t> cast;
+      for (size_t i = 0; i < M; ++i) {
+        const SampleRef& r = list[i];
+        const Tri& t = low.triangles[uint32_t(r.face)];
+        const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
+        const Vec3f c = interp(o.cage->positions[t[0]], o.cage->positions[t[1]], o.cage->positions[t[2]], w0, w1, w2);
+        const Vec3f d = sp[i] - c;
+        len[i] = length(d);
+        if (len[i] > eps) {
+          RayScene::set_ray(stream[cast.size()], c, d * (1.f / len[i]), 2.f * len[i]);
+          cast.push_back(uint32_t(i));
+        } else {
+          todo.push_back(uint32_t(i));
+        }
+      }
+      scene.intersect_stream(stream.data(), cast.size());
+      n_rays += cast.size();
+      for (size_t j = 0; j < cast.size(); ++j) {
+        const uint32_t i = cast[j];
+        hits[i] = RayScene::hit_of(stream[j]);
+        if (hits[i].valid()) signed_ts[i] = len[i] - hits[i].t;
+        else todo.push_back(i);
+      }
+      std::sort(todo.begin(), todo.end());
+    } else {
+      for (size_t i = 0; i < M; ++i) todo.push_back(uint32_t(i));
+    }
+    if (!todo.empty()) {
+      const size_t K = todo.size();
+      for (size_t j = 0; j < K; ++j) RayScene::set_ray(stream[j], sp[todo[j]] - sn[todo[j]] * eps, sn[todo[j]], dist + eps);
+      scene.intersect_stream(stream.data(), K);
+      std::vector<RayScene::Hit> fwd(K);
+      for (size_t j = 0; j < K; ++j) {
+        fwd[j] = RayScene::hit_of(stream[j]);
+        const float fwd_t = fwd[j].valid() ? fwd[j].t - eps : std::numeric_limits<float>::infinity();
+        RayScene::set_ray(stream[j], sp[todo[j]] + sn[todo[j]] * eps, sn[todo[j]] * -1.f, std::min(dist, std::fabs(fwd_t)) + eps);
+      }
+      scene.intersect_stream(stream.data(), K);
+      n_rays += 2 * K;
+      for (size_t j = 0; j < K; ++j) {
+        const RayScene::Hit bwd = RayScene::hit_of(stream[j]);
+        const float fwd_t = fwd[j].valid() ? fwd[j].t - eps : std::numeric_limits<float>::infinity();
+        const float bwd_t = bwd.valid() ? bwd.t - eps : std::numeric_limits<float>::infinity();
+        const uint32_t i = todo[j];
+        if (fwd[j].valid() && std::fabs(fwd_t) <= std::fabs(bwd_t)) {
+          hits[i] = fwd[j];
+          signed_ts[i] = fwd_t;
+        } else if (bwd.valid()) {
+          hits[i] = bwd;
+          signed_ts[i] = -bwd_t;
+        }
+      }
+    }
+
+    for (size_t ct = 0; ct + 1 < texel_start.size(); ++ct) {
+        const size_t texel = texel_index[ct];
+        const int x = int(texel % W), y = int(texel / W);
+        const uint32_t first = texel_start[ct];
+        const int k = int(texel_start[ct + 1] - first);
         ++n_covered;
-        const size_t texel = size_t(y) * W + x;
         report.coverage[texel] = 1;
         Accum acc;
         const int side_rays = std::max(1, o.ao_rays / k);
         for (int si = 0; si < k; ++si) {
-          const SampleRef& r = list[si];
+          const SampleRef& r = list[first + si];
           const uint32_t f = uint32_t(r.face);
           const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
-          const Tri& t = low.triangles[f];
-          const Vec3f p = interp(low.positions[t[0]], low.positions[t[1]], low.positions[t[2]], w0, w1, w2);
           const Vec3f nN = interp(low.normal.at(f, 0), low.normal.at(f, 1), low.normal.at(f, 2), w0, w1, w2);
-          const Vec3f n = normalized(nN);
-          // Transfer ray(s): nearest hit to the low-poly surface, signed along n.
-          RayScene::Hit hit;
-          float signed_t = 0.f;
-          if (o.cage) {
-            const Vec3f c = interp(o.cage->positions[t[0]], o.cage->positions[t[1]], o.cage->positions[t[2]], w0, w1, w2);
-            const Vec3f d = p - c;
-            const float L = length(d);
-            if (L > eps) {
-              hit = scene.intersect(c, d * (1.f / L), 2.f * L);
-              ++n_rays;
-              if (hit.valid()) signed_t = L - hit.t;
-            }
-          }
-          if (!o.cage || !hit.valid()) {
-            const RayScene::Hit fwd = scene.intersect(p - n * eps, n, dist + eps);
-            const float fwd_t = fwd.valid() ? fwd.t - eps : std::numeric_limits<float>::infinity();
-            const RayScene::Hit bwd = scene.intersect(p + n * eps, n * -1.f, std::min(dist, std::fabs(fwd_t)) + eps);
-            n_rays += 2;
-            const float bwd_t = bwd.valid() ? bwd.t - eps : std::numeric_limits<float>::infinity();
-            if (fwd.valid() && std::fabs(fwd_t) <= std::fabs(bwd_t)) {
-              hit = fwd;
-              signed_t = fwd_t;
-            } else if (bwd.valid()) {
-              hit = bwd;
-              signed_t = -bwd_t;
-            }
-          }
+          const RayScene::Hit& hit = hits[first + si];
+          const float signed_t = signed_ts[first + si];
           ++n_total;
           if (!hit.valid()) {
             ++n_missed;
@@ -640,11 +729,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
           float* dst = img.row<float>(y) + size_t(x) * img.channels;
           const float* a = acc.v + 3 * slot[int(m)];
           if (acc.hits == 0) {
-            const Tri& t = low.triangles[list[0].face];
-            const float w1 = list[0].w1, w2 = list[0].w2, w0 = 1.f - w1 - w2;
-            const Vec3f n = normalized(interp(low.normal.at(list[0].face, 0), low.normal.at(list[0].face, 1),
-                                              low.normal.at(list[0].face, 2), w0, w1, w2));
-            const Vec3f p = interp(low.positions[t[0]], low.positions[t[1]], low.positions[t[2]], w0, w1, w2);
+            const Vec3f n = sn[first], p = sp[first];
             switch (m) {
               case BakeMap::normal: dst[0] = 0.5f, dst[1] = 0.5f, dst[2] = 1.f; break;
               case BakeMap::object_normal: dst[0] = n.x * .5f + .5f, dst[1] = n.y * .5f + .5f, dst[2] = n.z * .5f + .5f; break;
@@ -697,6 +782,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
 
   // Value ranges over covered texels, then gutters.
   const auto t_dilate = Clock::now();
+  const std::vector<int32_t> sources = gutter_sources(report.coverage, W, H, o.padding);
   for (BakeMap m : maps) {
     BakedMap out{m, std::move(images[slot[int(m)]])};
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
@@ -708,7 +794,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
     if (m == BakeMap::curvature) lo = -hd.curvature_scale, hi = hd.curvature_scale;
     out.value_min = std::isfinite(lo) ? lo : 0.f;
     out.value_max = std::isfinite(hi) ? hi : 0.f;
-    dilate_gutters(out.image, report.coverage, o.padding);
+    apply_gutter_sources(out.image, sources);
     report.maps.push_back(std::move(out));
   }
   report.seconds_dilate = seconds_since(t_dilate);

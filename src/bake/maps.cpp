@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <deque>
+#include <limits>
 
 #include "bake/bake.hpp"
 #include "bake/sampling.hpp"
@@ -11,36 +11,55 @@
 
 namespace texforge {
 
-void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding) {
-  const int W = image.width, H = image.height;
+std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int H, int padding) {
   if (mask.size() != size_t(W) * H) throw Error("dilate_gutters: mask size differs from the image");
+  std::vector<int32_t> src(mask.size(), -1);
+  if (padding == 0) return src;
+  // Two raster passes propagate each texel's nearest covered texel from its already visited
+  // neighbours (Danielsson's vector propagation: exact Euclidean distance to the candidate
+  // source, near-exact nearest). O(texels), cache friendly.
+  std::vector<float> d2(mask.size(), std::numeric_limits<float>::infinity());
+  for (size_t i = 0; i < mask.size(); ++i)
+    if (mask[i]) src[i] = int32_t(i), d2[i] = 0.f;
+  auto relax = [&](int x, int y, int nx, int ny) {
+    if (nx < 0 || ny < 0 || nx >= W || ny >= H) return;
+    const int32_t s = src[size_t(ny) * W + nx];
+    if (s < 0) return;
+    const float dx = float(x - s % W), dy = float(y - s / W);
+    const float d = dx * dx + dy * dy;
+    const size_t i = size_t(y) * W + x;
+    if (d < d2[i]) d2[i] = d, src[i] = s;
+  };
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      relax(x, y, x - 1, y), relax(x, y, x - 1, y - 1), relax(x, y, x, y - 1), relax(x, y, x + 1, y - 1);
+    }
+    for (int x = W - 1; x >= 0; --x) relax(x, y, x + 1, y);
+  }
+  for (int y = H - 1; y >= 0; --y) {
+    for (int x = W - 1; x >= 0; --x) {
+      relax(x, y, x + 1, y), relax(x, y, x + 1, y + 1), relax(x, y, x, y + 1), relax(x, y, x - 1, y + 1);
+    }
+    for (int x = 0; x < W; ++x) relax(x, y, x - 1, y);
+  }
+  if (padding > 0) {
+    const float limit = float(padding) * float(padding) + 1e-3f;
+    for (size_t i = 0; i < src.size(); ++i)
+      if (d2[i] > limit) src[i] = -1;
+  }
+  return src;
+}
+
+void apply_gutter_sources(Image& image, const std::vector<int32_t>& src) {
   if (image.type != PixelType::f32) throw Error("dilate_gutters: float images only");
-  if (padding == 0) return;
   const int ch = image.channels;
   float* px = image.row<float>(0);
-  // Multi-source BFS from every covered texel; a texel reached first copies its parent's value,
-  // which (8-connected, breadth-first) is a nearest covered texel in the chessboard metric.
-  std::vector<int32_t> depth(size_t(W) * H, -1);
-  std::vector<uint32_t> queue;
-  queue.reserve(size_t(W) * H);
-  for (size_t i = 0; i < mask.size(); ++i)
-    if (mask[i]) depth[i] = 0, queue.push_back(uint32_t(i));
-  if (queue.empty()) return;
-  for (size_t head = 0; head < queue.size(); ++head) {
-    const uint32_t i = queue[head];
-    if (padding > 0 && depth[i] >= padding) continue;
-    const int x = int(i % W), y = int(i / W);
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int nx = x + dx, ny = y + dy;
-        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
-        const size_t j = size_t(ny) * W + nx;
-        if (depth[j] >= 0) continue;
-        depth[j] = depth[i] + 1;
-        std::memcpy(px + j * ch, px + size_t(i) * ch, sizeof(float) * ch);
-        queue.push_back(uint32_t(j));
-      }
-  }
+  for (size_t i = 0; i < src.size(); ++i)
+    if (src[i] >= 0 && size_t(src[i]) != i) std::memcpy(px + i * ch, px + size_t(src[i]) * ch, sizeof(float) * ch);
+}
+
+void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding) {
+  apply_gutter_sources(image, gutter_sources(mask, image.width, image.height, padding));
 }
 
 Image encode_baked_map(const BakedMap& map, PixelType type) {
