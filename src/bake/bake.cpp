@@ -11,6 +11,7 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -479,59 +480,91 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
   const bool need_hit_normal = has(BakeMap::normal) || has(BakeMap::object_normal) || has(BakeMap::ao) ||
                                has(BakeMap::thickness);
 
+  struct SampleRef {
+    int32_t face = -1;
+    float w1 = 0, w2 = 0;
+  };
+  // Per-thread buffers, reused from tile to tile.
+  struct Scratch {
+    std::vector<SampleRef> samples, fallback, list;
+    std::vector<float> fallback_d, signed_ts;
+    std::vector<uint8_t> inside;
+    std::vector<uint32_t> texel_start, texel_index, todo;
+    std::vector<Vec3f> sp, sn;
+    std::vector<RayScene::Hit> hits, fwd;
+    std::vector<RTCRayHit> stream;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+
   auto process_tile = [&](size_t tile) {
     const int tx = int(tile % tiles_x), ty = int(tile / tiles_x);
     const int x0 = tx * kTile, y0 = ty * kTile;
     const int x1 = std::min(x0 + kTile, W), y1 = std::min(y0 + kTile, H);
     const int tw = x1 - x0, th = y1 - y0;
-    struct SampleRef {
-      int32_t face = -1;
-      float w1 = 0, w2 = 0;
-    };
-    std::vector<SampleRef> samples(size_t(tw) * th * S);
-    std::vector<SampleRef> fallback(size_t(tw) * th);
-    std::vector<float> fallback_d(size_t(tw) * th, std::numeric_limits<float>::infinity());
+    Scratch& sc = scratch.local();
+    std::vector<SampleRef>& samples = sc.samples;
+    std::vector<SampleRef>& fallback = sc.fallback;
+    std::vector<float>& fallback_d = sc.fallback_d;
+    std::vector<uint8_t>& inside = sc.inside;
+    samples.assign(size_t(tw) * th * S, SampleRef{});
+    inside.assign(size_t(tw) * th, 0);
     std::map<std::pair<int32_t, int32_t>, uint64_t> local_overlaps;
 
+    // Texel range of triangle f's (1-texel expanded) bounding box inside the tile.
+    auto box = [&](const std::array<Vec2f, 3>& p, int& bx0, int& bx1, int& by0, int& by1) {
+      bx0 = std::max(x0, int(std::floor(std::min({p[0].x, p[1].x, p[2].x}) - 1.f)));
+      bx1 = std::min(x1 - 1, int(std::floor(std::max({p[0].x, p[1].x, p[2].x}) + 1.f)));
+      by0 = std::max(y0, int(std::floor(std::min({p[0].y, p[1].y, p[2].y}) - 1.f)));
+      by1 = std::min(y1 - 1, int(std::floor(std::max({p[0].y, p[1].y, p[2].y}) + 1.f)));
+    };
+    // Pass 1: sub-texel samples inside triangles (the first triangle in index order owns a sample).
     for (uint32_t bi = bin_start[tile]; bi < bin_start[tile + 1]; ++bi) {
       const uint32_t f = bins[bi];
       const auto& p = px[f];
       const float area = cross(p[1] - p[0], p[2] - p[0]);
-      const bool degenerate = !(std::fabs(area) > 1e-12f);
-      const float inv = degenerate ? 0.f : 1.f / area;
-      const int bx0 = std::max(x0, int(std::floor(std::min({p[0].x, p[1].x, p[2].x}) - 1.f)));
-      const int bx1 = std::min(x1 - 1, int(std::floor(std::max({p[0].x, p[1].x, p[2].x}) + 1.f)));
-      const int by0 = std::max(y0, int(std::floor(std::min({p[0].y, p[1].y, p[2].y}) - 1.f)));
-      const int by1 = std::min(y1 - 1, int(std::floor(std::max({p[0].y, p[1].y, p[2].y}) + 1.f)));
+      if (!(std::fabs(area) > 1e-12f)) continue;
+      const float inv = 1.f / area;
+      int bx0, bx1, by0, by1;
+      box(p, bx0, bx1, by0, by1);
       for (int y = by0; y <= by1; ++y)
         for (int x = bx0; x <= bx1; ++x) {
           const size_t ti = size_t(y - y0) * tw + (x - x0);
-          bool inside_any = false;
-          if (!degenerate) {
-            for (int s = 0; s < S; ++s) {
-              const Vec2f q{x + (float(s % grid) + 0.5f) / grid, y + (float(s / grid) + 0.5f) / grid};
-              const float w1 = cross(q - p[0], p[2] - p[0]) * inv;  // weight of p[1]
-              const float w2 = cross(p[1] - p[0], q - p[0]) * inv;   // weight of p[2]
-              const float w0 = 1.f - w1 - w2;
-              if (w0 < 0.f || w1 < 0.f || w2 < 0.f) continue;
-              inside_any = true;
-              SampleRef& r = samples[ti * S + s];
-              if (r.face < 0) {
-                r = {int32_t(f), w1, w2};
-              } else if (chart_of[r.face] != chart_of[f] && w0 > 1e-4f && w1 > 1e-4f && w2 > 1e-4f) {
-                ++local_overlaps[{std::min(chart_of[r.face], chart_of[f]), std::max(chart_of[r.face], chart_of[f])}];
-              }
+          for (int s = 0; s < S; ++s) {
+            const Vec2f q{x + (float(s % grid) + 0.5f) / grid, y + (float(s / grid) + 0.5f) / grid};
+            const float w1 = cross(q - p[0], p[2] - p[0]) * inv;  // weight of p[1]
+            const float w2 = cross(p[1] - p[0], q - p[0]) * inv;   // weight of p[2]
+            const float w0 = 1.f - w1 - w2;
+            if (w0 < 0.f || w1 < 0.f || w2 < 0.f) continue;
+            inside[ti] = 1;
+            SampleRef& r = samples[ti * S + s];
+            if (r.face < 0) {
+              r = {int32_t(f), w1, w2};
+            } else if (chart_of[r.face] != chart_of[f] && w0 > 1e-4f && w1 > 1e-4f && w2 > 1e-4f) {
+              ++local_overlaps[{std::min(chart_of[r.face], chart_of[f]), std::max(chart_of[r.face], chart_of[f])}];
             }
           }
-          if (!inside_any) {
-            const Vec2f c{x + 0.5f, y + 0.5f};
-            const auto b = closest_barycentric(c, p[0], p[1], p[2]);
-            const Vec2f q = p[0] * b[0] + p[1] * b[1] + p[2] * b[2];
-            const float d = std::hypot(q.x - c.x, q.y - c.y);
-            if (d <= 0.7072f && d < fallback_d[ti]) {
-              fallback_d[ti] = d;
-              fallback[ti] = {int32_t(f), b[1], b[2]};
-            }
+        }
+    }
+    // Pass 2: texels no sample of which lies in a triangle, but which a triangle touches (its
+    // closest point within half a texel diagonal of the centre), take that closest point.
+    fallback.assign(size_t(tw) * th, SampleRef{});
+    fallback_d.assign(size_t(tw) * th, 0.5f);  // squared distance limit: (sqrt(2)/2)^2
+    for (uint32_t bi = bin_start[tile]; bi < bin_start[tile + 1]; ++bi) {
+      const uint32_t f = bins[bi];
+      const auto& p = px[f];
+      int bx0, bx1, by0, by1;
+      box(p, bx0, bx1, by0, by1);
+      for (int y = by0; y <= by1; ++y)
+        for (int x = bx0; x <= bx1; ++x) {
+          const size_t ti = size_t(y - y0) * tw + (x - x0);
+          if (inside[ti]) continue;
+          const Vec2f c{x + 0.5f, y + 0.5f};
+          const auto b = closest_barycentric(c, p[0], p[1], p[2]);
+          const Vec2f q = p[0] * b[0] + p[1] * b[1] + p[2] * b[2];
+          const float d = (q.x - c.x) * (q.x - c.x) + (q.y - c.y) * (q.y - c.y);
+          if (d <= fallback_d[ti] && (fallback[ti].face < 0 || d < fallback_d[ti])) {
+            fallback_d[ti] = d;
+            fallback[ti] = {int32_t(f), b[1], b[2]};
           }
         }
     }
@@ -542,10 +575,10 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
 
     // Gather the tile's samples: per texel those inside a triangle, else the border fallback.
     uint64_t n_rays = 0, n_missed = 0, n_total = 0, n_covered = 0;
-    std::vector<SampleRef> list;
-    std::vector<uint32_t> texel_start;  // per covered texel of the tile: first sample in `list`
-    std::vector<uint32_t> texel_index;  // its image index
-    list.reserve(samples.size());
+    std::vector<SampleRef>& list = sc.list;
+    std::vector<uint32_t>& texel_start = sc.texel_start;  // per covered texel of the tile: first sample in `list`
+    std::vector<uint32_t>& texel_index = sc.texel_index;  // its image index
+    list.clear(), texel_start.clear(), texel_index.clear();
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         const size_t ti = size_t(y - y0) * tw + (x - x0);
@@ -566,7 +599,9 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
     // Transfer rays, as streams (Embree traces coherent neighbours together): with a cage, cage
     // -> low; otherwise (and where the cage ray finds nothing) forward along n, then backward no
     // farther than the forward hit. The hit nearest the low-poly surface wins, signed along n.
-    std::vector<Vec3f> sp(M), sn(M);
+    std::vector<Vec3f>& sp = sc.sp;
+    std::vector<Vec3f>& sn = sc.sn;
+    sp.resize(M), sn.resize(M);
     for (size_t i = 0; i < M; ++i) {
       const SampleRef& r = list[i];
       const uint32_t f = uint32_t(r.face);
@@ -575,11 +610,14 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
       sp[i] = interp(low.positions[t[0]], low.positions[t[1]], low.positions[t[2]], w0, w1, w2);
       sn[i] = normalized(interp(low.normal.at(f, 0), low.normal.at(f, 1), low.normal.at(f, 2), w0, w1, w2));
     }
-    std::vector<RayScene::Hit> hits(M);
-    std::vector<float> signed_ts(M, 0.f);
-    std::vector<RTCRayHit> stream(M);
-    std::vector<uint32_t> todo;  // samples that still need the two-sided search
-    todo.reserve(M);
+    std::vector<RayScene::Hit>& hits = sc.hits;
+    std::vector<float>& signed_ts = sc.signed_ts;
+    std::vector<RTCRayHit>& stream = sc.stream;
+    std::vector<uint32_t>& todo = sc.todo;  // samples that still need the two-sided search
+    hits.assign(M, RayScene::Hit{});
+    signed_ts.assign(M, 0.f);
+    if (stream.size() < M) stream.resize(M);
+    todo.clear();
     if (o.cage) {
       std::vector<float> len(M, 0.f);
       std::vector<uint32_t> cast;
@@ -613,7 +651,8 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
       const size_t K = todo.size();
       for (size_t j = 0; j < K; ++j) RayScene::set_ray(stream[j], sp[todo[j]] - sn[todo[j]] * eps, sn[todo[j]], dist + eps);
       scene.intersect_stream(stream.data(), K);
-      std::vector<RayScene::Hit> fwd(K);
+      std::vector<RayScene::Hit>& fwd = sc.fwd;
+      fwd.resize(K);
       for (size_t j = 0; j < K; ++j) {
         fwd[j] = RayScene::hit_of(stream[j]);
         const float fwd_t = fwd[j].valid() ? fwd[j].t - eps : std::numeric_limits<float>::infinity();

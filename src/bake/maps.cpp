@@ -19,28 +19,43 @@ std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int
   // neighbours (Danielsson's vector propagation: exact Euclidean distance to the candidate
   // source, near-exact nearest). O(texels), cache friendly.
   std::vector<float> d2(mask.size(), std::numeric_limits<float>::infinity());
+  std::vector<int32_t> sx(mask.size(), 0), sy(mask.size(), 0);  // source coordinates
   for (size_t i = 0; i < mask.size(); ++i)
-    if (mask[i]) src[i] = int32_t(i), d2[i] = 0.f;
-  auto relax = [&](int x, int y, int nx, int ny) {
-    if (nx < 0 || ny < 0 || nx >= W || ny >= H) return;
-    const int32_t s = src[size_t(ny) * W + nx];
+    if (mask[i]) src[i] = int32_t(i), d2[i] = 0.f, sx[i] = int32_t(i % W), sy[i] = int32_t(i / W);
+  auto relax = [&](size_t i, int x, int y, size_t n) {
+    const int32_t s = src[n];
     if (s < 0) return;
-    const float dx = float(x - s % W), dy = float(y - s / W);
+    const float dx = float(x - sx[n]), dy = float(y - sy[n]);
     const float d = dx * dx + dy * dy;
-    const size_t i = size_t(y) * W + x;
-    if (d < d2[i]) d2[i] = d, src[i] = s;
+    if (d < d2[i]) d2[i] = d, src[i] = s, sx[i] = sx[n], sy[i] = sy[n];
   };
   for (int y = 0; y < H; ++y) {
+    const size_t row = size_t(y) * W;
     for (int x = 0; x < W; ++x) {
-      relax(x, y, x - 1, y), relax(x, y, x - 1, y - 1), relax(x, y, x, y - 1), relax(x, y, x + 1, y - 1);
+      const size_t i = row + x;
+      if (d2[i] == 0.f) continue;
+      if (x > 0) relax(i, x, y, i - 1);
+      if (y > 0) {
+        if (x > 0) relax(i, x, y, i - W - 1);
+        relax(i, x, y, i - W);
+        if (x + 1 < W) relax(i, x, y, i - W + 1);
+      }
     }
-    for (int x = W - 1; x >= 0; --x) relax(x, y, x + 1, y);
+    for (int x = W - 2; x >= 0; --x) relax(row + x, x, y, row + x + 1);
   }
   for (int y = H - 1; y >= 0; --y) {
+    const size_t row = size_t(y) * W;
     for (int x = W - 1; x >= 0; --x) {
-      relax(x, y, x + 1, y), relax(x, y, x + 1, y + 1), relax(x, y, x, y + 1), relax(x, y, x - 1, y + 1);
+      const size_t i = row + x;
+      if (d2[i] == 0.f) continue;
+      if (x + 1 < W) relax(i, x, y, i + 1);
+      if (y + 1 < H) {
+        if (x + 1 < W) relax(i, x, y, i + W + 1);
+        relax(i, x, y, i + W);
+        if (x > 0) relax(i, x, y, i + W - 1);
+      }
     }
-    for (int x = 0; x < W; ++x) relax(x, y, x - 1, y);
+    for (int x = 1; x < W; ++x) relax(row + x, x, y, row + x - 1);
   }
   if (padding > 0) {
     const float limit = float(padding) * float(padding) + 1e-3f;
