@@ -12,3 +12,7 @@ target_link_libraries(io_read_bench PRIVATE texforge_io tinyobjloader::tinyobjlo
 find_package(meshoptimizer CONFIG REQUIRED)
 add_executable(decimate decimate.cpp)
 target_link_libraries(decimate PRIVATE texforge_io meshoptimizer::meshoptimizer)
+
+# compute_tangents against Blender's MikkTSpace (bench/tangents.sh); needs only texforge.
+add_executable(tangents_compare tangents_compare.cpp)
+target_link_libraries(tangents_compare PRIVATE texforge_core)

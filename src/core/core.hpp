@@ -1,4 +1,5 @@
-// texforge core: plain data types (Mesh, Image, Camera), errors, progress and file helpers.
+// texforge core: plain data types (Mesh, Image, Camera), errors, progress and file helpers,
+// smooth normals and MikkTSpace tangents.
 // The umbrella header of the module; each part is also includable on its own.
 #pragma once
 
@@ -9,3 +10,4 @@
 #include "core/math.hpp"
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
+#include "core/tangents.hpp"
