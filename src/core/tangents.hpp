@@ -38,7 +38,7 @@ void compute_normals(Mesh& mesh);
 // sub-groups with exactly opposite tangents is skipped (it never triggers on sane uvs).
 //
 // The tangent values are one per (vertex group); mesh.tangent.index says which corners share one.
-// Serial, O(n) hashing plus small local sorts: about 0.3 s per million triangles.
+// Serial: hashing, counting sorts and small local sorts, no O(n^2) step.
 void compute_tangents(Mesh& mesh);
 
 }  // namespace texforge
