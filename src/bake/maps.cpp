@@ -18,16 +18,21 @@ std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int
   // Two raster passes propagate each texel's nearest covered texel from its already visited
   // neighbours (Danielsson's vector propagation: exact Euclidean distance to the candidate
   // source, near-exact nearest). O(texels), cache friendly.
+  // Sources are packed as (y << 16) | x (sizes are at most 32768), kNone where unknown yet.
+  constexpr uint32_t kNone = 0xFFFFFFFFu;
+  std::vector<uint32_t> packed(mask.size(), kNone);
   std::vector<float> d2(mask.size(), std::numeric_limits<float>::infinity());
-  std::vector<int32_t> sx(mask.size(), 0), sy(mask.size(), 0);  // source coordinates
-  for (size_t i = 0; i < mask.size(); ++i)
-    if (mask[i]) src[i] = int32_t(i), d2[i] = 0.f, sx[i] = int32_t(i % W), sy[i] = int32_t(i / W);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * W + x;
+      if (mask[i]) packed[i] = (uint32_t(y) << 16) | uint32_t(x), d2[i] = 0.f;
+    }
   auto relax = [&](size_t i, int x, int y, size_t n) {
-    const int32_t s = src[n];
-    if (s < 0) return;
-    const float dx = float(x - sx[n]), dy = float(y - sy[n]);
+    const uint32_t s = packed[n];
+    if (s == kNone) return;
+    const float dx = float(x - int(s & 0xFFFFu)), dy = float(y - int(s >> 16));
     const float d = dx * dx + dy * dy;
-    if (d < d2[i]) d2[i] = d, src[i] = s, sx[i] = sx[n], sy[i] = sy[n];
+    if (d < d2[i]) d2[i] = d, packed[i] = s;
   };
   for (int y = 0; y < H; ++y) {
     const size_t row = size_t(y) * W;
@@ -41,7 +46,8 @@ std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int
         if (x + 1 < W) relax(i, x, y, i - W + 1);
       }
     }
-    for (int x = W - 2; x >= 0; --x) relax(row + x, x, y, row + x + 1);
+    for (int x = W - 2; x >= 0; --x)
+      if (d2[row + x] != 0.f) relax(row + x, x, y, row + x + 1);
   }
   for (int y = H - 1; y >= 0; --y) {
     const size_t row = size_t(y) * W;
@@ -55,8 +61,11 @@ std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int
         if (x > 0) relax(i, x, y, i + W - 1);
       }
     }
-    for (int x = 1; x < W; ++x) relax(row + x, x, y, row + x - 1);
+    for (int x = 1; x < W; ++x)
+      if (d2[row + x] != 0.f) relax(row + x, x, y, row + x - 1);
   }
+  for (size_t i = 0; i < packed.size(); ++i)
+    if (packed[i] != kNone) src[i] = int32_t(size_t(packed[i] >> 16) * W + (packed[i] & 0xFFFFu));
   if (padding > 0) {
     const float limit = float(padding) * float(padding) + 1e-3f;
     for (size_t i = 0; i < src.size(); ++i)
