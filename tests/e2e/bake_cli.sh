@@ -52,6 +52,13 @@ check(abs(hm["value_min"]) < 1e-3 and abs(hm["value_max"]) < 1e-3, f"height of S
 sys.exit(0 if ok else 1)
 PY
 
+# Float maps as OpenEXR.
+"$TEXFORGE" bake --high "$spot" --low "$tmp/low.obj" -o "$tmp/exr" --resolution 64 --maps height,position --format exr -q \
+  || die "bake to exr"
+for m in height position; do
+  [ "$(head -c 4 "$tmp/exr/$m.exr" | od -An -tx1 | tr -d ' ')" = "762f3101" ] || die "$m.exr is not an OpenEXR file"
+done
+
 # 2. GLB and OBJ with the maps attached.
 "$TEXFORGE" bake --high "$spot" --low "$tmp/low.obj" -o "$tmp/baked.glb" --resolution 128 --maps normal,ao,color --ao-rays 8 -q \
   || die "bake to glb"
