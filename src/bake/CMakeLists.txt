@@ -1,1 +1,1 @@
-texforge_module(bake DEPENDS core PRIVATE_LIBS embree TBB::tbb)
+texforge_module(bake DEPENDS core unwrap PRIVATE_LIBS embree TBB::tbb)

@@ -1,12 +1,7 @@
-// Bake orchestration: texel sampling of the low-poly atlas, ray transfer to the high-poly mesh
-// with Embree, per-sample map values, supersample averaging, gutter dilation.
-//
-// The atlas is processed in 16x16-texel tiles, in parallel (TBB). Each tile rasterizes the
-// low-poly triangles binned to it: a sub-texel sample belongs to the first triangle (in index
-// order) that contains it, so every sample is baked once and the result does not depend on the
-// thread count. A texel that a triangle touches but whose samples all fall outside every triangle
-// (a sliver at a chart border) takes one sample at the closest point of the nearest touching
-// triangle, so no texel under a chart is left unfilled.
+// Bake orchestration: ray transfer to the high-poly mesh with Embree for the samples of every
+// atlas tile (unwrap/texels.hpp gives them: tiles in parallel, each sample owned by one
+// triangle, border texels never left empty), per-sample map values, supersample averaging,
+// gutter dilation.
 #include "bake/bake.hpp"
 
 #include <embree3/rtcore.h>
@@ -26,6 +21,7 @@
 #include "bake/sampling.hpp"
 #include "core/error.hpp"
 #include "core/tangents.hpp"
+#include "unwrap/texels.hpp"
 
 namespace texforge {
 namespace {
@@ -33,7 +29,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-constexpr int kTile = 16;
 
 // ---- Embree scene over the high-poly mesh -------------------------------------------------------
 
@@ -179,65 +174,9 @@ Vec3f solve_frame(Vec3f T, Vec3f B, Vec3f N, Vec3f n) {
   return {dot(n, cross(B, N)) * inv, dot(T, cross(n, N)) * inv, dot(T, cross(B, n)) * inv};
 }
 
-// Closest point to p on the 2D triangle (a, b, c), as barycentric weights (Ericson's regions).
-std::array<float, 3> closest_barycentric(Vec2f p, Vec2f a, Vec2f b, Vec2f c) {
-  const Vec2f ab = b - a, ac = c - a, ap = p - a;
-  auto dot2 = [](Vec2f x, Vec2f y) { return x.x * y.x + x.y * y.y; };
-  const float d1 = dot2(ab, ap), d2 = dot2(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
-  const Vec2f bp = p - b;
-  const float d3 = dot2(ab, bp), d4 = dot2(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
-  const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const float v = d1 / (d1 - d3);
-    return {1 - v, v, 0};
-  }
-  const Vec2f cp = p - c;
-  const float d5 = dot2(ab, cp), d6 = dot2(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
-  const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const float w = d2 / (d2 - d6);
-    return {1 - w, 0, w};
-  }
-  const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const float w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return {0, 1 - w, w};
-  }
-  const float denom = 1.f / (va + vb + vc);
-  const float v = vb * denom, w = vc * denom;
-  return {1 - v - w, v, w};
-}
-
 float bbox_diagonal(const Mesh& m) {
   const Bounds b = bounds(m);
   return m.positions.empty() ? 0.f : length(b.max - b.min);
-}
-
-// UV-connected components (faces sharing a uv index), for naming overlapping charts when the
-// mesh carries no face_chart.
-std::vector<int32_t> uv_components(const Mesh& m) {
-  std::vector<uint32_t> parent(m.uv.values.size());
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  for (const Tri& t : m.uv.index) {
-    const uint32_t a = find(t[0]), b = find(t[1]), c = find(t[2]);
-    parent[b] = a;
-    parent[find(c)] = a;
-  }
-  std::vector<int32_t> id(parent.size(), -1), face(m.triangles.size());
-  int32_t next = 0;
-  for (size_t f = 0; f < m.triangles.size(); ++f) {
-    const uint32_t r = find(m.uv.index[f][0]);
-    if (id[r] < 0) id[r] = next++;
-    face[f] = id[r];
-  }
-  return face;
 }
 
 // ---- the per-sample context ---------------------------------------------------------------------
@@ -423,45 +362,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
   report.seconds_setup = seconds_since(t_setup);
   const auto t_transfer = Clock::now();
 
-  // Bin low-poly triangles into tiles by their (1-texel expanded) pixel bounding box.
   const int W = o.width, H = o.height;
-  const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
-  const size_t n_tiles = size_t(tiles_x) * tiles_y;
-  std::vector<std::array<Vec2f, 3>> px(low.triangles.size());
-  std::vector<uint32_t> bin_start(n_tiles + 1, 0);
-  auto tile_range = [&](const std::array<Vec2f, 3>& p, int& tx0, int& ty0, int& tx1, int& ty1) {
-    float x0 = std::min({p[0].x, p[1].x, p[2].x}), x1 = std::max({p[0].x, p[1].x, p[2].x});
-    float y0 = std::min({p[0].y, p[1].y, p[2].y}), y1 = std::max({p[0].y, p[1].y, p[2].y});
-    if (!(x1 >= -1.f && y1 >= -1.f && x0 <= W + 1.f && y0 <= H + 1.f)) return false;  // also NaN
-    tx0 = std::clamp(int(std::floor(x0 - 1.f)), 0, W - 1) / kTile;
-    tx1 = std::clamp(int(std::floor(x1 + 1.f)), 0, W - 1) / kTile;
-    ty0 = std::clamp(int(std::floor(y0 - 1.f)), 0, H - 1) / kTile;
-    ty1 = std::clamp(int(std::floor(y1 + 1.f)), 0, H - 1) / kTile;
-    return true;
-  };
-  for (size_t f = 0; f < low.triangles.size(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const Vec2f uv = low.uv.at(f, k);
-      px[f][k] = {uv.x * float(W), (1.f - uv.y) * float(H)};
-    }
-    int tx0, ty0, tx1, ty1;
-    if (!tile_range(px[f], tx0, ty0, tx1, ty1)) continue;
-    for (int ty = ty0; ty <= ty1; ++ty)
-      for (int tx = tx0; tx <= tx1; ++tx) ++bin_start[size_t(ty) * tiles_x + tx + 1];
-  }
-  std::partial_sum(bin_start.begin(), bin_start.end(), bin_start.begin());
-  std::vector<uint32_t> bins(bin_start.back());
-  {
-    std::vector<uint32_t> fill(bin_start.begin(), bin_start.end() - 1);
-    for (size_t f = 0; f < low.triangles.size(); ++f) {
-      int tx0, ty0, tx1, ty1;
-      if (!tile_range(px[f], tx0, ty0, tx1, ty1)) continue;
-      for (int ty = ty0; ty <= ty1; ++ty)
-        for (int tx = tx0; tx <= tx1; ++tx) bins[fill[size_t(ty) * tiles_x + tx]++] = uint32_t(f);
-    }
-  }
-  const std::vector<int32_t> chart_of = !low.face_chart.empty() ? low.face_chart : uv_components(low);
-
   // Output images (f32) and coverage.
   std::vector<Image> images;
   std::vector<int> slot(int(BakeMap::color) + 1, -1);
@@ -471,131 +372,28 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
   }
   report.coverage.assign(size_t(W) * H, 0);
 
-  const int S = grid * grid;
   std::atomic<uint64_t> rays{0}, missed{0}, total{0}, covered{0};
-  std::atomic<size_t> tiles_done{0};
-  std::mutex overlap_mutex, progress_mutex;
-  std::map<std::pair<int32_t, int32_t>, uint64_t> overlaps;
 
   const bool need_hit_normal = has(BakeMap::normal) || has(BakeMap::object_normal) || has(BakeMap::ao) ||
                                has(BakeMap::thickness);
 
-  struct SampleRef {
-    int32_t face = -1;
-    float w1 = 0, w2 = 0;
-  };
   // Per-thread buffers, reused from tile to tile.
   struct Scratch {
-    std::vector<SampleRef> samples, fallback, list;
-    std::vector<float> fallback_d, signed_ts;
-    std::vector<uint8_t> inside;
-    std::vector<uint32_t> texel_start, texel_index, todo;
+    std::vector<float> signed_ts;
+    std::vector<uint32_t> todo;
     std::vector<Vec3f> sp, sn;
     std::vector<RayScene::Hit> hits, fwd;
     std::vector<RTCRayHit> stream;
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
 
-  auto process_tile = [&](size_t tile) {
-    const int tx = int(tile % tiles_x), ty = int(tile / tiles_x);
-    const int x0 = tx * kTile, y0 = ty * kTile;
-    const int x1 = std::min(x0 + kTile, W), y1 = std::min(y0 + kTile, H);
-    const int tw = x1 - x0, th = y1 - y0;
+  auto process_tile = [&](const TexelTile& tile) {
     Scratch& sc = scratch.local();
-    std::vector<SampleRef>& samples = sc.samples;
-    std::vector<SampleRef>& fallback = sc.fallback;
-    std::vector<float>& fallback_d = sc.fallback_d;
-    std::vector<uint8_t>& inside = sc.inside;
-    samples.assign(size_t(tw) * th * S, SampleRef{});
-    inside.assign(size_t(tw) * th, 0);
-    std::map<std::pair<int32_t, int32_t>, uint64_t> local_overlaps;
-
-    // Texel range of triangle f's (1-texel expanded) bounding box inside the tile.
-    auto box = [&](const std::array<Vec2f, 3>& p, int& bx0, int& bx1, int& by0, int& by1) {
-      bx0 = std::max(x0, int(std::floor(std::min({p[0].x, p[1].x, p[2].x}) - 1.f)));
-      bx1 = std::min(x1 - 1, int(std::floor(std::max({p[0].x, p[1].x, p[2].x}) + 1.f)));
-      by0 = std::max(y0, int(std::floor(std::min({p[0].y, p[1].y, p[2].y}) - 1.f)));
-      by1 = std::min(y1 - 1, int(std::floor(std::max({p[0].y, p[1].y, p[2].y}) + 1.f)));
-    };
-    // Pass 1: sub-texel samples inside triangles (the first triangle in index order owns a sample).
-    for (uint32_t bi = bin_start[tile]; bi < bin_start[tile + 1]; ++bi) {
-      const uint32_t f = bins[bi];
-      const auto& p = px[f];
-      const float area = cross(p[1] - p[0], p[2] - p[0]);
-      if (!(std::fabs(area) > 1e-12f)) continue;
-      const float inv = 1.f / area;
-      int bx0, bx1, by0, by1;
-      box(p, bx0, bx1, by0, by1);
-      for (int y = by0; y <= by1; ++y)
-        for (int x = bx0; x <= bx1; ++x) {
-          const size_t ti = size_t(y - y0) * tw + (x - x0);
-          for (int s = 0; s < S; ++s) {
-            const Vec2f q{x + (float(s % grid) + 0.5f) / grid, y + (float(s / grid) + 0.5f) / grid};
-            const float w1 = cross(q - p[0], p[2] - p[0]) * inv;  // weight of p[1]
-            const float w2 = cross(p[1] - p[0], q - p[0]) * inv;   // weight of p[2]
-            const float w0 = 1.f - w1 - w2;
-            if (w0 < 0.f || w1 < 0.f || w2 < 0.f) continue;
-            inside[ti] = 1;
-            SampleRef& r = samples[ti * S + s];
-            if (r.face < 0) {
-              r = {int32_t(f), w1, w2};
-            } else if (chart_of[r.face] != chart_of[f] && w0 > 1e-4f && w1 > 1e-4f && w2 > 1e-4f) {
-              ++local_overlaps[{std::min(chart_of[r.face], chart_of[f]), std::max(chart_of[r.face], chart_of[f])}];
-            }
-          }
-        }
-    }
-    // Pass 2: texels no sample of which lies in a triangle, but which a triangle touches (its
-    // closest point within half a texel diagonal of the centre), take that closest point.
-    fallback.assign(size_t(tw) * th, SampleRef{});
-    fallback_d.assign(size_t(tw) * th, 0.5f);  // squared distance limit: (sqrt(2)/2)^2
-    for (uint32_t bi = bin_start[tile]; bi < bin_start[tile + 1]; ++bi) {
-      const uint32_t f = bins[bi];
-      const auto& p = px[f];
-      int bx0, bx1, by0, by1;
-      box(p, bx0, bx1, by0, by1);
-      for (int y = by0; y <= by1; ++y)
-        for (int x = bx0; x <= bx1; ++x) {
-          const size_t ti = size_t(y - y0) * tw + (x - x0);
-          if (inside[ti]) continue;
-          const Vec2f c{x + 0.5f, y + 0.5f};
-          const auto b = closest_barycentric(c, p[0], p[1], p[2]);
-          const Vec2f q = p[0] * b[0] + p[1] * b[1] + p[2] * b[2];
-          const float d = (q.x - c.x) * (q.x - c.x) + (q.y - c.y) * (q.y - c.y);
-          if (d <= fallback_d[ti] && (fallback[ti].face < 0 || d < fallback_d[ti])) {
-            fallback_d[ti] = d;
-            fallback[ti] = {int32_t(f), b[1], b[2]};
-          }
-        }
-    }
-    if (!local_overlaps.empty()) {
-      std::lock_guard lock(overlap_mutex);
-      for (auto& [k, v] : local_overlaps) overlaps[k] += v;
-    }
-
-    // Gather the tile's samples: per texel those inside a triangle, else the border fallback.
-    uint64_t n_rays = 0, n_missed = 0, n_total = 0, n_covered = 0;
-    std::vector<SampleRef>& list = sc.list;
-    std::vector<uint32_t>& texel_start = sc.texel_start;  // per covered texel of the tile: first sample in `list`
-    std::vector<uint32_t>& texel_index = sc.texel_index;  // its image index
-    list.clear(), texel_start.clear(), texel_index.clear();
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
-        const size_t ti = size_t(y - y0) * tw + (x - x0);
-        const size_t before = list.size();
-        for (int s = 0; s < S; ++s)
-          if (samples[ti * S + s].face >= 0) list.push_back(samples[ti * S + s]);
-        if (list.size() == before && fallback[ti].face >= 0) list.push_back(fallback[ti]);
-        if (list.size() == before) continue;
-        texel_start.push_back(uint32_t(before));
-        texel_index.push_back(uint32_t(size_t(y) * W + x));
-      }
-    texel_start.push_back(uint32_t(list.size()));
+    const std::vector<TexelSample>& list = tile.samples;
+    const std::vector<uint32_t>& texel_start = tile.start;
+    const std::vector<uint32_t>& texel_index = tile.texel;
     const size_t M = list.size();
-    if (M == 0) {
-      tiles_done++;
-      return;
-    }
+    uint64_t n_rays = 0, n_missed = 0, n_total = 0, n_covered = 0;
     // Transfer rays, as streams (Embree traces coherent neighbours together): with a cage, cage
     // -> low; otherwise (and where the cage ray finds nothing) forward along n, then backward no
     // farther than the forward hit. The hit nearest the low-poly surface wins, signed along n.
@@ -603,8 +401,8 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
     std::vector<Vec3f>& sn = sc.sn;
     sp.resize(M), sn.resize(M);
     for (size_t i = 0; i < M; ++i) {
-      const SampleRef& r = list[i];
-      const uint32_t f = uint32_t(r.face);
+      const TexelSample& r = list[i];
+      const uint32_t f = r.face;
       const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
       const Tri& t = low.triangles[f];
       sp[i] = interp(low.positions[t[0]], low.positions[t[1]], low.positions[t[2]], w0, w1, w2);
@@ -622,8 +420,8 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
       std::vector<float> len(M, 0.f);
       std::vector<uint32_t> cast;
       for (size_t i = 0; i < M; ++i) {
-        const SampleRef& r = list[i];
-        const Tri& t = low.triangles[uint32_t(r.face)];
+        const TexelSample& r = list[i];
+        const Tri& t = low.triangles[r.face];
         const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
         const Vec3f c = interp(o.cage->positions[t[0]], o.cage->positions[t[1]], o.cage->positions[t[2]], w0, w1, w2);
         const Vec3f d = sp[i] - c;
@@ -685,8 +483,8 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
         Accum acc;
         const int side_rays = std::max(1, o.ao_rays / k);
         for (int si = 0; si < k; ++si) {
-          const SampleRef& r = list[first + si];
-          const uint32_t f = uint32_t(r.face);
+          const TexelSample& r = list[first + si];
+          const uint32_t f = r.face;
           const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
           const Vec3f nN = interp(low.normal.at(f, 0), low.normal.at(f, 1), low.normal.at(f, 2), w0, w1, w2);
           const RayScene::Hit& hit = hits[first + si];
@@ -799,14 +597,13 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
         }
       }
     rays += n_rays, missed += n_missed, total += n_total, covered += n_covered;
-    const size_t done = ++tiles_done;
-    if (progress && (done % 64 == 0 || done == n_tiles)) {
-      std::lock_guard lock(progress_mutex);
-      texforge::report(progress, "baking", double(done) / double(n_tiles));
-    }
   };
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n_tiles, 4), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t t = r.begin(); t != r.end(); ++t) process_tile(t);
+  std::mutex progress_mutex;
+  const ChartOverlaps overlaps = for_each_texel_tile(low, W, H, grid, process_tile, [&](size_t done, size_t n) {
+    if (progress && (done % 64 == 0 || done == n)) {
+      std::lock_guard lock(progress_mutex);
+      texforge::report(progress, "baking", double(done) / double(n));
+    }
   });
   report.rays = rays, report.missed_samples = missed, report.total_samples = total, report.covered_texels = covered;
   report.seconds_transfer = seconds_since(t_transfer);
