@@ -3,11 +3,12 @@
 //
 //   tangents_compare DUMP.txt            -> per-corner angle and sign agreement, one JSON line
 //   tangents_compare DUMP.txt COPIES     -> also times compute_normals and compute_tangents (best
-//                                           of 3) on COPIES translated copies of the dump's mesh
+//                                           of 5, wall and CPU) on COPIES translated copies of the dump's mesh
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -22,6 +23,13 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Process CPU seconds: unlike wall time, not inflated when other work takes the cores.
+double cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 }  // namespace
@@ -109,18 +117,23 @@ int main(int argc, char** argv) {
     big.uv.values = m.uv.values;
     big.normal.values = m.normal.values;
     big.normal.index = big.uv.index;
-    double best_n = 1e9, best_t = 1e9;
-    for (int r = 0; r < 3; ++r) {
+    double best_n = 1e9, best_t = 1e9, cpu_n = 1e9, cpu_t = 1e9;
+    for (int r = 0; r < 5; ++r) {
       Mesh a = big;
       auto t1 = std::chrono::steady_clock::now();
+      double c1 = cpu_seconds();
       compute_tangents(a);
       best_t = std::min(best_t, seconds_since(t1));
+      cpu_t = std::min(cpu_t, cpu_seconds() - c1);
       t1 = std::chrono::steady_clock::now();
+      c1 = cpu_seconds();
       compute_normals(a);
       best_n = std::min(best_n, seconds_since(t1));
+      cpu_n = std::min(cpu_n, cpu_seconds() - c1);
     }
-    std::printf("{\"copies\": %d, \"triangles\": %zu, \"compute_tangents_s\": %.4f, \"compute_normals_s\": %.4f}\n",
-                copies, big.triangles.size(), best_t, best_n);
+    std::printf("{\"copies\": %d, \"triangles\": %zu, \"compute_tangents_s\": %.4f, \"compute_tangents_cpu_s\": %.4f, "
+                "\"compute_normals_s\": %.4f, \"compute_normals_cpu_s\": %.4f}\n",
+                copies, big.triangles.size(), best_t, cpu_t, best_n, cpu_n);
   }
   return over_1 == 0 && sign_diff == 0 ? 0 : 1;
 }

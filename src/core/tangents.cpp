@@ -324,53 +324,14 @@ void compute_tangents(Mesh& mesh) {
 
   // Groups: around each vertex, faces reached through edges incident to it, with the group's
   // orientation. A depth-first walk in the reference's order (left neighbour, then right),
-  // which decides the orientation a group-with-anything face takes.
-  std::vector<uint32_t> corner_group(nc, kNone);
-  std::vector<uint32_t> group_vertex, group_begin, group_faces;
-  std::vector<uint8_t> group_orient;
-  {
-    std::vector<uint32_t> stack;
-    for (size_t f = 0; f < nf; ++f) {
-      if (flags[f] & (kDegenerate | kGroupWithAny)) continue;
-      for (int i = 0; i < 3; ++i) {
-        if (corner_group[3 * f + i] != kNone) continue;
-        const auto g = static_cast<uint32_t>(group_vertex.size());
-        const uint32_t v = vertex[3 * f + i];
-        const uint8_t orient = flags[f] & kOrientPreserving;
-        group_vertex.push_back(v);
-        group_orient.push_back(orient);
-        group_begin.push_back(static_cast<uint32_t>(group_faces.size()));
-        corner_group[3 * f + i] = g;
-        group_faces.push_back(static_cast<uint32_t>(f));
-        stack.assign({neighbor[f][(i + 2) % 3], neighbor[f][i]});
-        while (!stack.empty()) {
-          const uint32_t t = stack.back();
-          stack.pop_back();
-          if (t == kNone) continue;
-          int j = 0;
-          while (j < 3 && vertex[3 * t + j] != v) ++j;
-          if (j == 3 || corner_group[3 * t + j] != kNone) continue;
-          if ((flags[t] & kGroupWithAny) && corner_group[3 * t] == kNone && corner_group[3 * t + 1] == kNone &&
-              corner_group[3 * t + 2] == kNone) {
-            flags[t] = static_cast<uint8_t>((flags[t] & ~kOrientPreserving) | orient);
-          }
-          if ((flags[t] & kOrientPreserving) != orient) continue;
-          corner_group[3 * t + j] = g;
-          group_faces.push_back(t);
-          stack.push_back(neighbor[t][(j + 2) % 3]);
-          stack.push_back(neighbor[t][j]);
-        }
-      }
-    }
-    group_begin.push_back(static_cast<uint32_t>(group_faces.size()));
-  }
-
-  // One tangent per group (per sub-group where the reference splits one). Each member face adds
-  // its dP/du projected onto the vertex normal's plane, weighted by its corner angle there.
+  // which decides the orientation a group-with-anything face takes. Each group gets its tangent
+  // (per sub-group where the reference splits one) as soon as it is complete: its member faces
+  // add their dP/du projected onto the vertex normal's plane, weighted by their corner angle.
   std::vector<Vec4f> values;
-  values.reserve(group_vertex.size());
+  values.reserve(nvert + nvert / 8);
   std::vector<Tri> out(nf, Tri{kNone, kNone, kNone});  // the tangent index triples
   auto corner_tangent = [&](size_t c) -> uint32_t& { return out[c / 3][c % 3]; };
+  constexpr uint32_t kPending = kNone - 1;  // in a group whose tangent is not known yet
   {
     constexpr size_t kExactSubgroups = 256;
     struct Member {
@@ -380,27 +341,24 @@ void compute_tangents(Mesh& mesh) {
       Vec3f os, ot;  // projected, normalized when non-zero
       float angle;
     };
+    std::vector<uint32_t> faces, stack;
     std::vector<Member> members;
     std::vector<uint8_t> rows;         // membership row of each distinct sub-group
     std::vector<uint32_t> row_values;  // its tangent value
     std::vector<uint8_t> row;
     // The reference's default angular threshold, 180 degrees: only exactly opposite frames split.
     const float threshold = static_cast<float>(std::cos((180.0f * std::numbers::pi_v<float>) / 180.0f));
-    for (size_t g = 0; g + 1 < group_begin.size(); ++g) {
-      const uint32_t v = group_vertex[g];
-      const float w = group_orient[g] ? 1.f : -1.f;
-      const auto fb = group_faces.begin() + group_begin[g], fe = group_faces.begin() + group_begin[g + 1];
-      if (fe - fb > 16) {
-        std::sort(fb, fe);
+
+    auto evaluate_group = [&](uint32_t v, Vec3f n, float w) {
+      if (faces.size() > 16) {
+        std::sort(faces.begin(), faces.end());
       } else {
-        for (auto x = fb + 1; x < fe; ++x) {
-          for (auto y = x; y > fb && *y < *(y - 1); --y) std::swap(*y, *(y - 1));
+        for (size_t x = 1; x < faces.size(); ++x) {
+          for (size_t y = x; y > 0 && faces[y] < faces[y - 1]; --y) std::swap(faces[y], faces[y - 1]);
         }
       }
       members.clear();
-      const Vec3f n = corner_normal(3 * size_t(*fb) + (vertex[3 * *fb] == v ? 0 : vertex[3 * *fb + 1] == v ? 1 : 2));
-      for (auto it = fb; it != fe; ++it) {
-        const uint32_t f = *it;
+      for (uint32_t f : faces) {
         int c = 0;
         while (vertex[3 * f + c] != v) ++c;
         const Vec3f p[3] = {corner_position(3 * f), corner_position(3 * f + 1), corner_position(3 * f + 2)};
@@ -438,7 +396,7 @@ void compute_tangents(Mesh& mesh) {
         row.assign(k, 1);
         const uint32_t id = evaluate(row.data());
         for (const Member& m : members) corner_tangent(3 * m.face + m.corner) = id;
-        continue;
+        return;
       }
       rows.clear();
       row_values.clear();
@@ -455,6 +413,35 @@ void compute_tangents(Mesh& mesh) {
           row_values.push_back(evaluate(row.data()));
         }
         corner_tangent(3 * members[a].face + members[a].corner) = row_values[r];
+      }
+    };
+
+    for (size_t f = 0; f < nf; ++f) {
+      if (flags[f] & (kDegenerate | kGroupWithAny)) continue;
+      for (int i = 0; i < 3; ++i) {
+        if (corner_tangent(3 * f + i) != kNone) continue;
+        const uint32_t v = vertex[3 * f + i];
+        const uint8_t orient = flags[f] & kOrientPreserving;
+        corner_tangent(3 * f + i) = kPending;
+        faces.assign(1, static_cast<uint32_t>(f));
+        stack.assign({neighbor[f][(i + 2) % 3], neighbor[f][i]});
+        while (!stack.empty()) {
+          const uint32_t t = stack.back();
+          stack.pop_back();
+          if (t == kNone) continue;
+          int j = 0;
+          while (j < 3 && vertex[3 * t + j] != v) ++j;
+          if (j == 3 || corner_tangent(3 * t + j) != kNone) continue;
+          if ((flags[t] & kGroupWithAny) && out[t] == Tri{kNone, kNone, kNone}) {
+            flags[t] = static_cast<uint8_t>((flags[t] & ~kOrientPreserving) | orient);
+          }
+          if ((flags[t] & kOrientPreserving) != orient) continue;
+          corner_tangent(3 * t + j) = kPending;
+          faces.push_back(t);
+          stack.push_back(neighbor[t][(j + 2) % 3]);
+          stack.push_back(neighbor[t][j]);
+        }
+        evaluate_group(v, corner_normal(3 * f + i), orient ? 1.f : -1.f);
       }
     }
   }
