@@ -285,6 +285,34 @@ TEST(Tangent, SphereTangentsFollowLongitude) {
   EXPECT_EQ(seam_ids.size(), 2u);
 }
 
+TEST(Tangent, BusyVertexFan) {
+  // 600 triangles around one centre (the large-bucket paths): planar uvs u = x, v = y; the two
+  // halves of the fan carry different (tilted) normals at every corner, so the centre is two
+  // vertices, each in one group of 300 faces.
+  Mesh m;
+  const int n = 600;
+  m.positions.push_back({0, 0, 0});
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * kPi * k / n;
+    m.positions.push_back({float(std::cos(a)), float(std::sin(a)), 0.f});
+  }
+  for (const Vec3f& p : m.positions) m.uv.values.push_back({p.x, p.y});
+  m.normal.values = {normalized(Vec3f{0, 0.2f, 1}), normalized(Vec3f{0, -0.2f, 1})};
+  for (int k = 0; k < n; ++k) {
+    m.triangles.push_back({0, uint32_t(1 + k), uint32_t(1 + (k + 1) % n)});
+    const uint32_t half = k < n / 2 ? 0 : 1;
+    m.normal.index.push_back({half, half, half});
+  }
+  m.uv.index = m.triangles;
+  compute_tangents(m);
+  expect_unit_finite_frames(m);
+  for (size_t f = 0; f < m.triangles.size(); ++f) {
+    EXPECT_EQ(m.tangent.index[f][0], m.tangent.index[f < n / 2 ? 0 : n - 1][0]);
+    EXPECT_LT(angle_deg(xyz(m.tangent.at(f, 0)), {1, 0, 0}), 1e-3);  // x is in both normals' planes
+  }
+  EXPECT_NE(m.tangent.index[0][0], m.tangent.index[n - 1][0]);
+}
+
 TEST(Tangent, DegenerateUvsAndFacesStayFinite) {
   Mesh m = patch(3, {0, 0, 0}, {1, 0, 0}, {0, 1, 0});
   const uint32_t nuv = uint32_t(m.uv.values.size());
