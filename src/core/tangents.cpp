@@ -122,12 +122,15 @@ struct FaceFrame {
   Vec3f os, ot;
 };
 
-// Angle at corner c of face f measured in the plane of n (the reference's weight).
+// Angle at corner c of face f measured in the plane of n (the reference's weight), with one
+// square root for both edge lengths.
 float corner_angle(const Vec3f p[3], int c, Vec3f n) {
-  const Vec3f v1 = unit_if_nonzero(project(p[(c + 2) % 3] - p[c], n));
-  const Vec3f v2 = unit_if_nonzero(project(p[(c + 1) % 3] - p[c], n));
-  const float cs = std::clamp(dot(v1, v2), -1.f, 1.f);
-  return static_cast<float>(std::acos(cs));
+  const Vec3f v1 = project(p[(c + 2) % 3] - p[c], n);
+  const Vec3f v2 = project(p[(c + 1) % 3] - p[c], n);
+  const float l2 = dot(v1, v1) * dot(v2, v2);
+  if (!(l2 > 0.f)) return static_cast<float>(std::acos(0.0));  // as the reference: zero vectors give cos 0
+  const float cs = std::clamp(dot(v1, v2) / std::sqrt(l2), -1.f, 1.f);
+  return std::acos(cs);
 }
 
 }  // namespace
@@ -333,12 +336,13 @@ void compute_tangents(Mesh& mesh) {
   auto corner_tangent = [&](size_t c) -> uint32_t& { return out[c / 3][c % 3]; };
   constexpr uint32_t kPending = kNone - 1;  // in a group whose tangent is not known yet
   {
-    constexpr size_t kExactSubgroups = 256;
+    constexpr size_t kExactSubgroups = 64;  // the exact split costs O(k^3) for k faces
     struct Member {
       uint32_t face;
       uint8_t corner;
       bool any;
-      Vec3f os, ot;  // projected, normalized when non-zero
+      Vec3f os;  // projected, normalized when non-zero
+      Vec3f ot;  // projected (normalized only where sub-groups are compared)
       float angle;
     };
     std::vector<uint32_t> faces, stack;
@@ -364,7 +368,7 @@ void compute_tangents(Mesh& mesh) {
         const Vec3f p[3] = {corner_position(3 * f), corner_position(3 * f + 1), corner_position(3 * f + 2)};
         const bool any = (flags[f] & kGroupWithAny) != 0;
         members.push_back({f, static_cast<uint8_t>(c), any, unit_if_nonzero(project(frame[f].os, n)),
-                           unit_if_nonzero(project(frame[f].ot, n)), any ? 0.f : corner_angle(p, c, n)});
+                           project(frame[f].ot, n), any ? 0.f : corner_angle(p, c, n)});
       }
       const size_t k = members.size();
       auto evaluate = [&](const uint8_t* in) {
@@ -384,9 +388,11 @@ void compute_tangents(Mesh& mesh) {
       if (!whole) {
         const Member* ref = &members[0];
         while (ref->any) ++ref;  // a group starts from a face with a frame
+        const float ref_ot2 = dot(ref->ot, ref->ot);
         whole = true;
         for (const Member& m : members) {
-          if (!m.any && !(dot(m.os, ref->os) > 1e-3f && dot(m.ot, ref->ot) > 1e-3f)) {
+          const float d = dot(m.ot, ref->ot);  // ot is not normalized: cos > 1e-3 as d^2 > 1e-6 |a|^2 |b|^2
+          if (!m.any && !(dot(m.os, ref->os) > 1e-3f && d > 0.f && d * d > 1e-6f * ref_ot2 * dot(m.ot, m.ot))) {
             whole = false;
             break;
           }
@@ -398,6 +404,7 @@ void compute_tangents(Mesh& mesh) {
         for (const Member& m : members) corner_tangent(3 * m.face + m.corner) = id;
         return;
       }
+      for (Member& m : members) m.ot = unit_if_nonzero(m.ot);
       rows.clear();
       row_values.clear();
       row.resize(k);

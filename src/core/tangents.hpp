@@ -26,7 +26,9 @@ void compute_normals(Mesh& mesh);
 // (the sign of its uv area); around each vertex, faces joined by shared edges and of the same
 // orientation form a group (so mirrored uv islands and seams get separate tangents); a group's
 // tangent is the corner-angle-weighted sum of the face dP/du projected onto the plane of the
-// vertex normal, normalized, and w is +1 for orientation-preserving groups, -1 for mirrored ones.
+// vertex normal, normalized, and w is +1 for orientation-preserving groups, -1 for mirrored ones
+// (the reference takes w from the uv orientation, not from the summed dP/dv; the two agree
+// wherever N is on the side the faces' winding says).
 // Faces with zero uv area join the first group that reaches them and add nothing; faces with
 // coincident positions copy the tangent of another corner of their vertex.
 //
@@ -34,11 +36,12 @@ void compute_normals(Mesh& mesh);
 // zero or default (1,0,0) tangent (degenerate uvs everywhere around a corner, dP/du parallel to
 // N, non-finite values) we output a unit vector perpendicular to N with w = +1. Normals are used
 // as the glTF writer exports them (normalized when their squared length is off 1 by > 1e-4).
-// Around a vertex with more than 256 faces in one group, the reference's split of a group into
+// Around a vertex with more than 64 faces in one group, the reference's split of a group into
 // sub-groups with exactly opposite tangents is skipped (it never triggers on sane uvs).
 //
 // The tangent values are one per (vertex group); mesh.tangent.index says which corners share one.
-// Serial: hashing, counting sorts and small local sorts, no O(n^2) step.
+// Serial: hashing, counting sorts and small local sorts, no O(n^2) step; bench/tangents.sh times
+// it (about 0.5 s of CPU per million triangles on the 2-core dev VM, most of it cache misses).
 void compute_tangents(Mesh& mesh);
 
 }  // namespace texforge
