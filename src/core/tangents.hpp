@@ -41,7 +41,8 @@ void compute_normals(Mesh& mesh);
 //
 // The tangent values are one per (vertex group); mesh.tangent.index says which corners share one.
 // Serial: hashing, counting sorts and small local sorts, no O(n^2) step; bench/tangents.sh times
-// it (about 0.5 s of CPU per million triangles on the 2-core dev VM, most of it cache misses).
+// it: ~1 s of CPU per million triangles on the shared dev VM, about half of it first-touch page
+// faults of its temporaries (~0.55 s when the heap is warm); the rest is mostly cache misses.
 void compute_tangents(Mesh& mesh);
 
 }  // namespace texforge
