@@ -78,8 +78,4 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& options, const P
 // [value_min, value_max] for integer types. The DirectX convention is applied at bake time.
 Image encode_baked_map(const BakedMap& map, PixelType type);
 
-// Dilates `image` (f32) in place into texels where mask == 0, up to `padding` texels away (-1: the
-// whole background): each such texel takes the value of the nearest (Euclidean) masked-in texel.
-void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding);
-
 }  // namespace texforge

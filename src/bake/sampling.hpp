@@ -71,12 +71,6 @@ Vec3f sample_bilinear_linear(const Image& image, float u, float v, const std::ve
 // per position (mesh.normal with index == triangles, as compute_normals makes them).
 std::vector<float> vertex_curvature(const Mesh& mesh);
 
-// Gutters: for each texel, the index of the nearest texel with mask != 0 (itself when covered),
-// or -1 when there is none within `padding` texels (-1 = no limit; 0 = no gutters).
-std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int width, int height, int padding);
-// Copies each texel's source value into it (f32 images).
-void apply_gutter_sources(Image& image, const std::vector<int32_t>& sources);
-
 // A robust magnitude for normalizing a signed field: the 95th percentile of |x| (1 when all are 0).
 float robust_scale(const std::vector<float>& values);
 

@@ -10,6 +10,8 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <mutex>
 #include <numeric>
 
@@ -239,6 +241,81 @@ ChartOverlaps for_each_texel_tile(const Mesh& mesh, int W, int H, int grid,
     for (size_t t = r.begin(); t != r.end(); ++t) process_tile(t);
   });
   return overlaps;
+}
+
+std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int H, int padding) {
+  if (mask.size() != size_t(W) * H) throw Error("dilate_gutters: mask size differs from the image");
+  std::vector<int32_t> src(mask.size(), -1);
+  if (padding == 0) return src;
+  // Two raster passes propagate each texel's nearest covered texel from its already visited
+  // neighbours (Danielsson's vector propagation: exact Euclidean distance to the candidate
+  // source, near-exact nearest). O(texels), cache friendly.
+  // Sources are packed as (y << 16) | x (sizes are at most 32768), kNone where unknown yet.
+  constexpr uint32_t kNone = 0xFFFFFFFFu;
+  std::vector<uint32_t> packed(mask.size(), kNone);
+  std::vector<float> d2(mask.size(), std::numeric_limits<float>::infinity());
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * W + x;
+      if (mask[i]) packed[i] = (uint32_t(y) << 16) | uint32_t(x), d2[i] = 0.f;
+    }
+  auto relax = [&](size_t i, int x, int y, size_t n) {
+    const uint32_t s = packed[n];
+    if (s == kNone) return;
+    const float dx = float(x - int(s & 0xFFFFu)), dy = float(y - int(s >> 16));
+    const float d = dx * dx + dy * dy;
+    if (d < d2[i]) d2[i] = d, packed[i] = s;
+  };
+  for (int y = 0; y < H; ++y) {
+    const size_t row = size_t(y) * W;
+    for (int x = 0; x < W; ++x) {
+      const size_t i = row + x;
+      if (d2[i] == 0.f) continue;
+      if (x > 0) relax(i, x, y, i - 1);
+      if (y > 0) {
+        if (x > 0) relax(i, x, y, i - W - 1);
+        relax(i, x, y, i - W);
+        if (x + 1 < W) relax(i, x, y, i - W + 1);
+      }
+    }
+    for (int x = W - 2; x >= 0; --x)
+      if (d2[row + x] != 0.f) relax(row + x, x, y, row + x + 1);
+  }
+  for (int y = H - 1; y >= 0; --y) {
+    const size_t row = size_t(y) * W;
+    for (int x = W - 1; x >= 0; --x) {
+      const size_t i = row + x;
+      if (d2[i] == 0.f) continue;
+      if (x + 1 < W) relax(i, x, y, i + 1);
+      if (y + 1 < H) {
+        if (x + 1 < W) relax(i, x, y, i + W + 1);
+        relax(i, x, y, i + W);
+        if (x > 0) relax(i, x, y, i + W - 1);
+      }
+    }
+    for (int x = 1; x < W; ++x)
+      if (d2[row + x] != 0.f) relax(row + x, x, y, row + x - 1);
+  }
+  for (size_t i = 0; i < packed.size(); ++i)
+    if (packed[i] != kNone) src[i] = int32_t(size_t(packed[i] >> 16) * W + (packed[i] & 0xFFFFu));
+  if (padding > 0) {
+    const float limit = float(padding) * float(padding) + 1e-3f;
+    for (size_t i = 0; i < src.size(); ++i)
+      if (d2[i] > limit) src[i] = -1;
+  }
+  return src;
+}
+
+void apply_gutter_sources(Image& image, const std::vector<int32_t>& src) {
+  if (src.size() != size_t(image.width) * image.height) throw Error("dilate_gutters: source map size differs from the image");
+  const size_t bpp = size_t(image.channels) * bytes_per_channel(image.type);
+  uint8_t* px = image.data.data();
+  for (size_t i = 0; i < src.size(); ++i)
+    if (src[i] >= 0 && size_t(src[i]) != i) std::memcpy(px + i * bpp, px + size_t(src[i]) * bpp, bpp);
+}
+
+void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding) {
+  apply_gutter_sources(image, gutter_sources(mask, image.width, image.height, padding));
 }
 
 }  // namespace texforge

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/image.hpp"
 #include "core/mesh.hpp"
 
 namespace texforge {
@@ -45,5 +46,13 @@ using ChartOverlaps = std::map<std::pair<int32_t, int32_t>, uint64_t>;
 ChartOverlaps for_each_texel_tile(const Mesh& mesh, int width, int height, int grid,
                                   const std::function<void(const TexelTile&)>& visit,
                                   const std::function<void(size_t done, size_t total)>& done = {});
+
+// Gutters: for each texel, the index of the nearest texel (Euclidean) with mask != 0 (itself when
+// covered), or -1 when there is none within `padding` texels (-1 = no limit; 0 = no gutters).
+std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int width, int height, int padding);
+// Copies each texel's source pixel into it (any pixel type).
+void apply_gutter_sources(Image& image, const std::vector<int32_t>& sources);
+// Both at once: dilates `image` into the texels where mask == 0, up to `padding` texels away.
+void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding);
 
 }  // namespace texforge
