@@ -4,7 +4,6 @@
 // gutter dilation.
 #include "bake/bake.hpp"
 
-#include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -21,6 +20,7 @@
 #include "bake/sampling.hpp"
 #include "core/error.hpp"
 #include "core/tangents.hpp"
+#include "raycast/raycast.hpp"
 #include "unwrap/texels.hpp"
 
 namespace texforge {
@@ -29,130 +29,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-
-// ---- Embree scene over the high-poly mesh -------------------------------------------------------
-
-class RayScene {
- public:
-  explicit RayScene(const Mesh& mesh) {
-    device_ = rtcNewDevice("verbose=0");
-    if (!device_) throw Error("bake: cannot create the Embree device");
-    rtcSetDeviceErrorFunction(device_, &RayScene::on_error, this);
-    scene_ = rtcNewScene(device_);
-    rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
-    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
-    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    // Embree-allocated buffers are padded for its SIMD loads; copy rather than share.
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                          3 * sizeof(float), mesh.positions.size()));
-    auto* t = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(uint32_t), mesh.triangles.size()));
-    if (!v || !t) {
-      rtcReleaseGeometry(geom);
-      check();
-      throw Error("bake: Embree could not allocate the high-poly buffers");
-    }
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-      v[3 * i] = mesh.positions[i].x;
-      v[3 * i + 1] = mesh.positions[i].y;
-      v[3 * i + 2] = mesh.positions[i].z;
-    }
-    std::copy_n(reinterpret_cast<const uint32_t*>(mesh.triangles.data()), 3 * mesh.triangles.size(), t);
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(scene_, geom);
-    rtcReleaseGeometry(geom);
-    rtcCommitScene(scene_);
-    check();
-  }
-  ~RayScene() {
-    if (scene_) rtcReleaseScene(scene_);
-    if (device_) rtcReleaseDevice(device_);
-  }
-  RayScene(const RayScene&) = delete;
-  RayScene& operator=(const RayScene&) = delete;
-
-  struct Hit {
-    uint32_t prim = RTC_INVALID_GEOMETRY_ID;
-    float u = 0, v = 0, t = 0;
-    bool valid() const { return prim != RTC_INVALID_GEOMETRY_ID; }
-  };
-
-  Hit intersect(Vec3f org, Vec3f dir, float tfar) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRayHit rh;
-    rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
-    rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
-    rh.ray.tnear = 0.f;
-    rh.ray.tfar = tfar;
-    rh.ray.time = 0.f;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(scene_, &ctx, &rh);
-    Hit h;
-    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) h = {rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar};
-    return h;
-  }
-
-  static void set_ray(RTCRayHit& rh, Vec3f org, Vec3f dir, float tfar) {
-    rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
-    rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
-    rh.ray.tnear = 0.f;
-    rh.ray.tfar = tfar;
-    rh.ray.time = 0.f;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  }
-  static Hit hit_of(const RTCRayHit& rh) {
-    Hit h;
-    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) h = {rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar};
-    return h;
-  }
-  // Traces n rays of neighbouring samples together (coherent stream).
-  void intersect_stream(RTCRayHit* rays, size_t n) const {
-    if (n == 0) return;
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    rtcIntersect1M(scene_, &ctx, rays, unsigned(n), sizeof(RTCRayHit));
-  }
-
-  bool occluded(Vec3f org, Vec3f dir, float tfar) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRay r;
-    r.org_x = org.x, r.org_y = org.y, r.org_z = org.z;
-    r.dir_x = dir.x, r.dir_y = dir.y, r.dir_z = dir.z;
-    r.tnear = 0.f;
-    r.tfar = tfar;
-    r.time = 0.f;
-    r.mask = 0xFFFFFFFFu;
-    r.id = 0;
-    r.flags = 0;
-    rtcOccluded1(scene_, &ctx, &r);
-    return r.tfar < 0.f;
-  }
-
- private:
-  static void on_error(void* self, RTCError code, const char* message) {
-    auto* s = static_cast<RayScene*>(self);
-    if (s->error_.empty()) s->error_ = message ? message : "unknown error";
-  }
-  void check() {
-    if (!error_.empty()) throw Error("bake: Embree: " + error_);
-  }
-  RTCDevice device_ = nullptr;
-  RTCScene scene_ = nullptr;
-  std::string error_;
-};
 
 // ---- small geometry helpers ---------------------------------------------------------------------
 
@@ -358,7 +234,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
   if (has(BakeMap::color) && high.materials.empty() && high.colors.empty())
     report.warnings.push_back("the high-poly mesh has no texture, vertex colours or material: the colour map is white");
 
-  RayScene scene(high);
+  const RayCaster scene(high);
   report.seconds_setup = seconds_since(t_setup);
   const auto t_transfer = Clock::now();
 
@@ -382,8 +258,8 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
     std::vector<float> signed_ts;
     std::vector<uint32_t> todo;
     std::vector<Vec3f> sp, sn;
-    std::vector<RayScene::Hit> hits, fwd;
-    std::vector<RTCRayHit> stream;
+    std::vector<RayCaster::Hit> hits, fwd, cast_hits;
+    std::vector<RayCaster::Ray> stream;
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
 
@@ -408,11 +284,11 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
       sp[i] = interp(low.positions[t[0]], low.positions[t[1]], low.positions[t[2]], w0, w1, w2);
       sn[i] = normalized(interp(low.normal.at(f, 0), low.normal.at(f, 1), low.normal.at(f, 2), w0, w1, w2));
     }
-    std::vector<RayScene::Hit>& hits = sc.hits;
+    std::vector<RayCaster::Hit>& hits = sc.hits;
     std::vector<float>& signed_ts = sc.signed_ts;
-    std::vector<RTCRayHit>& stream = sc.stream;
+    std::vector<RayCaster::Ray>& stream = sc.stream;
     std::vector<uint32_t>& todo = sc.todo;  // samples that still need the two-sided search
-    hits.assign(M, RayScene::Hit{});
+    hits.assign(M, RayCaster::Hit{});
     signed_ts.assign(M, 0.f);
     if (stream.size() < M) stream.resize(M);
     todo.clear();
@@ -427,17 +303,18 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
         const Vec3f d = sp[i] - c;
         len[i] = length(d);
         if (len[i] > eps) {
-          RayScene::set_ray(stream[cast.size()], c, d * (1.f / len[i]), 2.f * len[i]);
+          stream[cast.size()] = {c, d * (1.f / len[i]), 2.f * len[i]};
           cast.push_back(uint32_t(i));
         } else {
           todo.push_back(uint32_t(i));
         }
       }
-      scene.intersect_stream(stream.data(), cast.size());
+      sc.cast_hits.resize(cast.size());
+      scene.intersect(stream.data(), sc.cast_hits.data(), cast.size());
       n_rays += cast.size();
       for (size_t j = 0; j < cast.size(); ++j) {
         const uint32_t i = cast[j];
-        hits[i] = RayScene::hit_of(stream[j]);
+        hits[i] = sc.cast_hits[j];
         if (hits[i].valid()) signed_ts[i] = len[i] - hits[i].t;
         else todo.push_back(i);
       }
@@ -447,19 +324,20 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
     }
     if (!todo.empty()) {
       const size_t K = todo.size();
-      for (size_t j = 0; j < K; ++j) RayScene::set_ray(stream[j], sp[todo[j]] - sn[todo[j]] * eps, sn[todo[j]], dist + eps);
-      scene.intersect_stream(stream.data(), K);
-      std::vector<RayScene::Hit>& fwd = sc.fwd;
+      for (size_t j = 0; j < K; ++j) stream[j] = {sp[todo[j]] - sn[todo[j]] * eps, sn[todo[j]], dist + eps};
+      std::vector<RayCaster::Hit>& fwd = sc.fwd;
       fwd.resize(K);
+      scene.intersect(stream.data(), fwd.data(), K);
+      std::vector<RayCaster::Hit>& bwd_hits = sc.cast_hits;
+      bwd_hits.resize(K);
       for (size_t j = 0; j < K; ++j) {
-        fwd[j] = RayScene::hit_of(stream[j]);
         const float fwd_t = fwd[j].valid() ? fwd[j].t - eps : std::numeric_limits<float>::infinity();
-        RayScene::set_ray(stream[j], sp[todo[j]] + sn[todo[j]] * eps, sn[todo[j]] * -1.f, std::min(dist, std::fabs(fwd_t)) + eps);
+        stream[j] = {sp[todo[j]] + sn[todo[j]] * eps, sn[todo[j]] * -1.f, std::min(dist, std::fabs(fwd_t)) + eps};
       }
-      scene.intersect_stream(stream.data(), K);
+      scene.intersect(stream.data(), bwd_hits.data(), K);
       n_rays += 2 * K;
       for (size_t j = 0; j < K; ++j) {
-        const RayScene::Hit bwd = RayScene::hit_of(stream[j]);
+        const RayCaster::Hit bwd = bwd_hits[j];
         const float fwd_t = fwd[j].valid() ? fwd[j].t - eps : std::numeric_limits<float>::infinity();
         const float bwd_t = bwd.valid() ? bwd.t - eps : std::numeric_limits<float>::infinity();
         const uint32_t i = todo[j];
@@ -487,7 +365,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
           const uint32_t f = r.face;
           const float w1 = r.w1, w2 = r.w2, w0 = 1.f - w1 - w2;
           const Vec3f nN = interp(low.normal.at(f, 0), low.normal.at(f, 1), low.normal.at(f, 2), w0, w1, w2);
-          const RayScene::Hit& hit = hits[first + si];
+          const RayCaster::Hit& hit = hits[first + si];
           const float signed_t = signed_ts[first + si];
           ++n_total;
           if (!hit.valid()) {
@@ -550,7 +428,7 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
                 float sum = 0.f;
                 for (int i = 0; i < side_rays; ++i) {
                   const Vec3f d = fr.to_world(cosine_direction(hammersley(i, side_rays, rot)));
-                  const RayScene::Hit th = scene.intersect(org, d, thick_dist);
+                  const RayCaster::Hit th = scene.intersect(org, d, thick_dist);
                   sum += th.valid() ? th.t : thick_dist;
                 }
                 n_rays += side_rays;

@@ -1,0 +1,288 @@
+// Photo texturing pipeline: candidates (visibility + quality + mean colour per face and view),
+// outlier rejection, view selection, seam levelling, texel sampling, gutters.
+#include "photo/photo.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include "core/error.hpp"
+#include "photo/photo_impl.hpp"
+#include "raycast/raycast.hpp"
+#include "unwrap/texels.hpp"
+
+namespace texforge {
+namespace photo_impl {
+
+bool sample_linear(const Image& img, Vec2d p, Vec3f& out) {
+  // Pixel centres at (i + 0.5, j + 0.5).
+  const double fx = p.x - 0.5, fy = p.y - 0.5;
+  if (!(fx >= 0.0 && fy >= 0.0 && fx <= img.width - 1.0 && fy <= img.height - 1.0)) return false;
+  const int x0 = std::min(int(fx), img.width - 2 < 0 ? 0 : img.width - 2);
+  const int y0 = std::min(int(fy), img.height - 2 < 0 ? 0 : img.height - 2);
+  const int x1 = std::min(x0 + 1, img.width - 1), y1 = std::min(y0 + 1, img.height - 1);
+  const float ax = float(fx - x0), ay = float(fy - y0);
+  const int ch = img.channels;
+  static const auto lut = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = srgb_to_linear(i / 255.f);
+    return t;
+  }();
+  auto px = [&](int x, int y) {
+    const uint8_t* q = img.row<uint8_t>(y) + size_t(x) * ch;
+    return ch >= 3 ? Vec3f{lut[q[0]], lut[q[1]], lut[q[2]]} : Vec3f{lut[q[0]], lut[q[0]], lut[q[0]]};
+  };
+  out = (px(x0, y0) * (1 - ax) + px(x1, y0) * ax) * (1 - ay) + (px(x0, y1) * (1 - ax) + px(x1, y1) * ax) * ay;
+  return true;
+}
+
+std::vector<uint32_t> face_adjacency(const Mesh& mesh) {
+  // Edges keyed by (min, max) position index; an edge with exactly two faces links them.
+  const size_t F = mesh.triangles.size();
+  std::vector<std::pair<uint64_t, uint32_t>> edges;
+  edges.reserve(3 * F);
+  for (size_t f = 0; f < F; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = mesh.triangles[f][k], b = mesh.triangles[f][(k + 1) % 3];
+      edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), uint32_t(3 * f + k)});
+    }
+  std::sort(edges.begin(), edges.end());
+  std::vector<uint32_t> adj(3 * F, kNoFace);
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+    if (j - i == 2) {
+      adj[edges[i].second] = edges[i + 1].second / 3;
+      adj[edges[i + 1].second] = edges[i].second / 3;
+    }
+    i = j;
+  }
+  return adj;
+}
+
+}  // namespace photo_impl
+
+namespace {
+
+using namespace photo_impl;
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+bool finite_camera(const Camera& c) {
+  bool ok = std::isfinite(c.fx) && std::isfinite(c.fy) && std::isfinite(c.cx) && std::isfinite(c.cy) && c.fx > 0 &&
+            c.fy > 0 && std::isfinite(c.t.x) && std::isfinite(c.t.y) && std::isfinite(c.t.z) &&
+            std::isfinite(c.k1) && std::isfinite(c.k2) && std::isfinite(c.p1) && std::isfinite(c.p2) &&
+            std::isfinite(c.k3);
+  for (double r : c.R) ok = ok && std::isfinite(r);
+  return ok;
+}
+
+bool mask_ok(const PhotoView& v, Vec2d p) {
+  if (v.mask.empty()) return true;
+  const int x = int(p.x), y = int(p.y);
+  if (x < 0 || y < 0 || x >= v.mask.width || y >= v.mask.height) return false;
+  return v.mask.row<uint8_t>(y)[size_t(x) * v.mask.channels] >= 128;
+}
+
+// Visibility and quality of every face in every view (parallel over faces).
+Candidates find_candidates(const Mesh& mesh, const std::vector<PhotoView>& views, const RayCaster& rays, float min_cos,
+                           float eps) {
+  const size_t F = mesh.triangles.size(), V = views.size();
+  std::vector<Vec3d> centers(V);
+  for (size_t v = 0; v < V; ++v) centers[v] = camera_center(views[v].camera);
+  std::vector<std::vector<Candidate>> per_face(F);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, F, 256), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t f = r.begin(); f != r.end(); ++f) {
+      const Tri& t = mesh.triangles[f];
+      const Vec3f a = mesh.positions[t[0]], b = mesh.positions[t[1]], c = mesh.positions[t[2]];
+      const Vec3f nrm = cross(b - a, c - a);
+      const float len = length(nrm);
+      if (!(len > 0.f)) continue;
+      const Vec3f n = nrm * (1.f / len);
+      const Vec3f centroid = (a + b + c) * (1.f / 3.f);
+      // Test points: the centroid and the corners pulled 10% towards it.
+      const Vec3f pts[4] = {centroid, a * 0.9f + centroid * 0.1f, b * 0.9f + centroid * 0.1f, c * 0.9f + centroid * 0.1f};
+      for (size_t v = 0; v < V; ++v) {
+        const PhotoView& view = views[v];
+        const Vec3d C = centers[v];
+        const Vec3f to_cam{float(C.x - centroid.x), float(C.y - centroid.y), float(C.z - centroid.z)};
+        const float dist = length(to_cam);
+        if (!(dist > 0.f) || dot(n, to_cam) / dist < min_cos) continue;
+        Vec2d proj[3];
+        bool inside = true;
+        for (int k = 0; k < 3 && inside; ++k) {
+          const Vec3f p = mesh.positions[t[k]];
+          const auto q = project(view.camera, to_double(p));
+          inside = q && q->x >= 0.5 && q->y >= 0.5 && q->x <= view.image.width - 0.5 && q->y <= view.image.height - 0.5;
+          if (inside) proj[k] = *q;
+        }
+        if (!inside) continue;
+        bool visible = true;
+        for (const Vec3f& p : pts) {
+          const auto q = project(view.camera, to_double(p));
+          if (!q || !mask_ok(view, *q)) {
+            visible = false;
+            break;
+          }
+          const Vec3f d{float(C.x - p.x), float(C.y - p.y), float(C.z - p.z)};
+          const float L = length(d);
+          if (rays.occluded(p + n * eps, d * (1.f / L), L - 2.f * eps)) {
+            visible = false;
+            break;
+          }
+        }
+        if (!visible) continue;
+        const double area = 0.5 * std::fabs((proj[1].x - proj[0].x) * (proj[2].y - proj[0].y) -
+                                            (proj[2].x - proj[0].x) * (proj[1].y - proj[0].y));
+        // Mean colour: a barycentric grid of points over the face (about one per pixel, at most 45).
+        const int m = std::clamp(int(std::sqrt(area)), 1, 8);
+        Vec3f sum{0, 0, 0};
+        int count = 0;
+        for (int i = 0; i <= m; ++i)
+          for (int j = 0; j <= m - i; ++j) {
+            const float w1 = (i + 1.f / 3.f) / (m + 1.f), w2 = (j + 1.f / 3.f) / (m + 1.f);
+            const Vec3f p = a * (1.f - w1 - w2) + b * w1 + c * w2;
+            const auto q = project(view.camera, to_double(p));
+            Vec3f col;
+            if (q && sample_linear(view.image, *q, col)) sum = sum + col, ++count;
+          }
+        if (count == 0) continue;
+        per_face[f].push_back({uint32_t(v), float(area), sum * (1.f / float(count))});
+      }
+    }
+  });
+  Candidates c;
+  c.start.resize(F + 1, 0);
+  for (size_t f = 0; f < F; ++f) c.start[f + 1] = c.start[f] + uint32_t(per_face[f].size());
+  c.list.reserve(c.start[F]);
+  for (auto& l : per_face) c.list.insert(c.list.end(), l.begin(), l.end());
+  return c;
+}
+
+}  // namespace
+
+Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views, const PhotoTextureOptions& o,
+                          PhotoTextureReport* out_report, const ProgressCallback& progress) {
+  if (mesh.triangles.empty()) throw Error("texture: the mesh has no triangles");
+  if (mesh.uv.empty()) throw Error("texture: the mesh has no UVs (unwrap it first)");
+  if (views.empty()) throw Error("texture: no photos");
+  if (o.resolution < 1 || o.resolution > 32768) throw Error("texture: resolution must be 1..32768");
+  const int grid = int(std::lround(std::sqrt(double(std::max(o.samples, 1)))));
+  if (grid * grid != o.samples || grid > 8) throw Error("texture: samples must be a square number from 1 to 64");
+  for (const PhotoView& v : views) {
+    if (v.image.empty() || v.image.type != PixelType::u8 || v.image.channels < 1)
+      throw Error(v.name, "photo is empty or not 8-bit");
+    if (v.image.width != v.camera.width || v.image.height != v.camera.height)
+      throw Error(v.name, "photo is " + std::to_string(v.image.width) + "x" + std::to_string(v.image.height) +
+                              " but its camera is " + std::to_string(v.camera.width) + "x" +
+                              std::to_string(v.camera.height));
+    if (!finite_camera(v.camera)) throw Error(v.name, "camera has a non-finite or non-positive parameter");
+    if (!v.mask.empty() && (v.mask.width != v.image.width || v.mask.height != v.image.height))
+      throw Error(v.name, "mask size differs from the photo's");
+  }
+  PhotoTextureReport report;
+  const size_t F = mesh.triangles.size();
+  report.faces = uint32_t(F);
+
+  auto t0 = Clock::now();
+  const Bounds bb = bounds(mesh);
+  const float eps = 1e-4f * length(bb.max - bb.min);
+  const RayCaster rays(mesh);
+  texforge::report(progress, "visibility", 0.0);
+  Candidates cand = find_candidates(mesh, views, rays, o.min_cos, eps);
+  report.seconds_visibility = seconds_since(t0);
+  if (cand.list.empty()) throw Error("texture: no face is visible in any photo (check the cameras and the mesh's frame)");
+
+  t0 = Clock::now();
+  texforge::report(progress, "view selection", 0.0);
+  if (o.outlier_rejection) report.rejected_candidates = reject_outliers(cand);
+  const std::vector<uint32_t> adj = face_adjacency(mesh);
+  const Labeling lab = o.selection == ViewSelection::mrf ? select_views_mrf(cand, adj, o.smoothness)
+                                                         : select_views_angle(mesh, views, cand, adj, o.border_threshold);
+  report.energy_initial = lab.energy_initial, report.energy_final = lab.energy_final;
+  report.faces_per_view.assign(views.size(), 0);
+  for (size_t f = 0; f < F; ++f) {
+    if (lab.label[f] == 0) ++report.faces_unseen;
+    else ++report.faces_per_view[lab.label[f] - 1];
+    for (int k = 0; k < 3; ++k)
+      if (adj[3 * f + k] != kNoFace && adj[3 * f + k] > f && lab.label[adj[3 * f + k]] != lab.label[f]) ++report.seam_edges;
+  }
+  report.seconds_selection = seconds_since(t0);
+
+  t0 = Clock::now();
+  texforge::report(progress, "seam levelling", 0.0);
+  Leveling lev;
+  if (o.level_seams) lev = level_seams(mesh, views, lab.label, adj);
+  report.seconds_leveling = seconds_since(t0);
+
+  // Texels: each sample from its face's photo, plus the interpolated offset; averaged per texel.
+  t0 = Clock::now();
+  const int R = o.resolution;
+  Image tex = make_image(R, R, 3, PixelType::u8, ColorSpace::srgb);
+  std::vector<uint8_t> seen(size_t(R) * R, 0);
+  std::atomic<uint64_t> texels{0}, unseen{0};
+  std::mutex progress_mutex;
+  for_each_texel_tile(
+      mesh, R, R, grid,
+      [&](const TexelTile& tile) {
+        uint64_t n_tex = 0, n_unseen = 0;
+        for (size_t i = 0; i < tile.texel.size(); ++i) {
+          Vec3f sum{0, 0, 0};
+          int count = 0;
+          for (uint32_t s = tile.start[i]; s < tile.start[i + 1]; ++s) {
+            const TexelSample& smp = tile.samples[s];
+            const uint32_t l = lab.label[smp.face];
+            if (l == 0) continue;
+            const float w0 = 1.f - smp.w1 - smp.w2;
+            const Tri& t = mesh.triangles[smp.face];
+            const Vec3f p = mesh.positions[t[0]] * w0 + mesh.positions[t[1]] * smp.w1 + mesh.positions[t[2]] * smp.w2;
+            const PhotoView& view = views[l - 1];
+            const auto q = project(view.camera, to_double(p));
+            Vec3f col;
+            if (!q || !sample_linear(view.image, *q, col)) continue;
+            if (!lev.offsets.empty()) {
+              const float w[3] = {w0, smp.w1, smp.w2};
+              for (int k = 0; k < 3; ++k) {
+                const int32_t oi = lev.offset_index[3 * smp.face + k];
+                if (oi >= 0) col = col + lev.offsets[oi] * w[k];
+              }
+            }
+            sum = sum + col, ++count;
+          }
+          ++n_tex;
+          if (count == 0) {
+            ++n_unseen;
+            continue;
+          }
+          const Vec3f c = sum * (1.f / float(count));
+          uint8_t* dst = tex.data.data() + size_t(tile.texel[i]) * 3;
+          dst[0] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.x, 0.f, 1.f))));
+          dst[1] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.y, 0.f, 1.f))));
+          dst[2] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.z, 0.f, 1.f))));
+          seen[tile.texel[i]] = 1;
+        }
+        texels += n_tex, unseen += n_unseen;
+      },
+      [&](size_t done, size_t n) {
+        if (progress && (done % 64 == 0 || done == n)) {
+          std::lock_guard lock(progress_mutex);
+          texforge::report(progress, "texture", double(done) / double(n));
+        }
+      });
+  report.texels = texels, report.texels_unseen = unseen;
+  // Unseen texels and the gutters take the nearest seen texel's colour.
+  dilate_gutters(tex, seen, o.padding);
+  report.seconds_texture = seconds_since(t0);
+  if (report.faces_unseen > 0)
+    report.warnings.push_back(std::to_string(report.faces_unseen) + " of " + std::to_string(F) +
+                              " faces are seen by no photo: filled from their neighbours");
+  if (out_report) *out_report = std::move(report);
+  return tex;
+}
+
+}  // namespace texforge

@@ -1,0 +1,65 @@
+// Photo texturing: a colour texture on a mesh's UV atlas from calibrated photos.
+//
+// Pipeline (after Waechter et al. 2014, "Let there be color!"): per face and photo, visibility
+// (in front, inside the image and the photo's mask, not occluded: Embree rays to the camera) and
+// a quality (the face's projected area in pixels); photo-consistency outlier rejection (views
+// whose colour for a face disagrees with the consensus: occluders, highlights); one view per
+// face, chosen by an MRF (data term: 1 - quality / the face's best quality; Potts seam term)
+// solved by alpha-expansion with Boykov-Kolmogorov max-flow, or by the editable-texture rule
+// (most frontal view, border faces with a colour jump re-assigned to an in-between view); global
+// seam levelling (per vertex and view colour offsets, sparse least squares, so both sides of
+// every seam agree); then every texel is sampled from its face's photo through the exact camera
+// model (bilinear, linear light) plus the interpolated offset. Unseen texels and gutters take the
+// nearest seen texel's colour.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/camera.hpp"
+#include "core/image.hpp"
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+
+namespace texforge {
+
+struct PhotoView {
+  std::string name;
+  Camera camera;
+  Image image;  // 8-bit sRGB, RGB or RGBA, the camera's size
+  Image mask;   // optional, 1 channel 8-bit, the image's size: pixels < 128 are ignored
+};
+
+enum class ViewSelection : uint8_t { mrf, angle };
+
+struct PhotoTextureOptions {
+  int resolution = 2048;                     // texture width and height
+  int samples = 4;                           // sub-texel samples per texel (a square)
+  ViewSelection selection = ViewSelection::mrf;
+  float smoothness = 1.0f;                   // Potts weight per seam edge (data costs are in [0,1])
+  float min_cos = 0.1f;                      // views seeing a face more obliquely are not used
+  bool outlier_rejection = true;
+  bool level_seams = true;
+  float border_threshold = 0.08f;            // angle rule: colour jump (linear RGB) that moves a border face
+  int padding = -1;                          // gutter texels (-1: fill the whole background)
+};
+
+struct PhotoTextureReport {
+  uint32_t faces = 0, faces_unseen = 0;
+  uint32_t seam_edges = 0;                   // edges between faces of different views
+  uint32_t rejected_candidates = 0;          // (face, view) pairs removed as outliers
+  std::vector<uint32_t> faces_per_view;
+  uint64_t texels = 0, texels_unseen = 0;    // covered texels, and those on unseen faces
+  double energy_initial = 0, energy_final = 0;
+  double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0;
+  std::vector<std::string> warnings;
+};
+
+// The texture (8-bit sRGB RGB, resolution^2) for `mesh`'s UVs. Throws texforge::Error when the
+// mesh has no UVs or triangles, there are no views, an image is empty or its size differs from
+// its camera's, a camera is not finite, or no face is seen by any view.
+Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views, const PhotoTextureOptions& options,
+                          PhotoTextureReport* report = nullptr, const ProgressCallback& progress = {});
+
+}  // namespace texforge

@@ -1,0 +1,55 @@
+// Photo texturing internals (namespace texforge::photo_impl), tested directly.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/math.hpp"
+#include "photo/photo.hpp"
+
+namespace texforge::photo_impl {
+
+// A view that sees a face: its quality (projected area in pixels) and the face's mean colour in
+// it (linear RGB).
+struct Candidate {
+  uint32_t view;
+  float quality;
+  Vec3f color;
+};
+
+// Per face, its candidates: list[start[f] .. start[f + 1]).
+struct Candidates {
+  std::vector<uint32_t> start;
+  std::vector<Candidate> list;
+};
+
+// Face adjacency over manifold edges: neighbours of f are adj[3f .. 3f+2] (kNoFace when none).
+constexpr uint32_t kNoFace = 0xFFFFFFFFu;
+std::vector<uint32_t> face_adjacency(const Mesh& mesh);
+
+// Removes, per face with >= 3 candidates, those whose colour is far from the mode of the
+// candidates' colours (mean shift with a Gaussian kernel). Returns how many were removed.
+uint32_t reject_outliers(Candidates& c);
+
+// Labels: 0 = unseen, v + 1 = view v. The MRF (alpha-expansion, Potts) and the angle rule.
+struct Labeling {
+  std::vector<uint32_t> label;
+  double energy_initial = 0, energy_final = 0;
+};
+Labeling select_views_mrf(const Candidates& c, const std::vector<uint32_t>& adjacency, float smoothness);
+Labeling select_views_angle(const Mesh& mesh, const std::vector<PhotoView>& views, const Candidates& c,
+                            const std::vector<uint32_t>& adjacency, float border_threshold);
+
+// Colour of image `view` at pixel p (bilinear, linear light), or false outside.
+bool sample_linear(const Image& image, Vec2d p, Vec3f& out);
+
+// Per-vertex-per-label colour offsets (linear RGB) making both sides of every seam agree; indexed
+// by offset_index[3f + k] for corner k of face f (-1: none).
+struct Leveling {
+  std::vector<int32_t> offset_index;
+  std::vector<Vec3f> offsets;
+};
+Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<uint32_t>& label,
+                     const std::vector<uint32_t>& adjacency);
+
+}  // namespace texforge::photo_impl

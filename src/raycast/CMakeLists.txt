@@ -1,0 +1,1 @@
+texforge_module(raycast DEPENDS core PRIVATE_LIBS embree)

@@ -1,0 +1,261 @@
+// Photo texturing on a synthetic scene with exactly known colours: a unit sphere whose colour is a
+// smooth function of position, photographed (ray cast here) by a ring of pinhole cameras; the
+// texture must reproduce the function on the atlas. Plus MRF/angle selection, outlier rejection
+// of an occluded photo, seam levelling of exposure differences, and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "core/tangents.hpp"
+#include "photo/photo.hpp"
+#include "photo/photo_impl.hpp"
+#include "raycast/raycast.hpp"
+#include "test_util.hpp"
+#include "unwrap/texels.hpp"
+#include "unwrap/unwrap.hpp"
+
+namespace texforge {
+namespace {
+
+Mesh sphere(int level) {
+  const float t = (1.f + std::sqrt(5.f)) / 2.f;
+  Mesh m;
+  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (int l = 0; l < level; ++l) {
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+    auto midpoint = [&](uint32_t a, uint32_t b) {
+      const auto key = std::minmax(a, b);
+      if (auto it = mid.find(key); it != mid.end()) return it->second;
+      m.positions.push_back((m.positions[a] + m.positions[b]) * 0.5f);
+      return mid[key] = uint32_t(m.positions.size() - 1);
+    };
+    std::vector<Tri> next;
+    for (const Tri& f : m.triangles) {
+      const uint32_t a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
+      next.push_back({f[0], a, c});
+      next.push_back({f[1], b, a});
+      next.push_back({f[2], c, b});
+      next.push_back({a, b, c});
+    }
+    m.triangles = std::move(next);
+  }
+  for (Vec3f& p : m.positions) p = normalized(p);
+  return m;
+}
+
+// The surface colour (sRGB in [0,1]) at p.
+Vec3f truth(Vec3f p) { return {0.5f + 0.4f * p.x, 0.5f + 0.35f * p.y, 0.5f + 0.3f * p.z}; }
+
+// A camera at `eye` looking at the origin, y down in the image.
+Camera look_at(Vec3d eye, int size) {
+  Camera c;
+  c.width = c.height = size;
+  c.fx = c.fy = size * 1.2;
+  c.cx = c.cy = size / 2.0;
+  auto norm = [](Vec3d v) { const double l = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z); return Vec3d{v.x / l, v.y / l, v.z / l}; };
+  auto crs = [](Vec3d a, Vec3d b) { return Vec3d{a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; };
+  const Vec3d z = norm({-eye.x, -eye.y, -eye.z});
+  Vec3d up{0, 0, 1};
+  if (std::fabs(z.z) > 0.95) up = {0, 1, 0};
+  const Vec3d x = norm(crs(z, up)), y = crs(z, x);
+  c.R = {x.x, x.y, x.z, y.x, y.y, y.z, z.x, z.y, z.z};
+  c.t = {-(x.x * eye.x + x.y * eye.y + x.z * eye.z), -(y.x * eye.x + y.y * eye.y + y.z * eye.z),
+         -(z.x * eye.x + z.y * eye.y + z.z * eye.z)};
+  return c;
+}
+
+// Renders `mesh` with the colour function (times `gain`) from `cam`: one ray per pixel centre.
+PhotoView photograph(const Mesh& mesh, const RayCaster& rays, const Camera& cam, float gain, std::string name) {
+  PhotoView v;
+  v.name = std::move(name);
+  v.camera = cam;
+  v.image = make_image(cam.width, cam.height, 3, PixelType::u8, ColorSpace::srgb);
+  const Vec3d C = camera_center(cam);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      const auto d = pixel_ray(cam, {x + 0.5, y + 0.5});
+      const Vec3f org{float(C.x), float(C.y), float(C.z)}, dir{float(d->x), float(d->y), float(d->z)};
+      const RayCaster::Hit h = rays.intersect(org, dir, 100.f);
+      if (!h.valid()) continue;
+      const Vec3f p = org + dir * h.t;
+      const Vec3f c = truth(p);
+      uint8_t* px = v.image.row<uint8_t>(y) + 3 * x;
+      px[0] = uint8_t(std::lround(255.f * std::clamp(c.x * gain, 0.f, 1.f)));
+      px[1] = uint8_t(std::lround(255.f * std::clamp(c.y * gain, 0.f, 1.f)));
+      px[2] = uint8_t(std::lround(255.f * std::clamp(c.z * gain, 0.f, 1.f)));
+    }
+  return v;
+}
+
+struct Scene {
+  Mesh mesh = sphere(3);
+  std::vector<PhotoView> views;
+  explicit Scene(int n_views = 10, int size = 160, std::vector<float> gains = {}) {
+    unwrap(mesh);
+    const RayCaster rays(mesh);
+    for (int i = 0; i < n_views; ++i) {
+      const double a = 2 * 3.14159265358979 * i / n_views, e = (i % 2 ? 0.5 : -0.4);
+      const Vec3d eye{4 * std::cos(a) * std::cos(e), 4 * std::sin(a) * std::cos(e), 4 * std::sin(e)};
+      views.push_back(photograph(mesh, rays, look_at(eye, size), gains.empty() ? 1.f : gains[i % gains.size()],
+                                 "view" + std::to_string(i)));
+    }
+  }
+};
+
+// Mean and max |texture - truth| (8-bit levels) over texels that show a face (centre samples).
+std::pair<double, double> texture_error(const Mesh& mesh, const Image& tex) {
+  double sum = 0, worst = 0;
+  uint64_t n = 0;
+  std::mutex mu;
+  for_each_texel_tile(mesh, tex.width, tex.height, 1, [&](const TexelTile& tile) {
+    double s = 0, w = 0;
+    uint64_t k = 0;
+    for (size_t i = 0; i < tile.texel.size(); ++i) {
+      const TexelSample& smp = tile.samples[tile.start[i]];
+      const Tri& t = mesh.triangles[smp.face];
+      const float w0 = 1 - smp.w1 - smp.w2;
+      const Vec3f p = mesh.positions[t[0]] * w0 + mesh.positions[t[1]] * smp.w1 + mesh.positions[t[2]] * smp.w2;
+      const Vec3f c = truth(p);
+      const uint8_t* q = tex.data.data() + size_t(tile.texel[i]) * 3;
+      const double e = (std::fabs(q[0] - 255.0 * c.x) + std::fabs(q[1] - 255.0 * c.y) + std::fabs(q[2] - 255.0 * c.z)) / 3;
+      s += e, w = std::max(w, e), ++k;
+    }
+    std::lock_guard lock(mu);
+    sum += s, worst = std::max(worst, w), n += k;
+  });
+  return {sum / double(n), worst};
+}
+
+TEST(Photo, TextureReproducesTheSurfaceColours) {
+  Scene s;
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  PhotoTextureReport r;
+  const Image tex = texture_from_photos(s.mesh, s.views, o, &r);
+  ASSERT_EQ(tex.width, 256);
+  EXPECT_EQ(r.faces, s.mesh.triangles.size());
+  EXPECT_LT(r.faces_unseen, r.faces / 50);  // the poles may be unseen
+  EXPECT_LE(r.energy_final, r.energy_initial);
+  const auto [mean, worst] = texture_error(s.mesh, tex);
+  EXPECT_LT(mean, 1.5) << "mean abs error (8-bit levels)";
+  EXPECT_LT(worst, 25.0);
+  uint32_t used = 0;
+  for (uint32_t n : r.faces_per_view) used += n > 0;
+  EXPECT_GE(used, 6u);
+}
+
+TEST(Photo, AngleRuleAlsoReproducesTheColours) {
+  Scene s;
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.selection = ViewSelection::angle;
+  const Image tex = texture_from_photos(s.mesh, s.views, o);
+  EXPECT_LT(texture_error(s.mesh, tex).first, 1.5);
+}
+
+TEST(Photo, MrfSmoothsASaltAndPepperLabeling) {
+  // Every face sees three views with random qualities: the best view per face is noise; the MRF
+  // must join faces into patches (far fewer seams) at a lower energy.
+  const Mesh m = sphere(3);
+  photo_impl::Candidates c;
+  c.start.push_back(0);
+  uint32_t state = 12345;
+  auto rnd = [&] { state = state * 1664525u + 1013904223u; return float(state >> 8) / 16777216.f; };
+  for (size_t f = 0; f < m.triangles.size(); ++f) {
+    for (uint32_t v = 0; v < 3; ++v) c.list.push_back({v, 0.5f + 0.5f * rnd(), {0, 0, 0}});
+    c.start.push_back(uint32_t(c.list.size()));
+  }
+  const std::vector<uint32_t> adj = photo_impl::face_adjacency(m);
+  auto seams = [&](const std::vector<uint32_t>& l) {
+    int n = 0;
+    for (size_t f = 0; f < l.size(); ++f)
+      for (int k = 0; k < 3; ++k)
+        if (adj[3 * f + k] > f && adj[3 * f + k] != photo_impl::kNoFace && l[adj[3 * f + k]] != l[f]) ++n;
+    return n;
+  };
+  const photo_impl::Labeling greedy = photo_impl::select_views_mrf(c, adj, 0.f);
+  const photo_impl::Labeling mrf = photo_impl::select_views_mrf(c, adj, 0.3f);
+  EXPECT_LT(seams(mrf.label), seams(greedy.label) / 4) << seams(mrf.label) << " vs " << seams(greedy.label);
+  EXPECT_LT(mrf.energy_final, 0.5 * mrf.energy_initial);
+  for (uint32_t l : mrf.label) EXPECT_TRUE(l >= 1 && l <= 3);
+}
+
+TEST(Photo, OccludedPhotoIsRejectedAsAnOutlier) {
+  Scene s;
+  // Paint a red blob over the middle of photo 0 (a moving occluder the mesh does not have).
+  Image& img = s.views[0].image;
+  for (int y = 50; y < 110; ++y)
+    for (int x = 50; x < 110; ++x) {
+      uint8_t* p = img.row<uint8_t>(y) + 3 * x;
+      p[0] = 255, p[1] = 0, p[2] = 0;
+    }
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  PhotoTextureReport r;
+  const Image with = texture_from_photos(s.mesh, s.views, o, &r);
+  EXPECT_GT(r.rejected_candidates, 10u);
+  o.outlier_rejection = false;
+  const Image without = texture_from_photos(s.mesh, s.views, o);
+  EXPECT_LT(texture_error(s.mesh, with).first, 2.5);
+  EXPECT_GT(texture_error(s.mesh, without).first, texture_error(s.mesh, with).first);
+}
+
+TEST(Photo, SeamLevellingEvensOutExposureDifferences) {
+  Scene s(10, 160, {0.8f, 1.15f});
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.level_seams = false;
+  const Image raw = texture_from_photos(s.mesh, s.views, o);
+  o.level_seams = true;
+  const Image level = texture_from_photos(s.mesh, s.views, o);
+  // Neighbouring texels of the same chart differ by little on a smooth colour field; exposure
+  // seams make jumps. Count large jumps between horizontal neighbours that both show a face.
+  std::vector<uint8_t> covered(size_t(256) * 256, 0);
+  for_each_texel_tile(s.mesh, 256, 256, 1, [&](const TexelTile& t) {
+    for (uint32_t i : t.texel) covered[i] = 1;
+  });
+  auto jumps = [&](const Image& im) {
+    int n = 0;
+    for (int y = 0; y < 256; ++y)
+      for (int x = 0; x + 1 < 256; ++x) {
+        const size_t i = size_t(y) * 256 + x;
+        if (!covered[i] || !covered[i + 1]) continue;
+        const uint8_t *a = im.data.data() + 3 * i, *b = a + 3;
+        if (std::abs(int(a[0]) - int(b[0])) + std::abs(int(a[1]) - int(b[1])) + std::abs(int(a[2]) - int(b[2])) > 24) ++n;
+      }
+    return n;
+  };
+  EXPECT_LT(jumps(level), jumps(raw) / 2) << jumps(level) << " vs " << jumps(raw);
+}
+
+TEST(Photo, BadInputIsRejected) {
+  Scene s(2, 32);
+  PhotoTextureOptions o;
+  o.resolution = 32;
+  EXPECT_NE(test::error_of([&] { texture_from_photos(s.mesh, {}, o); }).find("no photos"), std::string::npos);
+  Mesh no_uv = s.mesh;
+  no_uv.uv = {};
+  EXPECT_NE(test::error_of([&] { texture_from_photos(no_uv, s.views, o); }).find("no UVs"), std::string::npos);
+  auto views = s.views;
+  views[0].camera.width = 40;
+  EXPECT_NE(test::error_of([&] { texture_from_photos(s.mesh, views, o); }).find("view0: photo is 32x32 but its camera is 40x32"),
+            std::string::npos);
+  views = s.views;
+  views[1].camera.fx = std::nan("");
+  EXPECT_NE(test::error_of([&] { texture_from_photos(s.mesh, views, o); }).find("view1: camera has a non-finite"),
+            std::string::npos);
+  views = s.views;
+  views.resize(1);
+  views[0].camera.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  views[0].camera.t = {0, 0, -50};  // the whole mesh behind the camera
+  EXPECT_NE(test::error_of([&] { texture_from_photos(s.mesh, views, o); }).find("no face is visible"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace texforge
