@@ -1,4 +1,4 @@
-# libFuzzer targets, one per mesh reader plus one for image decoding. Built only with
+# libFuzzer targets, one per mesh reader, one per camera file parser, one for image decoding. Built only with
 # -DTEXFORGE_FUZZ=ON and clang; the top-level CMakeLists already compiles all code with
 # -fsanitize=fuzzer-no-link,address,undefined. Run them through scripts/fuzz.
 set(TEXFORGE_FUZZ_FORMATS obj ply off stl vrml gltf glb)
@@ -9,6 +9,15 @@ foreach(format IN LISTS TEXFORGE_FUZZ_FORMATS)
   target_link_libraries(fuzz_${format} PRIVATE texforge_io)
   target_link_options(fuzz_${format} PRIVATE -fsanitize=fuzzer)
   list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_${format})
+endforeach()
+
+set(TEXFORGE_FUZZ_CAMERA_FORMATS colmap middlebury bundler mve openmvs json)
+foreach(format IN LISTS TEXFORGE_FUZZ_CAMERA_FORMATS)
+  add_executable(fuzz_cameras_${format} fuzz_cameras.cpp)
+  target_compile_definitions(fuzz_cameras_${format} PRIVATE TEXFORGE_FUZZ_CAMERA_FORMAT=${format})
+  target_link_libraries(fuzz_cameras_${format} PRIVATE texforge_io)
+  target_link_options(fuzz_cameras_${format} PRIVATE -fsanitize=fuzzer)
+  list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_cameras_${format})
 endforeach()
 
 add_executable(fuzz_image fuzz_image.cpp)

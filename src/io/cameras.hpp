@@ -44,9 +44,11 @@
 //                                "t": [tx,ty,tz],
 //                                "dist": [k1,k2,p1,p2,k3] } ] }  // optional, 0-5 numbers
 //
-// Writers are atomic per file and exact (numbers are written so they read back bit-identical,
-// COLMAP's quaternions up to rounding); a camera a format cannot hold (distortion in Middlebury,
-// an off-centre principal point in Bundler, ...) is an error, never silently approximated.
+// Writers are atomic per file and exact: numbers are written in the shortest form that reads back
+// bit-identical, so only the conversions a format forces (COLMAP quaternions, MVE's relative focal
+// length, the half-pixel shifts) round, by ~1e-14 px in projection. A camera a format cannot hold
+// (distortion in Middlebury, an off-centre principal point in Bundler, ...) is an error, never
+// silently approximated.
 // Writers record image names and paths only: they never copy images.
 #pragma once
 

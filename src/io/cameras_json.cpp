@@ -53,6 +53,10 @@ CameraSet parse_json(std::string_view text, const std::string& name, const Image
     std::string what = e.what();
     if (const size_t p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
     throw Error::at_byte(name, e.byte, "invalid JSON: " + what);
+  } catch (const json::exception& e) {  // out_of_range.406: a number beyond double ("1e999")
+    std::string what = e.what();
+    if (const size_t p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    throw Error(name, "invalid JSON: " + what);
   }
   if (!doc.is_object() || !doc.contains("images") || !doc["images"].is_array())
     throw Error(name, "expected an object with an \"images\" array");

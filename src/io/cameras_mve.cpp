@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <ostream>
+#include <set>
 
 #include "core/error.hpp"
 #include "core/file.hpp"
@@ -69,8 +70,11 @@ void write_mve(const CameraSet& set, const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   auto f = format_double;
+  std::set<std::string> stems;
   for (const auto& v : set.views) {
     const Camera& c = v.camera;
+    if (!stems.insert(std::filesystem::path(v.name).stem().string()).second)
+      throw Error(dir, "two images named " + std::filesystem::path(v.name).stem().string() + ".*: their .cam files would collide");
     const std::string stem = std::filesystem::path(v.name).stem().string();
     const std::string path = (std::filesystem::path(dir) / (stem + ".cam")).string();
     if (stem.empty()) throw Error(path, "camera without an image name");

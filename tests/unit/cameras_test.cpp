@@ -390,6 +390,8 @@ TEST(Cameras, TextFormatErrors) {
             "c.json: images[0].image a is 640x480 but the camera is 641x480");
   EXPECT_EQ(js("{\"images\": [1,]}").rfind("c.json: byte 15: invalid JSON: ", 0), 0u);
   EXPECT_EQ(js("[]"), "c.json: expected an object with an \"images\" array");
+  // Found by fuzz_cameras_json: nlohmann throws out_of_range (not parse_error) for this.
+  EXPECT_EQ(js("{\"width\": 1e999}"), "c.json: invalid JSON: number overflow parsing '1e999'");
 }
 
 TEST(Cameras, FilesystemErrors) {
@@ -551,6 +553,42 @@ TEST(Cameras, SceauxOpenMvsSeesItsMesh) {
     const double share = double(in) / double(mesh.positions.size());
     EXPECT_GT(share, 0.5) << v.name;
   }
+}
+
+}  // namespace
+}  // namespace texforge
+
+namespace texforge {
+namespace {
+
+// The committed fuzz seeds are valid inputs, so the fuzzer starts from the accepting paths.
+TEST(Cameras, FuzzSeedsParse) {
+  const fs::path seeds = fs::path(TEXFORGE_SOURCE_DIR) / "fuzz" / "seeds";
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  auto split = [](const std::string& s) {
+    const size_t nul = s.find('\0');
+    return std::pair<std::string, std::string>(s.substr(0, nul), s.substr(nul + 1));
+  };
+  size_t n = 0;
+  for (const std::string f : {"colmap", "middlebury", "bundler", "mve", "openmvs", "json"}) {
+    for (const auto& e : fs::directory_iterator(seeds / ("cameras_" + f))) {
+      SCOPED_TRACE(e.path().string());
+      const std::string b = bytes(e.path());
+      io::CameraSet s;
+      if (f == "colmap") s = io::detail::parse_colmap(split(b).first, "c", split(b).second, "i", fixed_size);
+      if (f == "middlebury") s = io::detail::parse_middlebury(b, "p", 0.5, fixed_size);
+      if (f == "bundler") s = io::detail::parse_bundler(split(b).first, "b", split(b).second, "l", fixed_size);
+      if (f == "mve") s.views.push_back({"a", "", io::detail::parse_mve_cam(b, "a.cam", 640, 480)});
+      if (f == "openmvs") s = io::detail::parse_openmvs(b, "s.mvs", fixed_size);
+      if (f == "json") s = io::detail::parse_json(b, "s.json", fixed_size);
+      EXPECT_FALSE(s.views.empty());
+      ++n;
+    }
+  }
+  EXPECT_GE(n, 9u);
 }
 
 }  // namespace
