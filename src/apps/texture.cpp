@@ -1,0 +1,173 @@
+// texforge texture MESH --cameras CAMS -o OUT: a colour texture from calibrated photos.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+#include "core/file.hpp"
+#include "io/cameras.hpp"
+#include "io/io.hpp"
+#include "photo/photo.hpp"
+#include "unwrap/unwrap.hpp"
+
+namespace texforge::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// An 8-bit RGB(A) or grey photo, as the photo module wants it.
+Image load_photo(const std::string& path) {
+  Image img = io::read_image(path);
+  if (img.type != PixelType::u8) throw Error(path, "photos must be 8-bit (this one has 16-bit or float pixels)");
+  return img;
+}
+
+// The mask for an image: MASKS/<image stem>.png (or the same file name), 1 channel.
+Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+  const fs::path stem = fs::path(image_name).stem();
+  fs::path p = fs::path(dir) / (stem.string() + ".png");
+  if (!fs::exists(p)) p = fs::path(dir) / fs::path(image_name).filename();
+  if (!fs::exists(p)) throw Error(p.string(), "mask not found for image " + image_name);
+  Image m = io::read_image(p.string());
+  if (m.width != photo.width || m.height != photo.height)
+    throw Error(p.string(), "mask is " + std::to_string(m.width) + "x" + std::to_string(m.height) + " but its photo is " +
+                                std::to_string(photo.width) + "x" + std::to_string(photo.height));
+  if (m.type != PixelType::u8) throw Error(p.string(), "masks must be 8-bit");
+  // Keep one channel: alpha when there is one, else the first.
+  Image one = make_image(m.width, m.height, 1, PixelType::u8, ColorSpace::linear);
+  const int src = (m.channels == 2 || m.channels == 4) ? m.channels - 1 : 0;
+  for (size_t i = 0; i < size_t(m.width) * m.height; ++i) one.data[i] = m.data[i * m.channels + src];
+  return one;
+}
+
+}  // namespace
+
+Run add_texture(CLI::App& app, const GlobalOptions& g) {
+  struct Opts {
+    std::string mesh, cameras, images, masks, output, report, selection = "mrf";
+    PhotoTextureOptions p;
+    bool keep_uvs = false, no_outliers = false, no_leveling = false, json = false, half_pixel = false;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("MESH", o->mesh, "Mesh to texture (.obj .ply .off .stl .wrl .gltf .glb)")->required();
+  app.add_option("--cameras", o->cameras,
+                 "Cameras: COLMAP model folder, Middlebury par.txt, Bundler .out, folder of MVE .cam, OpenMVS .mvs or JSON")
+      ->required();
+  app.add_option("--images", o->images, "Folder the photos are looked up in (default: as the camera file says)");
+  app.add_option("--masks", o->masks, "Folder of masks (<image stem>.png; pixels < 128 are not used)");
+  app.add_option("-o,--output", o->output, "Textured mesh (.obj + .mtl + .png, .glb or .gltf)")->required();
+  app.add_option("--resolution", o->p.resolution, "Texture width and height")->check(CLI::Range(16, 32768))->capture_default_str();
+  app.add_option("--samples", o->p.samples, "Sub-texel samples per texel (1, 4, 9, ...)")->capture_default_str();
+  app.add_option("--selection", o->selection, "View selection: mrf (seam-aware, default) or angle (most frontal view, editable-texture rule)")
+      ->check(CLI::IsMember({"mrf", "angle"}));
+  app.add_option("--smoothness", o->p.smoothness, "MRF seam penalty per edge (data costs are in [0,1])")->capture_default_str();
+  app.add_flag("--keep-uvs", o->keep_uvs, "Use the mesh's own UVs (segments stay editable) instead of a new atlas");
+  app.add_flag("--no-outlier-rejection", o->no_outliers, "Keep views whose colour disagrees with the others");
+  app.add_flag("--no-seam-leveling", o->no_leveling, "Skip the global colour adjustment at seams");
+  app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
+  app.add_option("--report", o->report, "Write a JSON report to this file");
+  app.add_flag("--json", o->json, "Print the JSON report on stdout");
+  return [o, &g]() {
+    const auto fmt = io::mesh_format_from_path(o->output);
+    if (!fmt || (*fmt != io::MeshFormat::obj && *fmt != io::MeshFormat::glb && *fmt != io::MeshFormat::gltf))
+      throw Error(o->output, "a textured mesh is written as .obj, .glb or .gltf");
+    const ProgressCallback progress = progress_bar(g);
+    io::ReadReport rr;
+    Mesh mesh = io::read_mesh(o->mesh, &rr);
+    for (const std::string& w : rr.warnings) print_warning(w);
+    if (mesh.triangles.empty()) throw Error(o->mesh, "mesh has no triangles");
+    io::CameraReadOptions co;
+    if (o->half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
+    const io::CameraSet cams = io::read_cameras(o->cameras, o->images, co);
+    for (const std::string& w : cams.warnings) print_warning(w);
+    if (cams.views.empty()) throw Error(o->cameras, "no cameras");
+    std::vector<PhotoView> views;
+    for (const io::CameraView& cv : cams.views) {
+      PhotoView v;
+      v.name = cv.image_path.empty() ? cv.name : cv.image_path;
+      v.camera = cv.camera;
+      if (cv.image_path.empty()) throw Error(o->cameras, "camera '" + cv.name + "' has no image");
+      v.image = load_photo(cv.image_path);
+      if (!o->masks.empty()) v.mask = load_mask(o->masks, cv.name, v.image);
+      views.push_back(std::move(v));
+    }
+    bool unwrapped = false;
+    if (!o->keep_uvs || mesh.uv.empty()) {
+      if (o->keep_uvs) print_warning(o->mesh + ": --keep-uvs but the mesh has no UVs: unwrapping");
+      UnwrapOptions uo;
+      uo.pack.resolution = uint32_t(o->p.resolution);
+      unwrap(mesh, uo, progress);
+      unwrapped = true;
+    }
+    o->p.selection = o->selection == "angle" ? ViewSelection::angle : ViewSelection::mrf;
+    o->p.outlier_rejection = !o->no_outliers;
+    o->p.level_seams = !o->no_leveling;
+    PhotoTextureReport r;
+    const Image tex = texture_from_photos(mesh, views, o->p, &r, progress);
+    for (const std::string& w : r.warnings) print_warning(o->mesh + ": " + w);
+
+    // One material with the texture; the PNG is embedded (glTF) or written beside the OBJ.
+    const fs::path out(o->output);
+    std::vector<uint8_t> png = io::encode_image(tex, ".png");
+    Texture t;
+    t.uri = out.stem().string() + "_texture.png";
+    t.mime_type = "image/png";
+    if (*fmt == io::MeshFormat::obj) {
+      const fs::path png_path = (out.parent_path().empty() ? fs::path(".") : out.parent_path()) / t.uri;
+      if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
+      write_file_atomic(png_path.string(), png.data(), png.size());
+      t.path = png_path.string();
+    } else {
+      t.data = std::move(png);
+    }
+    mesh.textures = {t};
+    Material mat;
+    mat.name = "photo_texture";
+    mat.base_color_texture = 0;
+    mesh.materials = {mat};
+    if (mesh.segments.empty()) {
+      mesh.segments.push_back({"mesh", 0});
+      mesh.face_segment.assign(mesh.triangles.size(), 0);
+    }
+    for (Segment& s : mesh.segments) s.material = 0;
+    mesh.face_chart.clear();
+    io::WriteReport wr;
+    io::write_mesh(mesh, o->output, {}, &wr);
+    for (const std::string& w : wr.warnings) print_warning(w);
+
+    nlohmann::ordered_json j;
+    j["mesh"] = o->mesh;
+    j["cameras"] = o->cameras;
+    j["output"] = o->output;
+    j["views"] = views.size();
+    j["faces"] = r.faces;
+    j["faces_unseen"] = r.faces_unseen;
+    j["seam_edges"] = r.seam_edges;
+    j["rejected_candidates"] = r.rejected_candidates;
+    j["faces_per_view"] = r.faces_per_view;
+    j["texels"] = r.texels;
+    j["texels_unseen"] = r.texels_unseen;
+    j["resolution"] = o->p.resolution;
+    j["selection"] = o->selection;
+    j["unwrapped"] = unwrapped;
+    j["energy"] = {{"initial", r.energy_initial}, {"final", r.energy_final}};
+    j["seconds"] = {{"visibility", r.seconds_visibility}, {"selection", r.seconds_selection},
+                    {"leveling", r.seconds_leveling}, {"texture", r.seconds_texture}};
+    j["warnings"] = r.warnings;
+    if (!o->report.empty()) {
+      const std::string text = j.dump(1) + "\n";
+      write_file_atomic(o->report, text.data(), text.size());
+    }
+    if (o->json) std::printf("%s\n", j.dump(1).c_str());
+    else if (!g.quiet)
+      std::fprintf(stderr, "wrote %s: %zu photos, %u faces (%u unseen), %u seam edges, %dx%d texture\n", o->output.c_str(),
+                   views.size(), r.faces, r.faces_unseen, r.seam_edges, o->p.resolution, o->p.resolution);
+    return 0;
+  };
+}
+
+}  // namespace texforge::cli
