@@ -26,7 +26,9 @@
 # alone (BAKE_SECONDS), 'script s' = its script from start to PNG written (imports included,
 # TOTAL_SECONDS); 'wall s' = the whole process (Blender's own start-up included).
 # THREADS=N pins both tools to N threads (default: each uses every core). SCALE=0 skips the 1.1M
-# case; SCALE_BLENDER=1 runs Blender on it too.
+# case; SCALE_BLENDER=1 runs Blender on it too. SHIPPED_LOWS=1 adds the shared data's own low/high
+# pairs (bunny.off 6,966 and elephant.off 5,558 triangles: lows made independently, not decimated
+# from the high, so farther from it).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 repo=$PWD
@@ -104,6 +106,8 @@ tf_bake() {
   local case=$1 res=$2 high=$3 low=$4 slug=$5 runs=() i rc=0 d="$out/out/$5.texforge"
   local thr=()
   [ "$threads" -gt 0 ] && thr=(--threads "$threads")
+  local load common=("case=$case" res:=$res "high=$high" "low=$low")
+  load=$(cut -d' ' -f1 /proc/loadavg)
   for ((i = 1; i <= tf_runs; i++)); do
     rm -rf "$d" && mkdir -p "$d"
     /usr/bin/time -v -o "$out/log/$slug.tf.time$i" timeout "$btimeout" "$tf" bake --high "$high" --low "$low" \
@@ -115,16 +119,16 @@ tf_bake() {
     runs+=("$(wall_of "$out/log/$slug.tf.time$i") $i")
   done
   if [ $rc -eq 124 ]; then
-    emit "case=$case" res:=$res tool=texforge error=timeout wall_s:=$btimeout
+    emit "${common[@]}" tool=texforge error=timeout wall_s:=$btimeout
     return
   elif [ ${#runs[@]} -lt "$tf_runs" ]; then
-    emit "case=$case" res:=$res tool=texforge "error=exit status $rc ($(tail -n 1 "$out/log/$slug.tf.log$i"))"
+    emit "${common[@]}" tool=texforge "error=exit status $rc ($(tail -n 1 "$out/log/$slug.tf.log$i"))"
     return
   fi
   read -r w i <<<"$(printf '%s\n' "${runs[@]}" | sort -n | sed -n "$(((${#runs[@]} + 1) / 2))p")"
   local s
   s=$(report_seconds "$out/log/$slug.tf.report$i.json")
-  emit "case=$case" res:=$res tool=texforge "bake_s:=${s:-null}" wall_s:=$w \
+  emit "${common[@]}" tool=texforge "bake_s:=${s:-null}" wall_s:=$w load_before:=$load \
     rss_mb:=$(rss_of "$out/log/$slug.tf.time$i") runs:=${#runs[@]} \
     "all_wall_s:=[$(printf '%s\n' "${runs[@]}" | cut -d' ' -f1 | paste -sd,)]" \
     "report:=$(cat "$out/log/$slug.tf.report$i.json")" \
@@ -133,19 +137,21 @@ tf_bake() {
 
 # blender_bake CASE RES HIGH LOW SLUG
 blender_bake() {
-  local case=$1 res=$2 high=$3 low=$4 slug=$5 o="$out/out/$5.blender.png" rc r
+  local case=$1 res=$2 high=$3 low=$4 slug=$5 o="$out/out/$5.blender.png" rc r load
+  local common=("case=$case" res:=$res "high=$high" "low=$low")
   rm -f "$o"
+  load=$(cut -d' ' -f1 /proc/loadavg)
   /usr/bin/time -v -o "$out/log/$slug.blender.time" timeout "$btimeout" "$blender" -b --factory-startup \
     --python bench/blender_bake.py -- "$high" "$low" "$o" "$res" --cage-fraction "$frac" --threads "$threads" \
     >"$out/log/$slug.blender.log" 2>&1
   rc=$?
   r=$(grep '^BAKE_RESULT ' "$out/log/$slug.blender.log" | tail -n 1 | cut -d' ' -f2-)
   if [ $rc -eq 124 ]; then
-    emit "case=$case" res:=$res tool=blender error=timeout wall_s:=$btimeout
+    emit "${common[@]}" tool=blender error=timeout wall_s:=$btimeout
   elif [ $rc -ne 0 ] || [ -z "$r" ] || [ ! -s "$o" ]; then
-    emit "case=$case" res:=$res tool=blender "error=exit status $rc"
+    emit "${common[@]}" tool=blender "error=exit status $rc"
   else
-    emit "case=$case" res:=$res tool=blender \
+    emit "${common[@]}" tool=blender load_before:=$load \
       "bake_s:=$($py -c 'import json,sys; print(json.loads(sys.argv[1])["bake_s"])' "$r")" \
       "script_s:=$($py -c 'import json,sys; print(json.loads(sys.argv[1])["total_s"])' "$r")" \
       wall_s:=$(wall_of "$out/log/$slug.blender.time") rss_mb:=$(rss_of "$out/log/$slug.blender.time") \
@@ -155,14 +161,22 @@ blender_bake() {
 
 # --- inputs
 m=$data/meshes
-# name|high source|low faces
+# name|high source|low: a face count (the high decimated to it) or a mesh file (used as it is)
 pairs=("bunny|$m/bunny/stanford-bunny.obj|${BUNNY_FACES:-7000}"
   "elephant|$m/elephant/refined_elephant.off|${ELEPHANT_FACES:-5600}")
+# SHIPPED_LOWS=1: also the shared data's own low/high pairs (independently made lows, same frame)
+[ "${SHIPPED_LOWS:-0}" = 1 ] && pairs+=("bunny-shipped|$m/bunny/stanford-bunny.obj|$m/bunny/bunny.off"
+  "elephant-shipped|$m/elephant/refined_elephant.off|$m/elephant/elephant.off")
 for p in "${pairs[@]}"; do
-  IFS='|' read -r name src faces <<<"$p"
+  IFS='|' read -r name src low <<<"$p"
   hi="$out/in/$name.high.obj" lo="$out/in/$name.low.obj"
   [ -s "$hi" ] || "$tf" convert "$src" -o "$hi" >"$out/log/$name.prep" 2>&1
-  [ -s "$lo" ] || "$dec" "$hi" "$lo" "$faces" >>"$out/log/$name.prep" 2>&1
+  if [ ! -s "$lo" ]; then
+    case $low in
+      *[!0-9]*) "$tf" convert "$low" -o "$lo" >>"$out/log/$name.prep" 2>&1 ;;
+      *) "$dec" "$hi" "$lo" "$low" >>"$out/log/$name.prep" 2>&1 ;;
+    esac
+  fi
   for res in $resolutions; do
     lr="$out/in/$name.low.r$res.obj"
     [ -s "$lr" ] || "$tf" unwrap "$lo" -o "$lr" --resolution "$res" >>"$out/log/$name.prep" 2>&1
@@ -225,16 +239,21 @@ for r in rows:
     if r['tool'] != 'texforge' or 'map' not in r:
         continue
     # texforge's coverage against an independent raster of the low mesh's UV triangles
-    low = '%s/in/%s.low.r%d.obj' % (out, r['case'].split(' ')[0], r['res'])
-    ref = uv_mask.rasterize(uv_mask.read_uv_triangles(low), r['res'])
+    ref = uv_mask.rasterize(uv_mask.read_uv_triangles(r['low']), r['res'])
     cov = np.asarray(Image.open(r['mask']))
     cov = (cov[..., 0] if cov.ndim == 3 else cov) > 0
     if cov.shape == ref.shape:
         r['coverage_vs_uv_raster'] = {'texforge': int(cov.sum()), 'raster': int(ref.sum()),
                                       'iou': float((cov & ref).sum() / max((cov | ref).sum(), 1))}
+    # texels of texforge's coverage whose centres are inside a UV triangle: its conservative
+    # border texels (centre outside, filled from the nearest point) are where the tools'
+    # rules differ, so the comparison is also given without them
+    inner = '%s/out/%s.r%d.inner-mask.png' % (out, r['case'].replace(' ', '_'), r['res'])
+    Image.fromarray(((cov & ref) * 255).astype(np.uint8)).save(inner)
     b = find(r['case'], r['res'], 'blender')
     if b:
         r['vs_blender'] = compare(r['map'], b['map'], r['mask'])
+        r['vs_blender_centres_inside'] = compare(r['map'], b['map'], inner)
         b['vs_texforge'] = r['vs_blender']
     if r['case'].endswith(' x16'):  # same surface as the base case's high: compare with both 69k maps
         base = r['case'][:-4]
@@ -242,6 +261,7 @@ for r in rows:
             o = find(base, r['res'], tool)
             if o:
                 r['vs_%s_%s' % (base, tool)] = compare(r['map'], o['map'], r['mask'])
+                r['vs_%s_%s_centres_inside' % (base, tool)] = compare(r['map'], o['map'], inner)
 with open(res_path, 'w') as f:
     for r in rows:
         f.write(json.dumps(r) + '\n')
@@ -254,32 +274,32 @@ def fmt(x, spec):
     return '' if x is None else format(x, spec)
 
 tri_cache = {}
-def case_tris(case, res):
-    key = (case, res)
-    if key not in tri_cache:
-        name = case.replace(' ', '_')
-        low_name = case.split(' ')[0]
-        tri_cache[key] = (tris(f'{out}/in/{name}.high.obj'), tris(f'{out}/in/{low_name}.low.r{res}.obj'))
-    return tri_cache[key]
+def ntris(path):
+    if path not in tri_cache:
+        tri_cache[path] = tris(path)
+    return tri_cache[path]
 
-lines = ['| case | high tris | low tris | res | tool | bake s | script s | wall s | peak MB | covered texels (IoU with UV raster) '
+lines = ['| case | high tris | low tris | res | tool | bake s | script s | wall s | peak MB | load | covered texels, missed (IoU with UV raster) '
          '| mean ° | median ° | p95 ° | > 5° | compared with |',
-         '|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
+         '|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
 for r in rows:
-    ht, lt = case_tris(r['case'], r['res'])
+    ht, lt = ntris(r['high']), ntris(r['low'])
     head = f"| {r['case']} | {ht} | {lt} | {r['res']} | {r['tool']} "
     if 'error' in r:
-        lines.append(head + f"| {r['error']} | | {fmt(r.get('wall_s'), '.0f')} | | | | | | | |")
+        lines.append(head + f"| {r['error']} | | {fmt(r.get('wall_s'), '.0f')} | | | | | | | | |")
         continue
     cmps = [(k, v) for k, v in r.items() if k.startswith('vs_') and 'mean_deg' in v]
+    if r['tool'] == 'blender':
+        cmps = []  # the texforge row has the comparison
     cov = ''
     if 'coverage_vs_uv_raster' in r:
         c = r['coverage_vs_uv_raster']
-        cov = f"{c['texforge']} (IoU {c['iou']:.4f})"
+        cov = (f"{c['texforge']}, {100 * r['report'].get('miss_fraction', 0):.2f}% missed "
+               f"(IoU {c['iou']:.4f})")
     first = True
     for k, v in cmps or [(None, None)]:
         cells = (f"| {fmt(r.get('bake_s'), '.2f')} | {fmt(r.get('script_s'), '.2f')} | {r['wall_s']:.2f} "
-                 f"| {r['rss_mb']:.0f} | {cov} ") if first else '| | | | | '
+                 f"| {r['rss_mb']:.0f} | {fmt(r.get('load_before'), '.1f')} | {cov} ") if first else '| | | | | | '
         if v:
             cells += (f"| {v['mean_deg']:.2f} | {v['median_deg']:.2f} | {v['p95_deg']:.2f} "
                       f"| {100 * v['frac_over_5deg']:.1f}% | {k[3:].replace('_', ' ')} ({v['texels']} texels) |")
@@ -290,13 +310,17 @@ for r in rows:
 note = (f"\nBoth tools: tangent-space (MikkTSpace, +Y) normal map, 1 sample per texel, ray distance / cage "
         f"extrusion {frac} x the low mesh's bounding-box diagonal, 8-bit PNG; {ncpu} cores, threads "
         f"{'all' if threads == '0' else threads}. texforge: `bake --maps normal --samples 1 --ray-fraction {frac}`, "
-        "bake s = the stage seconds of its report, wall = whole process, median of its runs. Blender 3.4.1 Cycles "
-        "(CPU, selected-to-active, max ray distance 0, margin 16): bake s = bpy.ops.object.bake, script s = "
-        "imports + bake + save, wall = whole process with start-up. Peak MB = max RSS (/usr/bin/time -v). "
-        "Angles: per-texel angle between the decoded normals over texforge's coverage mask "
-        "(bench/compare_normal_maps.py); IoU = texforge's coverage mask against bench/uv_mask.py's raster of the "
-        "low's UV triangles (texel centres inside); the 'bunny x16' high is the bunny high subdivided 1:4 twice (same "
-        "surface), compared with the 69k-triangle maps.\n")
+        "bake s = the stage seconds of its report (setup + transfer + gutters; not reading meshes or writing PNGs), "
+        "wall = whole process, median of its runs. Blender 3.4.1 Cycles (CPU, selected-to-active, max ray distance "
+        "0, margin 16): bake s = bpy.ops.object.bake, script s = imports + bake + save, wall = whole process with "
+        "start-up. Peak MB = max RSS (/usr/bin/time -v); load = the 1-minute load average just before the run (the "
+        "machine is shared). Covered texels: texforge's coverage mask, the fraction of its samples that found no "
+        "high-poly surface, and its IoU with bench/uv_mask.py's raster of the low's UV triangles (texel centres "
+        "inside). Angles: per-texel angle between the decoded normals (bench/compare_normal_maps.py) over "
+        "texforge's coverage mask, and over its texels whose centres lie inside a UV triangle ('centres inside': "
+        "without the conservative border texels texforge fills from the nearest point). 'bunny x16': the bunny "
+        "high subdivided 1:4 twice (the same surface, new vertex normals), also compared with the 69k-triangle "
+        "maps.\n")
 md = '\n'.join(lines) + '\n' + note
 open(out + '/bake.md', 'w').write(md)
 json.dump(rows, open(out + '/bake.json', 'w'), indent=1)
