@@ -3,45 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <deque>
+#include <limits>
 
 #include "bake/bake.hpp"
 #include "bake/sampling.hpp"
 #include "core/error.hpp"
 
 namespace texforge {
-
-void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding) {
-  const int W = image.width, H = image.height;
-  if (mask.size() != size_t(W) * H) throw Error("dilate_gutters: mask size differs from the image");
-  if (image.type != PixelType::f32) throw Error("dilate_gutters: float images only");
-  if (padding == 0) return;
-  const int ch = image.channels;
-  float* px = image.row<float>(0);
-  // Multi-source BFS from every covered texel; a texel reached first copies its parent's value,
-  // which (8-connected, breadth-first) is a nearest covered texel in the chessboard metric.
-  std::vector<int32_t> depth(size_t(W) * H, -1);
-  std::vector<uint32_t> queue;
-  queue.reserve(size_t(W) * H);
-  for (size_t i = 0; i < mask.size(); ++i)
-    if (mask[i]) depth[i] = 0, queue.push_back(uint32_t(i));
-  if (queue.empty()) return;
-  for (size_t head = 0; head < queue.size(); ++head) {
-    const uint32_t i = queue[head];
-    if (padding > 0 && depth[i] >= padding) continue;
-    const int x = int(i % W), y = int(i / W);
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int nx = x + dx, ny = y + dy;
-        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
-        const size_t j = size_t(ny) * W + nx;
-        if (depth[j] >= 0) continue;
-        depth[j] = depth[i] + 1;
-        std::memcpy(px + j * ch, px + size_t(i) * ch, sizeof(float) * ch);
-        queue.push_back(uint32_t(j));
-      }
-  }
-}
 
 Image encode_baked_map(const BakedMap& map, PixelType type) {
   const Image& src = map.image;

@@ -74,14 +74,13 @@ uint32_t float_word(float x) {
   return u;
 }
 
-template <typename V, int N>
-std::vector<uint32_t> value_ids(const std::vector<V>& values) {
+// One id per distinct position value.
+std::vector<uint32_t> position_ids(const std::vector<Vec3f>& positions) {
   std::vector<uint32_t> ids;
-  weld<N>(values.size(), [&](size_t i, Key<N>& k) {
-    for (int c = 0; c < N; ++c) {
-      if (std::isnan(values[i][c])) return false;
-      k[c] = float_word(values[i][c]);
-    }
+  weld<3>(positions.size(), [&](size_t i, Key<3>& k) {
+    const Vec3f p = positions[i];
+    if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z)) return false;
+    k = {float_word(p.x), float_word(p.y), float_word(p.z)};
     return true;
   }, ids);
   return ids;
@@ -123,12 +122,15 @@ struct FaceFrame {
   Vec3f os, ot;
 };
 
-// Angle at corner c of face f measured in the plane of n (the reference's weight).
+// Angle at corner c of face f measured in the plane of n (the reference's weight), with one
+// square root for both edge lengths.
 float corner_angle(const Vec3f p[3], int c, Vec3f n) {
-  const Vec3f v1 = unit_if_nonzero(project(p[(c + 2) % 3] - p[c], n));
-  const Vec3f v2 = unit_if_nonzero(project(p[(c + 1) % 3] - p[c], n));
-  const float cs = std::clamp(dot(v1, v2), -1.f, 1.f);
-  return static_cast<float>(std::acos(cs));
+  const Vec3f v1 = project(p[(c + 2) % 3] - p[c], n);
+  const Vec3f v2 = project(p[(c + 1) % 3] - p[c], n);
+  const float l2 = dot(v1, v1) * dot(v2, v2);
+  if (!(l2 > 0.f)) return static_cast<float>(std::acos(0.0));  // as the reference: zero vectors give cos 0
+  const float cs = std::clamp(dot(v1, v2) / std::sqrt(l2), -1.f, 1.f);
+  return std::acos(cs);
 }
 
 }  // namespace
@@ -185,21 +187,61 @@ void compute_tangents(Mesh& mesh) {
   const size_t nc = 3 * nf;
   if (nc >= kNone) throw Error("compute_tangents: too many triangles");
 
-  // Normals as exported, then corners welded into vertices by (position, normal, uv) value.
-  std::vector<Vec3f> normals(mesh.normal.values.size());
-  for (size_t i = 0; i < normals.size(); ++i) normals[i] = export_normal(mesh.normal.values[i]);
-  const std::vector<uint32_t> pos_id = value_ids<Vec3f, 3>(mesh.positions);
-  const std::vector<uint32_t> nrm_id = value_ids<Vec3f, 3>(normals);
-  const std::vector<uint32_t> uv_id = value_ids<Vec2f, 2>(mesh.uv.values);
+  // Corners welded into vertices: bucketed by position value (counting sort), then numbered by
+  // (normal, uv) value within each bucket. Values compare as floats (so -0 == 0, NaN != NaN).
+  // Normals are used as exported.
+  const std::vector<uint32_t> pos_id = position_ids(mesh.positions);
   auto corner_position = [&](size_t c) { return mesh.positions[mesh.triangles[c / 3][c % 3]]; };
-  auto corner_normal = [&](size_t c) { return normals[mesh.normal.index[c / 3][c % 3]]; };
+  auto corner_normal = [&](size_t c) { return export_normal(mesh.normal.values[mesh.normal.index[c / 3][c % 3]]); };
   auto corner_uv = [&](size_t c) { return mesh.uv.values[mesh.uv.index[c / 3][c % 3]]; };
-  std::vector<uint32_t> vertex;  // welded vertex of each corner
-  const uint32_t nvert = weld<3>(nc, [&](size_t c, Key<3>& k) {
-    const size_t f = c / 3, i = c % 3;
-    k = {pos_id[mesh.triangles[f][i]], nrm_id[mesh.normal.index[f][i]], uv_id[mesh.uv.index[f][i]]};
-    return true;
-  }, vertex);
+  // Scratch memory shared by the welding and the edge matching (fresh pages are not free).
+  struct Slot {
+    uint64_t key;
+    uint32_t corner;
+  };
+  std::vector<Slot> scratch;
+  std::vector<uint32_t> vertex(nc, kNone);  // welded vertex of each corner
+  uint32_t nvert = 0;
+  {
+    uint32_t npos = 0;
+    for (uint32_t id : pos_id) npos = std::max(npos, id + 1);
+    std::vector<uint32_t> start(size_t(npos) + 1, 0);
+    for (const Tri& t : mesh.triangles) {
+      for (uint32_t p : t) ++start[pos_id[p] + 1];
+    }
+    for (size_t p = 0; p < npos; ++p) start[p + 1] += start[p];
+    // Corners grouped by position (ascending within a group), with a hash of their normal and uv
+    // values: only corners whose hashes agree are compared.
+    std::vector<Slot>& bucket = scratch;
+    bucket.resize(nc);
+    {
+      std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+      for (size_t c = 0; c < nc; ++c) {
+        const Vec3f n = corner_normal(c);
+        const Vec2f t = corner_uv(c);
+        const Key<5> k{float_word(n.x), float_word(n.y), float_word(n.z), float_word(t.x), float_word(t.y)};
+        bucket[fill[pos_id[mesh.triangles[c / 3][c % 3]]]++] = {hash_key<5>(k), static_cast<uint32_t>(c)};  // key: the hash
+      }
+    }
+    auto same = [&](const Slot& a, const Slot& b) {
+      return a.key == b.key && corner_normal(a.corner) == corner_normal(b.corner) && corner_uv(a.corner) == corner_uv(b.corner);
+    };
+    for (size_t p = 0; p < npos; ++p) {
+      Slot* first = bucket.data() + start[p];
+      Slot* last = bucket.data() + start[p + 1];
+      if (last - first > 32) {  // a busy position: sort so that equal values are neighbours
+        std::sort(first, last, [](const Slot& a, const Slot& b) { return a.key != b.key ? a.key < b.key : a.corner < b.corner; });
+      }
+      // Each corner takes the vertex of the first earlier corner (of its hash run) with its values.
+      Slot* run = first;
+      for (Slot* it = first; it != last; ++it) {
+        if (last - first > 32 && it->key != run->key) run = it;
+        Slot* match = last - first > 32 ? run : first;
+        while (match != it && !same(*match, *it)) ++match;
+        vertex[it->corner] = match == it ? nvert++ : vertex[match->corner];
+      }
+    }
+  }
 
   // Face frames and flags. A face with two equal positions is degenerate and sits out the
   // grouping; a face with zero uv area (or zero derivatives) groups with anything.
@@ -235,35 +277,42 @@ void compute_tangents(Mesh& mesh) {
   // by the other vertex; within a run the reference pairs greedily in face order.
   std::vector<std::array<uint32_t, 3>> neighbor(nf, {kNone, kNone, kNone});
   {
+    auto to = [&](uint32_t e) { return vertex[e - e % 3 + (e % 3 + 1) % 3]; };
     std::vector<uint32_t> start(size_t(nvert) + 1, 0);
-    for (size_t f = 0; f < nf; ++f) {
-      if (flags[f] & kDegenerate) continue;
-      for (int i = 0; i < 3; ++i) ++start[std::min(vertex[3 * f + i], vertex[3 * f + (i + 1) % 3]) + 1];
+    for (uint32_t e = 0; e < nc; ++e) {
+      if (!(flags[e / 3] & kDegenerate)) ++start[std::min(vertex[e], to(e)) + 1];
     }
     for (size_t v = 0; v < nvert; ++v) start[v + 1] += start[v];
     std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    std::vector<uint32_t> edges(start[nvert]);  // corner id 3f+i = edge i of face f
-    for (size_t f = 0; f < nf; ++f) {
-      if (flags[f] & kDegenerate) continue;
-      for (int i = 0; i < 3; ++i) {
-        edges[fill[std::min(vertex[3 * f + i], vertex[3 * f + (i + 1) % 3])]++] = static_cast<uint32_t>(3 * f + i);
-      }
+    // An edge: key = its larger vertex, corner = 3f+i for edge i of face f (vertex[e] -> to(e)).
+    std::vector<Slot>& edges = scratch;
+    edges.resize(start[nvert]);
+    for (uint32_t e = 0; e < nc; ++e) {
+      if (flags[e / 3] & kDegenerate) continue;
+      const uint32_t a = vertex[e], b = to(e);
+      edges[fill[std::min(a, b)]++] = {std::max(a, b), e};
     }
-    auto from = [&](uint32_t e) { return vertex[e]; };
-    auto to = [&](uint32_t e) { return vertex[e - e % 3 + (e % 3 + 1) % 3]; };
-    auto other = [&](uint32_t e) { return std::max(from(e), to(e)); };
     for (size_t v = 0; v < nvert; ++v) {
-      const auto first = edges.begin() + start[v], last = edges.begin() + start[v + 1];
-      std::stable_sort(first, last, [&](uint32_t x, uint32_t y) { return other(x) < other(y); });
-      for (auto run = first; run != last;) {
-        auto run_end = run;
-        while (run_end != last && other(*run_end) == other(*run)) ++run_end;
-        for (auto x = run; x != run_end; ++x) {
-          const uint32_t fa = *x / 3, ea = *x % 3;
+      Slot* first = edges.data() + start[v];
+      Slot* last = edges.data() + start[v + 1];
+      // Sort by (larger vertex, corner): corners ascend with the face, as the reference's runs do.
+      auto less = [](const Slot& x, const Slot& y) { return x.key != y.key ? x.key < y.key : x.corner < y.corner; };
+      if (last - first > 16) {
+        std::sort(first, last, less);
+      } else {
+        for (Slot* x = first + 1; x < last; ++x) {
+          for (Slot* y = x; y > first && less(*y, *(y - 1)); --y) std::swap(*y, *(y - 1));
+        }
+      }
+      for (Slot* run = first; run != last;) {
+        Slot* run_end = run + 1;
+        while (run_end != last && run_end->key == run->key) ++run_end;
+        for (Slot* x = run; x + 1 < run_end; ++x) {
+          const uint32_t fa = x->corner / 3, ea = x->corner % 3;
           if (neighbor[fa][ea] != kNone) continue;
-          for (auto y = x + 1; y != run_end; ++y) {
-            const uint32_t fb = *y / 3, eb = *y % 3;
-            if (from(*x) == to(*y) && to(*x) == from(*y) && neighbor[fb][eb] == kNone) {
+          for (Slot* y = x + 1; y != run_end; ++y) {
+            const uint32_t fb = y->corner / 3, eb = y->corner % 3;
+            if (vertex[x->corner] == to(y->corner) && neighbor[fb][eb] == kNone) {  // opposite directions
               neighbor[fa][ea] = fb;
               neighbor[fb][eb] = fa;
               break;
@@ -274,87 +323,54 @@ void compute_tangents(Mesh& mesh) {
       }
     }
   }
+  scratch = {};
 
   // Groups: around each vertex, faces reached through edges incident to it, with the group's
   // orientation. A depth-first walk in the reference's order (left neighbour, then right),
-  // which decides the orientation a group-with-anything face takes.
-  std::vector<uint32_t> corner_group(nc, kNone);
-  std::vector<uint32_t> group_vertex, group_begin, group_faces;
-  std::vector<uint8_t> group_orient;
-  {
-    std::vector<uint32_t> stack;
-    for (size_t f = 0; f < nf; ++f) {
-      if (flags[f] & (kDegenerate | kGroupWithAny)) continue;
-      for (int i = 0; i < 3; ++i) {
-        if (corner_group[3 * f + i] != kNone) continue;
-        const auto g = static_cast<uint32_t>(group_vertex.size());
-        const uint32_t v = vertex[3 * f + i];
-        const uint8_t orient = flags[f] & kOrientPreserving;
-        group_vertex.push_back(v);
-        group_orient.push_back(orient);
-        group_begin.push_back(static_cast<uint32_t>(group_faces.size()));
-        corner_group[3 * f + i] = g;
-        group_faces.push_back(static_cast<uint32_t>(f));
-        stack.assign({neighbor[f][(i + 2) % 3], neighbor[f][i]});
-        while (!stack.empty()) {
-          const uint32_t t = stack.back();
-          stack.pop_back();
-          if (t == kNone) continue;
-          int j = 0;
-          while (j < 3 && vertex[3 * t + j] != v) ++j;
-          if (j == 3 || corner_group[3 * t + j] != kNone) continue;
-          if ((flags[t] & kGroupWithAny) && corner_group[3 * t] == kNone && corner_group[3 * t + 1] == kNone &&
-              corner_group[3 * t + 2] == kNone) {
-            flags[t] = static_cast<uint8_t>((flags[t] & ~kOrientPreserving) | orient);
-          }
-          if ((flags[t] & kOrientPreserving) != orient) continue;
-          corner_group[3 * t + j] = g;
-          group_faces.push_back(t);
-          stack.push_back(neighbor[t][(j + 2) % 3]);
-          stack.push_back(neighbor[t][j]);
-        }
-      }
-    }
-    group_begin.push_back(static_cast<uint32_t>(group_faces.size()));
-  }
-
-  // One tangent per group (per sub-group where the reference splits one). Each member face adds
-  // its dP/du projected onto the vertex normal's plane, weighted by its corner angle there.
+  // which decides the orientation a group-with-anything face takes. Each group gets its tangent
+  // (per sub-group where the reference splits one) as soon as it is complete: its member faces
+  // add their dP/du projected onto the vertex normal's plane, weighted by their corner angle.
   std::vector<Vec4f> values;
-  std::vector<uint32_t> corner_tangent(nc, kNone);
+  values.reserve(nvert + nvert / 8);
+  std::vector<Tri> out(nf, Tri{kNone, kNone, kNone});  // the tangent index triples
+  auto corner_tangent = [&](size_t c) -> uint32_t& { return out[c / 3][c % 3]; };
+  constexpr uint32_t kPending = kNone - 1;  // in a group whose tangent is not known yet
   {
-    constexpr size_t kExactSubgroups = 256;
+    constexpr size_t kExactSubgroups = 64;  // the exact split costs O(k^3) for k faces
     struct Member {
       uint32_t face;
       uint8_t corner;
       bool any;
-      Vec3f os, ot;  // projected, normalized when non-zero
+      Vec3f os;  // projected, normalized when non-zero
+      Vec3f ot;  // projected (normalized only where sub-groups are compared)
       float angle;
     };
+    std::vector<uint32_t> faces, stack;
     std::vector<Member> members;
     std::vector<uint8_t> rows;         // membership row of each distinct sub-group
     std::vector<uint32_t> row_values;  // its tangent value
     std::vector<uint8_t> row;
     // The reference's default angular threshold, 180 degrees: only exactly opposite frames split.
     const float threshold = static_cast<float>(std::cos((180.0f * std::numbers::pi_v<float>) / 180.0f));
-    for (size_t g = 0; g + 1 < group_begin.size(); ++g) {
-      const uint32_t v = group_vertex[g];
-      const float w = group_orient[g] ? 1.f : -1.f;
-      const auto fb = group_faces.begin() + group_begin[g], fe = group_faces.begin() + group_begin[g + 1];
-      std::sort(fb, fe);
+
+    auto evaluate_group = [&](uint32_t v, Vec3f n, float w) {
+      if (faces.size() > 16) {
+        std::sort(faces.begin(), faces.end());
+      } else {
+        for (size_t x = 1; x < faces.size(); ++x) {
+          for (size_t y = x; y > 0 && faces[y] < faces[y - 1]; --y) std::swap(faces[y], faces[y - 1]);
+        }
+      }
       members.clear();
-      for (auto it = fb; it != fe; ++it) {
-        const uint32_t f = *it;
+      for (uint32_t f : faces) {
         int c = 0;
         while (vertex[3 * f + c] != v) ++c;
-        const Vec3f n = corner_normal(3 * f + c);
         const Vec3f p[3] = {corner_position(3 * f), corner_position(3 * f + 1), corner_position(3 * f + 2)};
         const bool any = (flags[f] & kGroupWithAny) != 0;
         members.push_back({f, static_cast<uint8_t>(c), any, unit_if_nonzero(project(frame[f].os, n)),
-                           unit_if_nonzero(project(frame[f].ot, n)), any ? 0.f : corner_angle(p, c, n)});
+                           project(frame[f].ot, n), any ? 0.f : corner_angle(p, c, n)});
       }
       const size_t k = members.size();
-      const Vec3f n = corner_normal(3 * members[0].face + members[0].corner);
       auto evaluate = [&](const uint8_t* in) {
         Vec3f sum{0, 0, 0};
         for (size_t b = 0; b < k; ++b) {
@@ -365,12 +381,30 @@ void compute_tangents(Mesh& mesh) {
         values.push_back({t.x, t.y, t.z, w});
         return static_cast<uint32_t>(values.size() - 1);
       };
-      if (k > kExactSubgroups) {
+      // One sub-group when every frame lies well inside the half-space of one member's frame: no
+      // two of them can then be opposite (their angle is < 180 - 0.11 degrees). Else, as the
+      // reference: each face's members are those not opposite it, one tangent per distinct set.
+      bool whole = k > kExactSubgroups;
+      if (!whole) {
+        const Member* ref = &members[0];
+        while (ref->any) ++ref;  // a group starts from a face with a frame
+        const float ref_ot2 = dot(ref->ot, ref->ot);
+        whole = true;
+        for (const Member& m : members) {
+          const float d = dot(m.ot, ref->ot);  // ot is not normalized: cos > 1e-3 as d^2 > 1e-6 |a|^2 |b|^2
+          if (!m.any && !(dot(m.os, ref->os) > 1e-3f && d > 0.f && d * d > 1e-6f * ref_ot2 * dot(m.ot, m.ot))) {
+            whole = false;
+            break;
+          }
+        }
+      }
+      if (whole) {
         row.assign(k, 1);
         const uint32_t id = evaluate(row.data());
-        for (const Member& m : members) corner_tangent[3 * m.face + m.corner] = id;
-        continue;
+        for (const Member& m : members) corner_tangent(3 * m.face + m.corner) = id;
+        return;
       }
+      for (Member& m : members) m.ot = unit_if_nonzero(m.ot);
       rows.clear();
       row_values.clear();
       row.resize(k);
@@ -385,15 +419,45 @@ void compute_tangents(Mesh& mesh) {
           rows.insert(rows.end(), row.begin(), row.end());
           row_values.push_back(evaluate(row.data()));
         }
-        corner_tangent[3 * members[a].face + members[a].corner] = row_values[r];
+        corner_tangent(3 * members[a].face + members[a].corner) = row_values[r];
+      }
+    };
+
+    for (size_t f = 0; f < nf; ++f) {
+      if (flags[f] & (kDegenerate | kGroupWithAny)) continue;
+      for (int i = 0; i < 3; ++i) {
+        if (corner_tangent(3 * f + i) != kNone) continue;
+        const uint32_t v = vertex[3 * f + i];
+        const uint8_t orient = flags[f] & kOrientPreserving;
+        corner_tangent(3 * f + i) = kPending;
+        faces.assign(1, static_cast<uint32_t>(f));
+        stack.assign({neighbor[f][(i + 2) % 3], neighbor[f][i]});
+        while (!stack.empty()) {
+          const uint32_t t = stack.back();
+          stack.pop_back();
+          if (t == kNone) continue;
+          int j = 0;
+          while (j < 3 && vertex[3 * t + j] != v) ++j;
+          if (j == 3 || corner_tangent(3 * t + j) != kNone) continue;
+          if ((flags[t] & kGroupWithAny) && out[t] == Tri{kNone, kNone, kNone}) {
+            flags[t] = static_cast<uint8_t>((flags[t] & ~kOrientPreserving) | orient);
+          }
+          if ((flags[t] & kOrientPreserving) != orient) continue;
+          corner_tangent(3 * t + j) = kPending;
+          faces.push_back(t);
+          stack.push_back(neighbor[t][(j + 2) % 3]);
+          stack.push_back(neighbor[t][j]);
+        }
+        evaluate_group(v, corner_normal(3 * f + i), orient ? 1.f : -1.f);
       }
     }
   }
 
   // Corners no group reached (zero-uv-area faces): a perpendicular, one per vertex. Corners of
   // degenerate faces copy the first good corner of their vertex, as the reference does.
-  std::vector<uint32_t> fallback(nvert, kNone);
+  std::vector<uint32_t> fallback;  // per vertex, allocated when first needed
   auto fallback_of = [&](size_t c) {
+    if (fallback.empty()) fallback.assign(nvert, kNone);
     uint32_t& id = fallback[vertex[c]];
     if (id == kNone) {
       const Vec3f t = any_perpendicular(corner_normal(c));
@@ -402,23 +466,27 @@ void compute_tangents(Mesh& mesh) {
     }
     return id;
   };
-  std::vector<uint32_t> first_good(nvert, kNone);
+  bool degenerate = false;
   for (size_t c = 0; c < nc; ++c) {
-    if (flags[c / 3] & kDegenerate) continue;
-    if (corner_tangent[c] == kNone) corner_tangent[c] = fallback_of(c);
-    if (first_good[vertex[c]] == kNone) first_good[vertex[c]] = static_cast<uint32_t>(c);
+    if (flags[c / 3] & kDegenerate) {
+      degenerate = true;
+    } else if (corner_tangent(c) == kNone) {
+      corner_tangent(c) = fallback_of(c);
+    }
   }
-  for (size_t c = 0; c < nc; ++c) {
-    if (!(flags[c / 3] & kDegenerate)) continue;
-    const uint32_t src = first_good[vertex[c]];
-    corner_tangent[c] = src != kNone ? corner_tangent[src] : fallback_of(c);
+  if (degenerate) {
+    std::vector<uint32_t> first_good(nvert, kNone);
+    for (size_t c = 0; c < nc; ++c) {
+      if (!(flags[c / 3] & kDegenerate) && first_good[vertex[c]] == kNone) first_good[vertex[c]] = static_cast<uint32_t>(c);
+    }
+    for (size_t c = 0; c < nc; ++c) {
+      if (!(flags[c / 3] & kDegenerate)) continue;
+      const uint32_t src = first_good[vertex[c]];
+      corner_tangent(c) = src != kNone ? corner_tangent(src) : fallback_of(c);
+    }
   }
-
   mesh.tangent.values = std::move(values);
-  mesh.tangent.index.resize(nf);
-  for (size_t f = 0; f < nf; ++f) {
-    mesh.tangent.index[f] = {corner_tangent[3 * f], corner_tangent[3 * f + 1], corner_tangent[3 * f + 2]};
-  }
+  mesh.tangent.index = std::move(out);
 }
 
 }  // namespace texforge
