@@ -226,6 +226,15 @@ Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name) {
       std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()).rfind("IEND") == std::string_view::npos) {
     throw Error(name, "cannot decode image: truncated PNG");
   }
+  // A JPEG cut short decodes "successfully" in libjpeg (grey fill, a warning on stderr): require
+  // the end-of-image marker after the last start-of-scan (entropy-coded data stuffs every 0xFF,
+  // so neither marker occurs inside a scan; an EXIF thumbnail's EOI comes before the main scan).
+  if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) {
+    const std::string_view v(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    const size_t sos = v.rfind("\xFF\xDA");
+    if (sos == std::string_view::npos || v.find("\xFF\xD9", sos) == std::string_view::npos)
+      throw Error(name, "cannot decode image: truncated JPEG (no end-of-image marker after the last scan)");
+  }
   // Only the formats texforge supports reach OpenCV, and only with a size their bytes can hold.
   const detail::ImageHeader header = detail::read_image_header(bytes, name);
   if (header.container == detail::ImageContainer::unknown) {

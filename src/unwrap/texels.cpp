@@ -247,62 +247,61 @@ std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int
   if (mask.size() != size_t(W) * H) throw Error("dilate_gutters: mask size differs from the image");
   std::vector<int32_t> src(mask.size(), -1);
   if (padding == 0) return src;
-  // Two raster passes propagate each texel's nearest covered texel from its already visited
-  // neighbours (Danielsson's vector propagation: exact Euclidean distance to the candidate
-  // source, near-exact nearest). O(texels), cache friendly.
-  // Sources are packed as (y << 16) | x (sizes are at most 32768), kNone where unknown yet.
-  constexpr uint32_t kNone = 0xFFFFFFFFu;
-  std::vector<uint32_t> packed(mask.size(), kNone);
-  std::vector<float> d2(mask.size(), std::numeric_limits<float>::infinity());
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      const size_t i = size_t(y) * W + x;
-      if (mask[i]) packed[i] = (uint32_t(y) << 16) | uint32_t(x), d2[i] = 0.f;
-    }
-  auto relax = [&](size_t i, int x, int y, size_t n) {
-    const uint32_t s = packed[n];
-    if (s == kNone) return;
-    const float dx = float(x - int(s & 0xFFFFu)), dy = float(y - int(s >> 16));
-    const float d = dx * dx + dy * dy;
-    if (d < d2[i]) d2[i] = d, packed[i] = s;
-  };
-  for (int y = 0; y < H; ++y) {
-    const size_t row = size_t(y) * W;
-    for (int x = 0; x < W; ++x) {
-      const size_t i = row + x;
-      if (d2[i] == 0.f) continue;
-      if (x > 0) relax(i, x, y, i - 1);
-      if (y > 0) {
-        if (x > 0) relax(i, x, y, i - W - 1);
-        relax(i, x, y, i - W);
-        if (x + 1 < W) relax(i, x, y, i - W + 1);
+  // Exact Euclidean nearest covered texel, separably (Felzenszwalb & Huttenlocher's distance
+  // transform, tracking the argument): per column the nearest covered row, then per row the lower
+  // envelope of the parabolas (x - q)^2 + g(q)^2. Columns and rows run in parallel.
+  constexpr int32_t kFar = -1;
+  std::vector<int32_t> near_row(mask.size(), kFar);  // per texel: nearest covered row in its column
+  tbb::parallel_for(tbb::blocked_range<int>(0, W, 64), [&](const tbb::blocked_range<int>& r) {
+    for (int x = r.begin(); x != r.end(); ++x) {
+      int32_t last = kFar;
+      for (int y = 0; y < H; ++y) {
+        if (mask[size_t(y) * W + x]) last = y;
+        near_row[size_t(y) * W + x] = last;
+      }
+      last = kFar;
+      for (int y = H - 1; y >= 0; --y) {
+        const size_t i = size_t(y) * W + x;
+        if (mask[i]) last = y;
+        if (last != kFar && (near_row[i] == kFar || last - y < y - near_row[i])) near_row[i] = last;
       }
     }
-    for (int x = W - 2; x >= 0; --x)
-      if (d2[row + x] != 0.f) relax(row + x, x, y, row + x + 1);
-  }
-  for (int y = H - 1; y >= 0; --y) {
-    const size_t row = size_t(y) * W;
-    for (int x = W - 1; x >= 0; --x) {
-      const size_t i = row + x;
-      if (d2[i] == 0.f) continue;
-      if (x + 1 < W) relax(i, x, y, i + 1);
-      if (y + 1 < H) {
-        if (x + 1 < W) relax(i, x, y, i + W + 1);
-        relax(i, x, y, i + W);
-        if (x > 0) relax(i, x, y, i + W - 1);
+  });
+  const double limit = padding > 0 ? double(padding) * padding + 1e-6 : std::numeric_limits<double>::infinity();
+  tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
+    std::vector<int> v(W);          // envelope sites
+    std::vector<double> z(W + 1);   // boundaries between them
+    std::vector<double> f(W);       // g(q)^2
+    for (int y = r.begin(); y != r.end(); ++y) {
+      const size_t row = size_t(y) * W;
+      int k = -1;
+      for (int q = 0; q < W; ++q) {
+        if (near_row[row + q] == kFar) continue;
+        const double g = double(near_row[row + q] - y);
+        f[q] = g * g;
+        // Add parabola q to the envelope.
+        double sx = 0;
+        while (k >= 0) {
+          const int p = v[k];
+          sx = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * (q - p));
+          if (sx > z[k]) break;
+          --k;
+        }
+        ++k;
+        v[k] = q;
+        z[k] = k == 0 ? -std::numeric_limits<double>::infinity() : sx;
+        z[k + 1] = std::numeric_limits<double>::infinity();
+      }
+      if (k < 0) continue;  // no covered texel in any column reaches this row
+      int j = 0;
+      for (int x = 0; x < W; ++x) {
+        while (z[j + 1] < x) ++j;
+        const int q = v[j];
+        const double d = double(x - q) * (x - q) + f[q];
+        if (d <= limit) src[row + x] = int32_t(size_t(near_row[row + q]) * W + q);
       }
     }
-    for (int x = 1; x < W; ++x)
-      if (d2[row + x] != 0.f) relax(row + x, x, y, row + x - 1);
-  }
-  for (size_t i = 0; i < packed.size(); ++i)
-    if (packed[i] != kNone) src[i] = int32_t(size_t(packed[i] >> 16) * W + (packed[i] & 0xFFFFu));
-  if (padding > 0) {
-    const float limit = float(padding) * float(padding) + 1e-3f;
-    for (size_t i = 0; i < src.size(); ++i)
-      if (d2[i] > limit) src[i] = -1;
-  }
+  });
   return src;
 }
 
@@ -310,8 +309,11 @@ void apply_gutter_sources(Image& image, const std::vector<int32_t>& src) {
   if (src.size() != size_t(image.width) * image.height) throw Error("dilate_gutters: source map size differs from the image");
   const size_t bpp = size_t(image.channels) * bytes_per_channel(image.type);
   uint8_t* px = image.data.data();
-  for (size_t i = 0; i < src.size(); ++i)
-    if (src[i] >= 0 && size_t(src[i]) != i) std::memcpy(px + i * bpp, px + size_t(src[i]) * bpp, bpp);
+  // Sources are always covered texels, which are never written: rows can run in parallel.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, src.size(), 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i)
+      if (src[i] >= 0 && size_t(src[i]) != i) std::memcpy(px + i * bpp, px + size_t(src[i]) * bpp, bpp);
+  });
 }
 
 void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding) {

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# texforge texture end to end on ../shared/data/mvtex/spot_C_sparse (8 calibrated photos + masks):
+# the same scene through its three camera files (scene.json, COLMAP sparse/0, Middlebury par.txt)
+# gives the same texture; the report; bad input (corrupt / missing photo, NaN in a camera file,
+# no face visible): a one-line error naming the file, exit 1, no output left behind.
+# Skips (77) without the shared data.
+set -u
+: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
+shared="${TEXFORGE_SHARED_DATA:-$TEXFORGE_SOURCE_DIR/../shared/data}"
+scene="$shared/mvtex/spot_C_sparse"
+[ -f "$scene/scene.json" ] || { echo "SKIP: $scene not present"; exit 77; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+die() { echo "FAIL: $*"; fail=1; }
+py=/usr/bin/python3
+[ -x "$py" ] || py=python3
+
+run() { "$TEXFORGE" texture "$scene/mesh.obj" --masks "$scene/masks" --resolution 256 -q "$@"; }
+run --cameras "$scene/scene.json" -o "$tmp/json/t.obj" --report "$tmp/r.json" || die "texture (scene.json)"
+run --cameras "$scene/sparse/0" -o "$tmp/colmap/t.obj" || die "texture (COLMAP)"
+run --cameras "$scene/par.txt" --middlebury-half-pixel -o "$tmp/par/t.obj" || die "texture (par.txt)"
+run --cameras "$scene/scene.json" -o "$tmp/t.glb" --selection angle || die "texture (GLB, angle rule)"
+for d in json colmap par; do
+  [ -s "$tmp/$d/t.obj" ] && [ -s "$tmp/$d/t.mtl" ] && [ -s "$tmp/$d/t_texture.png" ] || die "$d: OBJ+MTL+PNG missing"
+done
+grep -q "^map_Kd t_texture.png" "$tmp/json/t.mtl" || die "MTL does not reference the texture"
+cmp -s "$tmp/json/t_texture.png" "$tmp/colmap/t_texture.png" || die "COLMAP cameras give a different texture than scene.json"
+cmp -s "$tmp/json/t_texture.png" "$tmp/par/t_texture.png" || die "par.txt cameras give a different texture than scene.json"
+"$TEXFORGE" info "$tmp/t.glb" | grep -q "texture (embedded" || die "GLB without its texture"
+"$py" - "$tmp/r.json" <<'PY' || fail=1
+import json, sys
+r = json.load(open(sys.argv[1]))
+ok = r["views"] == 8 and r["faces"] == 5856 and r["faces_unseen"] < r["faces"] * 0.1 \
+     and r["energy"]["final"] <= r["energy"]["initial"] and sum(r["faces_per_view"]) + r["faces_unseen"] == r["faces"]
+if not ok: print("FAIL: report", json.dumps(r)[:400])
+sys.exit(0 if ok else 1)
+PY
+
+# Bad input.
+expect_error() {  # expect_error PATTERN OUTPUT ARGS...
+  local pattern=$1 out=$2; shift 2
+  "$TEXFORGE" texture "$@" -o "$out" -q > "$tmp/stdout" 2> "$tmp/stderr"
+  local rc=$?
+  [ $rc -eq 1 ] || die "texture $* exited $rc (expected 1)"
+  grep -q -- "$pattern" "$tmp/stderr" || die "texture $*: error should mention '$pattern': $(cat "$tmp/stderr")"
+  [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "texture $*: expected a one-line error: $(cat "$tmp/stderr")"
+  [ ! -e "$out" ] || die "texture $*: left $out behind"
+}
+mkdir -p "$tmp/bad/images"
+cp "$scene/images/"*.jpg "$tmp/bad/images/"
+cp "$scene/scene.json" "$tmp/bad/"
+head -c 2000 "$scene/images/train_003.jpg" > "$tmp/bad/images/train_003.jpg"  # truncated JPEG
+expect_error "train_003.jpg" "$tmp/e1.obj" "$scene/mesh.obj" --cameras "$tmp/bad/scene.json"
+rm "$tmp/bad/images/train_003.jpg"
+expect_error "train_003" "$tmp/e2.obj" "$scene/mesh.obj" --cameras "$tmp/bad/scene.json"
+cp "$scene/images/train_003.jpg" "$tmp/bad/images/"
+cp -r "$scene/images" "$tmp/par_images"
+sed '3s/^\(train_001.jpg\) [^ ]*/\1 nan/' "$scene/par.txt" > "$tmp/bad/par.txt"
+expect_error "par.txt" "$tmp/e3.obj" "$scene/mesh.obj" --cameras "$tmp/bad/par.txt" --images "$scene/images" --middlebury-half-pixel
+"$py" - "$scene/scene.json" "$tmp/bad/away.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for im in j["images"]:
+    im["image"] = sys.argv[1].rsplit("/", 1)[0] + "/" + im["image"]
+    im["t"] = [0.0, 0.0, -50.0]   # the mesh behind every camera
+    im.pop("mask", None)
+json.dump(j, open(sys.argv[2], "w"))
+PY
+expect_error "no face is visible" "$tmp/e4.obj" "$scene/mesh.obj" --cameras "$tmp/bad/away.json"
+expect_error "\.obj, \.glb or \.gltf" "$tmp/e5.ply" "$scene/mesh.obj" --cameras "$scene/scene.json"
+exit $fail
