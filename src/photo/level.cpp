@@ -3,7 +3,8 @@
 // meeting there, (c_a(v) + g_{v,a} - c_b(v) - g_{v,b})^2, plus lambda * (g_{u,l} - g_{v,l})^2 over
 // edges inside each view's patch (offsets vary smoothly), plus a tiny ridge that fixes the
 // constant. c_l(v) is photo l's colour at v's projection (3x3 pixel mean, linear RGB). Sparse
-// SPD system, conjugate gradients, three right-hand sides.
+// SPD system, conjugate gradients, three right-hand sides. Robust: seam pairs that differ by more
+// than an exposure change can explain are left out, and offsets are clamped.
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 
@@ -53,6 +54,7 @@ Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, cons
   std::vector<Eigen::Triplet<double>> trip;
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(Eigen::Index(n), 3);
   const double lambda = 0.1, ridge = 1e-4;
+  constexpr float kMaxJump = 0.25f, kMaxOffset = 0.2f;  // linear RGB
   for (size_t i = 0; i < n; ++i) trip.emplace_back(int(i), int(i), ridge);
   // Seam terms at vertices where several views meet.
   size_t seam_terms = 0;
@@ -69,6 +71,9 @@ Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, cons
       for (size_t a = 0; a < cols.size(); ++a)
         for (size_t b = a + 1; b < cols.size(); ++b) {
           const int i = cols[a].first, j = cols[b].first;
+          // A jump this large is not exposure but a mismatch (an occluder, misregistration):
+          // levelling it would smear a wrong colour over both patches.
+          if (length(cols[a].second - cols[b].second) > kMaxJump) continue;
           // (c_a + g_i - c_b - g_j)^2: normal equations.
           trip.emplace_back(i, i, 1.0), trip.emplace_back(j, j, 1.0);
           trip.emplace_back(i, j, -1.0), trip.emplace_back(j, i, -1.0);
@@ -105,7 +110,7 @@ Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, cons
   for (int c = 0; c < 3; ++c) {
     const Eigen::VectorXd x = cg.solve(rhs.col(c));
     for (size_t i = 0; i < n; ++i) {
-      const float v = std::isfinite(x[Eigen::Index(i)]) ? float(x[Eigen::Index(i)]) : 0.f;
+      const float v = std::isfinite(x[Eigen::Index(i)]) ? std::clamp(float(x[Eigen::Index(i)]), -kMaxOffset, kMaxOffset) : 0.f;
       (c == 0 ? out.offsets[i].x : c == 1 ? out.offsets[i].y : out.offsets[i].z) = v;
     }
   }

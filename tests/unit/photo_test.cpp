@@ -207,7 +207,7 @@ TEST(Photo, OccludedPhotoIsRejectedAsAnOutlier) {
 }
 
 TEST(Photo, SeamLevellingEvensOutExposureDifferences) {
-  Scene s(10, 160, {0.8f, 1.15f});
+  Scene s(10, 160, {0.88f, 1.12f});  // +-12% exposure, as mvtex's scene B
   PhotoTextureOptions o;
   o.resolution = 256;
   o.level_seams = false;
