@@ -44,19 +44,75 @@ Image load_mask(const std::string& dir, const std::string& image_name, const Ima
   return one;
 }
 
+// Landmarks file (single-photo mode):
+//   { "landmarks": [ { "vertex": 12, "pixel": [x, y] },            // a mesh vertex index
+//                    { "point": [X, Y, Z], "pixel": [x, y] } ],     // or any 3D point
+//     "pixel_centers": "half" }  // "half" (default: top-left pixel centre at 0.5, 0.5) or "integer"
+std::vector<Landmark> read_landmarks(const std::string& path, const Mesh& mesh) {
+  const std::vector<char> bytes = read_file(path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(bytes.begin(), bytes.end());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("landmarks") || !j["landmarks"].is_array())
+    throw Error(path, "expected an object with a \"landmarks\" array");
+  double shift = 0;
+  if (j.contains("pixel_centers")) {
+    const auto& pc = j["pixel_centers"];
+    if (pc == "integer") shift = 0.5;
+    else if (pc != "half") throw Error(path, "pixel_centers must be \"half\" or \"integer\"");
+  }
+  std::vector<Landmark> out;
+  size_t i = 0;
+  for (const auto& l : j["landmarks"]) {
+    const std::string where = "landmarks[" + std::to_string(i++) + "]";
+    auto number = [&](const nlohmann::json& v, const char* what) {
+      if (!v.is_number()) throw Error(path, where + ": " + what + " must be numbers");
+      return v.get<double>();
+    };
+    if (!l.is_object() || !l.contains("pixel") || !l["pixel"].is_array() || l["pixel"].size() != 2)
+      throw Error(path, where + ": needs \"pixel\": [x, y]");
+    Landmark lm;
+    lm.pixel = {number(l["pixel"][0], "pixel") + shift, number(l["pixel"][1], "pixel") + shift};
+    if (l.contains("vertex")) {
+      if (!l["vertex"].is_number_integer() || l["vertex"].get<int64_t>() < 0 ||
+          uint64_t(l["vertex"].get<int64_t>()) >= mesh.positions.size())
+        throw Error(path, where + ": vertex must be an index below " + std::to_string(mesh.positions.size()));
+      lm.point = to_double(mesh.positions[size_t(l["vertex"].get<int64_t>())]);
+    } else if (l.contains("point") && l["point"].is_array() && l["point"].size() == 3) {
+      lm.point = {number(l["point"][0], "point"), number(l["point"][1], "point"), number(l["point"][2], "point")};
+    } else {
+      throw Error(path, where + ": needs \"vertex\": N or \"point\": [x, y, z]");
+    }
+    out.push_back(lm);
+  }
+  return out;
+}
+
 }  // namespace
 
 Run add_texture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string mesh, cameras, images, masks, output, report, selection = "mrf";
+    std::string image, landmarks, landmark_model = "auto";
     PhotoTextureOptions p;
     bool keep_uvs = false, no_outliers = false, no_leveling = false, json = false, half_pixel = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("MESH", o->mesh, "Mesh to texture (.obj .ply .off .stl .wrl .gltf .glb)")->required();
-  app.add_option("--cameras", o->cameras,
-                 "Cameras: COLMAP model folder, Middlebury par.txt, Bundler .out, folder of MVE .cam, OpenMVS .mvs or JSON")
-      ->required();
+  auto* cams = app.add_option("--cameras", o->cameras,
+                              "Cameras: COLMAP model folder, Middlebury par.txt, Bundler .out, folder of MVE .cam, OpenMVS .mvs or JSON");
+  auto* image = app.add_option("--image", o->image, "Single-photo mode: one uncalibrated photo (needs --landmarks)");
+  auto* landmarks = app.add_option("--landmarks", o->landmarks,
+                                   "Single-photo mode: JSON of >= 3 vertex/point <-> pixel correspondences");
+  app.add_option("--landmark-model", o->landmark_model,
+                 "Single-photo camera: auto, orthographic (>= 3 points) or perspective (>= 6 points)")
+      ->check(CLI::IsMember({"auto", "orthographic", "perspective"}));
+  cams->excludes(image);
+  image->needs(landmarks);
+  landmarks->needs(image);
   app.add_option("--images", o->images, "Folder the photos are looked up in (default: as the camera file says)");
   app.add_option("--masks", o->masks, "Folder of masks (<image stem>.png; pixels < 128 are not used)");
   app.add_option("-o,--output", o->output, "Textured mesh (.obj + .mtl + .png, .glb or .gltf)")->required();
@@ -80,12 +136,36 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     Mesh mesh = io::read_mesh(o->mesh, &rr);
     for (const std::string& w : rr.warnings) print_warning(w);
     if (mesh.triangles.empty()) throw Error(o->mesh, "mesh has no triangles");
-    io::CameraReadOptions co;
-    if (o->half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
-    const io::CameraSet cams = io::read_cameras(o->cameras, o->images, co);
-    for (const std::string& w : cams.warnings) print_warning(w);
-    if (cams.views.empty()) throw Error(o->cameras, "no cameras");
+    if (o->cameras.empty() && o->image.empty()) throw Error("give --cameras (calibrated photos) or --image with --landmarks");
     std::vector<PhotoView> views;
+    double landmark_rms = -1;
+    bool landmark_ortho = false;
+    io::CameraSet cams;
+    if (!o->image.empty()) {
+      PhotoView v;
+      v.name = o->image;
+      v.image = load_photo(o->image);
+      const std::vector<Landmark> lm = read_landmarks(o->landmarks, mesh);
+      const LandmarkModel model = o->landmark_model == "orthographic"  ? LandmarkModel::orthographic
+                                  : o->landmark_model == "perspective" ? LandmarkModel::perspective
+                                                                       : LandmarkModel::automatic;
+      LandmarkFit fit;
+      try {
+        fit = fit_landmark_camera(lm, v.image.width, v.image.height, model);
+      } catch (const Error& e) {
+        throw Error(o->landmarks, e.what());
+      }
+      v.camera = fit.camera;
+      landmark_rms = fit.rms_px, landmark_ortho = fit.orthographic;
+      if (!o->masks.empty()) v.mask = load_mask(o->masks, fs::path(o->image).filename().string(), v.image);
+      views.push_back(std::move(v));
+    } else {
+      io::CameraReadOptions co;
+      if (o->half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
+      cams = io::read_cameras(o->cameras, o->images, co);
+      for (const std::string& w : cams.warnings) print_warning(w);
+      if (cams.views.empty()) throw Error(o->cameras, "no cameras");
+    }
     for (const io::CameraView& cv : cams.views) {
       PhotoView v;
       v.name = cv.image_path.empty() ? cv.name : cv.image_path;
@@ -141,7 +221,14 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
 
     nlohmann::ordered_json j;
     j["mesh"] = o->mesh;
-    j["cameras"] = o->cameras;
+    if (!o->image.empty()) {
+      j["image"] = o->image;
+      j["landmarks"] = o->landmarks;
+      j["landmark_camera"] = landmark_ortho ? "orthographic" : "perspective";
+      j["landmark_rms_px"] = landmark_rms;
+    } else {
+      j["cameras"] = o->cameras;
+    }
     j["output"] = o->output;
     j["views"] = views.size();
     j["faces"] = r.faces;

@@ -62,4 +62,29 @@ struct PhotoTextureReport {
 Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views, const PhotoTextureOptions& options,
                           PhotoTextureReport* report = nullptr, const ProgressCallback& progress = {});
 
+// Single-photo mode (a face or a frontal object photographed once, no calibration): a camera
+// from >= 3 correspondences between 3D points (e.g. mesh vertices) and pixels (texforge's pixel
+// convention: the centre of the top-left pixel is (0.5, 0.5)).
+//  orthographic: scaled orthographic projection x = s * R_2x3 * X + t (>= 3 points; with 3 the
+//                nearest similarity to the affine fit), held as a pinhole camera 10^5 bounding
+//                diagonals away (projection within ~1e-5 of the model's);
+//  perspective:  normalized DLT (>= 6 points in general position), K R [I | -C] by RQ
+//                decomposition; skew is dropped (reported in the fit's error);
+//  automatic:    perspective with >= 6 points when its error is below the orthographic fit's,
+//                orthographic otherwise.
+struct Landmark {
+  Vec3d point;
+  Vec2d pixel;
+};
+enum class LandmarkModel : uint8_t { automatic, orthographic, perspective };
+struct LandmarkFit {
+  Camera camera;
+  bool orthographic = false;
+  double rms_px = 0;  // reprojection error of the landmarks through `camera`
+};
+// Throws texforge::Error for fewer than 3 landmarks (6 for perspective), non-finite values or
+// degenerate (collinear / coplanar-for-DLT) configurations.
+LandmarkFit fit_landmark_camera(const std::vector<Landmark>& landmarks, int width, int height,
+                                LandmarkModel model = LandmarkModel::automatic);
+
 }  // namespace texforge

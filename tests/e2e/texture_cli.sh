@@ -37,6 +37,32 @@ if not ok: print("FAIL: report", json.dumps(r)[:400])
 sys.exit(0 if ok else 1)
 PY
 
+# Single-photo mode: landmarks = 10 mesh vertices projected by train_000's true camera.
+"$py" - "$scene" "$tmp/lm.json" "$tmp/lm2.json" "$tmp/lm_bad.json" <<'PY'
+import json, sys
+scene, out, two, bad = sys.argv[1:5]
+j = json.load(open(f"{scene}/scene.json"))
+cam = j["images"][0]
+V = [list(map(float, l.split()[1:4])) for l in open(f"{scene}/mesh.obj") if l.startswith("v ")]
+K, R, t = cam["K"], cam["R"], cam["t"]
+lms = []
+for i in range(0, len(V), max(1, len(V) // 40)):
+    X = V[i]
+    c = [sum(R[r][k] * X[k] for k in range(3)) + t[r] for r in range(3)]
+    u = K[0][0] * c[0] / c[2] + K[0][2]; v = K[1][1] * c[1] / c[2] + K[1][2]
+    if c[2] > 0 and 0 < u < j["width"] and 0 < v < j["height"]:
+        lms.append({"vertex": i, "pixel": [u, v]})
+    if len(lms) == 10: break
+json.dump({"landmarks": lms}, open(out, "w"))
+json.dump({"landmarks": lms[:2]}, open(two, "w"))
+json.dump({"landmarks": lms[:3] + [{"vertex": 10**7, "pixel": [1, 1]}]}, open(bad, "w"))
+PY
+"$TEXFORGE" texture "$scene/mesh.obj" --image "$scene/images/train_000.jpg" --landmarks "$tmp/lm.json" \
+  --resolution 256 -o "$tmp/single/t.obj" --json -q > "$tmp/single.json" || die "single-photo mode"
+"$py" -c "import json,sys; r=json.load(open('$tmp/single.json')); sys.exit(0 if r['landmark_camera']=='perspective' and r['landmark_rms_px'] < 0.5 and r['views']==1 else 1)" \
+  || die "single-photo fit: $(cat "$tmp/single.json" | head -c 600)"
+[ -s "$tmp/single/t_texture.png" ] || die "single-photo texture missing"
+
 # Bad input.
 expect_error() {  # expect_error PATTERN OUTPUT ARGS...
   local pattern=$1 out=$2; shift 2
@@ -69,4 +95,7 @@ json.dump(j, open(sys.argv[2], "w"))
 PY
 expect_error "no face is visible" "$tmp/e4.obj" "$scene/mesh.obj" --cameras "$tmp/bad/away.json"
 expect_error "\.obj, \.glb or \.gltf" "$tmp/e5.ply" "$scene/mesh.obj" --cameras "$scene/scene.json"
+expect_error "at least 3" "$tmp/e6.obj" "$scene/mesh.obj" --image "$scene/images/train_000.jpg" --landmarks "$tmp/lm2.json"
+expect_error "lm_bad.json: landmarks\[3\]: vertex must be an index below" "$tmp/e7.obj" "$scene/mesh.obj" \
+  --image "$scene/images/train_000.jpg" --landmarks "$tmp/lm_bad.json"
 exit $fail

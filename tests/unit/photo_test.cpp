@@ -259,3 +259,89 @@ TEST(Photo, BadInputIsRejected) {
 
 }  // namespace
 }  // namespace texforge
+
+namespace texforge {
+namespace {
+
+std::vector<Landmark> landmarks_through(const Camera& cam, const Mesh& m, size_t n, size_t stride) {
+  std::vector<Landmark> lm;
+  for (size_t i = 0; lm.size() < n && i < m.positions.size(); i += stride) {
+    const Vec3d p = to_double(m.positions[i]);
+    const auto q = project(cam, p);
+    if (q) lm.push_back({p, *q});
+  }
+  return lm;
+}
+
+TEST(Landmarks, PerspectiveCameraIsRecoveredFromSixOrMorePoints) {
+  const Mesh m = sphere(2);
+  const Camera truth_cam = look_at({3, 1, 0.5}, 400);
+  const std::vector<Landmark> lm = landmarks_through(truth_cam, m, 10, 13);
+  ASSERT_GE(lm.size(), 6u);
+  const LandmarkFit fit = fit_landmark_camera(lm, 400, 400, LandmarkModel::perspective);
+  EXPECT_FALSE(fit.orthographic);
+  EXPECT_LT(fit.rms_px, 1e-6);
+  // Every other vertex projects where the true camera puts it.
+  double worst = 0;
+  for (const Vec3f& p : m.positions) {
+    const auto a = project(truth_cam, to_double(p)), b = project(fit.camera, to_double(p));
+    ASSERT_TRUE(a && b);
+    worst = std::max(worst, std::hypot(a->x - b->x, a->y - b->y));
+  }
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_NEAR(fit.camera.fx, truth_cam.fx, 1e-6 * truth_cam.fx);
+  // automatic picks the (exact) perspective fit.
+  EXPECT_FALSE(fit_landmark_camera(lm, 400, 400).orthographic);
+}
+
+TEST(Landmarks, OrthographicFitFromThreePointsAndExactForAnOrthographicView) {
+  const Mesh m = sphere(2);
+  // A true scaled-orthographic view: a camera 10^6 away with f scaled to match.
+  Camera ortho = look_at({1e6, 0, 0}, 300);
+  ortho.fx = ortho.fy = 120.0 * 1e6;
+  const std::vector<Landmark> lm = landmarks_through(ortho, m, 5, 7);
+  const LandmarkFit fit = fit_landmark_camera(lm, 300, 300, LandmarkModel::orthographic);
+  EXPECT_TRUE(fit.orthographic);
+  EXPECT_LT(fit.rms_px, 1e-3);
+  for (const Vec3f& p : m.positions) {
+    const auto a = project(ortho, to_double(p)), b = project(fit.camera, to_double(p));
+    ASSERT_TRUE(a && b);
+    EXPECT_NEAR(a->x, b->x, 1e-2);
+    EXPECT_NEAR(a->y, b->y, 1e-2);
+  }
+  // Three points: the scaled orthographic camera through them.
+  const std::vector<Landmark> three(lm.begin(), lm.begin() + 3);
+  const LandmarkFit f3 = fit_landmark_camera(three, 300, 300);
+  EXPECT_TRUE(f3.orthographic);
+  EXPECT_LT(f3.rms_px, 1e-3);  // 6 equations, 6 unknowns: exact
+}
+
+TEST(Landmarks, BadInputIsRejected) {
+  const std::vector<Landmark> two{{{0, 0, 0}, {1, 1}}, {{1, 0, 0}, {2, 1}}};
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(two, 10, 10); }).find("at least 3"), std::string::npos);
+  const std::vector<Landmark> line{{{0, 0, 0}, {1, 1}}, {{1, 0, 0}, {2, 1}}, {{2, 0, 0}, {3, 1}}};
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(line, 10, 10); }).find("degenerate"), std::string::npos);
+  std::vector<Landmark> nan = line;
+  nan[1].pixel.x = std::nan("");
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(nan, 10, 10); }).find("not finite"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(line, 10, 10, LandmarkModel::perspective); }).find("at least 6"),
+            std::string::npos);
+}
+
+TEST(Landmarks, SinglePhotoTexturesTheFrontOfTheSphere) {
+  Scene s(1, 200);
+  const std::vector<Landmark> lm = landmarks_through(s.views[0].camera, s.mesh, 12, 17);
+  PhotoView v = s.views[0];
+  v.camera = fit_landmark_camera(lm, 200, 200).camera;
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  PhotoTextureReport r;
+  const Image tex = texture_from_photos(s.mesh, {v}, o, &r);
+  // From 4 radii away a photo sees a cap of 75 degrees (37% of the sphere), less its grazing rim.
+  EXPECT_GT(r.faces_unseen, r.faces / 2);
+  EXPECT_LT(r.faces_unseen, r.faces * 4 / 5);
+  EXPECT_EQ(r.faces_per_view[0] + r.faces_unseen, r.faces);
+}
+
+}  // namespace
+}  // namespace texforge
