@@ -20,6 +20,11 @@ foreach(format IN LISTS TEXFORGE_FUZZ_CAMERA_FORMATS)
   list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_cameras_${format})
 endforeach()
 
+add_executable(fuzz_landmarks fuzz_landmarks.cpp)
+target_link_libraries(fuzz_landmarks PRIVATE texforge_io)
+target_link_options(fuzz_landmarks PRIVATE -fsanitize=fuzzer)
+list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_landmarks)
+
 add_executable(fuzz_image fuzz_image.cpp)
 target_link_libraries(fuzz_image PRIVATE texforge_io)
 target_link_options(fuzz_image PRIVATE -fsanitize=fuzzer)

@@ -10,6 +10,7 @@
 #include "core/file.hpp"
 #include "io/cameras.hpp"
 #include "io/io.hpp"
+#include "io/landmarks.hpp"
 #include "photo/photo.hpp"
 #include "unwrap/unwrap.hpp"
 
@@ -44,49 +45,16 @@ Image load_mask(const std::string& dir, const std::string& image_name, const Ima
   return one;
 }
 
-// Landmarks file (single-photo mode):
-//   { "landmarks": [ { "vertex": 12, "pixel": [x, y] },            // a mesh vertex index
-//                    { "point": [X, Y, Z], "pixel": [x, y] } ],     // or any 3D point
-//     "pixel_centers": "half" }  // "half" (default: top-left pixel centre at 0.5, 0.5) or "integer"
-std::vector<Landmark> read_landmarks(const std::string& path, const Mesh& mesh) {
-  const std::vector<char> bytes = read_file(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(bytes.begin(), bytes.end());
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path, std::string("not valid JSON: ") + e.what());
-  }
-  if (!j.is_object() || !j.contains("landmarks") || !j["landmarks"].is_array())
-    throw Error(path, "expected an object with a \"landmarks\" array");
-  double shift = 0;
-  if (j.contains("pixel_centers")) {
-    const auto& pc = j["pixel_centers"];
-    if (pc == "integer") shift = 0.5;
-    else if (pc != "half") throw Error(path, "pixel_centers must be \"half\" or \"integer\"");
-  }
+// Landmarks (io/landmarks.hpp) with vertex ids resolved against the mesh.
+std::vector<Landmark> mesh_landmarks(const std::string& path, const Mesh& mesh) {
   std::vector<Landmark> out;
   size_t i = 0;
-  for (const auto& l : j["landmarks"]) {
-    const std::string where = "landmarks[" + std::to_string(i++) + "]";
-    auto number = [&](const nlohmann::json& v, const char* what) {
-      if (!v.is_number()) throw Error(path, where + ": " + what + " must be numbers");
-      return v.get<double>();
-    };
-    if (!l.is_object() || !l.contains("pixel") || !l["pixel"].is_array() || l["pixel"].size() != 2)
-      throw Error(path, where + ": needs \"pixel\": [x, y]");
-    Landmark lm;
-    lm.pixel = {number(l["pixel"][0], "pixel") + shift, number(l["pixel"][1], "pixel") + shift};
-    if (l.contains("vertex")) {
-      if (!l["vertex"].is_number_integer() || l["vertex"].get<int64_t>() < 0 ||
-          uint64_t(l["vertex"].get<int64_t>()) >= mesh.positions.size())
-        throw Error(path, where + ": vertex must be an index below " + std::to_string(mesh.positions.size()));
-      lm.point = to_double(mesh.positions[size_t(l["vertex"].get<int64_t>())]);
-    } else if (l.contains("point") && l["point"].is_array() && l["point"].size() == 3) {
-      lm.point = {number(l["point"][0], "point"), number(l["point"][1], "point"), number(l["point"][2], "point")};
-    } else {
-      throw Error(path, where + ": needs \"vertex\": N or \"point\": [x, y, z]");
-    }
-    out.push_back(lm);
+  for (const io::LandmarkEntry& e : io::read_landmarks(path)) {
+    if (e.vertex >= 0 && uint64_t(e.vertex) >= mesh.positions.size())
+      throw Error(path, "landmarks[" + std::to_string(i) + "]: vertex must be an index below " +
+                            std::to_string(mesh.positions.size()));
+    out.push_back({e.vertex >= 0 ? to_double(mesh.positions[size_t(e.vertex)]) : e.point, e.pixel});
+    ++i;
   }
   return out;
 }
@@ -145,7 +113,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       PhotoView v;
       v.name = o->image;
       v.image = load_photo(o->image);
-      const std::vector<Landmark> lm = read_landmarks(o->landmarks, mesh);
+      const std::vector<Landmark> lm = mesh_landmarks(o->landmarks, mesh);
       const LandmarkModel model = o->landmark_model == "orthographic"  ? LandmarkModel::orthographic
                                   : o->landmark_model == "perspective" ? LandmarkModel::perspective
                                                                        : LandmarkModel::automatic;

@@ -345,3 +345,29 @@ TEST(Landmarks, SinglePhotoTexturesTheFrontOfTheSphere) {
 
 }  // namespace
 }  // namespace texforge
+
+#include "io/landmarks.hpp"
+
+namespace texforge {
+namespace {
+
+TEST(Landmarks, FileFormat) {
+  const auto l = io::parse_landmarks(R"({"landmarks": [{"vertex": 3, "pixel": [10, 20]},
+      {"point": [1, 2, 3], "pixel": [0, 0]}], "pixel_centers": "integer"})", "lm.json");
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0].vertex, 3);
+  EXPECT_DOUBLE_EQ(l[0].pixel.x, 10.5);  // integer centres -> texforge's half-pixel convention
+  EXPECT_EQ(l[1].vertex, -1);
+  EXPECT_DOUBLE_EQ(l[1].point.z, 3.0);
+  auto err = [](const char* text) { return test::error_of([&] { io::parse_landmarks(text, "lm.json"); }); };
+  EXPECT_NE(err("{").find("lm.json: not valid JSON"), std::string::npos);
+  EXPECT_NE(err(R"({"landmarks": [{"pixel": [1]}]})").find("landmarks[0]: needs \"pixel\""), std::string::npos);
+  EXPECT_NE(err(R"({"landmarks": [{"pixel": [1, 2]}]})").find("needs \"vertex\""), std::string::npos);
+  EXPECT_NE(err(R"({"landmarks": [{"vertex": -2, "pixel": [1, 2]}]})").find("non-negative"), std::string::npos);
+  EXPECT_NE(err(R"({"landmarks": [{"point": [1, "a", 2], "pixel": [1, 2]}]})").find("must be numbers"), std::string::npos);
+  EXPECT_NE(err(R"({"landmarks": [], "pixel_centers": "odd"})").find("pixel_centers"), std::string::npos);
+  EXPECT_NE(err(R"({"landmarks": [{"vertex": 1, "pixel": [1e999, 2]}]})").find("lm.json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace texforge
