@@ -59,7 +59,7 @@ float bbox_diagonal(const Mesh& m) {
 
 struct HighData {
   const Mesh* mesh;
-  std::vector<Vec3f> smooth_normal;  // per corner (3 per face) when the mesh has no normals
+  std::vector<Vec3f> smooth_normal;  // per position (index = triangles) when the mesh has no normals
   std::vector<float> curvature;      // per position, when the curvature map is asked for
   float curvature_scale = 1.f;
   const std::vector<Image>* textures = nullptr;
@@ -69,7 +69,8 @@ struct HighData {
     const Mesh& m = *mesh;
     if (!m.normal.empty())
       return normalized(interp(m.normal.at(f, 0), m.normal.at(f, 1), m.normal.at(f, 2), w0, w1, w2));
-    return normalized(interp(smooth_normal[3 * f], smooth_normal[3 * f + 1], smooth_normal[3 * f + 2], w0, w1, w2));
+    const Tri& t = m.triangles[f];
+    return normalized(interp(smooth_normal[t[0]], smooth_normal[t[1]], smooth_normal[t[2]], w0, w1, w2));
   }
   Vec3f geometric_normal(uint32_t f) const {
     const Tri& t = mesh->triangles[f];
@@ -221,15 +222,11 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
     tmp.positions = high.positions;
     tmp.triangles = high.triangles;
     compute_normals(tmp);
-    if (high.normal.empty()) {
-      hd.smooth_normal.resize(3 * high.triangles.size());
-      for (size_t f = 0; f < high.triangles.size(); ++f)
-        for (int k = 0; k < 3; ++k) hd.smooth_normal[3 * f + k] = tmp.normal.at(f, k);
-    }
     if (has(BakeMap::curvature)) {
       hd.curvature = vertex_curvature(tmp);
       hd.curvature_scale = robust_scale(hd.curvature);
     }
+    if (high.normal.empty()) hd.smooth_normal = std::move(tmp.normal.values);  // one per position
   }
   if (has(BakeMap::color) && high.materials.empty() && high.colors.empty())
     report.warnings.push_back("the high-poly mesh has no texture, vertex colours or material: the colour map is white");
