@@ -12,21 +12,11 @@
 #include "io/text.hpp"
 
 namespace texforge::io::detail {
-namespace {
-
-bool content_line(LineCursor& cur, std::string_view& line) {
-  while (cur.next(line))
-    if (!at_end(line)) return true;
-  return false;
-}
-
-}  // namespace
-
 CameraSet parse_middlebury(std::string_view text, const std::string& name, double shift, const ImageLookup& lookup) {
   LineCursor cur(text);
   std::string_view line;
   auto fail = [&](const std::string& what) { return Error::at_line(name, cur.line_number(), what); };
-  if (!content_line(cur, line)) throw Error(name, "empty file: expected the number of images");
+  if (!next_nonblank_line(cur, line)) throw Error(name, "empty file: expected the number of images");
   int64_t n = 0;
   std::string_view s = line;
   if (!take_number(s, n) || !at_end(s)) throw fail("expected the number of images");
@@ -35,7 +25,7 @@ CameraSet parse_middlebury(std::string_view text, const std::string& name, doubl
     throw fail("image count " + std::to_string(n) + " is impossible for a file of " + std::to_string(text.size()) + " bytes");
   CameraSet set;
   for (int64_t i = 0; i < n; ++i) {
-    if (!content_line(cur, line)) throw fail("file ends after " + std::to_string(i) + " of " + std::to_string(n) + " cameras");
+    if (!next_nonblank_line(cur, line)) throw fail("file ends after " + std::to_string(i) + " of " + std::to_string(n) + " cameras");
     s = line;
     const std::string_view img = take_token(s);
     double v[21];
@@ -56,7 +46,7 @@ CameraSet parse_middlebury(std::string_view text, const std::string& name, doubl
     view.image_path = info.path;
     set.views.push_back(std::move(view));
   }
-  if (content_line(cur, line)) throw fail("more camera lines than the count (" + std::to_string(n) + ") says");
+  if (next_nonblank_line(cur, line)) throw fail("more camera lines than the count (" + std::to_string(n) + ") says");
   return set;
 }
 

@@ -16,33 +16,23 @@
 #include "io/text.hpp"
 
 namespace texforge::io::detail {
-namespace {
-
-bool content_line(LineCursor& cur, std::string_view& line) {
-  while (cur.next(line))
-    if (!at_end(line)) return true;
-  return false;
-}
-
-}  // namespace
-
 Camera parse_mve_cam(std::string_view text, const std::string& name, int width, int height) {
   LineCursor cur(text);
   std::string_view line;
   auto fail = [&](const std::string& what) { return Error::at_line(name, cur.line_number(), what); };
-  if (!content_line(cur, line)) throw Error(name, "empty .cam file");
+  if (!next_nonblank_line(cur, line)) throw Error(name, "empty .cam file");
   double e[12];
   std::string_view s = line;
   for (double& x : e)
     if (!take_number(s, x)) throw fail("expected 'tx ty tz' and the 9 rotation values on the first line");
   if (!at_end(s)) throw fail("more than 12 numbers on the first line");
-  if (!content_line(cur, line)) throw fail("missing the intrinsics line 'f d0 d1 paspect ppx ppy'");
+  if (!next_nonblank_line(cur, line)) throw fail("missing the intrinsics line 'f d0 d1 paspect ppx ppy'");
   double in[6] = {0, 0, 0, 1, 0.5, 0.5};
   s = line;
   int n = 0;
   while (n < 6 && take_number(s, in[n])) ++n;
   if (n == 0 || n == 2 || n == 5 || !at_end(s)) throw fail("expected 'f [d0 d1 [paspect [ppx ppy]]]'");
-  if (content_line(cur, line)) throw fail("unexpected content after the intrinsics line");
+  if (next_nonblank_line(cur, line)) throw fail("unexpected content after the intrinsics line");
   for (double x : e)
     if (!std::isfinite(x)) throw Error::at_line(name, 1, "non-finite value");
   for (double x : in)

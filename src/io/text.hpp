@@ -132,6 +132,13 @@ inline bool at_end(std::string_view s) {
   return s.empty();
 }
 
+// The next line that is not blank; false at end of input.
+inline bool next_nonblank_line(LineCursor& cur, std::string_view& line) {
+  while (cur.next(line))
+    if (!at_end(line)) return true;
+  return false;
+}
+
 // A piece of file content safe to put in a one-line message: at most `max` bytes, control and
 // non-ASCII bytes written as \xNN, "..." appended when cut.
 std::string printable(std::string_view s, size_t max = 32);

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <map>
 #include <mutex>
 
 #include "core/tangents.hpp"
@@ -18,36 +17,6 @@
 
 namespace texforge {
 namespace {
-
-Mesh sphere(int level) {
-  const float t = (1.f + std::sqrt(5.f)) / 2.f;
-  Mesh m;
-  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  m.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  for (int l = 0; l < level; ++l) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    auto midpoint = [&](uint32_t a, uint32_t b) {
-      const auto key = std::minmax(a, b);
-      if (auto it = mid.find(key); it != mid.end()) return it->second;
-      m.positions.push_back((m.positions[a] + m.positions[b]) * 0.5f);
-      return mid[key] = uint32_t(m.positions.size() - 1);
-    };
-    std::vector<Tri> next;
-    for (const Tri& f : m.triangles) {
-      const uint32_t a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
-      next.push_back({f[0], a, c});
-      next.push_back({f[1], b, a});
-      next.push_back({f[2], c, b});
-      next.push_back({a, b, c});
-    }
-    m.triangles = std::move(next);
-  }
-  for (Vec3f& p : m.positions) p = normalized(p);
-  return m;
-}
 
 // The surface colour (sRGB in [0,1]) at p.
 Vec3f truth(Vec3f p) { return {0.5f + 0.4f * p.x, 0.5f + 0.35f * p.y, 0.5f + 0.3f * p.z}; }
@@ -94,7 +63,7 @@ PhotoView photograph(const Mesh& mesh, const RayCaster& rays, const Camera& cam,
 }
 
 struct Scene {
-  Mesh mesh = sphere(3);
+  Mesh mesh = test::icosphere(3);
   std::vector<PhotoView> views;
   explicit Scene(int n_views = 10, int size = 160, std::vector<float> gains = {}) {
     unwrap(mesh);
@@ -162,7 +131,7 @@ TEST(Photo, AngleRuleAlsoReproducesTheColours) {
 TEST(Photo, MrfSmoothsASaltAndPepperLabeling) {
   // Every face sees three views with random qualities: the best view per face is noise; the MRF
   // must join faces into patches (far fewer seams) at a lower energy.
-  const Mesh m = sphere(3);
+  const Mesh m = test::icosphere(3);
   photo_impl::Candidates c;
   c.start.push_back(0);
   uint32_t state = 12345;
@@ -274,7 +243,7 @@ std::vector<Landmark> landmarks_through(const Camera& cam, const Mesh& m, size_t
 }
 
 TEST(Landmarks, PerspectiveCameraIsRecoveredFromSixOrMorePoints) {
-  const Mesh m = sphere(2);
+  const Mesh m = test::icosphere(2);
   const Camera truth_cam = look_at({3, 1, 0.5}, 400);
   const std::vector<Landmark> lm = landmarks_through(truth_cam, m, 10, 13);
   ASSERT_GE(lm.size(), 6u);
@@ -295,7 +264,7 @@ TEST(Landmarks, PerspectiveCameraIsRecoveredFromSixOrMorePoints) {
 }
 
 TEST(Landmarks, OrthographicFitFromThreePointsAndExactForAnOrthographicView) {
-  const Mesh m = sphere(2);
+  const Mesh m = test::icosphere(2);
   // A true scaled-orthographic view: a camera 10^6 away with f scaled to match.
   Camera ortho = look_at({1e6, 0, 0}, 300);
   ortho.fx = ortho.fy = 120.0 * 1e6;

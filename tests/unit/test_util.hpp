@@ -25,6 +25,9 @@ std::string error_of(F&& f) {
 }
 // Unit cube as 12 triangles, outward-facing, 8 vertices.
 Mesh cube();
+// Icosphere: an icosahedron subdivided `level` times, projected onto the sphere of radius r
+// (outward-facing, 20 * 4^level triangles).
+Mesh icosphere(int level, float r = 1.f);
 
 }  // namespace texforge::test
 
