@@ -14,6 +14,7 @@
 #include "core/error.hpp"
 #include "photo/photo_impl.hpp"
 #include "raycast/raycast.hpp"
+#include "topology/topology.hpp"
 #include "unwrap/texels.hpp"
 
 namespace texforge {
@@ -42,26 +43,10 @@ bool sample_linear(const Image& img, Vec2d p, Vec3f& out) {
 }
 
 std::vector<uint32_t> face_adjacency(const Mesh& mesh) {
-  // Edges keyed by (min, max) position index; an edge with exactly two faces links them.
-  const size_t F = mesh.triangles.size();
-  std::vector<std::pair<uint64_t, uint32_t>> edges;
-  edges.reserve(3 * F);
-  for (size_t f = 0; f < F; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = mesh.triangles[f][k], b = mesh.triangles[f][(k + 1) % 3];
-      edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), uint32_t(3 * f + k)});
-    }
-  std::sort(edges.begin(), edges.end());
-  std::vector<uint32_t> adj(3 * F, kNoFace);
-  for (size_t i = 0; i < edges.size();) {
-    size_t j = i;
-    while (j < edges.size() && edges[j].first == edges[i].first) ++j;
-    if (j - i == 2) {
-      adj[edges[i].second] = edges[i + 1].second / 3;
-      adj[edges[i + 1].second] = edges[i].second / 3;
-    }
-    i = j;
-  }
+  const Topology topo = build_topology(mesh);
+  std::vector<uint32_t> adj(topo.opposite.size(), kNoFace);
+  for (size_t h = 0; h < adj.size(); ++h)
+    if (topo.opposite[h] != kNone) adj[h] = topo.opposite[h] / 3;
   return adj;
 }
 

@@ -23,7 +23,8 @@ struct Candidates {
   std::vector<Candidate> list;
 };
 
-// Face adjacency over manifold edges: neighbours of f are adj[3f .. 3f+2] (kNoFace when none).
+// Face adjacency over manifold, consistently oriented edges (topology's opposite half-edges):
+// neighbours of f are adj[3f .. 3f+2] (kNoFace when none).
 constexpr uint32_t kNoFace = 0xFFFFFFFFu;
 std::vector<uint32_t> face_adjacency(const Mesh& mesh);
 
