@@ -19,7 +19,8 @@ struct ImageInfo {
 };
 
 // The image a camera file refers to (`ref`, as the file spells it), found and measured; throws
-// texforge::Error at file:line when it is missing or unreadable.
+// texforge::Error at file:line when it is missing or unreadable (or, where the reader allows
+// missing images, returns {"", 0, 0}).
 using ImageLookup = std::function<ImageInfo(const std::string& ref, const std::string& file, uint64_t line)>;
 
 CameraSet parse_colmap(std::string_view cameras_txt, const std::string& cameras_name, std::string_view images_txt,

@@ -155,8 +155,9 @@ ImageInfo measure_image(const fs::path& path) {
 
 // Candidates for `ref`: with image_dir, image_dir/ref then image_dir/<file name of ref>; without,
 // each of `dirs`/ref. An absolute ref is taken as it is (or by file name in image_dir).
-ImageLookup make_lookup(std::vector<fs::path> dirs, const std::string& image_dir) {
-  return [dirs = std::move(dirs), image_dir](const std::string& ref, const std::string& file, uint64_t line) {
+// With allow_missing, an image found nowhere gives {"", 0, 0} instead of an error.
+ImageLookup make_lookup(std::vector<fs::path> dirs, const std::string& image_dir, bool allow_missing = false) {
+  return [dirs = std::move(dirs), image_dir, allow_missing](const std::string& ref, const std::string& file, uint64_t line) {
     std::vector<fs::path> candidates;
     const fs::path r(ref);
     if (!image_dir.empty()) {
@@ -169,6 +170,7 @@ ImageLookup make_lookup(std::vector<fs::path> dirs, const std::string& image_dir
     }
     for (const auto& c : candidates)
       if (is_file(c)) return measure_image(c.lexically_normal());
+    if (allow_missing) return ImageInfo{};
     const std::string where = candidates.empty() ? ref : candidates.front().lexically_normal().string();
     std::string msg = "image '" + ref + "' not found (looked for " + where;
     if (candidates.size() > 1) msg += " and " + std::to_string(candidates.size() - 1) + " more";
@@ -295,7 +297,7 @@ CameraSet read_cameras(const std::string& path_string, const std::string& image_
       const fs::path model = colmap_model_dir(path);
       const fs::path cams = model / "cameras.txt", imgs = model / "images.txt";
       const std::vector<fs::path> dirs = {model / "images", model / ".." / "images", model / ".." / ".." / "images", model};
-      set = detail::parse_colmap(text_of(cams), cams.string(), text_of(imgs), imgs.string(), make_lookup(dirs, image_dir));
+      set = detail::parse_colmap(text_of(cams), cams.string(), text_of(imgs), imgs.string(), make_lookup(dirs, image_dir, !options.require_images));
       break;
     }
     case CameraFormat::middlebury: {
@@ -313,7 +315,8 @@ CameraSet read_cameras(const std::string& path_string, const std::string& image_
       break;
     }
     case CameraFormat::json:
-      set = detail::parse_json(text_of(path), path_string, make_lookup({parent_or_dot(path)}, image_dir));
+      set = detail::parse_json(text_of(path), path_string,
+                               make_lookup({parent_or_dot(path)}, image_dir, !options.require_images));
       break;
   }
   if (set.views.empty()) throw Error(path_string, "no usable cameras");

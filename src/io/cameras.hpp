@@ -83,6 +83,10 @@ enum class PixelCenters { integer, half };
 struct CameraReadOptions {
   // Middlebury par.txt only (see above): integer for the original data, half for mvtex scenes.
   PixelCenters middlebury_pixel_centers = PixelCenters::integer;
+  // false: a missing image is not an error for the formats that store the image size (COLMAP,
+  // JSON): that view gets image_path "" (for rendering from the cameras alone). Formats that take
+  // the size from the image still need it.
+  bool require_images = true;
 };
 
 // Detects the format and reads it. `image_dir` overrides where images are looked up (an image

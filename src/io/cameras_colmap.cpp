@@ -126,7 +126,7 @@ CameraSet parse_colmap(std::string_view cameras_txt, const std::string& cameras_
     v.camera.t = {t[0], t[1], t[2]};
     if (const std::string p = camera_problem(v.camera); !p.empty()) throw Error::at_line(images_name, at, p);
     const ImageInfo img = lookup(name, images_name, at);
-    if (img.width != v.camera.width || img.height != v.camera.height) {
+    if (!img.path.empty() && (img.width != v.camera.width || img.height != v.camera.height)) {
       throw Error::at_line(images_name, at, "image '" + name + "' is " + std::to_string(img.width) + "x" +
                                                 std::to_string(img.height) + " but camera " + std::to_string(camera_id) +
                                                 " is " + std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height));

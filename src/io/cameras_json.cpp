@@ -100,7 +100,7 @@ CameraSet parse_json(std::string_view text, const std::string& name, const Image
     c.k1 = dist[0], c.k2 = dist[1], c.p1 = dist[2], c.p2 = dist[3], c.k3 = dist[4];
     if (const std::string p = camera_problem(c); !p.empty()) throw fail(p);
     const ImageInfo info = lookup(ref, name, 0);
-    if (info.width != c.width || info.height != c.height) {
+    if (!info.path.empty() && (info.width != c.width || info.height != c.height)) {
       throw fail("image " + info.path + " is " + std::to_string(info.width) + "x" + std::to_string(info.height) +
                  " but the camera is " + std::to_string(c.width) + "x" + std::to_string(c.height));
     }

@@ -1,0 +1,253 @@
+// texforge render MODEL -o OUT.png: headless snapshots through the CPU rasterizer (render/).
+// One view (an orbit view or a calibrated camera), a turntable contact sheet, or turntable frames
+// (images + masks + cameras.json) that texforge capture and the tests read back.
+#include <CLI/CLI.hpp>
+
+#include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+#include "core/file.hpp"
+#include "io/cameras.hpp"
+#include "io/io.hpp"
+#include "render/render.hpp"
+
+namespace texforge::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Comma-separated numbers ("30,20" or "30,20,1.5"); nullopt unless there are min..max of them,
+// all finite.
+std::optional<std::vector<double>> parse_numbers(const std::string& s, size_t min, size_t max, char sep = ',') {
+  std::vector<double> out;
+  const char* p = s.data();
+  const char* end = p + s.size();
+  while (p <= end) {
+    const char* q = std::find(p, end, sep);
+    double v = 0;
+    const auto r = std::from_chars(p, q, v);
+    if (r.ec != std::errc() || r.ptr != q || !std::isfinite(v)) return std::nullopt;
+    out.push_back(v);
+    if (q == end) break;
+    p = q + 1;
+  }
+  if (out.size() < min || out.size() > max) return std::nullopt;
+  return out;
+}
+
+// The decoded images of a mesh's textures (an empty Image where one cannot be read: a warning,
+// and that material renders untextured).
+std::vector<Image> load_textures(const Mesh& m, const std::string& name) {
+  std::vector<Image> out(m.textures.size());
+  for (size_t i = 0; i < m.textures.size(); ++i) {
+    const Texture& t = m.textures[i];
+    try {
+      if (!t.data.empty())
+        out[i] = io::decode_image(t.data, name + ": " + (t.uri.empty() ? "embedded image" : t.uri));
+      else if (!t.path.empty())
+        out[i] = io::read_image(t.path);
+    } catch (const Error& e) {
+      print_warning(e.what());
+    }
+  }
+  return out;
+}
+
+// The camera called `key` (its name, file name or stem), else the one at index `key`.
+const io::CameraView& pick_camera(const io::CameraSet& set, const std::string& key, const std::string& file) {
+  for (const io::CameraView& v : set.views) {
+    const fs::path p(v.name);
+    if (v.name == key || p.filename().string() == key || p.stem().string() == key) return v;
+  }
+  size_t index = 0;
+  const auto r = std::from_chars(key.data(), key.data() + key.size(), index);
+  if (r.ec == std::errc() && r.ptr == key.data() + key.size() && !key.empty()) {
+    if (index < set.views.size()) return set.views[index];
+    throw Error(file, "camera index " + key + " is out of range (" + std::to_string(set.views.size()) + " cameras)");
+  }
+  throw Error(file, "no camera named '" + key + "' (" + std::to_string(set.views.size()) + " cameras, first '" +
+                        set.views[0].name + "')");
+}
+
+// RGBA -> RGB (the background is already composited in) or the alpha channel alone.
+Image drop_alpha(const Image& rgba) {
+  Image out = make_image(rgba.width, rgba.height, 3, PixelType::u8, ColorSpace::srgb);
+  for (size_t i = 0, n = size_t(rgba.width) * rgba.height; i < n; ++i)
+    for (int c = 0; c < 3; ++c) out.data[i * 3 + size_t(c)] = rgba.data[i * 4 + size_t(c)];
+  return out;
+}
+// Binary mask: 255 where at least half of the pixel's samples hit the object.
+Image alpha_mask(const Image& rgba) {
+  Image out = make_image(rgba.width, rgba.height, 1, PixelType::u8, ColorSpace::linear);
+  for (size_t i = 0, n = size_t(rgba.width) * rgba.height; i < n; ++i) out.data[i] = rgba.data[i * 4 + 3] >= 128 ? 255 : 0;
+  return out;
+}
+
+std::string frame_name(int i, int count) {
+  const int digits = std::max(3, int(std::to_string(count - 1).size()));
+  std::string s = std::to_string(i);
+  return std::string(size_t(std::max(0, digits - int(s.size()))), '0') + s + ".png";
+}
+
+}  // namespace
+
+Run add_render(CLI::App& app, const GlobalOptions& g) {
+  struct Opts {
+    std::string model, output, view = "30,20,1", size, shading = "textured", background = "255,255,255";
+    std::string cameras, camera = "0", frames;
+    double fov = 40, elevation = 20;
+    int samples = 4, turntable = 0, columns = 0;
+    bool json = false, half_pixel = false;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("MODEL", o->model, "Mesh to render (.obj .ply .off .stl .wrl .gltf .glb)")->required();
+  app.add_option("-o,--output", o->output, "Image to write (.png; a contact sheet with --turntable)");
+  auto* view = app.add_option("--view", o->view, "Orbit view AZ,EL[,DIST]: degrees around +y from +z, degrees up, "
+                                                 "distance as a multiple of the bounding-sphere fit")
+                   ->capture_default_str();
+  auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)");
+  app.add_option("--fov", o->fov, "Vertical field of view in degrees (orbit views)")->check(CLI::Range(1.0, 170.0))->capture_default_str();
+  app.add_option("--shading", o->shading, "textured (unlit base colour), shaded (Lambert), normals or mask")
+      ->check(CLI::IsMember({"textured", "shaded", "normals", "mask"}))
+      ->capture_default_str();
+  app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")->capture_default_str();
+  app.add_option("--samples", o->samples, "Samples per pixel: 1, 4 or 16")->check(CLI::IsMember({1, 4, 16}))->capture_default_str();
+  auto* cams = app.add_option("--cameras", o->cameras,
+                              "Render from a calibrated camera (COLMAP, Middlebury par.txt, Bundler, MVE .cam, OpenMVS, JSON), "
+                              "at its image size");
+  app.add_option("--camera", o->camera, "Which camera of --cameras: name or index")->capture_default_str();
+  app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
+  auto* turn = app.add_option("--turntable", o->turntable, "N views around +y (azimuths 0, 360/N, ...)")->check(CLI::Range(1, 4096));
+  app.add_option("--elevation", o->elevation, "Turntable elevation in degrees")->capture_default_str();
+  app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
+  auto* frames = app.add_option("--frames", o->frames, "With --turntable: write DIR/images/NNN.png, DIR/masks/NNN.png, DIR/cameras.json");
+  app.add_flag("--json", o->json, "Print a JSON report on stdout");
+  cams->excludes(view)->excludes(size)->excludes(turn);
+  frames->needs(turn);
+  return [o, &g]() {
+    if (o->output.empty() && o->frames.empty()) throw Error("give -o OUT.png (or --turntable N --frames DIR)");
+    const auto t_load = std::chrono::steady_clock::now();
+    RenderOptions ro;
+    ro.samples = o->samples;
+    ro.shading = o->shading == "shaded"   ? Shading::shaded
+                 : o->shading == "normals" ? Shading::normals
+                 : o->shading == "mask"    ? Shading::mask
+                                           : Shading::textured;
+    if (o->background == "transparent") {
+      ro.transparent = true;
+    } else {
+      const auto rgb = parse_numbers(o->background, 3, 3);
+      if (!rgb || std::any_of(rgb->begin(), rgb->end(), [](double v) { return v < 0 || v > 255; }))
+        throw Error("--background must be R,G,B with values 0-255, or 'transparent' (got '" + o->background + "')");
+      ro.background = {float((*rgb)[0] / 255), float((*rgb)[1] / 255), float((*rgb)[2] / 255)};
+    }
+    int width = o->turntable > 0 && o->frames.empty() ? 256 : 512, height = width;
+    if (!o->size.empty()) {
+      const auto wh = parse_numbers(o->size, 2, 2, 'x');
+      if (!wh || (*wh)[0] < 1 || (*wh)[1] < 1 || (*wh)[0] > 16384 || (*wh)[1] > 16384 || (*wh)[0] != std::floor((*wh)[0]) ||
+          (*wh)[1] != std::floor((*wh)[1]))
+        throw Error("--size must be WxH with integers 1-16384 (got '" + o->size + "')");
+      width = int((*wh)[0]), height = int((*wh)[1]);
+    }
+    const auto v = parse_numbers(o->view, 2, 3);
+    if (!v || (v->size() == 3 && !((*v)[2] > 0)))
+      throw Error("--view must be AZ,EL or AZ,EL,DIST with DIST > 0 (got '" + o->view + "')");
+
+    io::ReadReport rr;
+    const Mesh mesh = io::read_mesh(o->model, &rr);
+    for (const std::string& w : rr.warnings) print_warning(w);
+    if (mesh.triangles.empty()) throw Error(o->model, "mesh has no triangles");
+    const std::vector<Image> textures = ro.shading == Shading::textured ? load_textures(mesh, o->model) : std::vector<Image>{};
+    const Bounds b = bounds(mesh);
+
+    std::vector<Camera> cameras;
+    std::string camera_name;
+    if (!o->cameras.empty()) {
+      io::CameraReadOptions co;
+      if (o->half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
+      co.require_images = false;
+      const io::CameraSet set = io::read_cameras(o->cameras, "", co);
+      for (const std::string& w : set.warnings) print_warning(w);
+      const io::CameraView& cv = pick_camera(set, o->camera, o->cameras);
+      cameras.push_back(cv.camera);
+      camera_name = cv.name;
+    } else if (o->turntable > 0) {
+      cameras = turntable_cameras(b, o->turntable, o->elevation, v->size() == 3 ? (*v)[2] : 1.0, width, height, o->fov);
+    } else {
+      cameras.push_back(orbit_camera(b, (*v)[0], (*v)[1], v->size() == 3 ? (*v)[2] : 1.0, width, height, o->fov));
+    }
+    const double seconds_load = seconds_since(t_load);
+
+    const auto t_render = std::chrono::steady_clock::now();
+    std::vector<Image> images;
+    std::vector<RenderReport> reports(cameras.size());
+    for (size_t i = 0; i < cameras.size(); ++i) images.push_back(render(mesh, cameras[i], textures, ro, &reports[i]));
+    const double seconds_render = seconds_since(t_render);
+    if (ro.shading == Shading::textured && !reports[0].textured && !o->json && !g.quiet)
+      print_warning(o->model + ": no texture or vertex colours to show: rendered shaded");
+
+    const auto t_write = std::chrono::steady_clock::now();
+    if (!o->frames.empty()) {
+      const fs::path dir(o->frames);
+      fs::create_directories(dir / "images");
+      fs::create_directories(dir / "masks");
+      io::CameraSet set;
+      for (size_t i = 0; i < images.size(); ++i) {
+        const std::string name = frame_name(int(i), int(images.size()));
+        const std::string image_path = (dir / "images" / name).string();
+        io::write_image(ro.transparent ? images[i] : drop_alpha(images[i]), image_path);
+        io::write_image(alpha_mask(images[i]), (dir / "masks" / name).string());
+        set.views.push_back({name, image_path, cameras[i]});
+      }
+      io::write_cameras(set, (dir / "cameras.json").string(), io::CameraFormat::json);
+    }
+    if (!o->output.empty()) {
+      const Image out = images.size() == 1 ? std::move(images[0]) : contact_sheet(images, o->columns, ro.background);
+      io::write_image(ro.transparent ? out : drop_alpha(out), o->output);
+    }
+    const double seconds_write = seconds_since(t_write);
+
+    uint64_t covered = 0, pixels = 0;
+    for (size_t i = 0; i < cameras.size(); ++i) covered += reports[i].pixels_covered, pixels += uint64_t(cameras[i].width) * cameras[i].height;
+    if (o->json) {
+      nlohmann::ordered_json j;
+      j["model"] = o->model;
+      if (!o->output.empty()) j["output"] = o->output;
+      if (!o->frames.empty()) j["frames"] = o->frames;
+      if (!o->cameras.empty()) j["cameras"] = o->cameras, j["camera"] = camera_name;
+      j["views"] = cameras.size();
+      j["width"] = cameras[0].width;
+      j["height"] = cameras[0].height;
+      j["shading"] = o->shading;
+      j["samples"] = o->samples;
+      j["faces"] = mesh.triangles.size();
+      j["textured"] = reports[0].textured;
+      j["pixels_covered"] = covered;
+      j["coverage_fraction"] = pixels ? double(covered) / double(pixels) : 0.0;
+      nlohmann::ordered_json per = nlohmann::ordered_json::array();
+      for (const RenderReport& r : reports)
+        per.push_back({{"pixels_covered", r.pixels_covered}, {"coverage", r.coverage}, {"triangles_drawn", r.triangles_drawn},
+                       {"triangles_clipped", r.triangles_clipped}, {"seconds", r.seconds}});
+      j["per_view"] = per;
+      j["seconds"] = {{"load", seconds_load}, {"render", seconds_render}, {"write", seconds_write}};
+      std::printf("%s\n", j.dump(1).c_str());
+    } else if (!g.quiet) {
+      std::fprintf(stderr, "rendered %zu view%s of %s at %dx%d (%s, %d samples): %.1f%% of pixels covered, %.1f ms\n",
+                   cameras.size(), cameras.size() == 1 ? "" : "s", o->model.c_str(), cameras[0].width, cameras[0].height,
+                   o->shading.c_str(), o->samples, pixels ? 100.0 * double(covered) / double(pixels) : 0.0, 1000 * seconds_render);
+    }
+    return 0;
+  };
+}
+
+}  // namespace texforge::cli

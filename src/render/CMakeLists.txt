@@ -1,0 +1,1 @@
+texforge_module(render DEPENDS core PRIVATE_LIBS TBB::tbb)
