@@ -189,9 +189,8 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     const double seconds_load = seconds_since(t_load);
 
     const auto t_render = std::chrono::steady_clock::now();
-    std::vector<Image> images;
-    std::vector<RenderReport> reports(cameras.size());
-    for (size_t i = 0; i < cameras.size(); ++i) images.push_back(render(mesh, cameras[i], textures, ro, &reports[i]));
+    std::vector<RenderReport> reports;
+    std::vector<Image> images = render_views(mesh, cameras, textures, ro, &reports);
     const double seconds_render = seconds_since(t_render);
     if (ro.shading == Shading::textured && !reports[0].textured && !o->json && !g.quiet)
       print_warning(o->model + ": no texture or vertex colours to show: rendered shaded");

@@ -9,6 +9,7 @@
 #include "render/render.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -57,15 +58,56 @@ struct ClipVertex {
 };
 
 // A triangle ready to rasterize: fixed-point screen vertices with positive signed area.
+// Interpolation uses planes over pixel coordinates (x, y): screen-space barycentrics
+// l_i = la*x + lb*y + lc from the unsnapped vertices (snapping decides coverage only) and
+// 1/z = iza*x + izb*y + izc (1/z is linear in screen space).
 struct ScreenTri {
   std::array<int64_t, 3> x, y;  // 1/256 pixel: coverage (exact integer edge tests)
-  std::array<double, 3> u, v;   // pixels, unsnapped: interpolation
+  std::array<double, 3> la, lb, lc;
+  double iza, izb, izc;
   std::array<double, 3> inv_z;  // 1 / camera depth per vertex
   std::array<Vec3f, 3> bary;    // barycentrics of each vertex on the source face
   uint32_t face;
   bool identity;                // bary is the identity (unclipped, unpermuted)
   int32_t px0, py0, px1, py1;   // pixel bounds (inclusive), clamped to the image
+
+  // Perspective-correct barycentrics (b1, b2) on the source face at pixel point (x, y).
+  void source_barycentrics(double x, double y, double& b1, double& b2) const {
+    const double w0 = (la[0] * x + lb[0] * y + lc[0]) * inv_z[0];
+    const double w1 = (la[1] * x + lb[1] * y + lc[1]) * inv_z[1];
+    const double w2 = (la[2] * x + lb[2] * y + lc[2]) * inv_z[2];
+    const double r = 1.0 / (w0 + w1 + w2);
+    if (identity) {
+      b1 = w1 * r, b2 = w2 * r;
+      return;
+    }
+    const double q0 = w0 * r, q1 = w1 * r, q2 = w2 * r;
+    b1 = q0 * bary[0].y + q1 * bary[1].y + q2 * bary[2].y;
+    b2 = q0 * bary[0].z + q1 * bary[1].z + q2 * bary[2].z;
+  }
 };
+
+// Fills t's interpolation planes from its snapped vertices x, y and unsnapped u, v (in pixels);
+// for a sliver whose unsnapped orientation differs from the snapped one, from the snapped.
+void interpolation_planes(ScreenTri& t, const double* u, const double* v) {
+  double area = (u[1] - u[0]) * (v[2] - v[0]) - (v[1] - v[0]) * (u[2] - u[0]);
+  const double s = 1.0 / double(kSubpixel);
+  double su[3], sv[3];
+  for (int i = 0; i < 3; ++i) su[i] = double(t.x[size_t(i)]) * s, sv[i] = double(t.y[size_t(i)]) * s;
+  const double snapped = (su[1] - su[0]) * (sv[2] - sv[0]) - (sv[1] - sv[0]) * (su[2] - su[0]);
+  if (!(area > 1e-3 * snapped)) u = su, v = sv, area = snapped;
+  for (int i = 0; i < 3; ++i) {
+    const int a = (i + 1) % 3, b = (i + 2) % 3;
+    const double dx = u[b] - u[a], dy = v[b] - v[a];
+    t.la[size_t(i)] = -dy / area, t.lb[size_t(i)] = dx / area, t.lc[size_t(i)] = (dy * u[a] - dx * v[a]) / area;
+  }
+  t.iza = t.izb = t.izc = 0;
+  for (int i = 0; i < 3; ++i) {
+    t.iza += t.la[size_t(i)] * t.inv_z[size_t(i)];
+    t.izb += t.lb[size_t(i)] * t.inv_z[size_t(i)];
+    t.izc += t.lc[size_t(i)] * t.inv_z[size_t(i)];
+  }
+}
 
 // A clip plane a*x + b*y + c*z + d >= 0 in camera space.
 struct Plane {
@@ -164,11 +206,12 @@ struct Setup {
       if (cull && back) continue;
       if (area < 0) std::swap(idx[1], idx[2]);
       ScreenTri t;
+      double uu[3], vv[3];
       int64_t minx = X[idx[0]], maxx = minx, miny = Y[idx[0]], maxy = miny;
       for (int c = 0; c < 3; ++c) {
         const int i = idx[c];
         t.x[size_t(c)] = X[i], t.y[size_t(c)] = Y[i];
-        t.u[size_t(c)] = U[i], t.v[size_t(c)] = V[i];
+        uu[c] = U[i], vv[c] = V[i];
         t.inv_z[size_t(c)] = iz[i];
         t.bary[size_t(c)] = {float(v[i].b.x), float(v[i].b.y), float(v[i].b.z)};
         minx = std::min(minx, X[i]), maxx = std::max(maxx, X[i]);
@@ -181,13 +224,14 @@ struct Setup {
       t.px1 = int32_t(std::min<int64_t>(width - 1, floor_div(maxx, kSubpixel)));
       t.py1 = int32_t(std::min<int64_t>(height - 1, floor_div(maxy, kSubpixel)));
       if (t.px0 > t.px1 || t.py0 > t.py1) continue;
+      interpolation_planes(t, uu, vv);
       emit(t, back);
     }
   }
 };
 
-// Calls hit(k, l0, l1, l2) for every sample of the tile (pixel origin tx, ty; size tw x th) that
-// `t` covers, with k the sample's index in the tile and l the screen-space barycentrics.
+// Calls hit(k, x, y) for every sample of the tile (pixel origin tx, ty; size tw x th) that `t`
+// covers, with k the sample's index in the tile and (x, y) its position in pixels.
 template <typename Hit>
 void rasterize(const ScreenTri& t, const SamplePattern& sp, int tx, int ty, int tw, int th, Hit&& hit) {
   const int x0 = std::max(t.px0, tx), x1 = std::min(t.px1, tx + tw - 1);
@@ -204,69 +248,44 @@ void rasterize(const ScreenTri& t, const SamplePattern& sp, int tx, int ty, int 
     const bool top_left = dy < 0 || (dy == 0 && dx > 0);
     bias[i] = top_left ? 0 : 1;
   }
-  // Barycentrics as planes l_i = a*x + b*y + c over pixel coordinates, from the unsnapped
-  // vertices (snapping decides coverage only); from the snapped ones for a sliver whose unsnapped
-  // orientation differs.
-  double la[3], lb[3], lc[3];
-  const double area = (t.u[1] - t.u[0]) * (t.v[2] - t.v[0]) - (t.v[1] - t.v[0]) * (t.u[2] - t.u[0]);
-  const double area_fixed = double(A[0] * t.x[0] + B[0] * t.y[0] + C[0]);  // in (1/256 px)^2
-  const bool exact = area > 1e-3 * area_fixed / double(kSubpixel * kSubpixel);
-  for (int i = 0; i < 3; ++i) {
-    const int a = (i + 1) % 3, b = (i + 2) % 3;
-    if (exact) {
-      const double dx = t.u[size_t(b)] - t.u[size_t(a)], dy = t.v[size_t(b)] - t.v[size_t(a)];
-      la[i] = -dy / area, lb[i] = dx / area, lc[i] = (dy * t.u[size_t(a)] - dx * t.v[size_t(a)]) / area;
-    } else {
-      // E_i(X, Y) / area_fixed with X = x * 256, Y = y * 256.
-      la[i] = double(A[i]) * double(kSubpixel) / area_fixed, lb[i] = double(B[i]) * double(kSubpixel) / area_fixed;
-      lc[i] = double(C[i]) / area_fixed;
-    }
-  }
+  // Edge values step exactly: per sample offsets once, then +A*256 per pixel, +B*256 per row.
   const int n = sp.count;
-  for (int py = y0; py <= y1; ++py) {
-    for (int px = x0; px <= x1; ++px) {
-      const size_t base = (size_t(py - ty) * size_t(tw) + size_t(px - tx)) * size_t(n);
-      for (int k = 0; k < n; ++k) {
-        const int64_t X = int64_t(px) * kSubpixel + sp.x[size_t(k)];
-        const int64_t Y = int64_t(py) * kSubpixel + sp.y[size_t(k)];
-        const int64_t e0 = A[0] * X + B[0] * Y + C[0];
-        if (e0 < bias[0]) continue;
-        const int64_t e1 = A[1] * X + B[1] * Y + C[1];
-        if (e1 < bias[1]) continue;
-        const int64_t e2 = A[2] * X + B[2] * Y + C[2];
-        if (e2 < bias[2]) continue;
-        const double fx = double(X) / double(kSubpixel), fy = double(Y) / double(kSubpixel);
-        hit(base + size_t(k), la[0] * fx + lb[0] * fy + lc[0], la[1] * fx + lb[1] * fy + lc[1], la[2] * fx + lb[2] * fy + lc[2]);
-      }
+  int64_t off[16][3], max_off[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+  for (int k = 0; k < n; ++k)
+    for (int i = 0; i < 3; ++i) {
+      off[k][i] = A[i] * sp.x[size_t(k)] + B[i] * sp.y[size_t(k)];
+      max_off[i] = std::max(max_off[i], off[k][i]);
     }
+  int64_t row[3];
+  for (int i = 0; i < 3; ++i) row[i] = A[i] * (int64_t(x0) * kSubpixel) + B[i] * (int64_t(y0) * kSubpixel) + C[i];
+  for (int py = y0; py <= y1; ++py) {
+    int64_t e[3] = {row[0], row[1], row[2]};
+    for (int px = x0; px <= x1; ++px) {
+      if (e[0] + max_off[0] >= bias[0] && e[1] + max_off[1] >= bias[1] && e[2] + max_off[2] >= bias[2]) {
+        const size_t base = (size_t(py - ty) * size_t(tw) + size_t(px - tx)) * size_t(n);
+        for (int k = 0; k < n; ++k) {
+          if (e[0] + off[k][0] < bias[0] || e[1] + off[k][1] < bias[1] || e[2] + off[k][2] < bias[2]) continue;
+          hit(base + size_t(k), px + double(sp.x[size_t(k)]) / double(kSubpixel), py + double(sp.y[size_t(k)]) / double(kSubpixel));
+        }
+      }
+      for (int i = 0; i < 3; ++i) e[i] += A[i] * kSubpixel;
+    }
+    for (int i = 0; i < 3; ++i) row[i] += B[i] * kSubpixel;
   }
 }
 
-// What a sample sees: the nearest face and its (perspective-correct) barycentrics b1, b2.
+// What a sample sees: 1/z of the nearest surface and the screen triangle it belongs to.
 struct Sample {
   float inv_z;
-  uint32_t face;
-  float b1, b2;
+  uint32_t tri;
 };
 
-// Depth-tested drawing of `t` into a tile's samples: 1/z is linear in screen space; the
-// perspective-correct weights are l_i / z_i normalized; ties keep the earlier triangle.
-void draw(const ScreenTri& t, const SamplePattern& sp, int tx, int ty, int tw, int th, Sample* samples) {
-  rasterize(t, sp, tx, ty, tw, th, [&](size_t k, double l0, double l1, double l2) {
-    const double w0 = l0 * t.inv_z[0], w1 = l1 * t.inv_z[1], w2 = l2 * t.inv_z[2];
-    const double iz = w0 + w1 + w2;
-    const float fiz = float(iz);
-    if (!(fiz > samples[k].inv_z)) return;
-    const double r = 1.0 / iz;
-    double b1, b2;
-    if (t.identity) {
-      b1 = w1 * r, b2 = w2 * r;
-    } else {
-      const double q0 = w0 * r, q1 = w1 * r, q2 = w2 * r;
-      b1 = q0 * t.bary[0].y + q1 * t.bary[1].y + q2 * t.bary[2].y;
-      b2 = q0 * t.bary[0].z + q1 * t.bary[1].z + q2 * t.bary[2].z;
-    }
-    samples[k] = {fiz, t.face, float(b1), float(b2)};
+// Depth-tested drawing of screen triangle `ti` into a tile's samples: the nearest surface wins;
+// ties keep the earlier triangle.
+void draw(const ScreenTri& t, uint32_t ti, const SamplePattern& sp, int tx, int ty, int tw, int th, Sample* samples) {
+  rasterize(t, sp, tx, ty, tw, th, [&](size_t k, double x, double y) {
+    const float iz = float(t.iza * x + t.izb * y + t.izc);
+    if (iz > samples[k].inv_z) samples[k] = {iz, ti};
   });
 }
 
@@ -301,8 +320,8 @@ void check_camera(const Camera& cam) {
 
 // Steps 1 and 2: setup (in fixed chunks, so the list is in face order whatever the threads) and
 // binning.
+// The mesh must have passed validate().
 Raster prepare(const Mesh& mesh, const Camera& cam, const RenderOptions& o) {
-  validate(mesh, "render");
   check_camera(cam);
   Raster r;
   r.width = cam.width, r.height = cam.height;
@@ -349,46 +368,53 @@ Raster prepare(const Mesh& mesh, const Camera& cam, const RenderOptions& o) {
 void draw_tile(const Raster& r, const SamplePattern& sp, size_t i, std::vector<Sample>& samples) {
   int tx, ty, tw, th;
   r.tile(i, tx, ty, tw, th);
-  samples.assign(size_t(tw) * size_t(th) * size_t(sp.count), Sample{0.f, kNoFace, 0.f, 0.f});
-  for (uint32_t t : r.bins[i]) draw(r.tris[t], sp, tx, ty, tw, th, samples.data());
+  samples.assign(size_t(tw) * size_t(th) * size_t(sp.count), Sample{0.f, kNoFace});
+  for (uint32_t t : r.bins[i]) draw(r.tris[t], t, sp, tx, ty, tw, th, samples.data());
 }
 
-// A texture converted once to linear RGBA float for bilinear lookups.
+// A texture ready for bilinear lookups in linear light. 8-bit images are read in place through
+// a 256-entry table (3 bytes per texel stay cache-friendly); 16-bit and float ones are converted
+// once to linear RGB floats.
 struct LinearTexture {
   int width = 0, height = 0;
-  std::vector<Vec4f> texels;
+  const uint8_t* bytes = nullptr;  // 8-bit: the image's own pixels
+  size_t row_bytes = 0;
+  int channels = 0;
+  float lut[256];                  // 8-bit code -> linear
+  std::vector<Vec3f> texels;       // otherwise: converted
+
+  Vec3f texel(int x, int y) const {
+    if (!bytes) return texels[size_t(y) * size_t(width) + size_t(x)];
+    const uint8_t* p = bytes + size_t(y) * row_bytes + size_t(x) * size_t(channels);
+    if (channels < 3) return {lut[p[0]], lut[p[0]], lut[p[0]]};
+    return {lut[p[0]], lut[p[1]], lut[p[2]]};
+  }
 };
 
-LinearTexture linearize(const Image& img) {
-  LinearTexture t;
-  if (img.empty()) return t;
+// Colour channels only: a texture's alpha does not cut the surface (coverage is geometric).
+void linearize(const Image& img, LinearTexture& t) {
+  if (img.empty()) return;
   t.width = img.width, t.height = img.height;
-  t.texels.resize(size_t(img.width) * size_t(img.height));
-  float lut8[256];
-  for (int i = 0; i < 256; ++i) lut8[i] = srgb_to_linear(float(i) / 255.f);
   const bool srgb = img.color_space == ColorSpace::srgb;
+  if (img.type == PixelType::u8) {
+    t.bytes = img.data.data(), t.row_bytes = img.row_bytes(), t.channels = img.channels;
+    for (int i = 0; i < 256; ++i) t.lut[i] = srgb ? srgb_to_linear(float(i) / 255.f) : float(i) / 255.f;
+    return;
+  }
+  t.texels.resize(size_t(img.width) * size_t(img.height));
   const int ch = img.channels;
   tbb::parallel_for(0, img.height, [&](int y) {
     for (int x = 0; x < img.width; ++x) {
-      float v[4] = {0, 0, 0, 1};
-      const size_t i = size_t(x) * size_t(ch);
-      for (int c = 0; c < ch; ++c) {
-        float f;
-        if (img.type == PixelType::u8) {
-          const uint8_t b = img.row<uint8_t>(y)[i + size_t(c)];
-          f = (srgb && !(c == 1 && ch == 2) && c != 3) ? lut8[b] : float(b) / 255.f;
-        } else {
-          f = img.type == PixelType::u16 ? float(img.row<uint16_t>(y)[i + size_t(c)]) / 65535.f
-                                         : img.row<float>(y)[i + size_t(c)];
-          if (srgb && !(c == 1 && ch == 2) && c != 3) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
-        }
+      float v[3];
+      for (int c = 0; c < 3; ++c) {
+        const size_t i = size_t(x) * size_t(ch) + size_t(ch < 3 ? 0 : c);
+        float f = img.type == PixelType::u16 ? float(img.row<uint16_t>(y)[i]) / 65535.f : img.row<float>(y)[i];
+        if (srgb) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
         v[c] = f;
       }
-      if (ch <= 2) v[3] = ch == 2 ? v[1] : 1.f, v[1] = v[2] = v[0];
-      t.texels[size_t(y) * size_t(img.width) + size_t(x)] = {v[0], v[1], v[2], v[3]};
+      t.texels[size_t(y) * size_t(img.width) + size_t(x)] = {v[0], v[1], v[2]};
     }
   });
-  return t;
 }
 
 // Bilinear, repeat wrapping, OBJ-style v (row 0 = v 1); texel centres at (i + 0.5) / W.
@@ -397,29 +423,52 @@ Vec3f sample_bilinear(const LinearTexture& t, float u, float v) {
   const float x = u * float(t.width) - 0.5f, y = (1.f - v) * float(t.height) - 0.5f;
   const float fx0 = std::floor(x), fy0 = std::floor(y);
   const float ax = x - fx0, ay = y - fy0;
-  auto wrap = [](int64_t i, int n) { return int((i % n + n) % n); };
-  const int x0 = wrap(int64_t(fx0), t.width), x1 = wrap(int64_t(fx0) + 1, t.width);
-  const int y0 = wrap(int64_t(fy0), t.height), y1 = wrap(int64_t(fy0) + 1, t.height);
-  const Vec4f& a = t.texels[size_t(y0) * size_t(t.width) + size_t(x0)];
-  const Vec4f& b = t.texels[size_t(y0) * size_t(t.width) + size_t(x1)];
-  const Vec4f& c = t.texels[size_t(y1) * size_t(t.width) + size_t(x0)];
-  const Vec4f& d = t.texels[size_t(y1) * size_t(t.width) + size_t(x1)];
-  auto mix = [&](int k) {
-    const float top = a[k] + (b[k] - a[k]) * ax, bot = c[k] + (d[k] - c[k]) * ax;
-    return top + (bot - top) * ay;
+  // Repeat wrapping; the modulo only for coordinates outside the texture.
+  auto wrap = [](float f, int n) {
+    if (f >= 0 && f < float(n)) return int(f);
+    const double m = std::fmod(double(f), double(n));
+    const int i = int(m < 0 ? m + n : m);
+    return i >= n ? 0 : i;
   };
-  return {mix(0), mix(1), mix(2)};
+  const int x0 = wrap(fx0, t.width), y0 = wrap(fy0, t.height);
+  const int x1 = x0 + 1 == t.width ? 0 : x0 + 1, y1 = y0 + 1 == t.height ? 0 : y0 + 1;
+  const Vec3f a = t.texel(x0, y0), b = t.texel(x1, y0), c = t.texel(x0, y1), d = t.texel(x1, y1);
+  const Vec3f top = a + (b - a) * ax, bot = c + (d - c) * ax;
+  return top + (bot - top) * ay;
 }
+
+// sRGB -> linear for the normals view: a 1024-entry table, linearly interpolated (error < 1e-5).
+struct SrgbDecoder {
+  float table[1026];
+  SrgbDecoder() {
+    for (int i = 0; i <= 1024; ++i) table[i] = srgb_to_linear(float(i) / 1024.f);
+    table[1025] = table[1024];
+  }
+  float operator()(float c) const {
+    const float x = std::clamp(c, 0.f, 1.f) * 1024.f;
+    const int i = int(x);
+    return table[i] + (table[i + 1] - table[i]) * (x - float(i));
+  }
+};
 
 // Linear value -> 8-bit sRGB code, rounded exactly as round(linear_to_srgb(v) * 255): the code is
 // the number of code boundaries (midpoints between codes, in linear) below v.
 struct SrgbEncoder {
-  float bounds[255];
+  float bounds[256];     // bounds[k]: the linear value where code k+1 starts; bounds[255] = +inf
+  uint8_t start[4097];   // the code at linear i / 4096
   SrgbEncoder() {
     for (int k = 0; k < 255; ++k) bounds[k] = srgb_to_linear((float(k) + 0.5f) / 255.f);
+    bounds[255] = std::numeric_limits<float>::infinity();
+    for (int i = 0; i <= 4096; ++i) start[i] = count(float(i) / 4096.f);
   }
+  static uint8_t count_in(const float* b, float v) { return uint8_t(std::upper_bound(b, b + 255, v) - b); }
+  uint8_t count(float v) const { return count_in(bounds, v); }
   uint8_t operator()(float v) const {
-    return uint8_t(std::upper_bound(bounds, bounds + 255, v) - bounds);
+    if (!(v > 0)) return 0;  // also NaN
+    if (v >= 1) return 255;
+    unsigned c = start[int(v * 4096.f)];
+    while (v >= bounds[c]) ++c;  // at most a step or two: codes are >= 1/4096 apart in linear
+    return uint8_t(c);
   }
 };
 
@@ -512,69 +561,95 @@ std::vector<Camera> turntable_cameras(const Bounds& b, int count, double elevati
   return out;
 }
 
-Image render(const Mesh& mesh, const Camera& cam, const std::vector<Image>& textures, const RenderOptions& o,
-             RenderReport* report) {
+namespace {
+
+// What shading needs, prepared once per mesh + textures + options (and reused across views).
+struct Scene {
+  const Mesh& mesh;
+  const RenderOptions& o;
+  std::vector<LinearTexture> lin_tex;  // per mesh texture, filled only for the ones used
+  std::vector<int32_t> face_tex;       // per face: texture index or -1
+  std::vector<FaceColor> face_color;   // per face (textured mode)
+  std::vector<Vec3f> face_factor;      // per face: material base colour factor (linear)
+  std::vector<Vec3f> vertex_lin;       // vertex colours in linear light (textured mode)
+  CornerAttribute<Vec3f> computed_normals;
+  const CornerAttribute<Vec3f>* normals = nullptr;
+  bool any_textured = false;
+  Vec3f bg_lin;
+  uint8_t bg_srgb[3];
+
+  Scene(const Mesh& m, const std::vector<Image>& textures, const RenderOptions& opt) : mesh(m), o(opt) {
+    validate(mesh, "render");
+    const size_t nf = mesh.triangles.size();
+    const Shading mode = o.shading;
+    lin_tex.resize(textures.size());
+    std::vector<uint8_t> tex_used(textures.size(), 0);
+    face_tex.assign(nf, -1);
+    face_color.assign(nf, FaceColor::lit);
+    face_factor.assign(nf, Vec3f{1, 1, 1});
+    for (size_t f = 0; f < nf; ++f) {
+      int32_t mat = -1;
+      if (!mesh.face_segment.empty()) {
+        const int32_t s = mesh.face_segment[f];
+        if (s >= 0 && size_t(s) < mesh.segments.size()) mat = mesh.segments[size_t(s)].material;
+      } else if (mesh.materials.size() == 1) {
+        mat = 0;
+      }
+      if (mat >= 0 && size_t(mat) < mesh.materials.size()) {
+        const Material& mt = mesh.materials[size_t(mat)];
+        face_factor[f] = {mt.base_color.x, mt.base_color.y, mt.base_color.z};
+        const int32_t ti = mt.base_color_texture;
+        if (ti >= 0 && size_t(ti) < textures.size() && !textures[size_t(ti)].empty() && !mesh.uv.empty()) {
+          face_tex[f] = ti;
+          tex_used[size_t(ti)] = 1;
+        }
+      }
+      if (mode == Shading::textured) {
+        face_color[f] = face_tex[f] >= 0 ? FaceColor::texture : !mesh.colors.empty() ? FaceColor::vertex : FaceColor::lit;
+        any_textured |= face_color[f] != FaceColor::lit;
+      }
+    }
+    const bool need_normals = mode == Shading::shaded || mode == Shading::normals ||
+                              (mode == Shading::textured &&
+                               std::find(face_color.begin(), face_color.end(), FaceColor::lit) != face_color.end());
+    normals = &mesh.normal;
+    if (need_normals && mesh.normal.empty() && nf > 0) {
+      Mesh tmp;
+      tmp.positions = mesh.positions;
+      tmp.triangles = mesh.triangles;
+      compute_normals(tmp);
+      computed_normals = std::move(tmp.normal);
+      normals = &computed_normals;
+    }
+    if (mode == Shading::textured) {
+      for (size_t i = 0; i < textures.size(); ++i)
+        if (tex_used[i]) linearize(textures[i], lin_tex[i]);
+      if (!mesh.colors.empty()) {
+        vertex_lin.resize(mesh.colors.size());
+        for (size_t i = 0; i < mesh.colors.size(); ++i)
+          vertex_lin[i] = {srgb_to_linear(std::clamp(mesh.colors[i].x, 0.f, 1.f)),
+                           srgb_to_linear(std::clamp(mesh.colors[i].y, 0.f, 1.f)),
+                           srgb_to_linear(std::clamp(mesh.colors[i].z, 0.f, 1.f))};
+      }
+    }
+    bg_lin = {srgb_to_linear(std::clamp(o.background.x, 0.f, 1.f)), srgb_to_linear(std::clamp(o.background.y, 0.f, 1.f)),
+              srgb_to_linear(std::clamp(o.background.z, 0.f, 1.f))};
+    const SrgbEncoder encode;
+    bg_srgb[0] = encode(bg_lin.x), bg_srgb[1] = encode(bg_lin.y), bg_srgb[2] = encode(bg_lin.z);
+  }
+};
+
+Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
   const auto start = std::chrono::steady_clock::now();
+  const RenderOptions& o = scene.o;
+  const Mesh& mesh = scene.mesh;
   const SamplePattern sp = sample_pattern(o.samples);
   const Raster raster = prepare(mesh, cam, o);
   const std::vector<uint8_t>& back_face = raster.back_face;
   const int W = cam.width, H = cam.height;
-  const size_t nf = mesh.triangles.size();
-
-  // Shading inputs.
   const Shading mode = o.shading;
-  // Per face: material factor (linear), texture (index into lin_tex or -1), colour source.
-  std::vector<LinearTexture> lin_tex(textures.size());
-  std::vector<uint8_t> tex_used(textures.size(), 0);
-  std::vector<int32_t> face_tex(nf, -1);
-  std::vector<FaceColor> face_color(nf, FaceColor::lit);
-  std::vector<Vec3f> face_factor(nf, Vec3f{1, 1, 1});
-  bool any_textured = false;
-  for (size_t f = 0; f < nf; ++f) {
-    int32_t mat = -1;
-    if (!mesh.face_segment.empty()) {
-      const int32_t s = mesh.face_segment[f];
-      if (s >= 0 && size_t(s) < mesh.segments.size()) mat = mesh.segments[size_t(s)].material;
-    } else if (mesh.materials.size() == 1) {
-      mat = 0;
-    }
-    if (mat >= 0 && size_t(mat) < mesh.materials.size()) {
-      const Material& m = mesh.materials[size_t(mat)];
-      face_factor[f] = {m.base_color.x, m.base_color.y, m.base_color.z};
-      const int32_t ti = m.base_color_texture;
-      if (ti >= 0 && size_t(ti) < textures.size() && !textures[size_t(ti)].empty() && !mesh.uv.empty()) {
-        face_tex[f] = ti;
-        tex_used[size_t(ti)] = 1;
-      }
-    }
-    if (mode == Shading::textured) {
-      face_color[f] = face_tex[f] >= 0 ? FaceColor::texture : !mesh.colors.empty() ? FaceColor::vertex : FaceColor::lit;
-      any_textured |= face_color[f] != FaceColor::lit;
-    }
-  }
-  const bool need_normals = mode == Shading::shaded || mode == Shading::normals ||
-                            (mode == Shading::textured && std::find(face_color.begin(), face_color.end(), FaceColor::lit) != face_color.end());
-  CornerAttribute<Vec3f> computed_normals;
-  const CornerAttribute<Vec3f>* normals = &mesh.normal;
-  if (need_normals && mesh.normal.empty() && nf > 0) {
-    Mesh tmp;
-    tmp.positions = mesh.positions;
-    tmp.triangles = mesh.triangles;
-    compute_normals(tmp);
-    computed_normals = std::move(tmp.normal);
-    normals = &computed_normals;
-  }
-  if (mode == Shading::textured)
-    for (size_t i = 0; i < textures.size(); ++i)
-      if (tex_used[i]) lin_tex[i] = linearize(textures[i]);
-  std::vector<Vec3f> vertex_lin;
-  if (mode == Shading::textured && !mesh.colors.empty()) {
-    vertex_lin.resize(mesh.colors.size());
-    for (size_t i = 0; i < mesh.colors.size(); ++i)
-      vertex_lin[i] = {srgb_to_linear(std::clamp(mesh.colors[i].x, 0.f, 1.f)),
-                       srgb_to_linear(std::clamp(mesh.colors[i].y, 0.f, 1.f)),
-                       srgb_to_linear(std::clamp(mesh.colors[i].z, 0.f, 1.f))};
-  }
+  const CornerAttribute<Vec3f>& normals = *scene.normals;
+
   // Light direction (world, surface -> light).
   Vec3d light = normalized(to_double(o.light_direction));
   if (o.headlight) {
@@ -583,50 +658,64 @@ Image render(const Mesh& mesh, const Camera& cam, const std::vector<Image>& text
   }
   const Vec3f L{float(light.x), float(light.y), float(light.z)};
   const float ambient = std::clamp(o.ambient, 0.f, 1.f);
-  const Vec3f bg_lin{srgb_to_linear(std::clamp(o.background.x, 0.f, 1.f)),
-                     srgb_to_linear(std::clamp(o.background.y, 0.f, 1.f)),
-                     srgb_to_linear(std::clamp(o.background.z, 0.f, 1.f))};
   const SrgbEncoder encode;
+  const SrgbDecoder decode;
 
-  auto shade = [&](const Sample& s) -> Vec3f {
-    const size_t f = s.face;
-    const float b1 = s.b1, b2 = s.b2, b0 = 1.f - b1 - b2;
+  // The colour (linear) of screen triangle ti at pixel point (x, y).
+  auto shade = [&](uint32_t ti, double x, double y) -> Vec3f {
     if (mode == Shading::mask) return {1, 1, 1};
-    if (mode == Shading::textured && face_color[f] == FaceColor::texture) {
+    const ScreenTri& t = raster.tris[ti];
+    const size_t f = t.face;
+    double db1, db2;
+    t.source_barycentrics(x, y, db1, db2);
+    const float b1 = float(db1), b2 = float(db2), b0 = 1.f - b1 - b2;
+    if (mode == Shading::textured && scene.face_color[f] == FaceColor::texture) {
       const Vec2f a = mesh.uv.at(f, 0), b = mesh.uv.at(f, 1), c = mesh.uv.at(f, 2);
-      const Vec3f t = sample_bilinear(lin_tex[size_t(face_tex[f])], b0 * a.x + b1 * b.x + b2 * c.x, b0 * a.y + b1 * b.y + b2 * c.y);
-      const Vec3f k = face_factor[f];
+      const Vec3f t = sample_bilinear(scene.lin_tex[size_t(scene.face_tex[f])], b0 * a.x + b1 * b.x + b2 * c.x,
+                                      b0 * a.y + b1 * b.y + b2 * c.y);
+      const Vec3f k = scene.face_factor[f];
       return {t.x * k.x, t.y * k.y, t.z * k.z};
     }
-    if (mode == Shading::textured && face_color[f] == FaceColor::vertex) {
+    if (mode == Shading::textured && scene.face_color[f] == FaceColor::vertex) {
       const Tri& tri = mesh.triangles[f];
-      const Vec3f a = vertex_lin[tri[0]], b = vertex_lin[tri[1]], c = vertex_lin[tri[2]];
-      const Vec3f k = face_factor[f];
+      const Vec3f a = scene.vertex_lin[tri[0]], b = scene.vertex_lin[tri[1]], c = scene.vertex_lin[tri[2]];
+      const Vec3f k = scene.face_factor[f];
       return {(b0 * a.x + b1 * b.x + b2 * c.x) * k.x, (b0 * a.y + b1 * b.y + b2 * c.y) * k.y,
               (b0 * a.z + b1 * b.z + b2 * c.z) * k.z};
     }
-    const Vec3f na = normals->at(f, 0), nb = normals->at(f, 1), nc = normals->at(f, 2);
+    const Vec3f na = normals.at(f, 0), nb = normals.at(f, 1), nc = normals.at(f, 2);
     Vec3f n = normalized(Vec3f{b0 * na.x + b1 * nb.x + b2 * nc.x, b0 * na.y + b1 * nb.y + b2 * nc.y,
                                b0 * na.z + b1 * nb.z + b2 * nc.z});
     if (mode == Shading::normals)
-      return {srgb_to_linear(0.5f * n.x + 0.5f), srgb_to_linear(0.5f * n.y + 0.5f), srgb_to_linear(0.5f * n.z + 0.5f)};
+      return {decode(0.5f * n.x + 0.5f), decode(0.5f * n.y + 0.5f), decode(0.5f * n.z + 0.5f)};
     if (back_face[f]) n = n * -1.f;  // two-sided: light the side the camera sees
     const float lambert = std::max(0.f, dot(n, L));
     const float k = ambient + (1.f - ambient) * lambert;
-    const Vec3f albedo = face_factor[f] * 0.8f;
-    return albedo * k;
+    return scene.face_factor[f] * (0.8f * k);
   };
 
-  // 3. Tiles: rasterize, shade, resolve.
+  // 3. Tiles: rasterize, shade, resolve. Pixels no sample covers are the background.
   Image img = make_image(W, H, 4, PixelType::u8, ColorSpace::srgb);
+  const uint8_t empty[4] = {uint8_t(o.transparent ? 0 : scene.bg_srgb[0]), uint8_t(o.transparent ? 0 : scene.bg_srgb[1]),
+                            uint8_t(o.transparent ? 0 : scene.bg_srgb[2]), 0};
   const size_t tiles = raster.tile_count();
   std::vector<uint64_t> tile_covered(tiles, 0);
   std::vector<double> tile_coverage(tiles, 0);
   const int n = sp.count;
+  double sx[16], sy[16];
+  for (int k = 0; k < n; ++k) sx[k] = sp.x[size_t(k)] / double(kSubpixel), sy[k] = sp.y[size_t(k)] / double(kSubpixel);
+  tbb::enumerable_thread_specific<std::vector<Sample>> buffers;
   tbb::parallel_for(size_t(0), tiles, [&](size_t bi) {
     int tx, ty, tw, th;
     raster.tile(bi, tx, ty, tw, th);
-    std::vector<Sample> samples;
+    if (raster.bins[bi].empty()) {
+      for (int y = 0; y < th; ++y) {
+        uint8_t* row = img.row<uint8_t>(ty + y) + size_t(tx) * 4;
+        for (int x = 0; x < tw; ++x) std::copy_n(empty, 4, row + size_t(x) * 4);
+      }
+      return;
+    }
+    std::vector<Sample>& samples = buffers.local();
     draw_tile(raster, sp, bi, samples);
     uint64_t covered_px = 0;
     double coverage = 0;
@@ -634,23 +723,23 @@ Image render(const Mesh& mesh, const Camera& cam, const std::vector<Image>& text
       uint8_t* row = img.row<uint8_t>(ty + y) + size_t(tx) * 4;
       for (int x = 0; x < tw; ++x) {
         const Sample* s = samples.data() + (size_t(y) * size_t(tw) + size_t(x)) * size_t(n);
+        uint8_t* p = row + size_t(x) * 4;
         Vec3f sum{0, 0, 0};
         int covered = 0;
         for (int k = 0; k < n; ++k) {
-          if (s[k].face == kNoFace) continue;
-          sum = sum + shade(s[k]);
+          if (s[k].tri == kNoFace) continue;
+          sum = sum + shade(s[k].tri, tx + x + sx[k], ty + y + sy[k]);
           ++covered;
         }
-        Vec3f c;
-        if (o.transparent) {
-          c = covered ? sum * (1.f / float(covered)) : Vec3f{0, 0, 0};
-        } else {
-          c = (sum + bg_lin * float(n - covered)) * (1.f / float(n));
+        if (covered == 0) {
+          std::copy_n(empty, 4, p);
+          continue;
         }
-        uint8_t* p = row + size_t(x) * 4;
+        const Vec3f c = o.transparent ? sum * (1.f / float(covered))
+                                      : (sum + scene.bg_lin * float(n - covered)) * (1.f / float(n));
         p[0] = encode(c.x), p[1] = encode(c.y), p[2] = encode(c.z);
         p[3] = uint8_t((covered * 255 + n / 2) / n);
-        covered_px += covered > 0;
+        covered_px += 1;
         coverage += double(covered) / n;
       }
     }
@@ -663,14 +752,44 @@ Image render(const Mesh& mesh, const Camera& cam, const std::vector<Image>& text
     for (size_t i = 0; i < tiles; ++i) report->pixels_covered += tile_covered[i], report->coverage += tile_coverage[i];
     report->triangles_drawn = raster.tris.size();
     report->triangles_clipped = raster.clipped;
-    report->textured = any_textured;
+    report->textured = scene.any_textured;
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return img;
 }
 
+}  // namespace
+
+Image render(const Mesh& mesh, const Camera& cam, const std::vector<Image>& textures, const RenderOptions& o,
+             RenderReport* report) {
+  const auto start = std::chrono::steady_clock::now();
+  sample_pattern(o.samples);  // options first: a bad sample count is reported before any work
+  check_camera(cam);
+  const Scene scene(mesh, textures, o);
+  Image img = render_view(scene, cam, report);
+  if (report) report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return img;
+}
+
+std::vector<Image> render_views(const Mesh& mesh, const std::vector<Camera>& cameras, const std::vector<Image>& textures,
+                                const RenderOptions& o, std::vector<RenderReport>* reports) {
+  sample_pattern(o.samples);
+  for (const Camera& c : cameras) check_camera(c);
+  const auto start = std::chrono::steady_clock::now();
+  const Scene scene(mesh, textures, o);
+  const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::vector<Image> out;
+  if (reports) reports->assign(cameras.size(), {});
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    out.push_back(render_view(scene, cameras[i], reports ? &(*reports)[i] : nullptr));
+    if (reports && i == 0) (*reports)[0].seconds += setup;
+  }
+  return out;
+}
+
 FaceBuffer render_faces(const Mesh& mesh, const Camera& cam, const RenderOptions& o) {
   const SamplePattern sp = sample_pattern(1);
+  validate(mesh, "render");
   const Raster raster = prepare(mesh, cam, o);
   FaceBuffer fb;
   fb.width = cam.width, fb.height = cam.height;
@@ -686,8 +805,11 @@ FaceBuffer render_faces(const Mesh& mesh, const Camera& cam, const RenderOptions
       for (int x = 0; x < tw; ++x) {
         const Sample& s = samples[size_t(y) * size_t(tw) + size_t(x)];
         const size_t p = size_t(ty + y) * size_t(cam.width) + size_t(tx + x);
-        if (s.face == kNoFace) continue;
-        fb.face[p] = s.face, fb.depth[p] = 1.f / s.inv_z, fb.b1[p] = s.b1, fb.b2[p] = s.b2;
+        if (s.tri == kNoFace) continue;
+        const ScreenTri& t = raster.tris[s.tri];
+        double b1, b2;
+        t.source_barycentrics(tx + x + 0.5, ty + y + 0.5, b1, b2);
+        fb.face[p] = t.face, fb.depth[p] = 1.f / s.inv_z, fb.b1[p] = float(b1), fb.b2[p] = float(b2);
       }
   });
   return fb;
@@ -695,6 +817,7 @@ FaceBuffer render_faces(const Mesh& mesh, const Camera& cam, const RenderOptions
 
 std::vector<uint32_t> coverage_counts(const Mesh& mesh, const Camera& cam, const RenderOptions& o) {
   const SamplePattern sp = sample_pattern(o.samples);
+  validate(mesh, "render");
   const Raster raster = prepare(mesh, cam, o);
   const size_t n = size_t(sp.count);
   std::vector<uint32_t> counts(size_t(cam.width) * size_t(cam.height) * n, 0);
@@ -702,7 +825,7 @@ std::vector<uint32_t> coverage_counts(const Mesh& mesh, const Camera& cam, const
     int tx, ty, tw, th;
     raster.tile(bi, tx, ty, tw, th);
     for (uint32_t t : raster.bins[bi])
-      rasterize(raster.tris[t], sp, tx, ty, tw, th, [&](size_t k, double, double, double) {
+      rasterize(raster.tris[t], sp, tx, ty, tw, th, [&](size_t k, double, double) {
         const size_t px = k / n, s = k % n;
         const size_t x = size_t(tx) + px % size_t(tw), y = size_t(ty) + px / size_t(tw);
         ++counts[(y * size_t(cam.width) + x) * n + s];

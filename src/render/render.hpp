@@ -83,6 +83,12 @@ struct RenderReport {
 Image render(const Mesh& mesh, const Camera& camera, const std::vector<Image>& textures = {},
              const RenderOptions& options = {}, RenderReport* report = nullptr);
 
+// Several views of one mesh: textures are converted and normals computed once. reports (when
+// given) gets one entry per camera; the first includes the shared setup time.
+std::vector<Image> render_views(const Mesh& mesh, const std::vector<Camera>& cameras,
+                                const std::vector<Image>& textures = {}, const RenderOptions& options = {},
+                                std::vector<RenderReport>* reports = nullptr);
+
 // What each pixel centre sees (one sample per pixel, no shading): the nearest face (kNoFace for
 // none), its camera depth z (0 for none) and the perspective-correct barycentrics b1, b2 of the
 // hit point on that face (b0 = 1 - b1 - b2). Row-major, row 0 = top. For visibility and tests.
