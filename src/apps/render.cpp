@@ -93,6 +93,35 @@ Image alpha_mask(const Image& rgba) {
   return out;
 }
 
+// CLI11 validators, so malformed values are usage errors (exit 2) named by their option.
+CLI::Validator view_check() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        const auto n = parse_numbers(v, 2, 3);
+        return n && (n->size() == 2 || (*n)[2] > 0) ? "" : "must be AZ,EL or AZ,EL,DIST with DIST > 0 (got '" + v + "')";
+      },
+      "AZ,EL[,DIST]");
+}
+CLI::Validator size_check() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        const auto wh = parse_numbers(v, 2, 2, 'x');
+        const bool ok = wh && std::all_of(wh->begin(), wh->end(), [](double d) { return d >= 1 && d <= 16384 && d == std::floor(d); });
+        return ok ? "" : "must be WxH with integers 1-16384 (got '" + v + "')";
+      },
+      "WxH");
+}
+CLI::Validator background_check() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        if (v == "transparent") return "";
+        const auto rgb = parse_numbers(v, 3, 3);
+        const bool ok = rgb && std::all_of(rgb->begin(), rgb->end(), [](double d) { return d >= 0 && d <= 255; });
+        return ok ? "" : "must be R,G,B with values 0-255, or 'transparent' (got '" + v + "')";
+      },
+      "R,G,B|transparent");
+}
+
 std::string frame_name(int i, int count) {
   const int digits = std::max(3, int(std::to_string(count - 1).size()));
   std::string s = std::to_string(i);
@@ -113,14 +142,18 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   app.add_option("MODEL", o->model, "Mesh to render (.obj .ply .off .stl .wrl .gltf .glb)")->required();
   app.add_option("-o,--output", o->output, "Image to write (.png; a contact sheet with --turntable)");
   auto* view = app.add_option("--view", o->view, "Orbit view AZ,EL[,DIST]: degrees around +y from +z, degrees up, "
-                                                 "distance as a multiple of the bounding-sphere fit")
+                                                 "distance as a multiple of the distance at which the bounding box fits")
+                   ->check(view_check())
                    ->capture_default_str();
-  auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)");
+  auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)")
+                   ->check(size_check());
   app.add_option("--fov", o->fov, "Vertical field of view in degrees (orbit views)")->check(CLI::Range(1.0, 170.0))->capture_default_str();
   app.add_option("--shading", o->shading, "textured (unlit base colour), shaded (Lambert), normals or mask")
       ->check(CLI::IsMember({"textured", "shaded", "normals", "mask"}))
       ->capture_default_str();
-  app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")->capture_default_str();
+  app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")
+      ->check(background_check())
+      ->capture_default_str();
   app.add_option("--samples", o->samples, "Samples per pixel: 1, 4 or 16")->check(CLI::IsMember({1, 4, 16}))->capture_default_str();
   auto* cams = app.add_option("--cameras", o->cameras,
                               "Render from a calibrated camera (COLMAP, Middlebury par.txt, Bundler, MVE .cam, OpenMVS, JSON), "
@@ -135,7 +168,15 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   cams->excludes(view)->excludes(size)->excludes(turn);
   frames->needs(turn);
   return [o, &g]() {
-    if (o->output.empty() && o->frames.empty()) throw Error("give -o OUT.png (or --turntable N --frames DIR)");
+    if (o->output.empty() && o->frames.empty()) {
+      print_error("render: give -o OUT.png (or --turntable N --frames DIR)");
+      return 2;
+    }
+    if (o->background == "transparent" && !o->output.empty()) {
+      const std::string ext = extension_of(o->output);
+      if (ext == "jpg" || ext == "jpeg" || ext == "bmp")
+        throw Error(o->output, "a transparent background needs an image format with alpha (.png, .tif, .tga)");
+    }
     const auto t_load = std::chrono::steady_clock::now();
     RenderOptions ro;
     ro.samples = o->samples;
@@ -146,22 +187,15 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     if (o->background == "transparent") {
       ro.transparent = true;
     } else {
-      const auto rgb = parse_numbers(o->background, 3, 3);
-      if (!rgb || std::any_of(rgb->begin(), rgb->end(), [](double v) { return v < 0 || v > 255; }))
-        throw Error("--background must be R,G,B with values 0-255, or 'transparent' (got '" + o->background + "')");
+      const auto rgb = parse_numbers(o->background, 3, 3);  // validated by background_check
       ro.background = {float((*rgb)[0] / 255), float((*rgb)[1] / 255), float((*rgb)[2] / 255)};
     }
     int width = o->turntable > 0 && o->frames.empty() ? 256 : 512, height = width;
     if (!o->size.empty()) {
-      const auto wh = parse_numbers(o->size, 2, 2, 'x');
-      if (!wh || (*wh)[0] < 1 || (*wh)[1] < 1 || (*wh)[0] > 16384 || (*wh)[1] > 16384 || (*wh)[0] != std::floor((*wh)[0]) ||
-          (*wh)[1] != std::floor((*wh)[1]))
-        throw Error("--size must be WxH with integers 1-16384 (got '" + o->size + "')");
+      const auto wh = parse_numbers(o->size, 2, 2, 'x');  // validated by size_check
       width = int((*wh)[0]), height = int((*wh)[1]);
     }
-    const auto v = parse_numbers(o->view, 2, 3);
-    if (!v || (v->size() == 3 && !((*v)[2] > 0)))
-      throw Error("--view must be AZ,EL or AZ,EL,DIST with DIST > 0 (got '" + o->view + "')");
+    const auto v = parse_numbers(o->view, 2, 3);  // validated by view_check
 
     io::ReadReport rr;
     const Mesh mesh = io::read_mesh(o->model, &rr);
