@@ -133,8 +133,8 @@ std::string frame_name(int i, int count) {
 Run add_render(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string model, output, view = "30,20,1", size, shading = "textured", background = "255,255,255";
-    std::string cameras, camera = "0", frames;
-    double fov = 40, elevation = 20;
+    std::string cameras, camera = "0", frames, elevation = "20";
+    double fov = 40;
     int samples = 4, turntable = 0, columns = 0;
     bool json = false, half_pixel = false;
   };
@@ -160,8 +160,17 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
                               "at its image size");
   app.add_option("--camera", o->camera, "Which camera of --cameras: name or index")->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
-  auto* turn = app.add_option("--turntable", o->turntable, "N views around +y (azimuths 0, 360/N, ...)")->check(CLI::Range(1, 4096));
-  app.add_option("--elevation", o->elevation, "Turntable elevation in degrees")->capture_default_str();
+  auto* turn = app.add_option("--turntable", o->turntable, "N views around +y (azimuths 0, 360/N, ...) per elevation")
+                   ->check(CLI::Range(1, 4096));
+  app.add_option("--elevation", o->elevation, "Turntable elevation in degrees; a list (10,40) makes one ring per elevation")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            const auto e = parse_numbers(v, 1, 16);
+            const bool ok = e && std::all_of(e->begin(), e->end(), [](double d) { return d >= -90 && d <= 90; });
+            return ok ? "" : "must be up to 16 comma-separated degrees in [-90, 90] (got '" + v + "')";
+          },
+          "DEG[,DEG...]"))
+      ->capture_default_str();
   app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
   auto* frames = app.add_option("--frames", o->frames, "With --turntable: write DIR/images/NNN.png, DIR/masks/NNN.png, DIR/cameras.json");
   app.add_flag("--json", o->json, "Print a JSON report on stdout");
@@ -216,7 +225,8 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
       cameras.push_back(cv.camera);
       camera_name = cv.name;
     } else if (o->turntable > 0) {
-      cameras = turntable_cameras(b, o->turntable, o->elevation, v->size() == 3 ? (*v)[2] : 1.0, width, height, o->fov);
+      cameras = turntable_cameras(b, o->turntable, *parse_numbers(o->elevation, 1, 16), v->size() == 3 ? (*v)[2] : 1.0,
+                                  width, height, o->fov);
     } else {
       cameras.push_back(orbit_camera(b, (*v)[0], (*v)[1], v->size() == 3 ? (*v)[2] : 1.0, width, height, o->fov));
     }

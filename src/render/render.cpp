@@ -547,15 +547,21 @@ Camera orbit_camera(const Bounds& b, double azimuth_deg, double elevation_deg, d
 
 std::vector<Camera> turntable_cameras(const Bounds& b, int count, double elevation_deg, double distance_factor,
                                       int width, int height, double fov_deg) {
-  if (count <= 0) throw Error("render: a turntable needs at least one view");
+  return turntable_cameras(b, count, std::vector<double>{elevation_deg}, distance_factor, width, height, fov_deg);
+}
+
+std::vector<Camera> turntable_cameras(const Bounds& b, int count, const std::vector<double>& elevations,
+                                      double distance_factor, int width, int height, double fov_deg) {
+  if (count <= 0 || elevations.empty()) throw Error("render: a turntable needs at least one view");
   check_factor(distance_factor);
   const Camera k = orbit_intrinsics(width, height, fov_deg);
   std::vector<OrbitPose> poses;
   double d = 0;
-  for (int i = 0; i < count; ++i) {
-    poses.push_back(orbit_pose(b, 360.0 * i / count, elevation_deg));
-    d = std::max(d, fitting_distance(b, poses.back(), k));
-  }
+  for (double el : elevations)
+    for (int i = 0; i < count; ++i) {
+      poses.push_back(orbit_pose(b, 360.0 * i / count, el));
+      d = std::max(d, fitting_distance(b, poses.back(), k));
+    }
   std::vector<Camera> out;
   for (const OrbitPose& p : poses) out.push_back(place(p, k, distance_factor * d));
   return out;

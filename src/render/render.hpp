@@ -119,6 +119,10 @@ Camera orbit_camera(const Bounds& bounds, double azimuth_deg, double elevation_d
 // keeps its size from frame to frame as on a real turntable.
 std::vector<Camera> turntable_cameras(const Bounds& bounds, int count, double elevation_deg, double distance_factor,
                                       int width, int height, double fov_deg);
+// Several rings (a camera rig at several heights): `count` azimuths per elevation, ring after
+// ring, all at one distance (the largest fitting distance over every view).
+std::vector<Camera> turntable_cameras(const Bounds& bounds, int count, const std::vector<double>& elevations_deg,
+                                      double distance_factor, int width, int height, double fov_deg);
 
 // Tiles `images` (all the same size) into a grid of `columns` columns, row-major, on `background`
 // (sRGB; alpha of the cells is kept when every image has 4 channels). 0 columns = ceil(sqrt(n)).

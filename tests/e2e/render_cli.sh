@@ -35,6 +35,8 @@ r --cameras "$tmp/frames/cameras.json" --camera 3 -o "$tmp/cam3.png" --samples 1
 r --cameras "$tmp/frames/cameras.json" --camera 005.png -o "$tmp/cam5.png" --samples 1 --background 0,0,0 || die "--camera by name"
 cmp -s "$tmp/cam3.png" "$tmp/frames/images/003.png" || die "re-render from cameras.json differs from frame 003"
 cmp -s "$tmp/cam5.png" "$tmp/frames/images/005.png" || die "re-render of camera 005.png differs from its frame"
+r --turntable 3 --elevation 0,50 --frames "$tmp/rings" --size 48x48 || die "two rings"
+[ "$(ls "$tmp/rings/images" | wc -l)" = 6 ] && [ -s "$tmp/rings/masks/005.png" ] || die "two rings of 3 give 6 frames"
 # The cameras file needs no images: without them it still renders.
 mkdir -p "$tmp/noimg" && cp "$tmp/frames/cameras.json" "$tmp/noimg/"
 r --cameras "$tmp/noimg/cameras.json" --camera 0 -o "$tmp/noimg.png" --samples 1 --background 0,0,0 || die "cameras without images"

@@ -355,6 +355,15 @@ TEST(Render, OrbitCameraConventions) {
   EXPECT_GT(camera_center(tt[1]).x, 1);   // 90 degrees: +x
   EXPECT_LT(camera_center(tt[2]).z, -1);  // 180 degrees: -z
   for (const Camera& c : tt) EXPECT_NEAR(length(camera_center(c) - centre), length(camera_center(tt[0]) - centre), 1e-9);
+  // Two rings: 2 x 3 views, ring after ring, one distance for all.
+  const std::vector<Camera> rings = turntable_cameras(b, 3, std::vector<double>{0, 60}, 1.0, 64, 64, 40);
+  ASSERT_EQ(rings.size(), 6u);
+  const double r0 = length(camera_center(rings[0]) - centre);
+  for (size_t i = 0; i < 6; ++i) {
+    const Vec3d e = camera_center(rings[i]) - centre;
+    EXPECT_NEAR(length(e), r0, 1e-9);
+    EXPECT_NEAR(e.y / length(e), i < 3 ? 0.0 : std::sin(60 * M_PI / 180), 1e-9) << i;
+  }
 }
 
 TEST(Render, ShadedAndNormalModesOnASphere) {
