@@ -372,55 +372,84 @@ void draw_tile(const Raster& r, const SamplePattern& sp, size_t i, std::vector<S
   for (uint32_t t : r.bins[i]) draw(r.tris[t], t, sp, tx, ty, tw, th, samples.data());
 }
 
-// A texture ready for bilinear lookups in linear light. 8-bit images are read in place through
-// a 256-entry table (3 bytes per texel stay cache-friendly); 16-bit and float ones are converted
-// once to linear RGB floats.
+// A texture ready for lookups in linear light. Level 0: 8-bit images are read in place through a
+// 256-entry table (3 bytes per texel stay cache-friendly); 16-bit and float ones are converted
+// once to linear RGB floats. Levels 1..: the mip chain (2x2 box filter in linear light), when
+// mipmapping is on.
+struct MipLevel {
+  int width = 0, height = 0;
+  std::vector<Vec3f> texels;
+};
+
 struct LinearTexture {
   int width = 0, height = 0;
-  const uint8_t* bytes = nullptr;  // 8-bit: the image's own pixels
+  const uint8_t* bytes = nullptr;  // 8-bit level 0: the image's own pixels
   size_t row_bytes = 0;
   int channels = 0;
   float lut[256];                  // 8-bit code -> linear
-  std::vector<Vec3f> texels;       // otherwise: converted
+  std::vector<MipLevel> levels;    // levels[0] holds level 0 only when it is not 8-bit
 
-  Vec3f texel(int x, int y) const {
-    if (!bytes) return texels[size_t(y) * size_t(width) + size_t(x)];
-    const uint8_t* p = bytes + size_t(y) * row_bytes + size_t(x) * size_t(channels);
-    if (channels < 3) return {lut[p[0]], lut[p[0]], lut[p[0]]};
-    return {lut[p[0]], lut[p[1]], lut[p[2]]};
+  int level_count() const { return bytes ? int(levels.size()) + 1 : int(levels.size()); }
+  int level_width(int l) const { return l == 0 ? width : levels[size_t(bytes ? l - 1 : l)].width; }
+  int level_height(int l) const { return l == 0 ? height : levels[size_t(bytes ? l - 1 : l)].height; }
+  Vec3f texel(int l, int x, int y) const {
+    if (bytes && l == 0) {
+      const uint8_t* p = bytes + size_t(y) * row_bytes + size_t(x) * size_t(channels);
+      if (channels < 3) return {lut[p[0]], lut[p[0]], lut[p[0]]};
+      return {lut[p[0]], lut[p[1]], lut[p[2]]};
+    }
+    const MipLevel& m = levels[size_t(bytes ? l - 1 : l)];
+    return m.texels[size_t(y) * size_t(m.width) + size_t(x)];
   }
 };
 
 // Colour channels only: a texture's alpha does not cut the surface (coverage is geometric).
-void linearize(const Image& img, LinearTexture& t) {
+void linearize(const Image& img, bool mipmaps, LinearTexture& t) {
   if (img.empty()) return;
   t.width = img.width, t.height = img.height;
   const bool srgb = img.color_space == ColorSpace::srgb;
   if (img.type == PixelType::u8) {
     t.bytes = img.data.data(), t.row_bytes = img.row_bytes(), t.channels = img.channels;
     for (int i = 0; i < 256; ++i) t.lut[i] = srgb ? srgb_to_linear(float(i) / 255.f) : float(i) / 255.f;
-    return;
-  }
-  t.texels.resize(size_t(img.width) * size_t(img.height));
-  const int ch = img.channels;
-  tbb::parallel_for(0, img.height, [&](int y) {
-    for (int x = 0; x < img.width; ++x) {
-      float v[3];
-      for (int c = 0; c < 3; ++c) {
-        const size_t i = size_t(x) * size_t(ch) + size_t(ch < 3 ? 0 : c);
-        float f = img.type == PixelType::u16 ? float(img.row<uint16_t>(y)[i]) / 65535.f : img.row<float>(y)[i];
-        if (srgb) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
-        v[c] = f;
+  } else {
+    MipLevel base{img.width, img.height, std::vector<Vec3f>(size_t(img.width) * size_t(img.height))};
+    const int ch = img.channels;
+    tbb::parallel_for(0, img.height, [&](int y) {
+      for (int x = 0; x < img.width; ++x) {
+        float v[3];
+        for (int c = 0; c < 3; ++c) {
+          const size_t i = size_t(x) * size_t(ch) + size_t(ch < 3 ? 0 : c);
+          float f = img.type == PixelType::u16 ? float(img.row<uint16_t>(y)[i]) / 65535.f : img.row<float>(y)[i];
+          if (srgb) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
+          v[c] = f;
+        }
+        base.texels[size_t(y) * size_t(img.width) + size_t(x)] = {v[0], v[1], v[2]};
       }
-      t.texels[size_t(y) * size_t(img.width) + size_t(x)] = {v[0], v[1], v[2]};
-    }
-  });
+    });
+    t.levels.push_back(std::move(base));
+  }
+  if (!mipmaps) return;
+  for (int l = 1; t.level_width(l - 1) > 1 || t.level_height(l - 1) > 1; ++l) {
+    const int pw = t.level_width(l - 1), ph = t.level_height(l - 1);
+    MipLevel m{std::max(1, pw / 2), std::max(1, ph / 2), {}};
+    m.texels.resize(size_t(m.width) * size_t(m.height));
+    tbb::parallel_for(0, m.height, [&](int y) {
+      const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
+      for (int x = 0; x < m.width; ++x) {
+        const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
+        const Vec3f sum = t.texel(l - 1, x0, y0) + t.texel(l - 1, x1, y0) + t.texel(l - 1, x0, y1) + t.texel(l - 1, x1, y1);
+        m.texels[size_t(y) * size_t(m.width) + size_t(x)] = sum * 0.25f;
+      }
+    });
+    t.levels.push_back(std::move(m));
+  }
 }
 
-// Bilinear, repeat wrapping, OBJ-style v (row 0 = v 1); texel centres at (i + 0.5) / W.
-Vec3f sample_bilinear(const LinearTexture& t, float u, float v) {
+// Bilinear on level l, repeat wrapping, OBJ-style v (row 0 = v 1); texel centres at (i + 0.5) / W.
+Vec3f sample_bilinear(const LinearTexture& t, int l, float u, float v) {
   if (!std::isfinite(u) || !std::isfinite(v)) u = v = 0;
-  const float x = u * float(t.width) - 0.5f, y = (1.f - v) * float(t.height) - 0.5f;
+  const int W = t.level_width(l), H = t.level_height(l);
+  const float x = u * float(W) - 0.5f, y = (1.f - v) * float(H) - 0.5f;
   const float fx0 = std::floor(x), fy0 = std::floor(y);
   const float ax = x - fx0, ay = y - fy0;
   // Repeat wrapping; the modulo only for coordinates outside the texture.
@@ -430,11 +459,22 @@ Vec3f sample_bilinear(const LinearTexture& t, float u, float v) {
     const int i = int(m < 0 ? m + n : m);
     return i >= n ? 0 : i;
   };
-  const int x0 = wrap(fx0, t.width), y0 = wrap(fy0, t.height);
-  const int x1 = x0 + 1 == t.width ? 0 : x0 + 1, y1 = y0 + 1 == t.height ? 0 : y0 + 1;
-  const Vec3f a = t.texel(x0, y0), b = t.texel(x1, y0), c = t.texel(x0, y1), d = t.texel(x1, y1);
+  const int x0 = wrap(fx0, W), y0 = wrap(fy0, H);
+  const int x1 = x0 + 1 == W ? 0 : x0 + 1, y1 = y0 + 1 == H ? 0 : y0 + 1;
+  const Vec3f a = t.texel(l, x0, y0), b = t.texel(l, x1, y0), c = t.texel(l, x0, y1), d = t.texel(l, x1, y1);
   const Vec3f top = a + (b - a) * ax, bot = c + (d - c) * ax;
   return top + (bot - top) * ay;
+}
+
+// Trilinear: `lod` = log2 of the sample footprint in level-0 texels; <= 0 is plain bilinear.
+Vec3f sample_texture(const LinearTexture& t, float u, float v, float lod) {
+  if (!(lod > 0) || t.level_count() == 1) return sample_bilinear(t, 0, u, v);
+  const int last = t.level_count() - 1;
+  if (lod >= float(last)) return sample_bilinear(t, last, u, v);
+  const int l = int(lod);
+  const float f = lod - float(l);
+  const Vec3f a = sample_bilinear(t, l, u, v), b = sample_bilinear(t, l + 1, u, v);
+  return a + (b - a) * f;
 }
 
 // sRGB -> linear for the normals view: a 1024-entry table, linearly interpolated (error < 1e-5).
@@ -629,7 +669,7 @@ struct Scene {
     }
     if (mode == Shading::textured) {
       for (size_t i = 0; i < textures.size(); ++i)
-        if (tex_used[i]) linearize(textures[i], lin_tex[i]);
+        if (tex_used[i]) linearize(textures[i], o.mipmaps, lin_tex[i]);
       if (!mesh.colors.empty()) {
         vertex_lin.resize(mesh.colors.size());
         for (size_t i = 0; i < mesh.colors.size(); ++i)
@@ -666,6 +706,7 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
   const float ambient = std::clamp(o.ambient, 0.f, 1.f);
   const SrgbEncoder encode;
   const SrgbDecoder decode;
+  const double spacing = 1.0 / std::sqrt(double(sp.count));  // between samples, in pixels
 
   // The colour (linear) of screen triangle ti at pixel point (x, y).
   auto shade = [&](uint32_t ti, double x, double y) -> Vec3f {
@@ -677,10 +718,26 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
     const float b1 = float(db1), b2 = float(db2), b0 = 1.f - b1 - b2;
     if (mode == Shading::textured && scene.face_color[f] == FaceColor::texture) {
       const Vec2f a = mesh.uv.at(f, 0), b = mesh.uv.at(f, 1), c = mesh.uv.at(f, 2);
-      const Vec3f t = sample_bilinear(scene.lin_tex[size_t(scene.face_tex[f])], b0 * a.x + b1 * b.x + b2 * c.x,
-                                      b0 * a.y + b1 * b.y + b2 * c.y);
+      auto uv_at = [&](float q1, float q2) {
+        const float q0 = 1.f - q1 - q2;
+        return Vec2f{q0 * a.x + q1 * b.x + q2 * c.x, q0 * a.y + q1 * b.y + q2 * c.y};
+      };
+      const Vec2f uv = uv_at(b1, b2);
+      const LinearTexture& tex = scene.lin_tex[size_t(scene.face_tex[f])];
+      float lod = 0;
+      if (tex.level_count() > 1) {
+        // The sample's footprint: uv one sample spacing (1/sqrt(n) pixel) away in x and in y.
+        double bx1, bx2, by1, by2;
+        t.source_barycentrics(x + spacing, y, bx1, bx2);
+        t.source_barycentrics(x, y + spacing, by1, by2);
+        const Vec2f ux = uv_at(float(bx1), float(bx2)) - uv, uy = uv_at(float(by1), float(by2)) - uv;
+        const float W = float(tex.width), H = float(tex.height);
+        const float fx = std::hypot(ux.x * W, ux.y * H), fy = std::hypot(uy.x * W, uy.y * H);
+        lod = std::log2(std::max(fx, fy));
+      }
+      const Vec3f col = sample_texture(tex, uv.x, uv.y, lod);
       const Vec3f k = scene.face_factor[f];
-      return {t.x * k.x, t.y * k.y, t.z * k.z};
+      return {col.x * k.x, col.y * k.y, col.z * k.z};
     }
     if (mode == Shading::textured && scene.face_color[f] == FaceColor::vertex) {
       const Tri& tri = mesh.triangles[f];

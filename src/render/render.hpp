@@ -21,8 +21,10 @@
 //
 // Colour conventions: textures and vertex colours are sRGB-encoded (unless an Image says
 // ColorSpace::linear); filtering and averaging happen in linear light; the output is sRGB.
-// Texture lookups are bilinear with repeat wrapping; v is OBJ-style (row 0 = v 1). There is no
-// mipmapping: supersample for minified textures.
+// Texture lookups are bilinear with repeat wrapping, v OBJ-style (row 0 = v 1); minified
+// textures are filtered trilinearly through a mip chain (2x2 box filter in linear light; the
+// level from the sample footprint, one sample spacing = 1/sqrt(samples) pixel), isotropic: a
+// surface seen at a grazing angle blurs along its short axis too.
 //
 // World convention of the orbit helpers: y is up. Azimuth 0 puts the camera on the +z side of
 // the object looking towards -z; azimuth grows counter-clockwise seen from above (+90 = on +x).
@@ -48,6 +50,7 @@ enum class Shading : uint8_t {
 struct RenderOptions {
   Shading shading = Shading::textured;
   int samples = 1;                      // per pixel: 1, 4 or 16 (anything else throws)
+  bool mipmaps = true;                  // trilinear texture filtering of minified textures
   Vec3f background{1.f, 1.f, 1.f};      // sRGB-encoded RGB in [0,1]
   bool transparent = false;             // background alpha 0 and RGB = the object colour alone
   // Shaded: a directional light. Headlight: from the camera, a little above and to the left of

@@ -26,6 +26,10 @@ r -o "$tmp/normals.png" --shading normals --size 64x64 || die "normals"
 r -o "$tmp/one.png" --size 160x120 --threads 1 || die "--threads 1"
 r -o "$tmp/all.png" --size 160x120 || die "all threads"
 cmp -s "$tmp/one.png" "$tmp/all.png" || die "the image depends on the thread count"
+# The same model as GLB (embedded texture, glTF's flipped v) renders identically.
+"$TEXFORGE" convert "$spot" -o "$tmp/spot.glb" -q || die "convert to GLB"
+"$TEXFORGE" render "$tmp/spot.glb" -q -o "$tmp/glb.png" --size 160x120 || die "render GLB"
+cmp -s "$tmp/glb.png" "$tmp/all.png" || die "GLB and OBJ of Spot render differently"
 # 2. Contact sheet: 6 cells of 64x48 in 3 columns x 2 rows.
 r -o "$tmp/sheet.png" --turntable 6 --size 64x48 --elevation 30 || die "contact sheet"
 r -o "$tmp/sheet2.png" --turntable 6 --size 64x48 --columns 6 || die "contact sheet --columns"

@@ -172,6 +172,31 @@ TEST(Render, TexturedQuadReproducesItsTextureUprightAtKnownPixels) {
   }
 }
 
+TEST(Render, MinifiedTexturesAreFilteredThroughMipmaps) {
+  // A 256x256 one-texel checker on a quad that covers ~29x29 pixels: ~9x9 texels per pixel.
+  Image tex = make_image(256, 256, 1, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x) tex.row<uint8_t>(y)[x] = (x + y) % 2 ? 255 : 0;
+  Mesh m = grid_square(1);
+  m.materials.push_back({});
+  m.materials[0].base_color_texture = 0;
+  m.textures.push_back({});
+  const Camera cam = front_camera(32, 32, 29.3, 16, 16, 2);
+  RenderOptions o;
+  const Image mip = render(m, cam, {tex}, o);
+  o.mipmaps = false;
+  const Image raw = render(m, cam, {tex}, o);
+  int mip_off = 0, raw_min = 255, raw_max = 0;
+  for (int y = 3; y < 29; ++y)
+    for (int x = 3; x < 29; ++x) {
+      const int a = mip.row<uint8_t>(y)[x * 4], b = raw.row<uint8_t>(y)[x * 4];
+      mip_off = std::max(mip_off, std::abs(a - 188));  // the mean in linear light: 0.5 -> sRGB 188
+      raw_min = std::min(raw_min, b), raw_max = std::max(raw_max, b);
+    }
+  EXPECT_LE(mip_off, 2);
+  EXPECT_GT(raw_max - raw_min, 150);  // bilinear alone aliases
+}
+
 TEST(Render, PerspectiveCorrectBarycentricsMatchTheRayPlaneIntersection) {
   const Mesh m = grid_square(2);
   Bounds b = bounds(m);
