@@ -158,11 +158,11 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   auto* cams = app.add_option("--cameras", o->cameras,
                               "Render from a calibrated camera (COLMAP, Middlebury par.txt, Bundler, MVE .cam, OpenMVS, JSON), "
                               "at its image size");
-  app.add_option("--camera", o->camera, "Which camera of --cameras: name or index")->capture_default_str();
+  auto* camera = app.add_option("--camera", o->camera, "Which camera of --cameras: name or index")->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   auto* turn = app.add_option("--turntable", o->turntable, "N views around +y (azimuths 0, 360/N, ...) per elevation")
                    ->check(CLI::Range(1, 4096));
-  app.add_option("--elevation", o->elevation, "Turntable elevation in degrees; a list (10,40) makes one ring per elevation")
+  auto* elevation = app.add_option("--elevation", o->elevation, "Turntable elevation in degrees; a list (10,40) makes one ring per elevation")
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
             const auto e = parse_numbers(v, 1, 16);
@@ -171,11 +171,14 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
           },
           "DEG[,DEG...]"))
       ->capture_default_str();
-  app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
+  auto* columns = app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
   auto* frames = app.add_option("--frames", o->frames, "With --turntable: write DIR/images/NNN.png, DIR/masks/NNN.png, DIR/cameras.json");
   app.add_flag("--json", o->json, "Print a JSON report on stdout");
   cams->excludes(view)->excludes(size)->excludes(turn);
   frames->needs(turn);
+  elevation->needs(turn);
+  columns->needs(turn);
+  camera->needs(cams);
   return [o, &g]() {
     if (o->output.empty() && o->frames.empty()) {
       print_error("render: give -o OUT.png (or --turntable N --frames DIR)");

@@ -155,6 +155,8 @@ expect 2 "bad --samples" "$spot" -o "$tmp/bad.png" --samples 8
 expect 2 "bad --shading" "$spot" -o "$tmp/bad.png" --shading wire
 expect 2 "no output" "$spot"
 expect 2 "--frames without --turntable" "$spot" --frames "$tmp/f2"
+expect 2 "--camera without --cameras" "$spot" -o "$tmp/bad.png" --camera 1
+expect 2 "--elevation without --turntable" "$spot" -o "$tmp/bad.png" --elevation 10
 expect 2 "--cameras with --view" "$spot" -o "$tmp/bad.png" --cameras "$tmp/frames/cameras.json" --view 1,2
 expect 1 "missing cameras" "$spot" -o "$tmp/bad.png" --cameras "$tmp/nope.json"
 expect 1 "camera index out of range" "$spot" -o "$tmp/bad.png" --cameras "$tmp/frames/cameras.json" --camera 8
