@@ -476,3 +476,47 @@ TEST(Render, DeterministicAcrossThreadCountsAndThroughSavedCameras) {
 
 }  // namespace
 }  // namespace texforge
+
+namespace texforge {
+namespace {
+
+// Independent check against Blender: mvtex's spot_A_clean photos are Cycles renders (unlit
+// emission of the texture, 16 samples, black background, JPEG q92) of the same Spot with known
+// cameras, and its masks are Cycles' alpha. Our textured render of the bundled Spot from those
+// cameras must match them: silhouette IoU and PSNR (JPEG noise bounds it).
+TEST(Render, MatchesBlenderRendersOfTheSameScene) {
+  TEXFORGE_REQUIRE_SHARED(scene, "mvtex/spot_A_clean/scene.json");
+  const Mesh spot = io::read_mesh(std::string(TEXFORGE_SOURCE_DIR) + "/data/spot/spot.obj");
+  std::vector<Image> tex;
+  for (const Texture& t : spot.textures) tex.push_back(io::read_image(t.path));
+  const io::CameraSet set = io::read_cameras(scene);
+  RenderOptions o;
+  o.samples = 16;
+  o.background = {0, 0, 0};
+  const std::filesystem::path dir = std::filesystem::path(scene).parent_path();
+  for (size_t i = 0; i < set.views.size(); i += 8) {
+    const io::CameraView& v = set.views[i];
+    const Image r = render(spot, v.camera, tex, o);
+    const Image photo = io::read_image(v.image_path);
+    const Image mask = io::read_image((dir / "masks" / (v.name + ".png")).string());
+    ASSERT_EQ(photo.width, r.width);
+    ASSERT_EQ(mask.channels, 1);
+    size_t inter = 0, uni = 0;
+    double se = 0;
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x) {
+        const uint8_t* p = r.row<uint8_t>(y) + x * 4;
+        const uint8_t* q = photo.row<uint8_t>(y) + x * photo.channels;
+        const bool a = p[3] >= 128, b = mask.row<uint8_t>(y)[x] >= 128;
+        inter += a && b, uni += a || b;
+        for (int c = 0; c < 3; ++c) se += (double(p[c]) - q[c]) * (double(p[c]) - q[c]);
+      }
+    const double iou = double(inter) / double(uni);
+    const double psnr = 10 * std::log10(255.0 * 255.0 / (se / (3.0 * r.width * r.height)));
+    EXPECT_GT(iou, 0.998) << v.name;  // measured 0.9989-0.9992
+    EXPECT_GT(psnr, 38.5) << v.name;  // measured 39.4-40.4 dB
+  }
+}
+
+}  // namespace
+}  // namespace texforge
