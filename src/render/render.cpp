@@ -17,6 +17,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <string>
 
 #include "core/error.hpp"
@@ -374,8 +376,9 @@ void draw_tile(const Raster& r, const SamplePattern& sp, size_t i, std::vector<S
 
 // A texture ready for lookups in linear light. Level 0: 8-bit images are read in place through a
 // 256-entry table (3 bytes per texel stay cache-friendly); 16-bit and float ones are converted
-// once to linear RGB floats. Levels 1..: the mip chain (2x2 box filter in linear light), when
-// mipmapping is on.
+// once to linear RGB floats. Levels 1..: the mip chain (2x2 box filter in linear light), built on
+// the first minified lookup (once, by whichever thread gets there; serially, so no nested
+// parallel work runs inside the call_once).
 struct MipLevel {
   int width = 0, height = 0;
   std::vector<Vec3f> texels;
@@ -387,19 +390,43 @@ struct LinearTexture {
   size_t row_bytes = 0;
   int channels = 0;
   float lut[256];                  // 8-bit code -> linear
-  std::vector<MipLevel> levels;    // levels[0] holds level 0 only when it is not 8-bit
+  MipLevel base;                   // level 0 when it is not 8-bit
+  bool mipmaps = false;
+  mutable std::once_flag mips_once;
+  mutable std::vector<MipLevel> mips;  // levels 1..; valid after ensure_mips()
 
-  int level_count() const { return bytes ? int(levels.size()) + 1 : int(levels.size()); }
-  int level_width(int l) const { return l == 0 ? width : levels[size_t(bytes ? l - 1 : l)].width; }
-  int level_height(int l) const { return l == 0 ? height : levels[size_t(bytes ? l - 1 : l)].height; }
+  int level_width(int l) const { return l == 0 ? width : mips[size_t(l - 1)].width; }
+  int level_height(int l) const { return l == 0 ? height : mips[size_t(l - 1)].height; }
   Vec3f texel(int l, int x, int y) const {
-    if (bytes && l == 0) {
+    if (l == 0) {
+      if (!bytes) return base.texels[size_t(y) * size_t(width) + size_t(x)];
       const uint8_t* p = bytes + size_t(y) * row_bytes + size_t(x) * size_t(channels);
       if (channels < 3) return {lut[p[0]], lut[p[0]], lut[p[0]]};
       return {lut[p[0]], lut[p[1]], lut[p[2]]};
     }
-    const MipLevel& m = levels[size_t(bytes ? l - 1 : l)];
+    const MipLevel& m = mips[size_t(l - 1)];
     return m.texels[size_t(y) * size_t(m.width) + size_t(x)];
+  }
+  // Number of levels, building the chain first when mipmapping is on.
+  int ensure_mips() const {
+    if (!mipmaps) return 1;
+    std::call_once(mips_once, [this] {
+      for (int l = 1; level_width(l - 1) > 1 || level_height(l - 1) > 1; ++l) {
+        const int pw = level_width(l - 1), ph = level_height(l - 1);
+        MipLevel m{std::max(1, pw / 2), std::max(1, ph / 2), {}};
+        m.texels.resize(size_t(m.width) * size_t(m.height));
+        for (int y = 0; y < m.height; ++y) {
+          const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
+          for (int x = 0; x < m.width; ++x) {
+            const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
+            const Vec3f sum = texel(l - 1, x0, y0) + texel(l - 1, x1, y0) + texel(l - 1, x0, y1) + texel(l - 1, x1, y1);
+            m.texels[size_t(y) * size_t(m.width) + size_t(x)] = sum * 0.25f;
+          }
+        }
+        mips.push_back(std::move(m));
+      }
+    });
+    return int(mips.size()) + 1;
   }
 };
 
@@ -407,42 +434,27 @@ struct LinearTexture {
 void linearize(const Image& img, bool mipmaps, LinearTexture& t) {
   if (img.empty()) return;
   t.width = img.width, t.height = img.height;
+  t.mipmaps = mipmaps;
   const bool srgb = img.color_space == ColorSpace::srgb;
   if (img.type == PixelType::u8) {
     t.bytes = img.data.data(), t.row_bytes = img.row_bytes(), t.channels = img.channels;
     for (int i = 0; i < 256; ++i) t.lut[i] = srgb ? srgb_to_linear(float(i) / 255.f) : float(i) / 255.f;
-  } else {
-    MipLevel base{img.width, img.height, std::vector<Vec3f>(size_t(img.width) * size_t(img.height))};
-    const int ch = img.channels;
-    tbb::parallel_for(0, img.height, [&](int y) {
-      for (int x = 0; x < img.width; ++x) {
-        float v[3];
-        for (int c = 0; c < 3; ++c) {
-          const size_t i = size_t(x) * size_t(ch) + size_t(ch < 3 ? 0 : c);
-          float f = img.type == PixelType::u16 ? float(img.row<uint16_t>(y)[i]) / 65535.f : img.row<float>(y)[i];
-          if (srgb) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
-          v[c] = f;
-        }
-        base.texels[size_t(y) * size_t(img.width) + size_t(x)] = {v[0], v[1], v[2]};
-      }
-    });
-    t.levels.push_back(std::move(base));
+    return;
   }
-  if (!mipmaps) return;
-  for (int l = 1; t.level_width(l - 1) > 1 || t.level_height(l - 1) > 1; ++l) {
-    const int pw = t.level_width(l - 1), ph = t.level_height(l - 1);
-    MipLevel m{std::max(1, pw / 2), std::max(1, ph / 2), {}};
-    m.texels.resize(size_t(m.width) * size_t(m.height));
-    tbb::parallel_for(0, m.height, [&](int y) {
-      const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
-      for (int x = 0; x < m.width; ++x) {
-        const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
-        const Vec3f sum = t.texel(l - 1, x0, y0) + t.texel(l - 1, x1, y0) + t.texel(l - 1, x0, y1) + t.texel(l - 1, x1, y1);
-        m.texels[size_t(y) * size_t(m.width) + size_t(x)] = sum * 0.25f;
+  t.base = {img.width, img.height, std::vector<Vec3f>(size_t(img.width) * size_t(img.height))};
+  const int ch = img.channels;
+  tbb::parallel_for(0, img.height, [&](int y) {
+    for (int x = 0; x < img.width; ++x) {
+      float v[3];
+      for (int c = 0; c < 3; ++c) {
+        const size_t i = size_t(x) * size_t(ch) + size_t(ch < 3 ? 0 : c);
+        float f = img.type == PixelType::u16 ? float(img.row<uint16_t>(y)[i]) / 65535.f : img.row<float>(y)[i];
+        if (srgb) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
+        v[c] = f;
       }
-    });
-    t.levels.push_back(std::move(m));
-  }
+      t.base.texels[size_t(y) * size_t(img.width) + size_t(x)] = {v[0], v[1], v[2]};
+    }
+  });
 }
 
 // Bilinear on level l, repeat wrapping, OBJ-style v (row 0 = v 1); texel centres at (i + 0.5) / W.
@@ -468,8 +480,9 @@ Vec3f sample_bilinear(const LinearTexture& t, int l, float u, float v) {
 
 // Trilinear: `lod` = log2 of the sample footprint in level-0 texels; <= 0 is plain bilinear.
 Vec3f sample_texture(const LinearTexture& t, float u, float v, float lod) {
-  if (!(lod > 0) || t.level_count() == 1) return sample_bilinear(t, 0, u, v);
-  const int last = t.level_count() - 1;
+  if (!(lod > 0)) return sample_bilinear(t, 0, u, v);
+  const int last = t.ensure_mips() - 1;
+  if (last == 0) return sample_bilinear(t, 0, u, v);
   if (lod >= float(last)) return sample_bilinear(t, last, u, v);
   const int l = int(lod);
   const float f = lod - float(l);
@@ -613,7 +626,7 @@ namespace {
 struct Scene {
   const Mesh& mesh;
   const RenderOptions& o;
-  std::vector<LinearTexture> lin_tex;  // per mesh texture, filled only for the ones used
+  std::vector<std::unique_ptr<LinearTexture>> lin_tex;  // per mesh texture, set only for the ones used
   std::vector<int32_t> face_tex;       // per face: texture index or -1
   std::vector<FaceColor> face_color;   // per face (textured mode)
   std::vector<Vec3f> face_factor;      // per face: material base colour factor (linear)
@@ -669,7 +682,10 @@ struct Scene {
     }
     if (mode == Shading::textured) {
       for (size_t i = 0; i < textures.size(); ++i)
-        if (tex_used[i]) linearize(textures[i], o.mipmaps, lin_tex[i]);
+        if (tex_used[i]) {
+          lin_tex[i] = std::make_unique<LinearTexture>();
+          linearize(textures[i], o.mipmaps, *lin_tex[i]);
+        }
       if (!mesh.colors.empty()) {
         vertex_lin.resize(mesh.colors.size());
         for (size_t i = 0; i < mesh.colors.size(); ++i)
@@ -708,8 +724,13 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
   const SrgbDecoder decode;
   const double spacing = 1.0 / std::sqrt(double(sp.count));  // between samples, in pixels
 
-  // The colour (linear) of screen triangle ti at pixel point (x, y).
-  auto shade = [&](uint32_t ti, double x, double y) -> Vec3f {
+  // The colour (linear) of screen triangle ti at pixel point (x, y). `lod` caches the texture
+  // footprint per pixel and triangle (the samples of one pixel share it).
+  struct LodCache {
+    uint32_t tri = kNoFace;
+    float lod = 0;
+  };
+  auto shade = [&](uint32_t ti, double x, double y, LodCache& cache) -> Vec3f {
     if (mode == Shading::mask) return {1, 1, 1};
     const ScreenTri& t = raster.tris[ti];
     const size_t f = t.face;
@@ -723,9 +744,11 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
         return Vec2f{q0 * a.x + q1 * b.x + q2 * c.x, q0 * a.y + q1 * b.y + q2 * c.y};
       };
       const Vec2f uv = uv_at(b1, b2);
-      const LinearTexture& tex = scene.lin_tex[size_t(scene.face_tex[f])];
+      const LinearTexture& tex = *scene.lin_tex[size_t(scene.face_tex[f])];
       float lod = 0;
-      if (tex.level_count() > 1) {
+      if (cache.tri == ti) {
+        lod = cache.lod;
+      } else if (tex.mipmaps) {
         // The sample's footprint: uv one sample spacing (1/sqrt(n) pixel) away in x and in y.
         double bx1, bx2, by1, by2;
         t.source_barycentrics(x + spacing, y, bx1, bx2);
@@ -734,6 +757,7 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
         const float W = float(tex.width), H = float(tex.height);
         const float fx = std::hypot(ux.x * W, ux.y * H), fy = std::hypot(uy.x * W, uy.y * H);
         lod = std::log2(std::max(fx, fy));
+        cache = {ti, lod};
       }
       const Vec3f col = sample_texture(tex, uv.x, uv.y, lod);
       const Vec3f k = scene.face_factor[f];
@@ -789,9 +813,10 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
         uint8_t* p = row + size_t(x) * 4;
         Vec3f sum{0, 0, 0};
         int covered = 0;
+        LodCache cache;
         for (int k = 0; k < n; ++k) {
           if (s[k].tri == kNoFace) continue;
-          sum = sum + shade(s[k].tri, tx + x + sx[k], ty + y + sy[k]);
+          sum = sum + shade(s[k].tri, tx + x + sx[k], ty + y + sy[k], cache);
           ++covered;
         }
         if (covered == 0) {
