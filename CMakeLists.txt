@@ -39,7 +39,14 @@ endif()
 
 # Third-party libraries (Debian 12 packages; see scripts/setup). Each is linked PRIVATE by the one
 # module that uses it, so its headers never leak into texforge's public headers.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+# Image codecs, each used by one file of src/io (not OpenCV's imgcodecs: it loads ~100 libraries,
+# GDAL and GDCM among them, into every process).
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
+find_library(STB_LIBRARY stb REQUIRED)  # Debian's libstb: stb_image, used to read BMP
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)

@@ -1,1 +1,1 @@
-texforge_module(io DEPENDS core PRIVATE_LIBS opencv_core opencv_imgproc opencv_imgcodecs TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+texforge_module(io DEPENDS core PRIVATE_LIBS PNG::PNG JPEG::JPEG TIFF::TIFF OpenEXR::OpenEXR ${STB_LIBRARY} TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
