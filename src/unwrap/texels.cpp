@@ -243,26 +243,29 @@ ChartOverlaps for_each_texel_tile(const Mesh& mesh, int W, int H, int grid,
   return overlaps;
 }
 
-std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int H, int padding) {
-  if (mask.size() != size_t(W) * H) throw Error("dilate_gutters: mask size differs from the image");
-  std::vector<int32_t> src(mask.size(), -1);
-  if (padding == 0) return src;
-  // Exact Euclidean nearest covered texel, separably (Felzenszwalb & Huttenlocher's distance
-  // transform, tracking the argument): per column the nearest covered row, then per row the lower
-  // envelope of the parabolas (x - q)^2 + g(q)^2. Columns and rows run in parallel.
-  constexpr int32_t kFar = -1;
-  std::vector<int32_t> near_row(mask.size(), kFar);  // per texel: nearest covered row in its column
+namespace {
+
+// Exact Euclidean nearest covered texel, separably (Felzenszwalb & Huttenlocher's distance
+// transform, tracking the argument): per column the nearest covered row, then per row the lower
+// envelope of the parabolas (x - q)^2 + g(q)^2. Columns and rows run in parallel; `emit(i, s)` is
+// called once per texel i that has a source s within the padding (s == i for covered texels),
+// from several threads, rows in any order. The column pass is stored in Row (int16 when the
+// image is under 32768 rows high: 2 bytes per texel of scratch, the only full-size buffer).
+template <typename Row, typename Emit>
+void nearest_covered(const std::vector<uint8_t>& mask, int W, int H, int padding, Emit&& emit) {
+  constexpr Row kFar = -1;
+  std::vector<Row> near_row(mask.size(), kFar);  // per texel: nearest covered row in its column
   tbb::parallel_for(tbb::blocked_range<int>(0, W, 64), [&](const tbb::blocked_range<int>& r) {
     for (int x = r.begin(); x != r.end(); ++x) {
-      int32_t last = kFar;
+      Row last = kFar;
       for (int y = 0; y < H; ++y) {
-        if (mask[size_t(y) * W + x]) last = y;
+        if (mask[size_t(y) * W + x]) last = Row(y);
         near_row[size_t(y) * W + x] = last;
       }
       last = kFar;
       for (int y = H - 1; y >= 0; --y) {
         const size_t i = size_t(y) * W + x;
-        if (mask[i]) last = y;
+        if (mask[i]) last = Row(y);
         if (last != kFar && (near_row[i] == kFar || last - y < y - near_row[i])) near_row[i] = last;
       }
     }
@@ -298,10 +301,29 @@ std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int
         while (z[j + 1] < x) ++j;
         const int q = v[j];
         const double d = double(x - q) * (x - q) + f[q];
-        if (d <= limit) src[row + x] = int32_t(size_t(near_row[row + q]) * W + q);
+        if (d <= limit) emit(row + size_t(x), size_t(near_row[row + q]) * W + size_t(q));
       }
     }
   });
+}
+
+template <typename Emit>
+void for_each_gutter_source(const std::vector<uint8_t>& mask, int W, int H, int padding, Emit&& emit) {
+  if (H <= 32767) nearest_covered<int16_t>(mask, W, H, padding, emit);
+  else nearest_covered<int32_t>(mask, W, H, padding, emit);
+}
+
+void check_mask(const std::vector<uint8_t>& mask, int W, int H) {
+  if (mask.size() != size_t(W) * H) throw Error("dilate_gutters: mask size differs from the image");
+}
+
+}  // namespace
+
+std::vector<int32_t> gutter_sources(const std::vector<uint8_t>& mask, int W, int H, int padding) {
+  check_mask(mask, W, H);
+  std::vector<int32_t> src(mask.size(), -1);
+  if (padding == 0) return src;
+  for_each_gutter_source(mask, W, H, padding, [&](size_t i, size_t s) { src[i] = int32_t(s); });
   return src;
 }
 
@@ -317,7 +339,15 @@ void apply_gutter_sources(Image& image, const std::vector<int32_t>& src) {
 }
 
 void dilate_gutters(Image& image, const std::vector<uint8_t>& mask, int padding) {
-  apply_gutter_sources(image, gutter_sources(mask, image.width, image.height, padding));
+  check_mask(mask, image.width, image.height);
+  if (padding == 0) return;
+  const size_t bpp = size_t(image.channels) * bytes_per_channel(image.type);
+  uint8_t* px = image.data.data();
+  // Sources are covered texels, which are never written: rows can run in parallel. No source map
+  // is stored (4 bytes per texel less than gutter_sources + apply_gutter_sources).
+  for_each_gutter_source(mask, image.width, image.height, padding, [&](size_t i, size_t s) {
+    if (s != i) std::memcpy(px + i * bpp, px + s * bpp, bpp);
+  });
 }
 
 }  // namespace texforge
