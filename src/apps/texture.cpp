@@ -27,12 +27,18 @@ Image load_photo(const std::string& path) {
   return img;
 }
 
-// The mask for an image: MASKS/<image stem>.png (or the same file name), 1 channel.
-Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+// The mask file for an image: MASKS/<image stem>.png (or the same file name).
+fs::path mask_path(const std::string& dir, const std::string& image_name) {
   const fs::path stem = fs::path(image_name).stem();
   fs::path p = fs::path(dir) / (stem.string() + ".png");
   if (!fs::exists(p)) p = fs::path(dir) / fs::path(image_name).filename();
   if (!fs::exists(p)) throw Error(p.string(), "mask not found for image " + image_name);
+  return p;
+}
+
+// The mask for an image, 1 channel.
+Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+  const fs::path p = mask_path(dir, image_name);
   Image m = io::read_image(p.string());
   if (m.width != photo.width || m.height != photo.height)
     throw Error(p.string(), "mask is " + std::to_string(m.width) + "x" + std::to_string(m.height) + " but its photo is " +
@@ -139,8 +145,13 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       v.name = cv.image_path.empty() ? cv.name : cv.image_path;
       v.camera = cv.camera;
       if (cv.image_path.empty()) throw Error(o->cameras, "camera '" + cv.name + "' has no image");
-      v.image = load_photo(cv.image_path);
-      if (!o->masks.empty()) v.mask = load_mask(o->masks, cv.name, v.image);
+      // Decoded on demand by the photo module (memory stays flat in the number of photos); a
+      // missing mask is reported now, before any work.
+      if (!o->masks.empty()) mask_path(o->masks, cv.name);
+      v.load = [path = cv.image_path, masks = o->masks, name = cv.name](Image& image, Image& mask) {
+        image = load_photo(path);
+        if (!masks.empty()) mask = load_mask(masks, name, image);
+      };
       views.push_back(std::move(v));
     }
     bool unwrapped = false;

@@ -17,7 +17,7 @@ namespace texforge::photo_impl {
 
 namespace {
 
-bool vertex_color(const PhotoView& view, Vec3f p, Vec3f& out) {
+bool vertex_color(const PhotoView& view, const ViewPixels& pixels, Vec3f p, Vec3f& out) {
   const auto q = project(view.camera, to_double(p));
   if (!q) return false;
   Vec3f sum{0, 0, 0};
@@ -25,7 +25,7 @@ bool vertex_color(const PhotoView& view, Vec3f p, Vec3f& out) {
   for (int dy = -1; dy <= 1; ++dy)
     for (int dx = -1; dx <= 1; ++dx) {
       Vec3f c;
-      if (sample_linear(view.image, {q->x + dx, q->y + dy}, c)) sum = sum + c, ++n;
+      if (sample_view(pixels, {q->x + dx, q->y + dy}, c)) sum = sum + c, ++n;
     }
   if (n < 5) return false;
   out = sum * (1.f / float(n));
@@ -34,8 +34,8 @@ bool vertex_color(const PhotoView& view, Vec3f p, Vec3f& out) {
 
 }  // namespace
 
-Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<uint32_t>& label,
-                     const std::vector<uint32_t>& adj) {
+Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<ViewPixels>& pixels,
+                     const std::vector<uint32_t>& label, const std::vector<uint32_t>& adj) {
   const size_t F = mesh.triangles.size();
   Leveling out;
   out.offset_index.assign(3 * F, -1);
@@ -66,7 +66,7 @@ Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, cons
       std::vector<std::pair<int32_t, Vec3f>> cols;
       for (auto j = it; j != end; ++j) {
         Vec3f c;
-        if (vertex_color(views[j->first.second - 1], p, c)) cols.emplace_back(j->second, c);
+        if (vertex_color(views[j->first.second - 1], pixels[j->first.second - 1], p, c)) cols.emplace_back(j->second, c);
       }
       for (size_t a = 0; a < cols.size(); ++a)
         for (size_t b = a + 1; b < cols.size(); ++b) {

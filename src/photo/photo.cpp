@@ -4,11 +4,14 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <mutex>
 
 #include "core/error.hpp"
@@ -67,20 +70,47 @@ bool finite_camera(const Camera& c) {
   return ok;
 }
 
-bool mask_ok(const PhotoView& v, Vec2d p) {
-  if (v.mask.empty()) return true;
+bool mask_ok(const Image& mask, Vec2d p) {
+  if (mask.empty()) return true;
   const int x = int(p.x), y = int(p.y);
-  if (x < 0 || y < 0 || x >= v.mask.width || y >= v.mask.height) return false;
-  return v.mask.row<uint8_t>(y)[size_t(x) * v.mask.channels] >= 128;
+  if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) return false;
+  return mask.row<uint8_t>(y)[size_t(x) * mask.channels] >= 128;
 }
 
-// Visibility and quality of every face in every view (parallel over faces).
-Candidates find_candidates(const Mesh& mesh, const std::vector<PhotoView>& views, const RayCaster& rays, float min_cos,
-                           float eps) {
-  const size_t F = mesh.triangles.size(), V = views.size();
-  std::vector<Vec3d> centers(V);
-  for (size_t v = 0; v < V; ++v) centers[v] = camera_center(views[v].camera);
-  std::vector<std::vector<Candidate>> per_face(F);
+void check_photo(const PhotoView& v, const Image& image, const Image& mask) {
+  if (image.empty() || image.type != PixelType::u8 || image.channels < 1) throw Error(v.name, "photo is empty or not 8-bit");
+  if (image.width != v.camera.width || image.height != v.camera.height)
+    throw Error(v.name, "photo is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                            " but its camera is " + std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height));
+  if (!mask.empty() && (mask.width != image.width || mask.height != image.height))
+    throw Error(v.name, "mask size differs from the photo's");
+}
+
+bool loads_on_demand(const PhotoView& v) { return v.image.empty() && v.load; }
+
+// A view's photo and mask: the caller's, or decoded now through PhotoView::load.
+struct Photo {
+  Image image, mask;
+  bool owned = false;
+};
+Photo acquire(const PhotoView& v) {
+  Photo p;
+  if (loads_on_demand(v)) {
+    v.load(p.image, p.mask);
+    p.owned = true;
+  }
+  check_photo(v, p.owned ? p.image : v.image, p.owned ? p.mask : v.mask);
+  return p;
+}
+const Image& photo_image(const Photo& p, const PhotoView& v) { return p.owned ? p.image : v.image; }
+const Image& photo_mask(const Photo& p, const PhotoView& v) { return p.owned ? p.mask : v.mask; }
+
+// Visibility, quality and mean colour of every face in one view (parallel over faces); appends
+// to per_face[f], so candidates stay ordered by view.
+void add_view_candidates(const Mesh& mesh, const PhotoView& view, uint32_t v, const Image& image, const Image& mask,
+                         const RayCaster& rays, float min_cos, float eps, std::vector<std::vector<Candidate>>& per_face) {
+  const size_t F = mesh.triangles.size();
+  const Vec3d C = camera_center(view.camera);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, F, 256), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t f = r.begin(); f != r.end(); ++f) {
       const Tri& t = mesh.triangles[f];
@@ -90,63 +120,139 @@ Candidates find_candidates(const Mesh& mesh, const std::vector<PhotoView>& views
       if (!(len > 0.f)) continue;
       const Vec3f n = nrm * (1.f / len);
       const Vec3f centroid = (a + b + c) * (1.f / 3.f);
+      const Vec3f to_cam{float(C.x - centroid.x), float(C.y - centroid.y), float(C.z - centroid.z)};
+      const float dist = length(to_cam);
+      if (!(dist > 0.f) || dot(n, to_cam) / dist < min_cos) continue;
+      Vec2d proj[3];
+      bool inside = true;
+      for (int k = 0; k < 3 && inside; ++k) {
+        const auto q = project(view.camera, to_double(mesh.positions[t[k]]));
+        inside = q && q->x >= 0.5 && q->y >= 0.5 && q->x <= image.width - 0.5 && q->y <= image.height - 0.5;
+        if (inside) proj[k] = *q;
+      }
+      if (!inside) continue;
       // Test points: the centroid and the corners pulled 10% towards it.
       const Vec3f pts[4] = {centroid, a * 0.9f + centroid * 0.1f, b * 0.9f + centroid * 0.1f, c * 0.9f + centroid * 0.1f};
-      for (size_t v = 0; v < V; ++v) {
-        const PhotoView& view = views[v];
-        const Vec3d C = centers[v];
-        const Vec3f to_cam{float(C.x - centroid.x), float(C.y - centroid.y), float(C.z - centroid.z)};
-        const float dist = length(to_cam);
-        if (!(dist > 0.f) || dot(n, to_cam) / dist < min_cos) continue;
-        Vec2d proj[3];
-        bool inside = true;
-        for (int k = 0; k < 3 && inside; ++k) {
-          const Vec3f p = mesh.positions[t[k]];
-          const auto q = project(view.camera, to_double(p));
-          inside = q && q->x >= 0.5 && q->y >= 0.5 && q->x <= view.image.width - 0.5 && q->y <= view.image.height - 0.5;
-          if (inside) proj[k] = *q;
+      bool visible = true;
+      for (const Vec3f& p : pts) {
+        const auto q = project(view.camera, to_double(p));
+        if (!q || !mask_ok(mask, *q)) {
+          visible = false;
+          break;
         }
-        if (!inside) continue;
-        bool visible = true;
-        for (const Vec3f& p : pts) {
-          const auto q = project(view.camera, to_double(p));
-          if (!q || !mask_ok(view, *q)) {
-            visible = false;
-            break;
-          }
-          const Vec3f d{float(C.x - p.x), float(C.y - p.y), float(C.z - p.z)};
-          const float L = length(d);
-          if (rays.occluded(p + n * eps, d * (1.f / L), L - 2.f * eps)) {
-            visible = false;
-            break;
-          }
+        const Vec3f d{float(C.x - p.x), float(C.y - p.y), float(C.z - p.z)};
+        const float L = length(d);
+        if (rays.occluded(p + n * eps, d * (1.f / L), L - 2.f * eps)) {
+          visible = false;
+          break;
         }
-        if (!visible) continue;
-        const double area = 0.5 * std::fabs((proj[1].x - proj[0].x) * (proj[2].y - proj[0].y) -
-                                            (proj[2].x - proj[0].x) * (proj[1].y - proj[0].y));
-        // Mean colour: a barycentric grid of points over the face (about one per pixel, at most 45).
-        const int m = std::clamp(int(std::sqrt(area)), 1, 8);
-        Vec3f sum{0, 0, 0};
-        int count = 0;
-        for (int i = 0; i <= m; ++i)
-          for (int j = 0; j <= m - i; ++j) {
-            const float w1 = (i + 1.f / 3.f) / (m + 1.f), w2 = (j + 1.f / 3.f) / (m + 1.f);
-            const Vec3f p = a * (1.f - w1 - w2) + b * w1 + c * w2;
-            const auto q = project(view.camera, to_double(p));
-            Vec3f col;
-            if (q && sample_linear(view.image, *q, col)) sum = sum + col, ++count;
-          }
-        if (count == 0) continue;
-        per_face[f].push_back({uint32_t(v), float(area), sum * (1.f / float(count))});
       }
+      if (!visible) continue;
+      const double area = 0.5 * std::fabs((proj[1].x - proj[0].x) * (proj[2].y - proj[0].y) -
+                                          (proj[2].x - proj[0].x) * (proj[1].y - proj[0].y));
+      // Mean colour: a barycentric grid of points over the face (about one per pixel, at most 45).
+      const int m = std::clamp(int(std::sqrt(area)), 1, 8);
+      Vec3f sum{0, 0, 0};
+      int count = 0;
+      for (int i = 0; i <= m; ++i)
+        for (int j = 0; j <= m - i; ++j) {
+          const float w1 = (i + 1.f / 3.f) / (m + 1.f), w2 = (j + 1.f / 3.f) / (m + 1.f);
+          const Vec3f p = a * (1.f - w1 - w2) + b * w1 + c * w2;
+          const auto q = project(view.camera, to_double(p));
+          Vec3f col;
+          if (q && sample_linear(image, *q, col)) sum = sum + col, ++count;
+        }
+      if (count == 0) continue;
+      per_face[f].push_back({v, float(area), sum * (1.f / float(count))});
     }
   });
+}
+
+// Candidates over every view, one photo at a time; the next photo is decoded while this one is
+// used, so at most two are held.
+Candidates find_candidates(const Mesh& mesh, const std::vector<PhotoView>& views, const RayCaster& rays, float min_cos,
+                           float eps, const ProgressCallback& progress) {
+  const size_t F = mesh.triangles.size(), V = views.size();
+  std::vector<std::vector<Candidate>> per_face(F);
+  Photo cur = acquire(views[0]);
+  for (size_t v = 0; v < V; ++v) {
+    Photo next;
+    tbb::task_group loader;
+    if (v + 1 < V) loader.run([&] { next = acquire(views[v + 1]); });
+    try {
+      add_view_candidates(mesh, views[v], uint32_t(v), photo_image(cur, views[v]), photo_mask(cur, views[v]), rays, min_cos,
+                          eps, per_face);
+    } catch (...) {
+      try {
+        loader.wait();
+      } catch (...) {
+      }
+      throw;
+    }
+    loader.wait();  // rethrows the loader's error
+    cur = std::move(next);
+    texforge::report(progress, "visibility", double(v + 1) / double(V));
+  }
   Candidates c;
   c.start.resize(F + 1, 0);
   for (size_t f = 0; f < F; ++f) c.start[f + 1] = c.start[f] + uint32_t(per_face[f].size());
   c.list.reserve(c.start[F]);
   for (auto& l : per_face) c.list.insert(c.list.end(), l.begin(), l.end());
   return c;
+}
+
+// What texturing reads of each view once the labels are known: the caller's photo as it is, or,
+// for photos loaded on demand, the crop covering the projections of the view's faces (their
+// corners, plus edge midpoints under lens distortion, which bends edges), with a margin for the
+// bilinear and 3x3 levelling reads. Decoded again, in parallel over views.
+std::vector<ViewPixels> view_pixels(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<uint32_t>& label) {
+  const size_t V = views.size();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  std::vector<std::array<double, 4>> box(V, {inf, inf, -inf, -inf});
+  auto grow = [&](size_t v, Vec3f p) {
+    if (const auto q = project(views[v].camera, to_double(p))) {
+      auto& b = box[v];
+      b[0] = std::min(b[0], q->x), b[1] = std::min(b[1], q->y), b[2] = std::max(b[2], q->x), b[3] = std::max(b[3], q->y);
+    }
+  };
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    if (label[f] == 0 || !loads_on_demand(views[label[f] - 1])) continue;
+    const size_t v = label[f] - 1;
+    const Camera& cam = views[v].camera;
+    const bool distorted = cam.k1 != 0 || cam.k2 != 0 || cam.k3 != 0 || cam.p1 != 0 || cam.p2 != 0;
+    const Tri& t = mesh.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      grow(v, mesh.positions[t[k]]);
+      if (distorted) grow(v, (mesh.positions[t[k]] + mesh.positions[t[(k + 1) % 3]]) * 0.5f);
+    }
+  }
+  std::vector<ViewPixels> px(V);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, V, 1), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t v = r.begin(); v != r.end(); ++v) {
+      if (!loads_on_demand(views[v])) {
+        px[v].external = &views[v].image;
+        continue;
+      }
+      if (!(box[v][0] <= box[v][2])) continue;  // no face uses this view
+      Photo p = acquire(views[v]);
+      const Image& img = p.image;
+      const double margin = 4.0 + 0.01 * std::max(box[v][2] - box[v][0], box[v][3] - box[v][1]);
+      const int x0 = std::clamp(int(std::floor(box[v][0] - margin)), 0, img.width);
+      const int y0 = std::clamp(int(std::floor(box[v][1] - margin)), 0, img.height);
+      const int x1 = std::clamp(int(std::ceil(box[v][2] + margin)), x0, img.width);
+      const int y1 = std::clamp(int(std::ceil(box[v][3] + margin)), y0, img.height);
+      if (x0 == 0 && y0 == 0 && x1 == img.width && y1 == img.height) {
+        px[v].owned = std::move(p.image);
+        continue;
+      }
+      Image crop = make_image(x1 - x0, y1 - y0, img.channels, img.type, img.color_space);
+      const size_t bpp = size_t(img.channels);
+      for (int y = y0; y < y1; ++y) std::memcpy(crop.row<uint8_t>(y - y0), img.row<uint8_t>(y) + size_t(x0) * bpp, crop.row_bytes());
+      px[v].owned = std::move(crop);
+      px[v].offset_x = x0, px[v].offset_y = y0;
+    }
+  });
+  return px;
 }
 
 }  // namespace
@@ -160,15 +266,8 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
   const int grid = int(std::lround(std::sqrt(double(std::max(o.samples, 1)))));
   if (grid * grid != o.samples || grid > 8) throw Error("texture: samples must be a square number from 1 to 64");
   for (const PhotoView& v : views) {
-    if (v.image.empty() || v.image.type != PixelType::u8 || v.image.channels < 1)
-      throw Error(v.name, "photo is empty or not 8-bit");
-    if (v.image.width != v.camera.width || v.image.height != v.camera.height)
-      throw Error(v.name, "photo is " + std::to_string(v.image.width) + "x" + std::to_string(v.image.height) +
-                              " but its camera is " + std::to_string(v.camera.width) + "x" +
-                              std::to_string(v.camera.height));
+    if (!loads_on_demand(v)) check_photo(v, v.image, v.mask);  // the others are checked as they load
     if (!finite_camera(v.camera)) throw Error(v.name, "camera has a non-finite or non-positive parameter");
-    if (!v.mask.empty() && (v.mask.width != v.image.width || v.mask.height != v.image.height))
-      throw Error(v.name, "mask size differs from the photo's");
   }
   PhotoTextureReport report;
   const size_t F = mesh.triangles.size();
@@ -179,7 +278,7 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
   const float eps = 1e-4f * length(bb.max - bb.min);
   const RayCaster rays(mesh);
   texforge::report(progress, "visibility", 0.0);
-  Candidates cand = find_candidates(mesh, views, rays, o.min_cos, eps);
+  Candidates cand = find_candidates(mesh, views, rays, o.min_cos, eps, progress);
   report.seconds_visibility = seconds_since(t0);
   if (cand.list.empty()) throw Error("texture: no face is visible in any photo (check the cameras and the mesh's frame)");
 
@@ -201,8 +300,9 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
 
   t0 = Clock::now();
   texforge::report(progress, "seam levelling", 0.0);
+  const std::vector<ViewPixels> pixels = view_pixels(mesh, views, lab.label);
   Leveling lev;
-  if (o.level_seams) lev = level_seams(mesh, views, lab.label, adj);
+  if (o.level_seams) lev = level_seams(mesh, views, pixels, lab.label, adj);
   report.seconds_leveling = seconds_since(t0);
 
   // Texels: each sample from its face's photo, plus the interpolated offset; averaged per texel.
@@ -226,10 +326,9 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
             const float w0 = 1.f - smp.w1 - smp.w2;
             const Tri& t = mesh.triangles[smp.face];
             const Vec3f p = mesh.positions[t[0]] * w0 + mesh.positions[t[1]] * smp.w1 + mesh.positions[t[2]] * smp.w2;
-            const PhotoView& view = views[l - 1];
-            const auto q = project(view.camera, to_double(p));
+            const auto q = project(views[l - 1].camera, to_double(p));
             Vec3f col;
-            if (!q || !sample_linear(view.image, *q, col)) continue;
+            if (!q || !sample_view(pixels[l - 1], *q, col)) continue;
             if (!lev.offsets.empty()) {
               const float w[3] = {w0, smp.w1, smp.w2};
               for (int k = 0; k < 3; ++k) {

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,11 @@ struct PhotoView {
   Camera camera;
   Image image;  // 8-bit sRGB, RGB or RGBA, the camera's size
   Image mask;   // optional, 1 channel 8-bit, the image's size: pixels < 128 are ignored
+  // Optional, instead of `image` and `mask`: decodes them on demand (the same contract; mask may
+  // stay empty). texture_from_photos then calls it twice per view (visibility, then to keep only
+  // the crop that the view's selected faces use) and holds at most two full photos at a time, so
+  // memory does not grow with the number of photos. Errors it throws propagate.
+  std::function<void(Image& image, Image& mask)> load;
 };
 
 enum class ViewSelection : uint8_t { mrf, angle };

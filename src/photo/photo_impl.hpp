@@ -44,13 +44,26 @@ Labeling select_views_angle(const Mesh& mesh, const std::vector<PhotoView>& view
 // Colour of image `view` at pixel p (bilinear, linear light), or false outside.
 bool sample_linear(const Image& image, Vec2d p, Vec3f& out);
 
+// The pixels of one view that texturing reads: the caller's photo, or a crop of it (owned) whose
+// top-left pixel is pixel `offset` of the photo. Crops cover every pixel a sample of the view's
+// faces can touch, so sampling through a crop gives exactly what the full photo gives.
+struct ViewPixels {
+  const Image* external = nullptr;
+  Image owned;
+  int offset_x = 0, offset_y = 0;
+  const Image& image() const { return external ? *external : owned; }
+};
+inline bool sample_view(const ViewPixels& v, Vec2d p, Vec3f& out) {
+  return sample_linear(v.image(), {p.x - v.offset_x, p.y - v.offset_y}, out);
+}
+
 // Per-vertex-per-label colour offsets (linear RGB) making both sides of every seam agree; indexed
 // by offset_index[3f + k] for corner k of face f (-1: none).
 struct Leveling {
   std::vector<int32_t> offset_index;
   std::vector<Vec3f> offsets;
 };
-Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<uint32_t>& label,
-                     const std::vector<uint32_t>& adjacency);
+Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<ViewPixels>& pixels,
+                     const std::vector<uint32_t>& label, const std::vector<uint32_t>& adjacency);
 
 }  // namespace texforge::photo_impl

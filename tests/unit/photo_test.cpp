@@ -4,6 +4,8 @@
 // of an occluded photo, seam levelling of exposure differences, and bad input.
 #include <gtest/gtest.h>
 
+#include <atomic>
+
 #include <cmath>
 #include <mutex>
 
@@ -99,6 +101,44 @@ std::pair<double, double> texture_error(const Mesh& mesh, const Image& tex) {
     sum += s, worst = std::max(worst, w), n += k;
   });
   return {sum / double(n), worst};
+}
+
+// Photos decoded on demand (PhotoView::load, what the CLI does) give the same texture byte for
+// byte as photos in memory, with and without lens distortion (crops cover every pixel the
+// samples read), and each photo is decoded twice at most (visibility, then its crop).
+TEST(Photo, OnDemandPhotosGiveTheSameTexture) {
+  for (const bool distorted : {false, true}) {
+    Scene s(8, 160);
+    if (distorted) {
+      const RayCaster rays(s.mesh);
+      for (PhotoView& v : s.views) {
+        Camera c = v.camera;
+        c.k1 = -0.15, c.k2 = 0.05, c.p1 = 1e-3;
+        v = photograph(s.mesh, rays, c, 1.f, v.name);
+      }
+    }
+    PhotoTextureOptions o;
+    o.resolution = 256;
+    const Image in_memory = texture_from_photos(s.mesh, s.views, o);
+    std::vector<PhotoView> lazy = s.views;
+    std::atomic<int> loads{0};
+    for (size_t i = 0; i < lazy.size(); ++i) {
+      lazy[i].image = Image{};
+      lazy[i].load = [&s, &loads, i](Image& image, Image& mask) {
+        ++loads;
+        image = s.views[i].image;
+        mask = Image{};
+      };
+    }
+    PhotoTextureReport r;
+    const Image on_demand = texture_from_photos(s.mesh, lazy, o, &r);
+    EXPECT_TRUE(on_demand.data == in_memory.data) << (distorted ? "distorted" : "pinhole");
+    EXPECT_GE(loads.load(), int(lazy.size()));
+    EXPECT_LE(loads.load(), 2 * int(lazy.size()));
+    // A loader's error reaches the caller.
+    lazy[3].load = [](Image&, Image&) { throw Error("view3.jpg", "cannot decode image: corrupt"); };
+    EXPECT_THROW(texture_from_photos(s.mesh, lazy, o), Error);
+  }
 }
 
 TEST(Photo, TextureReproducesTheSurfaceColours) {
