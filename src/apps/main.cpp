@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -21,6 +23,11 @@ void print_error(const std::string& message) { std::fprintf(stderr, "texforge: e
 
 int main(int argc, char** argv) {
   using namespace texforge::cli;
+  // Buffers of 1 MB and more (photos, maps, textures) are mapped and unmapped on their own, so
+  // memory freed by one stage is returned before the next one allocates. glibc's default
+  // threshold starts at 128 KB but climbs to 32 MB after the first large free, after which big
+  // freed buffers stay in the heap: ~10 MB more peak memory on photo texturing.
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   CLI::App app{"texforge: meshes and photos to textured, ready-to-ship assets"};
   app.name("texforge");
   app.require_subcommand(1);

@@ -98,6 +98,9 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--keep-uvs", o->keep_uvs, "Use the mesh's own UVs (segments stay editable) instead of a new atlas");
   app.add_flag("--no-outlier-rejection", o->no_outliers, "Keep views whose colour disagrees with the others");
   app.add_flag("--no-seam-leveling", o->no_leveling, "Skip the global colour adjustment at seams");
+  app.add_option("--seam-blend", o->p.seam_blend,
+                 "Local seam blending (Poisson) strip width in texels (-1: resolution/512; 0: off)")
+      ->check(CLI::Range(-1, 1024));
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print the JSON report on stdout");
@@ -217,12 +220,14 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     j["faces_per_view"] = r.faces_per_view;
     j["texels"] = r.texels;
     j["texels_unseen"] = r.texels_unseen;
+    j["texels_blended"] = r.texels_blended;
     j["resolution"] = o->p.resolution;
     j["selection"] = o->selection;
     j["unwrapped"] = unwrapped;
     j["energy"] = {{"initial", r.energy_initial}, {"final", r.energy_final}};
     j["seconds"] = {{"visibility", r.seconds_visibility}, {"selection", r.seconds_selection},
-                    {"leveling", r.seconds_leveling}, {"texture", r.seconds_texture}};
+                    {"leveling", r.seconds_leveling}, {"texture", r.seconds_texture},
+                    {"blending", r.seconds_blending}};
     j["warnings"] = r.warnings;
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";

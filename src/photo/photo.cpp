@@ -300,25 +300,61 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
 
   t0 = Clock::now();
   texforge::report(progress, "seam levelling", 0.0);
-  const std::vector<ViewPixels> pixels = view_pixels(mesh, views, lab.label);
+  std::vector<ViewPixels> pixels = view_pixels(mesh, views, lab.label);
   Leveling lev;
   if (o.level_seams) lev = level_seams(mesh, views, pixels, lab.label, adj);
   report.seconds_leveling = seconds_since(t0);
 
+  // Seam edges for local blending: per face edge, the texel-space height of the face over that
+  // edge when the face across it has another view (0 otherwise).
+  const int R = o.resolution;
+  const int blend_width = o.seam_blend < 0 ? std::max(2, R / 512) : o.seam_blend;
+  const bool blend = blend_width > 0 && views.size() < 0x7fff;
+  std::vector<float> seam_height;
+  if (blend) {
+    seam_height.assign(3 * F, 0.f);
+    for (size_t f = 0; f < F; ++f) {
+      if (lab.label[f] == 0) continue;
+      Vec2f P[3];
+      for (int k = 0; k < 3; ++k) {
+        const Vec2f uv = mesh.uv.at(f, k);
+        P[k] = {uv.x * float(R), (1.f - uv.y) * float(R)};
+      }
+      const float area2 = std::fabs((P[1].x - P[0].x) * (P[2].y - P[0].y) - (P[2].x - P[0].x) * (P[1].y - P[0].y));
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t g = adj[3 * f + k];
+        if (g == kNoFace || lab.label[g] == 0 || lab.label[g] == lab.label[f]) continue;
+        const Vec2f e = P[(k + 1) % 3] - P[k];
+        const float len = std::sqrt(e.x * e.x + e.y * e.y);
+        if (len > 0.f) seam_height[3 * f + k] = area2 / len;
+      }
+    }
+  }
+  // The offset of (vertex, label of face g) for local blending: g's corner at that vertex.
+  auto corner_offset = [&](uint32_t g, uint32_t vertex) {
+    for (int c = 0; c < 3; ++c)
+      if (mesh.triangles[g][c] == vertex && !lev.offsets.empty() && lev.offset_index[3 * g + c] >= 0)
+        return lev.offsets[lev.offset_index[3 * g + c]];
+    return Vec3f{0, 0, 0};
+  };
+
   // Texels: each sample from its face's photo, plus the interpolated offset; averaged per texel.
   t0 = Clock::now();
-  const int R = o.resolution;
   Image tex = make_image(R, R, 3, PixelType::u8, ColorSpace::srgb);
-  std::vector<uint8_t> seen(size_t(R) * R, 0);
+  std::vector<uint16_t> patch(size_t(R) * R, 0);  // per texel: its view + 1 (0: no colour)
+  std::vector<SeamTexel> seam_texels;
   std::atomic<uint64_t> texels{0}, unseen{0};
-  std::mutex progress_mutex;
+  std::mutex progress_mutex, seam_mutex;
   for_each_texel_tile(
       mesh, R, R, grid,
       [&](const TexelTile& tile) {
         uint64_t n_tex = 0, n_unseen = 0;
+        std::vector<SeamTexel> local_seams;
         for (size_t i = 0; i < tile.texel.size(); ++i) {
           Vec3f sum{0, 0, 0};
           int count = 0;
+          const TexelSample* first = nullptr;
+          Vec3f first_p{0, 0, 0};
           for (uint32_t s = tile.start[i]; s < tile.start[i + 1]; ++s) {
             const TexelSample& smp = tile.samples[s];
             const uint32_t l = lab.label[smp.face];
@@ -336,6 +372,7 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
                 if (oi >= 0) col = col + lev.offsets[oi] * w[k];
               }
             }
+            if (!first) first = &smp, first_p = p;
             sum = sum + col, ++count;
           }
           ++n_tex;
@@ -344,13 +381,41 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
             continue;
           }
           const Vec3f c = sum * (1.f / float(count));
-          uint8_t* dst = tex.data.data() + size_t(tile.texel[i]) * 3;
+          const uint32_t texel = tile.texel[i];
+          uint8_t* dst = tex.data.data() + size_t(texel) * 3;
           dst[0] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.x, 0.f, 1.f))));
           dst[1] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.y, 0.f, 1.f))));
           dst[2] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.z, 0.f, 1.f))));
-          seen[tile.texel[i]] = 1;
+          const uint32_t f = first->face;
+          patch[texel] = blend ? uint16_t(lab.label[f]) : uint16_t(1);
+          if (!blend) continue;
+          // A seam texel: within one texel of an edge to another view's face. Its correction is
+          // half the jump to that view's (levelled) colour at the same surface point.
+          const float w[3] = {1.f - first->w1 - first->w2, first->w1, first->w2};
+          int best = -1;
+          float best_d = 1.f;
+          for (int k = 0; k < 3; ++k) {
+            const float h = seam_height[3 * f + k];
+            if (h > 0.f && w[(k + 2) % 3] * h <= best_d) best = k, best_d = w[(k + 2) % 3] * h;
+          }
+          if (best < 0) continue;
+          const uint32_t g = adj[3 * f + size_t(best)], lg = lab.label[g];
+          const auto q = project(views[lg - 1].camera, to_double(first_p));
+          Vec3f other;
+          if (!q || !sample_view(pixels[lg - 1], *q, other)) continue;
+          const Tri& t = mesh.triangles[f];
+          const float wa = w[best] + w[(best + 1) % 3] > 0.f ? w[best] / (w[best] + w[(best + 1) % 3]) : 0.5f;
+          other = other + corner_offset(g, t[size_t(best)]) * wa + corner_offset(g, t[size_t(best + 1) % 3]) * (1.f - wa);
+          constexpr float kMaxDelta = 0.2f;  // linear RGB: larger jumps are not exposure, do not smear them
+          const Vec3f d = (other - c) * 0.5f;
+          local_seams.push_back({texel, {std::clamp(d.x, -kMaxDelta, kMaxDelta), std::clamp(d.y, -kMaxDelta, kMaxDelta),
+                                         std::clamp(d.z, -kMaxDelta, kMaxDelta)}});
         }
         texels += n_tex, unseen += n_unseen;
+        if (!local_seams.empty()) {
+          std::lock_guard lock(seam_mutex);
+          seam_texels.insert(seam_texels.end(), local_seams.begin(), local_seams.end());
+        }
       },
       [&](size_t done, size_t n) {
         if (progress && (done % 64 == 0 || done == n)) {
@@ -358,10 +423,19 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
           texforge::report(progress, "texture", double(done) / double(n));
         }
       });
+  report.seconds_texture = seconds_since(t0);
+  pixels = {};  // the photos' crops are read no more: free them before the blending solve
+  t0 = Clock::now();
+  if (blend) report.texels_blended = blend_seams(tex, patch, std::move(seam_texels), blend_width);
+  report.seconds_blending = seconds_since(t0);
+  t0 = Clock::now();
+  std::vector<uint8_t> seen(patch.size());
+  for (size_t i = 0; i < patch.size(); ++i) seen[i] = patch[i] != 0;
+  patch = {};
   report.texels = texels, report.texels_unseen = unseen;
   // Unseen texels and the gutters take the nearest seen texel's colour.
   dilate_gutters(tex, seen, o.padding);
-  report.seconds_texture = seconds_since(t0);
+  report.seconds_texture += seconds_since(t0);
   if (report.faces_unseen > 0)
     report.warnings.push_back(std::to_string(report.faces_unseen) + " of " + std::to_string(F) +
                               " faces are seen by no photo: filled from their neighbours");

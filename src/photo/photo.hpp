@@ -47,6 +47,7 @@ struct PhotoTextureOptions {
   float min_cos = 0.1f;                      // views seeing a face more obliquely are not used
   bool outlier_rejection = true;
   bool level_seams = true;
+  int seam_blend = -1;                       // local seam blending strip, texels (-1: resolution / 512, min 2; 0: off)
   float border_threshold = 0.08f;            // angle rule: colour jump (linear RGB) that moves a border face
   int padding = -1;                          // gutter texels (-1: fill the whole background)
 };
@@ -58,7 +59,8 @@ struct PhotoTextureReport {
   std::vector<uint32_t> faces_per_view;
   uint64_t texels = 0, texels_unseen = 0;    // covered texels, and those on unseen faces
   double energy_initial = 0, energy_final = 0;
-  double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0;
+  uint64_t texels_blended = 0;               // texels changed by local seam blending
+  double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0, seconds_blending = 0;
   std::vector<std::string> warnings;
 };
 

@@ -66,4 +66,14 @@ struct Leveling {
 Leveling level_seams(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<ViewPixels>& pixels,
                      const std::vector<uint32_t>& label, const std::vector<uint32_t>& adjacency);
 
+// Local seam blending (blend.cpp): `patch` per texel is the label (view + 1, < 2^15) of the
+// texel's face, 0 where no photo colours it. Adds to `tex` (8-bit sRGB RGB) a linear-light
+// correction equal to `delta` at each seam texel, 0 at `width` texels from the seam texels inside
+// their patch, harmonic in between (Poisson editing). Returns how many texels it changed.
+struct SeamTexel {
+  uint32_t texel;
+  Vec3f delta;
+};
+size_t blend_seams(Image& tex, std::vector<uint16_t>& patch, std::vector<SeamTexel> seams, int width);
+
 }  // namespace texforge::photo_impl

@@ -195,6 +195,79 @@ TEST(Photo, MrfSmoothsASaltAndPepperLabeling) {
   for (uint32_t l : mrf.label) EXPECT_TRUE(l >= 1 && l <= 3);
 }
 
+// Poisson blending on a strip: seam texels in column 0 with correction d, one patch 3 rows high
+// (Neumann above and below), strip width w: the harmonic correction is the 1D solution, linear
+// from d at the seam to 0 at column w + 1; the texels of another patch are untouched.
+TEST(Photo, SeamBlendingIsHarmonicInsideThePatch) {
+  const int W = 16, H = 4, w = 5;
+  Image tex = make_image(W, H, 3, PixelType::u8, ColorSpace::srgb);
+  std::fill(tex.data.begin(), tex.data.end(), uint8_t(128));
+  std::vector<uint16_t> patch(size_t(W) * H, 1);
+  for (int x = 0; x < W; ++x) patch[size_t(3) * W + x] = 2;  // row 3: another view
+  std::vector<photo_impl::SeamTexel> seams;
+  const float d = 0.1f;  // linear RGB
+  for (int y = 0; y < 3; ++y) seams.push_back({uint32_t(y * W), {d, d, -d}});
+  const size_t changed = photo_impl::blend_seams(tex, patch, seams, w);
+  EXPECT_EQ(changed, size_t(3 * (w + 1)));
+  const float base = srgb_to_linear(128 / 255.f);
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x <= w + 2; ++x) {
+      const float expect = x <= w ? d * (1.f - float(x) / float(w + 1)) : 0.f;
+      const uint8_t* p = tex.row<uint8_t>(y) + 3 * x;
+      // 8-bit rounding: half a level of sRGB is under 0.003 in linear at this grey.
+      EXPECT_NEAR(srgb_to_linear(p[0] / 255.f) - base, expect, 3e-3f) << x << "," << y;
+      EXPECT_NEAR(srgb_to_linear(p[2] / 255.f) - base, -expect, 3e-3f) << x << "," << y;
+    }
+  for (int x = 0; x < W; ++x) EXPECT_EQ(tex.row<uint8_t>(3)[3 * x], 128);
+  for (uint16_t p : patch) EXPECT_LT(p, 3);  // marks cleared
+}
+
+// Photos with different exposures: after global levelling a small jump stays at seams; local
+// blending makes neighbouring texels agree more (less squared difference between 4-neighbours
+// inside charts), without moving the texture away from the truth.
+TEST(Photo, SeamBlendingReducesTheJumpsLeftByLevelling) {
+  Scene s(10, 160, {1.f, 0.8f, 1.15f, 0.9f});
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.seam_blend = 0;
+  const Image off = texture_from_photos(s.mesh, s.views, o);
+  o.seam_blend = 6;
+  PhotoTextureReport r;
+  const Image on = texture_from_photos(s.mesh, s.views, o, &r);
+  EXPECT_GT(r.texels_blended, 500u);
+  // Colour jump across every mesh edge: the texture just inside each of the two faces, near the
+  // edge midpoint (label seams and chart borders included; elsewhere it is the smooth truth).
+  const std::vector<uint32_t> adj = photo_impl::face_adjacency(s.mesh);
+  auto jumps = [&](const Image& tex) {
+    auto at = [&](size_t f, int a, int b) {  // texel near the midpoint of corners a, b of face f
+      Vec2f uv{0, 0};
+      for (int k = 0; k < 3; ++k) uv = uv + s.mesh.uv.at(f, k) * (k == a || k == b ? 0.45f : 0.1f);
+      const int x = std::clamp(int(uv.x * 256), 0, 255), y = std::clamp(int((1 - uv.y) * 256), 0, 255);
+      return tex.row<uint8_t>(y) + 3 * x;
+    };
+    double e = 0;
+    for (size_t f = 0; f < s.mesh.triangles.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t g = adj[3 * f + k];
+        if (g == photo_impl::kNoFace || g < f) continue;
+        const uint32_t va = s.mesh.triangles[f][k], vb = s.mesh.triangles[f][(k + 1) % 3];
+        int ga = -1, gb = -1;
+        for (int c = 0; c < 3; ++c) {
+          if (s.mesh.triangles[g][c] == va) ga = c;
+          if (s.mesh.triangles[g][c] == vb) gb = c;
+        }
+        const uint8_t *p = at(f, k, (k + 1) % 3), *q = at(g, ga, gb);
+        for (int c = 0; c < 3; ++c) e += std::pow(double(p[c]) - q[c], 2);
+      }
+    return e;
+  };
+  EXPECT_LT(jumps(on), 0.8 * jumps(off)) << jumps(on) << " vs " << jumps(off);
+  std::printf("edge jumps: blended %.0f, levelled only %.0f\n", jumps(on), jumps(off));
+  const auto [mean_off, worst_off] = texture_error(s.mesh, off);
+  const auto [mean_on, worst_on] = texture_error(s.mesh, on);
+  EXPECT_LT(mean_on, mean_off + 0.5) << mean_on << " vs " << mean_off;
+}
+
 TEST(Photo, OccludedPhotoIsRejectedAsAnOutlier) {
   Scene s;
   // Paint a red blob over the middle of photo 0 (a moving occluder the mesh does not have).
