@@ -72,7 +72,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     std::string mesh, cameras, images, masks, output, report, selection = "mrf";
     std::string image, landmarks, landmark_model = "auto";
     PhotoTextureOptions p;
-    bool keep_uvs = false, no_outliers = false, no_leveling = false, json = false, half_pixel = false;
+    bool keep_uvs = false, no_outliers = false, no_leveling = false, no_exposure = false, json = false, half_pixel = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("MESH", o->mesh, "Mesh to texture (.obj .ply .off .stl .wrl .gltf .glb)")->required();
@@ -98,6 +98,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--keep-uvs", o->keep_uvs, "Use the mesh's own UVs (segments stay editable) instead of a new atlas");
   app.add_flag("--no-outlier-rejection", o->no_outliers, "Keep views whose colour disagrees with the others");
   app.add_flag("--no-seam-leveling", o->no_leveling, "Skip the global colour adjustment at seams");
+  app.add_flag("--no-exposure-normalization", o->no_exposure, "Keep each photo's exposure and white balance as they are");
   app.add_option("--seam-blend", o->p.seam_blend,
                  "Local seam blending (Poisson) strip width in texels (-1: resolution/512; 0: off)")
       ->check(CLI::Range(-1, 1024));
@@ -168,6 +169,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     o->p.selection = o->selection == "angle" ? ViewSelection::angle : ViewSelection::mrf;
     o->p.outlier_rejection = !o->no_outliers;
     o->p.level_seams = !o->no_leveling;
+    o->p.normalize_exposure = !o->no_exposure;
     PhotoTextureReport r;
     const Image tex = texture_from_photos(mesh, views, o->p, &r, progress);
     for (const std::string& w : r.warnings) print_warning(o->mesh + ": " + w);

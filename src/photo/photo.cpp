@@ -23,7 +23,7 @@
 namespace texforge {
 namespace photo_impl {
 
-bool sample_linear(const Image& img, Vec2d p, Vec3f& out) {
+bool sample_linear(const Image& img, Vec2d p, Vec3f& out, const float* lut3) {
   // Pixel centres at (i + 0.5, j + 0.5).
   const double fx = p.x - 0.5, fy = p.y - 0.5;
   if (!(fx >= 0.0 && fy >= 0.0 && fx <= img.width - 1.0 && fy <= img.height - 1.0)) return false;
@@ -37,9 +37,12 @@ bool sample_linear(const Image& img, Vec2d p, Vec3f& out) {
     for (int i = 0; i < 256; ++i) t[i] = srgb_to_linear(i / 255.f);
     return t;
   }();
+  const float* r = lut3 ? lut3 : lut.data();
+  const float* g = lut3 ? lut3 + 256 : lut.data();
+  const float* b = lut3 ? lut3 + 512 : lut.data();
   auto px = [&](int x, int y) {
     const uint8_t* q = img.row<uint8_t>(y) + size_t(x) * ch;
-    return ch >= 3 ? Vec3f{lut[q[0]], lut[q[1]], lut[q[2]]} : Vec3f{lut[q[0]], lut[q[0]], lut[q[0]]};
+    return ch >= 3 ? Vec3f{r[q[0]], g[q[1]], b[q[2]]} : Vec3f{r[q[0]], g[q[0]], b[q[0]]};
   };
   out = (px(x0, y0) * (1 - ax) + px(x1, y0) * ax) * (1 - ay) + (px(x0, y1) * (1 - ax) + px(x1, y1) * ax) * ay;
   return true;
@@ -205,7 +208,8 @@ Candidates find_candidates(const Mesh& mesh, const std::vector<PhotoView>& views
 // for photos loaded on demand, the crop covering the projections of the view's faces (their
 // corners, plus edge midpoints under lens distortion, which bends edges), with a margin for the
 // bilinear and 3x3 levelling reads. Decoded again, in parallel over views.
-std::vector<ViewPixels> view_pixels(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<uint32_t>& label) {
+std::vector<ViewPixels> view_pixels(const Mesh& mesh, const std::vector<PhotoView>& views, const std::vector<uint32_t>& label,
+                                    const std::vector<ColorCorrection>& exposure) {
   const size_t V = views.size();
   constexpr double inf = std::numeric_limits<double>::infinity();
   std::vector<std::array<double, 4>> box(V, {inf, inf, -inf, -inf});
@@ -229,6 +233,12 @@ std::vector<ViewPixels> view_pixels(const Mesh& mesh, const std::vector<PhotoVie
   std::vector<ViewPixels> px(V);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, V, 1), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t v = r.begin(); v != r.end(); ++v) {
+      if (!exposure.empty()) {
+        px[v].lut.resize(3 * 256);
+        for (int c = 0; c < 3; ++c)
+          for (int i = 0; i < 256; ++i)
+            px[v].lut[size_t(c) * 256 + size_t(i)] = srgb_to_linear(std::clamp(exposure[v].apply(float(i) / 255.f, c), 0.f, 1.f));
+      }
       if (!loads_on_demand(views[v])) {
         px[v].external = &views[v].image;
         continue;
@@ -284,6 +294,11 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
 
   t0 = Clock::now();
   texforge::report(progress, "view selection", 0.0);
+  std::vector<ColorCorrection> exposure;
+  if (o.normalize_exposure && views.size() > 1) {
+    exposure = estimate_exposure(cand, views.size());
+    apply_exposure(cand, exposure);
+  }
   if (o.outlier_rejection) report.rejected_candidates = reject_outliers(cand);
   const std::vector<uint32_t> adj = face_adjacency(mesh);
   const Labeling lab = o.selection == ViewSelection::mrf ? select_views_mrf(cand, adj, o.smoothness)
@@ -300,7 +315,7 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
 
   t0 = Clock::now();
   texforge::report(progress, "seam levelling", 0.0);
-  std::vector<ViewPixels> pixels = view_pixels(mesh, views, lab.label);
+  std::vector<ViewPixels> pixels = view_pixels(mesh, views, lab.label, exposure);
   Leveling lev;
   if (o.level_seams) lev = level_seams(mesh, views, pixels, lab.label, adj);
   report.seconds_leveling = seconds_since(t0);

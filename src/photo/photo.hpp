@@ -45,6 +45,7 @@ struct PhotoTextureOptions {
   ViewSelection selection = ViewSelection::mrf;
   float smoothness = 1.0f;                   // Potts weight per seam edge (data costs are in [0,1])
   float min_cos = 0.1f;                      // views seeing a face more obliquely are not used
+  bool normalize_exposure = true;            // per-photo gain + bias per channel towards the consensus
   bool outlier_rejection = true;
   bool level_seams = true;
   int seam_blend = -1;                       // local seam blending strip, texels (-1: resolution / 512, min 2; 0: off)

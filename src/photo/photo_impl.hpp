@@ -1,6 +1,7 @@
 // Photo texturing internals (namespace texforge::photo_impl), tested directly.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -41,8 +42,19 @@ Labeling select_views_mrf(const Candidates& c, const std::vector<uint32_t>& adja
 Labeling select_views_angle(const Mesh& mesh, const std::vector<PhotoView>& views, const Candidates& c,
                             const std::vector<uint32_t>& adjacency, float border_threshold);
 
-// Colour of image `view` at pixel p (bilinear, linear light), or false outside.
-bool sample_linear(const Image& image, Vec2d p, Vec3f& out);
+// Colour of image `view` at pixel p (bilinear, linear light), or false outside. `lut` maps each
+// 8-bit channel value to linear light (3 x 256 floats: one table per channel); none = sRGB decode.
+bool sample_linear(const Image& image, Vec2d p, Vec3f& out, const float* lut = nullptr);
+
+// A photo's exposure correction (exposure.cpp): per channel s' = gain s + bias on sRGB values.
+struct ColorCorrection {
+  std::array<float, 3> gain{1.f, 1.f, 1.f}, bias{0.f, 0.f, 0.f};
+  float apply(float s, int channel) const { return gain[size_t(channel)] * s + bias[size_t(channel)]; }
+};
+// Corrections that make every photo agree with the per-face consensus of all photos' colours.
+std::vector<ColorCorrection> estimate_exposure(const Candidates& c, size_t views);
+// Re-maps the candidates' mean colours through their photos' corrections.
+void apply_exposure(Candidates& c, const std::vector<ColorCorrection>& corrections);
 
 // The pixels of one view that texturing reads: the caller's photo, or a crop of it (owned) whose
 // top-left pixel is pixel `offset` of the photo. Crops cover every pixel a sample of the view's
@@ -51,10 +63,11 @@ struct ViewPixels {
   const Image* external = nullptr;
   Image owned;
   int offset_x = 0, offset_y = 0;
+  std::vector<float> lut;  // 3 x 256: 8-bit value -> corrected linear colour (empty: sRGB decode)
   const Image& image() const { return external ? *external : owned; }
 };
 inline bool sample_view(const ViewPixels& v, Vec2d p, Vec3f& out) {
-  return sample_linear(v.image(), {p.x - v.offset_x, p.y - v.offset_y}, out);
+  return sample_linear(v.image(), {p.x - v.offset_x, p.y - v.offset_y}, out, v.lut.empty() ? nullptr : v.lut.data());
 }
 
 // Per-vertex-per-label colour offsets (linear RGB) making both sides of every seam agree; indexed

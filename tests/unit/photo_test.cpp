@@ -229,6 +229,7 @@ TEST(Photo, SeamBlendingReducesTheJumpsLeftByLevelling) {
   Scene s(10, 160, {1.f, 0.8f, 1.15f, 0.9f});
   PhotoTextureOptions o;
   o.resolution = 256;
+  o.normalize_exposure = false;  // what levelling leaves, blending alone
   o.seam_blend = 0;
   const Image off = texture_from_photos(s.mesh, s.views, o);
   o.seam_blend = 6;
@@ -292,6 +293,8 @@ TEST(Photo, SeamLevellingEvensOutExposureDifferences) {
   Scene s(10, 160, {0.88f, 1.12f});  // +-12% exposure, as mvtex's scene B
   PhotoTextureOptions o;
   o.resolution = 256;
+  o.normalize_exposure = false;  // levelling alone
+  o.seam_blend = 0;
   o.level_seams = false;
   const Image raw = texture_from_photos(s.mesh, s.views, o);
   o.level_seams = true;
@@ -314,6 +317,42 @@ TEST(Photo, SeamLevellingEvensOutExposureDifferences) {
     return n;
   };
   EXPECT_LT(jumps(level), jumps(raw) / 2) << jumps(level) << " vs " << jumps(raw);
+}
+
+// Photos whose exposures scatter around the truth (gains with mean and median 1, plus a bias):
+// normalizing each photo towards the consensus brings the texture closer to the true colours
+// than levelling seams alone, and makes seams nearly vanish before levelling.
+TEST(Photo, ExposureNormalizationRecoversTheConsensusColours) {
+  Scene s(10, 160, {1.2f, 0.8f, 1.0f, 1.1f, 0.9f});
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.normalize_exposure = false;
+  const Image levelled = texture_from_photos(s.mesh, s.views, o);
+  o.normalize_exposure = true;
+  const Image normalized = texture_from_photos(s.mesh, s.views, o);
+  const auto [mean_l, worst_l] = texture_error(s.mesh, levelled);
+  const auto [mean_n, worst_n] = texture_error(s.mesh, normalized);
+  std::printf("mean |texture - truth|: levelled %.2f, normalized %.2f (8-bit levels)\n", mean_l, mean_n);
+  EXPECT_LT(mean_n, 0.7 * mean_l);
+  EXPECT_LT(mean_n, 4.0);
+  // The corrections themselves: a photo 20% too bright gets a gain of about 1/1.2 in sRGB terms
+  // (the photos here are scaled in sRGB-encoded values, as a camera's exposure would).
+  photo_impl::Candidates cand;
+  cand.start.push_back(0);
+  for (int f = 0; f < 200; ++f) {
+    const float base = 0.05f + 0.75f * float(f) / 200.f;  // sRGB, unclipped in every photo
+    for (uint32_t v = 0; v < 3; ++v) {
+      const float g = v == 0 ? 1.2f : (v == 1 ? 0.9f : 1.f);
+      const float sv = std::clamp(g * base, 0.f, 1.f);
+      cand.list.push_back({v, 1.f, Vec3f{1, 1, 1} * srgb_to_linear(sv)});
+    }
+    cand.start.push_back(uint32_t(cand.list.size()));
+  }
+  const auto corr = photo_impl::estimate_exposure(cand, 3);
+  EXPECT_NEAR(corr[0].gain[0], 1.f / 1.2f, 0.06f);
+  EXPECT_NEAR(corr[1].gain[1], 1.f / 0.9f, 0.06f);
+  EXPECT_NEAR(corr[2].gain[2], 1.f, 0.03f);
+  for (const auto& c : corr) EXPECT_NEAR(c.bias[0], 0.f, 0.04f);
 }
 
 TEST(Photo, BadInputIsRejected) {
