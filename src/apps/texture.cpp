@@ -27,12 +27,18 @@ Image load_photo(const std::string& path) {
   return img;
 }
 
-// The mask for an image: MASKS/<image stem>.png (or the same file name), 1 channel.
-Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+// The mask file for an image: MASKS/<image stem>.png (or the same file name).
+fs::path mask_path(const std::string& dir, const std::string& image_name) {
   const fs::path stem = fs::path(image_name).stem();
   fs::path p = fs::path(dir) / (stem.string() + ".png");
   if (!fs::exists(p)) p = fs::path(dir) / fs::path(image_name).filename();
   if (!fs::exists(p)) throw Error(p.string(), "mask not found for image " + image_name);
+  return p;
+}
+
+// The mask for an image, 1 channel.
+Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+  const fs::path p = mask_path(dir, image_name);
   Image m = io::read_image(p.string());
   if (m.width != photo.width || m.height != photo.height)
     throw Error(p.string(), "mask is " + std::to_string(m.width) + "x" + std::to_string(m.height) + " but its photo is " +
@@ -66,7 +72,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     std::string mesh, cameras, images, masks, output, report, selection = "mrf";
     std::string image, landmarks, landmark_model = "auto";
     PhotoTextureOptions p;
-    bool keep_uvs = false, no_outliers = false, no_leveling = false, json = false, half_pixel = false;
+    bool keep_uvs = false, no_outliers = false, no_leveling = false, no_exposure = false, json = false, half_pixel = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("MESH", o->mesh, "Mesh to texture (.obj .ply .off .stl .wrl .gltf .glb)")->required();
@@ -92,6 +98,10 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--keep-uvs", o->keep_uvs, "Use the mesh's own UVs (segments stay editable) instead of a new atlas");
   app.add_flag("--no-outlier-rejection", o->no_outliers, "Keep views whose colour disagrees with the others");
   app.add_flag("--no-seam-leveling", o->no_leveling, "Skip the global colour adjustment at seams");
+  app.add_flag("--no-exposure-normalization", o->no_exposure, "Keep each photo's exposure and white balance as they are");
+  app.add_option("--seam-blend", o->p.seam_blend,
+                 "Local seam blending (Poisson) strip width in texels (-1: resolution/512; 0: off)")
+      ->check(CLI::Range(-1, 1024));
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print the JSON report on stdout");
@@ -139,8 +149,13 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       v.name = cv.image_path.empty() ? cv.name : cv.image_path;
       v.camera = cv.camera;
       if (cv.image_path.empty()) throw Error(o->cameras, "camera '" + cv.name + "' has no image");
-      v.image = load_photo(cv.image_path);
-      if (!o->masks.empty()) v.mask = load_mask(o->masks, cv.name, v.image);
+      // Decoded on demand by the photo module (memory stays flat in the number of photos); a
+      // missing mask is reported now, before any work.
+      if (!o->masks.empty()) mask_path(o->masks, cv.name);
+      v.load = [path = cv.image_path, masks = o->masks, name = cv.name](Image& image, Image& mask) {
+        image = load_photo(path);
+        if (!masks.empty()) mask = load_mask(masks, name, image);
+      };
       views.push_back(std::move(v));
     }
     bool unwrapped = false;
@@ -154,6 +169,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     o->p.selection = o->selection == "angle" ? ViewSelection::angle : ViewSelection::mrf;
     o->p.outlier_rejection = !o->no_outliers;
     o->p.level_seams = !o->no_leveling;
+    o->p.normalize_exposure = !o->no_exposure;
     PhotoTextureReport r;
     const Image tex = texture_from_photos(mesh, views, o->p, &r, progress);
     for (const std::string& w : r.warnings) print_warning(o->mesh + ": " + w);
@@ -206,12 +222,14 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     j["faces_per_view"] = r.faces_per_view;
     j["texels"] = r.texels;
     j["texels_unseen"] = r.texels_unseen;
+    j["texels_blended"] = r.texels_blended;
     j["resolution"] = o->p.resolution;
     j["selection"] = o->selection;
     j["unwrapped"] = unwrapped;
     j["energy"] = {{"initial", r.energy_initial}, {"final", r.energy_final}};
     j["seconds"] = {{"visibility", r.seconds_visibility}, {"selection", r.seconds_selection},
-                    {"leveling", r.seconds_leveling}, {"texture", r.seconds_texture}};
+                    {"leveling", r.seconds_leveling}, {"texture", r.seconds_texture},
+                    {"blending", r.seconds_blending}};
     j["warnings"] = r.warnings;
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";

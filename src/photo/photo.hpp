@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,11 @@ struct PhotoView {
   Camera camera;
   Image image;  // 8-bit sRGB, RGB or RGBA, the camera's size
   Image mask;   // optional, 1 channel 8-bit, the image's size: pixels < 128 are ignored
+  // Optional, instead of `image` and `mask`: decodes them on demand (the same contract; mask may
+  // stay empty). texture_from_photos then calls it twice per view (visibility, then to keep only
+  // the crop that the view's selected faces use) and holds at most two full photos at a time, so
+  // memory does not grow with the number of photos. Errors it throws propagate.
+  std::function<void(Image& image, Image& mask)> load;
 };
 
 enum class ViewSelection : uint8_t { mrf, angle };
@@ -39,8 +45,10 @@ struct PhotoTextureOptions {
   ViewSelection selection = ViewSelection::mrf;
   float smoothness = 1.0f;                   // Potts weight per seam edge (data costs are in [0,1])
   float min_cos = 0.1f;                      // views seeing a face more obliquely are not used
+  bool normalize_exposure = true;            // per-photo gain + bias per channel towards the consensus
   bool outlier_rejection = true;
   bool level_seams = true;
+  int seam_blend = -1;                       // local seam blending strip, texels (-1: resolution / 512, min 2; 0: off)
   float border_threshold = 0.08f;            // angle rule: colour jump (linear RGB) that moves a border face
   int padding = -1;                          // gutter texels (-1: fill the whole background)
 };
@@ -52,7 +60,8 @@ struct PhotoTextureReport {
   std::vector<uint32_t> faces_per_view;
   uint64_t texels = 0, texels_unseen = 0;    // covered texels, and those on unseen faces
   double energy_initial = 0, energy_final = 0;
-  double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0;
+  uint64_t texels_blended = 0;               // texels changed by local seam blending
+  double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0, seconds_blending = 0;
   std::vector<std::string> warnings;
 };
 
