@@ -142,7 +142,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   app.add_option("MODEL", o->model, "Mesh to render (.obj .ply .off .stl .wrl .gltf .glb)")->required();
   app.add_option("-o,--output", o->output, "Image to write (.png; a contact sheet with --turntable)");
   auto* view = app.add_option("--view", o->view, "Orbit view AZ,EL[,DIST]: degrees around +y from +z, degrees up, "
-                                                 "distance as a multiple of the distance at which the bounding box fits")
+                                                 "distance as a multiple of the distance at which the bounding box fits (DIST also sets --turntable's)")
                    ->check(view_check())
                    ->capture_default_str();
   auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)")
