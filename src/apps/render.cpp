@@ -227,6 +227,9 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
       const io::CameraView& cv = pick_camera(set, o->camera, o->cameras);
       cameras.push_back(cv.camera);
       camera_name = cv.name;
+      const Camera& c = cv.camera;
+      if ((c.k1 != 0 || c.k2 != 0 || c.p1 != 0 || c.p2 != 0 || c.k3 != 0) && !g.quiet && !o->json)
+        print_warning(o->cameras + ": camera '" + cv.name + "' has lens distortion: rendered as its undistorted pinhole image");
     } else if (o->turntable > 0) {
       cameras = turntable_cameras(b, o->turntable, *parse_numbers(o->elevation, 1, 16), v->size() == 3 ? (*v)[2] : 1.0,
                                   width, height, o->fov);
