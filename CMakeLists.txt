@@ -64,6 +64,7 @@ add_subdirectory(src/unwrap)
 add_subdirectory(src/raycast)
 add_subdirectory(src/bake)
 add_subdirectory(src/photo)
+add_subdirectory(src/web)
 add_subdirectory(src/apps)
 
 if(TEXFORGE_TESTS)

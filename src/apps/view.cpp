@@ -1,0 +1,136 @@
+// texforge view MODEL [--photos CAMS --images DIR]: the web viewer on a local HTTP server (or,
+// with --export DIR, the same files as a static folder a shop can host).
+#include <CLI/CLI.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+#include "core/file.hpp"
+#include "io/cameras.hpp"
+#include "io/io.hpp"
+#include "web/http.hpp"
+#include "web/site.hpp"
+
+extern char** environ;
+
+namespace texforge::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool> stop_requested{false};
+extern "C" void on_stop_signal(int) { stop_requested = true; }
+
+// The model as GLB bytes: a .glb as it is, any other mesh format converted through a temporary file.
+std::string model_glb(const std::string& path) {
+  if (extension_of(path) == "glb") {
+    const std::vector<char> bytes = read_file(path);
+    if (bytes.size() < 12 || std::string_view(bytes.data(), 4) != "glTF") throw Error(path, "not a GLB file (no glTF header)");
+    return std::string(bytes.begin(), bytes.end());
+  }
+  io::ReadReport rr;
+  const Mesh mesh = io::read_mesh(path, &rr);
+  for (const std::string& w : rr.warnings) print_warning(w);
+  const fs::path tmp = fs::temp_directory_path() / ("texforge_view_" + std::to_string(::getpid()) + ".glb");
+  try {
+    io::write_mesh(mesh, tmp.string());
+    const std::vector<char> bytes = read_file(tmp.string());
+    fs::remove(tmp);
+    return std::string(bytes.begin(), bytes.end());
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+// Opens the URL in the user's browser when there is a desktop to show it on (xdg-open without
+// one may start a text browser in this terminal). Does not wait for it.
+void open_browser(const std::string& url) {
+  if (!std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY")) {
+    std::fprintf(stderr, "texforge view: no display: open %s in a browser\n", url.c_str());
+    return;
+  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid;
+  char* argv[] = {const_cast<char*>("xdg-open"), const_cast<char*>(url.c_str()), nullptr};
+  if (posix_spawnp(&pid, "xdg-open", &actions, nullptr, argv, environ) != 0)
+    std::fprintf(stderr, "texforge view: could not run xdg-open: open %s in a browser\n", url.c_str());
+  posix_spawn_file_actions_destroy(&actions);
+}
+
+}  // namespace
+
+Run add_view(CLI::App& app, const GlobalOptions& g) {
+  struct Opts {
+    std::string model, cameras, images, host = "127.0.0.1", export_dir;
+    int port = 0;
+    bool no_browser = false, half_pixel = false;
+    web::SiteOptions site;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("MODEL", o->model, "Model to show (.glb as it is; other mesh formats are converted to GLB)")->required();
+  auto* photos = app.add_option("--photos,--cameras", o->cameras,
+                                "Cameras of the photographed views (any format texforge reads): presentation mode");
+  app.add_option("--images", o->images, "Folder the photos are looked up in (default: as the camera file says)")->needs(photos);
+  app.add_option("--port", o->port, "Port (default: a free one)")->check(CLI::Range(0, 65535));
+  app.add_option("--host", o->host, "Address to listen on (127.0.0.1: this machine only)")->capture_default_str();
+  app.add_flag("--no-browser", o->no_browser, "Do not open a browser");
+  app.add_option("--export", o->export_dir, "Write a static folder (index.html, viewer.js, model, photos, views.json) and exit");
+  app.add_option("--snap-degrees", o->site.snap_degrees, "Presentation mode snaps to a photo within this angle")
+      ->check(CLI::Range(0.0, 90.0))->capture_default_str();
+  app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
+  return [o, &g]() {
+    io::CameraSet cams;
+    if (!o->cameras.empty()) {
+      io::CameraReadOptions co;
+      if (o->half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
+      cams = io::read_cameras(o->cameras, o->images, co);
+      for (const std::string& w : cams.warnings) print_warning(w);
+      if (cams.views.empty()) throw Error(o->cameras, "no cameras");
+    }
+    const web::Site site = web::viewer_site(web::embedded_viewer_page(), model_glb(o->model), cams, o->site);
+
+    if (!o->export_dir.empty()) {
+      web::export_site(site, o->export_dir);
+      if (!g.quiet)
+        std::fprintf(stderr, "wrote %s: index.html, viewer.js, model.glb, views.json, %zu photos (host it with any static web server)\n",
+                     o->export_dir.c_str(), cams.views.size());
+      return 0;
+    }
+
+    web::HttpServer server(site, {o->host, o->port});
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    // A browser that closes a connection mid-response must not kill the server.
+    signal(SIGPIPE, SIG_IGN);
+    std::printf("texforge view: serving %s at %s (Ctrl-C to stop)\n", o->model.c_str(), server.url().c_str());
+    std::fflush(stdout);
+    if (!o->no_browser) open_browser(server.url());
+    server.run(stop_requested);
+    // Reap a finished xdg-open, if any.
+    while (::waitpid(-1, nullptr, WNOHANG) > 0) {
+    }
+    if (!g.quiet) std::fprintf(stderr, "texforge view: stopped\n");
+    return 0;
+  };
+}
+
+}  // namespace texforge::cli

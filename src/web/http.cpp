@@ -1,0 +1,410 @@
+// The HTTP server of `texforge view` (see http.hpp): request parsing and path checks as pure
+// functions, then a poll-based accept loop with one thread per connection.
+#include "web/http.hpp"
+
+#include <arpa/inet.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/file.hpp"
+
+namespace texforge::web {
+
+namespace {
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out)
+    if (c >= 'A' && c <= 'Z') c = char(c - 'A' + 'a');
+  return out;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+// RFC 9110 token characters (method and header names).
+bool is_token(std::string_view s) {
+  if (s.empty()) return false;
+  for (unsigned char c : s)
+    if (!(std::isalnum(c) || std::strchr("!#$%&'*+-.^_`|~", c) != nullptr) || c == 0) return false;
+  return true;
+}
+
+bool is_visible(std::string_view s) {
+  for (unsigned char c : s)
+    if (c <= 0x20 || c >= 0x7f) return false;
+  return !s.empty();
+}
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+const char* reason(int status) {
+  switch (status) {
+    case 200: return "OK";
+    case 400: return "Bad Request";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 408: return "Request Timeout";
+    case 431: return "Request Header Fields Too Large";
+    case 500: return "Internal Server Error";
+    case 503: return "Service Unavailable";
+    default: return "Error";
+  }
+}
+
+HttpResponse error_response(int status) {
+  HttpResponse r;
+  r.status = status;
+  r.content_type = "text/plain; charset=utf-8";
+  r.body = std::to_string(status) + " " + reason(status) + "\n";
+  return r;
+}
+
+}  // namespace
+
+const std::string* HttpRequest::header(std::string_view name) const {
+  for (const auto& [k, v] : headers)
+    if (k == name) return &v;
+  return nullptr;
+}
+
+ParseResult parse_request_head(std::string_view buffer) {
+  ParseResult result;
+  // The head ends at the first blank line (CRLF CRLF, or bare LF LF as many servers accept).
+  const size_t crlf = buffer.find("\r\n\r\n"), lf = buffer.find("\n\n");
+  if (crlf == std::string_view::npos && lf == std::string_view::npos) {
+    // Control bytes can never start a valid head: refuse them now rather than at the timeout.
+    for (unsigned char c : buffer.substr(0, std::min(buffer.size(), max_request_head)))
+      if ((c < 0x20 && c != '\r' && c != '\n' && c != '\t') || c == 0x7f) {
+        result.status = ParseStatus::bad_request;
+        return result;
+      }
+    result.status = buffer.size() > max_request_head ? ParseStatus::too_large : ParseStatus::incomplete;
+    return result;
+  }
+  const bool use_crlf = crlf != std::string_view::npos && (lf == std::string_view::npos || crlf < lf);
+  const size_t head_end = use_crlf ? crlf : lf, consumed = use_crlf ? crlf + 4 : lf + 2;
+  if (consumed > max_request_head) {
+    result.status = ParseStatus::too_large;
+    return result;
+  }
+  result.status = ParseStatus::bad_request;
+  std::string_view head = buffer.substr(0, head_end);
+  // Split into lines (CRLF or LF).
+  std::vector<std::string_view> lines;
+  while (!head.empty()) {
+    size_t nl = head.find('\n');
+    std::string_view line = head.substr(0, nl);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    lines.push_back(line);
+    if (nl == std::string_view::npos) break;
+    head.remove_prefix(nl + 1);
+  }
+  if (lines.empty()) return result;
+
+  // Request line: METHOD SP TARGET SP HTTP/1.x, single spaces.
+  HttpRequest& req = result.request;
+  const std::string_view rl = lines[0];
+  const size_t s1 = rl.find(' ');
+  if (s1 == std::string_view::npos) return result;
+  const size_t s2 = rl.find(' ', s1 + 1);
+  if (s2 == std::string_view::npos || rl.find(' ', s2 + 1) != std::string_view::npos) return result;
+  const std::string_view method = rl.substr(0, s1), target = rl.substr(s1 + 1, s2 - s1 - 1), version = rl.substr(s2 + 1);
+  if (!is_token(method) || !is_visible(target)) return result;
+  if (version != "HTTP/1.1" && version != "HTTP/1.0") return result;
+  req.method = method, req.target = target, req.version = version;
+  req.keep_alive = version == "HTTP/1.1";
+
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const std::string_view line = lines[i];
+    const size_t colon = line.find(':');
+    if (colon == std::string_view::npos) return result;
+    const std::string_view name = line.substr(0, colon);
+    if (!is_token(name)) return result;  // also refuses obsolete line folding (leading space)
+    const std::string_view value = trim(line.substr(colon + 1));
+    for (unsigned char c : value)
+      if ((c < 0x20 && c != '\t') || c == 0x7f) return result;
+    req.headers.emplace_back(lower(name), std::string(value));
+  }
+  if (const std::string* c = req.header("connection")) {
+    const std::string v = lower(*c);
+    if (v.find("close") != std::string::npos) req.keep_alive = false;
+    else if (v.find("keep-alive") != std::string::npos) req.keep_alive = true;
+  }
+  // No request bodies: this server has nothing to upload to.
+  if (req.header("transfer-encoding")) return result;
+  if (const std::string* cl = req.header("content-length"))
+    if (*cl != "0") return result;
+  result.status = ParseStatus::ok;
+  result.consumed = consumed;
+  return result;
+}
+
+std::optional<std::string> site_path(std::string_view target) {
+  if (target.empty() || target.front() != '/') return std::nullopt;
+  target = target.substr(0, std::min(target.find('?'), target.find('#')));
+  std::string path;
+  path.reserve(target.size());
+  for (size_t i = 0; i < target.size(); ++i) {
+    char c = target[i];
+    if (c == '%') {
+      if (i + 2 >= target.size()) return std::nullopt;
+      const int hi = hex_value(target[i + 1]), lo = hex_value(target[i + 2]);
+      if (hi < 0 || lo < 0) return std::nullopt;
+      c = char(hi * 16 + lo);
+      i += 2;
+    }
+    if (c == '\0' || c == '\\') return std::nullopt;
+    path += c;
+  }
+  if (path == "/") return std::string("/index.html");
+  // Every segment must be a plain name: no "", ".", "..".
+  size_t start = 1;
+  while (start <= path.size()) {
+    const size_t slash = std::min(path.find('/', start), path.size());
+    const std::string_view seg = std::string_view(path).substr(start, slash - start);
+    if (seg.empty() || seg == "." || seg == "..") return std::nullopt;
+    start = slash + 1;
+  }
+  return path;
+}
+
+const char* content_type_for(std::string_view ext) {
+  if (ext == "html") return "text/html; charset=utf-8";
+  if (ext == "js" || ext == "mjs") return "text/javascript; charset=utf-8";
+  if (ext == "css") return "text/css; charset=utf-8";
+  if (ext == "json") return "application/json";
+  if (ext == "glb") return "model/gltf-binary";
+  if (ext == "gltf") return "model/gltf+json";
+  if (ext == "png") return "image/png";
+  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
+  if (ext == "webp") return "image/webp";
+  if (ext == "bmp") return "image/bmp";
+  if (ext == "gif") return "image/gif";
+  if (ext == "svg") return "image/svg+xml";
+  return "application/octet-stream";
+}
+
+HttpResponse respond(const Site& site, const HttpRequest& request) {
+  if (request.method != "GET" && request.method != "HEAD") return error_response(405);
+  const std::optional<std::string> path = site_path(request.target);
+  if (!path) return error_response(404);
+  const auto it = site.find(*path);
+  if (it == site.end()) return error_response(404);
+  HttpResponse r;
+  r.content_type = it->second.content_type;
+  if (it->second.file.empty()) {
+    r.body = it->second.bytes;
+  } else {
+    try {
+      const std::vector<char> bytes = read_file(it->second.file);
+      r.body.assign(bytes.begin(), bytes.end());
+    } catch (const Error&) {
+      return error_response(404);  // the file went away since the server started
+    }
+  }
+  return r;
+}
+
+std::string response_head(const HttpResponse& r, size_t content_length, bool keep_alive) {
+  std::string h = "HTTP/1.1 " + std::to_string(r.status) + " " + reason(r.status) + "\r\n";
+  h += "Content-Type: " + r.content_type + "\r\n";
+  h += "Content-Length: " + std::to_string(content_length) + "\r\n";
+  h += "Cache-Control: no-cache\r\n";
+  h += "X-Content-Type-Options: nosniff\r\n";
+  if (r.status == 405) h += "Allow: GET, HEAD\r\n";
+  h += keep_alive ? "Connection: keep-alive\r\n" : "Connection: close\r\n";
+  h += "\r\n";
+  return h;
+}
+
+// ---- sockets ----
+
+namespace {
+
+constexpr int poll_ms = 100;
+constexpr auto head_timeout = std::chrono::seconds(10);
+constexpr auto idle_timeout = std::chrono::seconds(15);
+constexpr auto send_timeout = std::chrono::seconds(30);
+constexpr size_t max_connections = 64;
+
+// Sends all of `data`, waiting for the socket in short polls; false on error, timeout or stop.
+bool send_all(int fd, std::string_view data, const std::atomic<bool>& stop) {
+  const auto deadline = std::chrono::steady_clock::now() + send_timeout;
+  while (!data.empty()) {
+    const ssize_t n = ::send(fd, data.data(), data.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      data.remove_prefix(size_t(n));
+      continue;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return false;
+    if (stop || std::chrono::steady_clock::now() > deadline) return false;
+    pollfd p{fd, POLLOUT, 0};
+    ::poll(&p, 1, poll_ms);
+  }
+  return true;
+}
+
+void send_response(int fd, const HttpResponse& r, bool head_only, bool keep_alive, const std::atomic<bool>& stop) {
+  const std::string head = response_head(r, r.body.size(), keep_alive);
+  if (!send_all(fd, head, stop)) return;
+  if (!head_only) send_all(fd, r.body, stop);
+}
+
+// One connection: read request heads (keep-alive), answer each, until close, error or timeout.
+void serve_connection(int fd, const Site& site, const std::atomic<bool>& stop) {
+  std::string buffer;
+  char chunk[8192];
+  auto last_activity = std::chrono::steady_clock::now();
+  for (;;) {
+    ParseResult pr = parse_request_head(buffer);
+    if (pr.status == ParseStatus::ok) {
+      buffer.erase(0, pr.consumed);
+      const HttpResponse r = respond(site, pr.request);
+      send_response(fd, r, pr.request.method == "HEAD", pr.request.keep_alive, stop);
+      if (!pr.request.keep_alive) break;
+      last_activity = std::chrono::steady_clock::now();
+      continue;
+    }
+    if (pr.status == ParseStatus::bad_request) {
+      send_response(fd, error_response(400), false, false, stop);
+      break;
+    }
+    if (pr.status == ParseStatus::too_large) {
+      send_response(fd, error_response(431), false, false, stop);
+      break;
+    }
+    // Incomplete: wait for more bytes, bounded in time.
+    if (stop) break;
+    const auto now = std::chrono::steady_clock::now();
+    if (buffer.empty() ? now - last_activity > idle_timeout : now - last_activity > head_timeout) {
+      if (!buffer.empty()) send_response(fd, error_response(408), false, false, stop);
+      break;
+    }
+    pollfd p{fd, POLLIN, 0};
+    const int ready = ::poll(&p, 1, poll_ms);
+    if (ready < 0 && errno != EINTR) break;
+    if (ready <= 0) continue;
+    const ssize_t n = ::recv(fd, chunk, sizeof chunk, MSG_DONTWAIT);
+    if (n == 0) break;  // peer closed (a truncated request ends here)
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) continue;
+      break;
+    }
+    if (buffer.empty()) last_activity = std::chrono::steady_clock::now();
+    buffer.append(chunk, size_t(n));
+  }
+  ::shutdown(fd, SHUT_RDWR);
+  ::close(fd);
+}
+
+struct Connection {
+  std::thread thread;
+  std::atomic<bool> done{false};
+};
+
+}  // namespace
+
+HttpServer::HttpServer(const Site& site, const ServerOptions& options) : site_(site), host_(options.host) {
+  if (options.port < 0 || options.port > 65535) throw Error("--port must be in 0..65535");
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  const std::string port = std::to_string(options.port);
+  if (const int rc = ::getaddrinfo(host_.c_str(), port.c_str(), &hints, &found); rc != 0)
+    throw Error("cannot use host '" + host_ + "': " + ::gai_strerror(rc));
+  std::unique_ptr<addrinfo, void (*)(addrinfo*)> guard(found, ::freeaddrinfo);
+  std::string last_error = "no address";
+  for (addrinfo* a = found; a; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) {
+      last_error = std::strerror(errno);
+      continue;
+    }
+    const int one = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, 64) == 0) {
+      sockaddr_storage bound{};
+      socklen_t len = sizeof bound;
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
+      port_ = bound.ss_family == AF_INET6 ? ntohs(reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port)
+                                          : ntohs(reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
+      listen_fd_ = fd;
+      if (a->ai_family == AF_INET6 && host_.find(':') != std::string::npos && host_.front() != '[') host_ = "[" + host_ + "]";
+      return;
+    }
+    last_error = std::strerror(errno);
+    ::close(fd);
+  }
+  throw Error("cannot listen on " + host_ + ":" + port + ": " + last_error);
+}
+
+HttpServer::~HttpServer() {
+  if (listen_fd_ >= 0) ::close(listen_fd_);
+}
+
+std::string HttpServer::url() const {
+  const std::string host = host_ == "0.0.0.0" ? "127.0.0.1" : host_ == "::" ? "[::1]" : host_;
+  return "http://" + host + ":" + std::to_string(port_) + "/";
+}
+
+void HttpServer::run(const std::atomic<bool>& stop) {
+  std::list<Connection> connections;
+  auto reap = [&](bool all) {
+    for (auto it = connections.begin(); it != connections.end();) {
+      if (all || it->done) {
+        it->thread.join();
+        it = connections.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  };
+  while (!stop) {
+    pollfd p{listen_fd_, POLLIN, 0};
+    const int ready = ::poll(&p, 1, poll_ms);
+    reap(false);
+    if (ready <= 0) continue;
+    const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
+    if (fd < 0) continue;
+    if (connections.size() >= max_connections) {
+      send_response(fd, error_response(503), false, false, stop);
+      ::close(fd);
+      continue;
+    }
+    Connection& c = connections.emplace_back();
+    c.thread = std::thread([fd, &c, this, &stop] {
+      serve_connection(fd, site_, stop);
+      c.done = true;
+    });
+  }
+  reap(true);  // each connection sees `stop` within one poll interval
+  ::close(listen_fd_);
+  listen_fd_ = -1;
+}
+
+}  // namespace texforge::web

@@ -1,0 +1,105 @@
+// texforge web: a small HTTP/1.1 server for `texforge view`, serving a fixed set of files (a Site)
+// and nothing else.
+//
+// Why our own and not a library: the server only answers GET/HEAD for a handful of known paths,
+// and owning the ~300 lines lets every byte of a request be bounded and tested (malformed,
+// truncated, oversized requests; traversal attempts), which is the part that matters here.
+//
+// Safety by construction: a request path is percent-decoded, checked (no "." or ".." segment,
+// no backslash, no NUL, no "//"), then looked up in the Site's map; there is no file-system
+// lookup from a request, so /../, %2e%2e and absolute paths can only ever give 404.
+// Limits: request head <= 16 KiB (431 beyond), GET/HEAD only (405), no request bodies (400),
+// 10 s to send a request head and 15 s idle keep-alive, at most 64 connections at once.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace texforge::web {
+
+// One file the server may send: bytes in memory, or a file on disk read when requested.
+struct Resource {
+  std::string content_type;
+  std::string bytes;  // used when file is empty
+  std::string file;   // a path on disk (photos: read per request so they are not all held in memory)
+};
+
+// URL path ("/index.html") -> resource. "/" is served as "/index.html".
+using Site = std::map<std::string, Resource>;
+
+struct HttpRequest {
+  std::string method, target, version;
+  std::vector<std::pair<std::string, std::string>> headers;  // names lower-cased
+  bool keep_alive = true;                                     // HTTP/1.1 default, "Connection: close" clears it
+  const std::string* header(std::string_view name) const;     // lower-case name; null if absent
+};
+
+enum class ParseStatus { incomplete, ok, bad_request, too_large };
+
+struct ParseResult {
+  ParseStatus status = ParseStatus::incomplete;
+  HttpRequest request;  // valid when status == ok
+  size_t consumed = 0;  // bytes of the head (including the blank line) when ok
+};
+
+inline constexpr size_t max_request_head = 16 * 1024;
+
+// Parses the request head at the start of `buffer` (bytes received so far). incomplete: no blank
+// line yet and under max_request_head; too_large: over it; bad_request: not "METHOD TARGET HTTP/1.x"
+// + "Name: value" lines, or a request with a body (Content-Length > 0 or Transfer-Encoding).
+ParseResult parse_request_head(std::string_view buffer);
+
+// The Site key a request target names, or nullopt when it must be refused: not origin-form
+// ("/..."), bad percent-encoding, a decoded NUL or backslash, an empty, "." or ".." segment.
+// The query and fragment are dropped; "/" becomes "/index.html".
+std::optional<std::string> site_path(std::string_view target);
+
+struct HttpResponse {
+  int status = 200;
+  std::string content_type;
+  std::string body;
+};
+
+// What the server answers to one parsed request (HEAD: the same headers, the body is not sent).
+HttpResponse respond(const Site& site, const HttpRequest& request);
+
+// The bytes of a response's status line and headers.
+std::string response_head(const HttpResponse& r, size_t content_length, bool keep_alive);
+
+const char* content_type_for(std::string_view extension);  // lower-case extension without dot
+
+struct ServerOptions {
+  std::string host = "127.0.0.1";
+  int port = 0;  // 0: a free port chosen by the system
+};
+
+class HttpServer {
+ public:
+  // Binds and listens; throws texforge::Error when the address cannot be used.
+  HttpServer(const Site& site, const ServerOptions& options);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  int port() const { return port_; }
+  std::string url() const;  // http://HOST:PORT/
+
+  // Serves until `stop` becomes true (checked every 100 ms; a signal handler may set it), then
+  // closes every connection and returns. One thread per connection.
+  void run(const std::atomic<bool>& stop);
+
+ private:
+  const Site& site_;
+  std::string host_;
+  int port_ = 0;
+  int listen_fd_ = -1;
+};
+
+}  // namespace texforge::web

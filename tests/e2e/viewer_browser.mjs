@@ -1,0 +1,274 @@
+// Browser test of `texforge view` in real headless Chromium (playwright-core + Debian's chromium).
+//   node viewer_browser.mjs TEXFORGE MODEL.glb PHOTOS_DIR OUT_DIR
+// PHOTOS_DIR holds cameras.json + images/ (+ masks/ when the photos are renderings of the model).
+// Checks: no console errors; the model is drawn (object pixels vs background); a drag rotates it;
+// toggles change the picture; the page starts on photo 0; a rest far from photos stays 3D; a rest
+// near a photographed view shows that photo (state, element, screenshot pixels = the photo); with
+// masks, the snapped 3D view lines up with the photo (silhouette IoU).
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+import { decodePNG, rgbAt } from './png.mjs';
+
+const [texforge, model, photos, out] = process.argv.slice(2);
+const W = 800, H = 600, BG = [232, 232, 232];
+let failures = 0;
+const check = (ok, what) => {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+  if (!ok) failures++;
+};
+
+function startServer(args) {
+  const child = spawn(texforge, ['view', model, '--no-browser', ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
+  let err = '';
+  child.stderr.on('data', (d) => { err += d; });
+  return new Promise((resolve, reject) => {
+    let text = '';
+    const timer = setTimeout(() => reject(new Error('no URL from texforge view: ' + text + err)), 20000);
+    child.stdout.on('data', (d) => {
+      text += d;
+      const m = text.match(/(http:\/\/[^\s]+)/);
+      if (m) { clearTimeout(timer); resolve({ child, url: m[1], stderr: () => err }); }
+    });
+    child.on('exit', (code) => { clearTimeout(timer); reject(new Error(`texforge view exited ${code}: ${err}`)); });
+  });
+}
+
+function stopServer(s) {
+  return new Promise((resolve) => {
+    const t0 = Date.now();
+    s.child.removeAllListeners('exit');
+    s.child.on('exit', (code, signal) => resolve({ code, signal, ms: Date.now() - t0 }));
+    s.child.kill('SIGINT');
+  });
+}
+
+const shot = async (page, name) => {
+  const buf = await page.screenshot();
+  fs.writeFileSync(path.join(out, name + '.png'), buf);
+  return decodePNG(buf);
+};
+const isBg = (c) => Math.abs(c[0] - BG[0]) + Math.abs(c[1] - BG[1]) + Math.abs(c[2] - BG[2]) <= 12;
+function objectFraction(img) {
+  let n = 0;
+  for (let y = 0; y < img.height; y += 2) for (let x = 0; x < img.width; x += 2) if (!isBg(rgbAt(img, x, y))) n++;
+  return n / (Math.ceil(img.height / 2) * Math.ceil(img.width / 2));
+}
+// Fraction of pixels (in the area away from the UI panel) that differ by more than 24 in sum.
+function changedFraction(a, b) {
+  let n = 0, total = 0;
+  for (let y = 0; y < a.height; y += 2)
+    for (let x = 220; x < a.width; x += 2) {
+      const p = rgbAt(a, x, y), q = rgbAt(b, x, y);
+      if (Math.abs(p[0] - q[0]) + Math.abs(p[1] - q[1]) + Math.abs(p[2] - q[2]) > 24) n++;
+      total++;
+    }
+  return n / total;
+}
+// Where the photo sits in the screenshot (object-fit: contain), in device pixels.
+function fit(img, photo) {
+  const s = Math.min(img.width / photo.width, img.height / photo.height);
+  return { s, x: (img.width - photo.width * s) / 2, y: (img.height - photo.height * s) / 2 };
+}
+// Mean absolute difference (0-255) between the screenshot and the photo, sampled inside the photo
+// away from the UI panel and the photo's borders.
+function photoDifference(img, photo) {
+  const f = fit(img, photo);
+  let sum = 0, n = 0;
+  for (let py = 4; py < photo.height - 4; py += 3)
+    for (let px = 4; px < photo.width - 4; px += 3) {
+      const x = Math.round(f.x + (px + 0.5) * f.s - 0.5), y = Math.round(f.y + (py + 0.5) * f.s - 0.5);
+      if (x < 240 && y < 220) continue;  // the panel
+      const a = rgbAt(img, x, y), b = rgbAt(photo, px, py);
+      sum += (Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2])) / 3;
+      n++;
+    }
+  return sum / n;
+}
+// Silhouette IoU between the 3D rendering (non-background pixels) and the photo's mask.
+function silhouetteIoU(img, mask) {
+  const f = fit(img, mask);
+  let inter = 0, uni = 0;
+  for (let py = 0; py < mask.height; py += 2)
+    for (let px = 0; px < mask.width; px += 2) {
+      const x = Math.round(f.x + (px + 0.5) * f.s - 0.5), y = Math.round(f.y + (py + 0.5) * f.s - 0.5);
+      if (x < 240 && y < 220) continue;
+      const a = !isBg(rgbAt(img, x, y)), b = rgbAt(mask, px, py)[0] >= 128;
+      if (a && b) inter++;
+      if (a || b) uni++;
+    }
+  return uni ? inter / uni : 0;
+}
+
+async function drag(page, dx, dy = 0, steps = 12) {
+  const x0 = W / 2 + 60, y0 = H / 2;
+  await page.mouse.move(x0, y0);
+  await page.mouse.down();
+  for (let i = 1; i <= steps; i++) await page.mouse.move(x0 + (dx * i) / steps, y0 + (dy * i) / steps);
+  await page.mouse.up();
+}
+const viewer = (page, expr) => page.evaluate(`window.__viewer.${expr}`);
+async function waitRest(page, before) {
+  await page.waitForFunction((n) => window.__viewer.rests > n && window.__viewer.state !== 'settling', before, { timeout: 15000 });
+}
+async function settle(page) {  // a few frames so the canvas shows the current state
+  const f = await viewer(page, 'frames');
+  await page.waitForFunction((n) => window.__viewer.frames > n + 3, f);
+}
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+});
+const errors = [];
+async function openPage(url) {
+  const page = await browser.newPage({ viewport: { width: W, height: H }, deviceScaleFactor: 1 });
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
+  page.on('pageerror', (e) => errors.push(`page: ${e.message}`));
+  page.on('requestfailed', (r) => errors.push(`request failed: ${r.url()}`));
+  page.on('response', (r) => { if (r.status() >= 400) errors.push(`HTTP ${r.status()}: ${r.url()}`); });
+  await page.goto(url);
+  await page.waitForFunction(() => window.__viewer && (window.__viewer.ready || window.__viewer.state === 'error'), null, { timeout: 60000 });
+  check(await viewer(page, 'state') !== 'error', `page loads (${await viewer(page, 'error') || 'no error'})`);
+  await settle(page);
+  return page;
+}
+
+try {
+  // ---- 1. model only ----
+  const s1 = await startServer([]);
+  const page = await openPage(s1.url);
+  const base = await shot(page, '1_loaded');
+  const frac = objectFraction(base);
+  check(frac > 0.03 && frac < 0.9, `model visible: ${(100 * frac).toFixed(1)}% of the canvas is object pixels`);
+  check(await viewer(page, 'state') === 'orbit', 'state is orbit');
+
+  const r0 = await viewer(page, 'rests');
+  const az0 = await viewer(page, 'azimuth');
+  await drag(page, 150);
+  await waitRest(page, r0);
+  const az1 = await viewer(page, 'azimuth');
+  const rotated = await shot(page, '2_dragged');
+  const ch = changedFraction(base, rotated);
+  check(Math.abs(az1 - az0) > 10, `a drag rotates the view (azimuth ${az0.toFixed(1)} -> ${az1.toFixed(1)} deg)`);
+  check(ch > 0.01, `a drag changes the picture (${(100 * ch).toFixed(1)}% of pixels)`);
+  check(objectFraction(rotated) > 0.03, 'model still visible after the drag');
+
+  for (const [what, act, undo] of [
+    ['wireframe', () => page.check('#wireframe'), () => page.uncheck('#wireframe')],
+    ['untextured (shaded)', () => page.selectOption('#mode', 'shaded'), () => page.selectOption('#mode', 'textured')],
+    ['texture only', () => page.selectOption('#mode', 'texture'), () => page.selectOption('#mode', 'textured')],
+    ['lighting: dramatic', () => page.selectOption('#lighting', 'dramatic'), () => page.selectOption('#lighting', 'studio')],
+  ]) {
+    await act();
+    await settle(page);
+    const img = await shot(page, 'toggle_' + what.replace(/\W+/g, '_'));
+    const d = changedFraction(rotated, img);
+    check(d > 0.005, `toggle ${what} changes the picture (${(100 * d).toFixed(1)}% of pixels)`);
+    await undo();
+    await settle(page);
+  }
+  const back = await shot(page, '3_toggled_back');
+  check(changedFraction(rotated, back) < 0.002, 'toggling back restores the picture');
+  await page.click('#reset');
+  await settle(page);
+  check(changedFraction(base, await shot(page, '4_reset')) < 0.002, 'reset returns to the first view');
+  await page.close();
+  const stop1 = await stopServer(s1);
+  check(stop1.code === 0 && stop1.ms < 3000, `Ctrl-C stops the server (exit ${stop1.code}, ${stop1.ms} ms)`);
+
+  // ---- 2. presentation mode ----
+  const cams = JSON.parse(fs.readFileSync(path.join(photos, 'cameras.json'), 'utf8'));
+  const s2 = await startServer(['--photos', path.join(photos, 'cameras.json')]);
+  const p2 = await openPage(s2.url);
+  const views = await viewer(p2, 'views');
+  check(views.length === cams.images.length, `views.json has ${views.length} views`);
+  const photoOf = (i) => {
+    const img = cams.images[i];
+    return decodePNG(fs.readFileSync(path.join(photos, img.image || 'images/' + img.name)));
+  };
+  const maskOf = (i) => {
+    const p = path.join(photos, 'masks', path.basename(cams.images[i].image || cams.images[i].name).replace(/\.[^.]+$/, '.png'));
+    return fs.existsSync(p) ? decodePNG(fs.readFileSync(p)) : null;
+  };
+  await p2.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.photoOpacity === 1, null, { timeout: 15000 });
+  check(await viewer(p2, 'snappedView') === 0, 'starts on photo 0');
+  const start = await shot(p2, '5_photo0');
+  const d0 = photoDifference(start, photoOf(0));
+  check(d0 < 6, `the screenshot shows photo 0 (mean difference ${d0.toFixed(2)} / 255)`);
+  const mask0 = maskOf(0);
+  if (mask0) {
+    await p2.evaluate(() => window.__viewer.peekModel(true));
+    await settle(p2);
+    const model3d = await shot(p2, '5_photo0_model');
+    const iou = silhouetteIoU(model3d, mask0);
+    check(iou > 0.9, `the 3D model at photo 0's camera lines up with the photo (silhouette IoU ${iou.toFixed(3)})`);
+    await p2.evaluate(() => window.__viewer.peekModel(false));
+  } else {
+    console.log('note: no masks (photos are stand-ins, not renderings): 3D/photo alignment not checked');
+  }
+
+  // Half-way between two photos: the drag returns to 3D and a rest there stays 3D.
+  const spacing = 360 / views.length;
+  const azA = await viewer(p2, 'azimuth');
+  let rests = await viewer(p2, 'rests');
+  const pxPerDegGuess = H / 360;  // OrbitControls: a drag of the canvas height turns 360 deg
+  await drag(p2, (spacing / 2) * pxPerDegGuess);
+  check(await viewer(p2, 'snappedView') === -1, 'dragging leaves the photo');
+  await waitRest(p2, rests);
+  const azB = await viewer(p2, 'azimuth');
+  const last = await viewer(p2, 'lastRest');
+  check(await viewer(p2, 'state') === 'orbit', `a rest ${last.degrees.toFixed(1)} deg from the nearest photo stays 3D`);
+  await p2.waitForFunction(() => window.__viewer.photoOpacity === 0);
+  const mid = await shot(p2, '6_between');
+  check(objectFraction(mid) > 0.03 && changedFraction(start, mid) > 0.05, 'the 3D model is shown between photos');
+
+  // Drag on to land ~2 deg before the next photo: it snaps there and crossfades to its photo.
+  const moved = ((azB - azA + 540) % 360) - 180;
+  const pxPerDeg = ((spacing / 2) * pxPerDegGuess) / moved;  // measured (sign included)
+  const remaining = spacing - Math.abs(moved) - 2;
+  rests = await viewer(p2, 'rests');
+  await drag(p2, remaining * Math.abs(pxPerDeg) * Math.sign(pxPerDeg) * Math.sign(moved));
+  await waitRest(p2, rests);
+  const rest2 = await viewer(p2, 'lastRest');
+  await p2.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.photoOpacity === 1, null, { timeout: 15000 })
+    .catch(() => {});
+  const k = await viewer(p2, 'snappedView');
+  check(await viewer(p2, 'state') === 'photo' && k === rest2.nearest && k !== 0,
+    `a rest ${rest2.degrees.toFixed(1)} deg from photo ${rest2.nearest} snaps to it (snapped ${k})`);
+  const onPhoto = await shot(p2, '7_photo_k');
+  if (k >= 0) {
+    const dk = photoDifference(onPhoto, photoOf(k));
+    check(dk < 6, `the screenshot shows photo ${k} (mean difference ${dk.toFixed(2)} / 255)`);
+    const dother = photoDifference(onPhoto, photoOf(0));
+    check(dother > dk + 3, `... and not photo 0 (difference ${dother.toFixed(2)})`);
+    const maskK = maskOf(k);
+    if (maskK) {
+      await p2.evaluate(() => window.__viewer.peekModel(true));
+      await settle(p2);
+      const iou = silhouetteIoU(await shot(p2, '7_photo_k_model'), maskK);
+      check(iou > 0.9, `the 3D model at photo ${k}'s camera lines up with it (silhouette IoU ${iou.toFixed(3)})`);
+      await p2.evaluate(() => window.__viewer.peekModel(false));
+    }
+  }
+  // A click without motion keeps the photo; a drag returns to 3D.
+  rests = await viewer(p2, 'rests');
+  await p2.mouse.click(W / 2 + 60, H / 2);
+  await waitRest(p2, rests);
+  await p2.waitForFunction(() => window.__viewer.state === 'photo', null, { timeout: 5000 }).catch(() => {});
+  check(await viewer(p2, 'state') === 'photo', 'a click on the photo keeps it');
+  await drag(p2, -40, 10);
+  check(await viewer(p2, 'state') !== 'photo', 'dragging again returns to 3D');
+  await p2.close();
+  const stop2 = await stopServer(s2);
+  check(stop2.code === 0, `server 2 stops cleanly (exit ${stop2.code})`);
+} catch (e) {
+  console.log('FAIL ' + (e.stack || e));
+  failures++;
+} finally {
+  await browser.close();
+}
+check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
+process.exit(failures ? 1 : 0);

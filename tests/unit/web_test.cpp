@@ -1,0 +1,179 @@
+// texforge web: HTTP request parsing, the path rules that keep the server inside its own files,
+// responses, and the OpenCV -> three.js camera conversion behind views.json.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/camera.hpp"
+#include "core/error.hpp"
+#include "web/http.hpp"
+#include "web/site.hpp"
+
+using namespace texforge;
+using namespace texforge::web;
+
+namespace {
+
+ParseStatus status_of(std::string_view s) { return parse_request_head(s).status; }
+
+// q * v * q^-1 for a unit quaternion (x, y, z, w).
+Vec3d rotate(const std::array<double, 4>& q, Vec3d v) {
+  const Vec3d u{q[0], q[1], q[2]};
+  const double w = q[3];
+  return u * (2.0 * dot(u, v)) + v * (w * w - dot(u, u)) + cross(u, v) * (2.0 * w);
+}
+
+// A camera at `eye` looking at `target` with world up +z, OpenCV axes (y down).
+Camera look_at(Vec3d eye, Vec3d target) {
+  const Vec3d z = normalized(target - eye);
+  const Vec3d x = normalized(cross(z, Vec3d{0, 0, 1}));
+  const Vec3d y = cross(z, x);
+  Camera c;
+  c.width = 640, c.height = 480, c.fx = 500, c.fy = 520, c.cx = 330, c.cy = 236;
+  c.R = {x.x, x.y, x.z, y.x, y.y, y.z, z.x, z.y, z.z};
+  c.t = Vec3d{-dot(x, eye), -dot(y, eye), -dot(z, eye)};
+  return c;
+}
+
+Site tiny_site() {
+  Site s;
+  s["/index.html"] = {"text/html; charset=utf-8", "<html>hi</html>", ""};
+  s["/views.json"] = {"application/json", "{}", ""};
+  return s;
+}
+
+}  // namespace
+
+TEST(WebHttp, ParsesAGetWithHeaders) {
+  const ParseResult r = parse_request_head("GET /index.html?x=1 HTTP/1.1\r\nHost: a\r\nAccept:  */* \r\n\r\nGET / HTTP/1.1\r\n");
+  ASSERT_EQ(r.status, ParseStatus::ok);
+  EXPECT_EQ(r.request.method, "GET");
+  EXPECT_EQ(r.request.target, "/index.html?x=1");
+  EXPECT_TRUE(r.request.keep_alive);
+  ASSERT_NE(r.request.header("accept"), nullptr);
+  EXPECT_EQ(*r.request.header("accept"), "*/*");
+  EXPECT_EQ(r.consumed, std::string_view("GET /index.html?x=1 HTTP/1.1\r\nHost: a\r\nAccept:  */* \r\n\r\n").size());
+}
+
+TEST(WebHttp, KeepAliveFollowsVersionAndConnection) {
+  EXPECT_FALSE(parse_request_head("GET / HTTP/1.0\r\n\r\n").request.keep_alive);
+  EXPECT_TRUE(parse_request_head("GET / HTTP/1.0\r\nConnection: keep-alive\r\n\r\n").request.keep_alive);
+  EXPECT_FALSE(parse_request_head("GET / HTTP/1.1\r\nConnection: Close\r\n\r\n").request.keep_alive);
+}
+
+TEST(WebHttp, IncompleteTooLargeAndMalformed) {
+  EXPECT_EQ(status_of(""), ParseStatus::incomplete);
+  EXPECT_EQ(status_of("GET / HTTP/1.1\r\nHost: a\r\n"), ParseStatus::incomplete);
+  EXPECT_EQ(status_of(std::string(max_request_head + 10, 'a')), ParseStatus::too_large);
+  EXPECT_EQ(status_of("GET / HTTP/1.1\r\nX: " + std::string(max_request_head, 'b') + "\r\n\r\n"), ParseStatus::too_large);
+  for (const char* bad : {"\r\n\r\n", "garbage\r\n\r\n", "GET /\r\n\r\n", "GET / HTTP/2.0\r\n\r\n", "GET  / HTTP/1.1\r\n\r\n",
+                          "GET / HTTP/1.1 x\r\n\r\n", "G(T / HTTP/1.1\r\n\r\n", "GET / HTTP/1.1\r\nno colon\r\n\r\n",
+                          "GET / HTTP/1.1\r\n folded: x\r\n\r\n", "GET / HTTP/1.1\r\nX: a\x01b\r\n\r\n",
+                          "POST / HTTP/1.1\r\nContent-Length: 5\r\n\r\n", "GET / HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n"})
+    EXPECT_EQ(status_of(bad), ParseStatus::bad_request) << bad;
+  EXPECT_EQ(status_of(std::string("GET /a\0b HTTP/1.1\r\n\r\n", 21)), ParseStatus::bad_request);
+  EXPECT_EQ(status_of("GET / HTTP/1.1\n\n"), ParseStatus::ok);  // bare LF line ends
+  EXPECT_EQ(status_of(std::string("\x16\x03\x01\x02\x00", 5)), ParseStatus::bad_request);  // TLS hello: no need to wait
+}
+
+TEST(WebHttp, SitePathRefusesEverythingButPlainNames) {
+  EXPECT_EQ(site_path("/"), "/index.html");
+  EXPECT_EQ(site_path("/viewer.js?v=2#x"), "/viewer.js");
+  EXPECT_EQ(site_path("/photos/000.jpg"), "/photos/000.jpg");
+  EXPECT_EQ(site_path("/a%20b.png"), "/a b.png");
+  EXPECT_EQ(site_path("/etc/passwd"), "/etc/passwd");  // a plain name: only the site map decides (404)
+  for (const char* bad : {"", "index.html", "*", "http://x/index.html", "/../etc/passwd", "/photos/../../x", "/..",
+                          "/./index.html", "/%2e%2e/etc/passwd", "/%2E%2E/x", "/photos/%2e%2e%2f%2e%2e%2fx", "//etc/passwd",
+                          "/a//b", "/a/", "/a%5c..%5cb", "/a\\b", "/a%00b", "/%", "/%2", "/%zz", "/a%2"})
+    EXPECT_FALSE(site_path(bad).has_value()) << bad;
+}
+
+TEST(WebHttp, RespondServesOnlyTheSite) {
+  const Site site = tiny_site();
+  auto get = [&](const std::string& method, const std::string& target) {
+    HttpRequest r;
+    r.method = method, r.target = target, r.version = "HTTP/1.1";
+    return respond(site, r);
+  };
+  EXPECT_EQ(get("GET", "/").status, 200);
+  EXPECT_EQ(get("GET", "/").body, "<html>hi</html>");
+  EXPECT_EQ(get("GET", "/").content_type, "text/html; charset=utf-8");
+  EXPECT_EQ(get("HEAD", "/views.json").status, 200);
+  EXPECT_EQ(get("POST", "/").status, 405);
+  EXPECT_EQ(get("DELETE", "/index.html").status, 405);
+  for (const std::string& t : std::vector<std::string>{"/../index.html", "/%2e%2e/index.html", "/etc/passwd", "/index.htm", "//index.html", "/photos/",
+                        std::filesystem::current_path().string()})
+    EXPECT_EQ(get("GET", t).status, 404) << t;
+  const std::string head = response_head(get("GET", "/"), 15, true);
+  EXPECT_EQ(head.rfind("HTTP/1.1 200 OK\r\n", 0), 0u);
+  EXPECT_NE(head.find("Content-Length: 15\r\n"), std::string::npos);
+  EXPECT_NE(head.find("X-Content-Type-Options: nosniff\r\n"), std::string::npos);
+  EXPECT_EQ(head.substr(head.size() - 4), "\r\n\r\n");
+}
+
+TEST(WebSite, ThreeCameraMatchesOpenCvAxes) {
+  const Camera c = look_at({3, -4, 1.5}, {0.2, 0.1, 0.3});
+  const ThreeCamera t = three_camera(c);
+  EXPECT_NEAR(t.position.x, 3, 1e-12);
+  EXPECT_NEAR(t.position.y, -4, 1e-12);
+  EXPECT_NEAR(t.position.z, 1.5, 1e-12);
+  // three looks down -Z: that must be OpenCV's +z (viewing direction); three's +Y is OpenCV's -y.
+  const Vec3d fwd = rotate(t.quaternion, {0, 0, -1}), up = rotate(t.quaternion, {0, 1, 0}), right = rotate(t.quaternion, {1, 0, 0});
+  const Vec3d dir = viewing_direction(c);
+  EXPECT_NEAR(fwd.x, dir.x, 1e-12); EXPECT_NEAR(fwd.y, dir.y, 1e-12); EXPECT_NEAR(fwd.z, dir.z, 1e-12);
+  EXPECT_NEAR(up.x, -c.R[3], 1e-12); EXPECT_NEAR(up.y, -c.R[4], 1e-12); EXPECT_NEAR(up.z, -c.R[5], 1e-12);
+  EXPECT_NEAR(right.x, c.R[0], 1e-12); EXPECT_NEAR(right.y, c.R[1], 1e-12); EXPECT_NEAR(right.z, c.R[2], 1e-12);
+  EXPECT_NEAR(t.fov_degrees, 2 * std::atan(240.0 / 520.0) * 180 / M_PI, 1e-12);
+  EXPECT_NEAR(t.aspect, (640.0 / 500) / (480.0 / 520), 1e-12);
+  // Every branch of the matrix -> quaternion conversion: cameras looking along each axis.
+  for (const Vec3d eye : {Vec3d{5, 0, 0}, Vec3d{-5, 0, 0}, Vec3d{0, 5, 0}, Vec3d{0, -5, 0}, Vec3d{0.01, -0.02, 5}}) {
+    const Camera ci = look_at(eye, {0, 0, 0});
+    const ThreeCamera ti = three_camera(ci);
+    const Vec3d f = rotate(ti.quaternion, {0, 0, -1}), d = viewing_direction(ci);
+    EXPECT_NEAR(dot(f, d), 1.0, 1e-12);
+    const Vec3d u = rotate(ti.quaternion, {0, 1, 0});
+    EXPECT_NEAR(u.x, -ci.R[3], 1e-12); EXPECT_NEAR(u.y, -ci.R[4], 1e-12); EXPECT_NEAR(u.z, -ci.R[5], 1e-12);
+  }
+}
+
+TEST(WebSite, ViewsJsonAndExport) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("texforge_web_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path photo = dir / "a.png";
+  { std::ofstream(photo) << "not really a png"; }
+  io::CameraSet cams;
+  for (int i = 0; i < 3; ++i) {
+    const double a = i * 2 * M_PI / 3;
+    cams.views.push_back({"v" + std::to_string(i), photo.string(), look_at({4 * std::cos(a), 4 * std::sin(a), 1}, {0, 0, 0})});
+  }
+  const ViewerPage page{"<html></html>", "console.log(1)"};
+  const Site site = viewer_site(page, "glTF....", cams, {6.5});
+  ASSERT_TRUE(site.count("/photos/001.png"));
+  EXPECT_EQ(site.at("/photos/001.png").file, photo.string());
+  const nlohmann::json j = nlohmann::json::parse(site.at("/views.json").bytes);
+  EXPECT_EQ(j["snap_degrees"], 6.5);
+  ASSERT_EQ(j["views"].size(), 3u);
+  EXPECT_EQ(j["views"][2]["photo"], "photos/002.png");
+  EXPECT_EQ(j["views"][0]["width"], 640);
+  // The ring's mean up axis is world +z (cameras look slightly down at the origin).
+  EXPECT_NEAR(j["up"][2].get<double>(), 1.0, 0.01);
+
+  const fs::path out = dir / "site";
+  export_site(site, out.string());
+  for (const char* f : {"index.html", "viewer.js", "model.glb", "views.json", "photos/000.png", "photos/002.png"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  EXPECT_FALSE(fs::exists(dir / "site.tmp"));
+  export_site(site, out.string());  // replacing a previous export is fine
+  EXPECT_TRUE(fs::is_regular_file(out / "views.json"));
+  const fs::path other = dir / "other";
+  fs::create_directories(other);
+  { std::ofstream(other / "precious.txt") << "x"; }
+  EXPECT_THROW(export_site(site, other.string()), Error);
+  EXPECT_TRUE(fs::is_regular_file(other / "precious.txt"));
+  fs::remove_all(dir);
+}

@@ -1,0 +1,411 @@
+// texforge viewer: a GLB with orbit/zoom/pan, material and lighting toggles, and presentation
+// mode (the original photo replaces the 3D view whenever the user leaves the model at rest near a
+// photographed viewpoint). Served by `texforge view`; the files it loads are model.glb and
+// views.json (see src/web/site.hpp) next to index.html.
+//
+// State for tests and scripts: window.__viewer (live getters) and data-* attributes on <body>.
+//   state: loading | orbit | settling | snapping | photo | error
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
+import { viewPose, nearestView, viewpointAngle, photoProjection, blendProjection, smoothstep } from './presentation.js';
+
+const params = new URLSearchParams(location.search);
+const $ = (id) => document.getElementById(id);
+const canvas = $('view');
+const photoEl = $('photo');
+const statusEl = $('status');
+const BACKGROUND = 0xe8e8e8;
+const SNAP_MS = 450;          // camera animation onto a photographed viewpoint
+const REST_FRAMES = 4;        // frames without motion that count as "at rest"
+const REST_EPSILON = 1e-5;    // radians per frame (and relative distance) below which it is still
+
+const v = {
+  state: 'loading', snappedView: -1, mode: 'textured', wireframe: false, normalMap: true,
+  lighting: 'studio', presentation: params.get('present') !== '0', ready: false,
+  views: [], snapDegrees: 8, rests: 0, lastRest: null, maps: {}, error: '',
+};
+
+// ---- renderer, scene, camera, controls ----
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true });
+renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+renderer.outputColorSpace = THREE.SRGBColorSpace;
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(BACKGROUND);
+const camera = new THREE.PerspectiveCamera(40, 1, 0.01, 100);
+scene.add(camera);  // lights of some presets ride with the camera
+let controls = null;
+let model = null;
+let sphere = new THREE.Sphere(new THREE.Vector3(), 1);
+let poses = [];
+let home = null;  // { position, target }
+
+function setState(s) {
+  v.state = s;
+  document.body.dataset.state = s;
+  document.body.dataset.snappedView = String(v.snappedView);
+}
+
+function fail(message) {
+  v.error = message;
+  statusEl.textContent = message;
+  setState('error');
+  console.error(message);
+}
+
+// ---- materials: each mesh keeps its original material; the modes derive from it ----
+const meshes = [];  // { mesh, original, derived: {mode: material} }
+const grey = new THREE.MeshStandardMaterial({ color: 0xb8b8b8, roughness: 0.65, metalness: 0 });
+
+function derivedMaterial(entry, mode) {
+  const o = entry.original;
+  const key = mode + (v.normalMap ? '+n' : '');
+  if (entry.derived[key]) return entry.derived[key];
+  let m;
+  if (mode === 'textured') {
+    m = o.clone();
+    if (!v.normalMap) m.normalMap = null;
+  } else if (mode === 'shaded') {
+    m = grey.clone();
+    m.side = o.side;
+    if (v.normalMap && o.normalMap) { m.normalMap = o.normalMap; m.normalScale = o.normalScale; }
+  } else {
+    const map = mode === 'texture' ? o.map : mode === 'occlusion' ? o.aoMap : o.normalMap;
+    m = new THREE.MeshBasicMaterial({ map: map || null, color: map ? 0xffffff : 0x808080, side: o.side });
+  }
+  entry.derived[key] = m;
+  return m;
+}
+
+function applyMaterials() {
+  for (const e of meshes) {
+    const m = derivedMaterial(e, v.mode);
+    m.wireframe = v.wireframe;
+    e.mesh.material = m;
+  }
+  document.body.dataset.mode = v.mode;
+  document.body.dataset.wireframe = v.wireframe ? '1' : '0';
+  document.body.dataset.normalMap = v.normalMap ? '1' : '0';
+}
+
+// ---- lighting presets ----
+let lights = [];
+let roomEnv = null;
+function applyLighting(name) {
+  for (const l of lights) l.parent.remove(l);
+  lights = [];
+  scene.environment = null;
+  const add = (l, parent = scene) => { parent.add(l); lights.push(l); return l; };
+  if (name === 'studio') {
+    if (!roomEnv) {
+      const pmrem = new THREE.PMREMGenerator(renderer);
+      roomEnv = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
+      pmrem.dispose();
+    }
+    scene.environment = roomEnv;
+    add(new THREE.DirectionalLight(0xffffff, 0.6), camera).position.set(1, 1, 1);
+  } else if (name === 'daylight') {
+    add(new THREE.HemisphereLight(0xdde8ff, 0x5a4a3a, 1.6));
+    add(new THREE.DirectionalLight(0xfff2dd, 2.2), camera).position.set(-1, 2, 1.5);
+  } else if (name === 'dramatic') {
+    add(new THREE.AmbientLight(0xffffff, 0.12));
+    add(new THREE.DirectionalLight(0xffffff, 3.5), camera).position.set(3, 1, 0.5);
+  } else {  // flat: the colours as they are
+    add(new THREE.AmbientLight(0xffffff, 3.0));
+  }
+  v.lighting = name;
+  document.body.dataset.lighting = name;
+}
+
+// ---- camera framing ----
+function orbitUp() { return camera.up; }
+
+function nearFar(distance) {
+  camera.near = Math.max(sphere.radius * 0.01, distance - sphere.radius * 4) ;
+  camera.near = Math.max(camera.near, distance * 0.001);
+  camera.far = distance + sphere.radius * 8;
+}
+
+function restoreOrbitProjection() {
+  camera.aspect = canvas.clientWidth / Math.max(1, canvas.clientHeight);
+  nearFar(camera.position.distanceTo(controls.target));
+  camera.updateProjectionMatrix();
+}
+
+function homeView() {
+  const up = orbitUp().clone().normalize();
+  let dir;
+  if (poses.length) {
+    dir = new THREE.Vector3().subVectors(poses[0].position, sphere.center).normalize();
+  } else {  // glTF front (+Z), 30 deg to the right, 20 deg up
+    dir = new THREE.Vector3(Math.sin(Math.PI / 6) * Math.cos(Math.PI / 9), Math.sin(Math.PI / 9),
+      Math.cos(Math.PI / 6) * Math.cos(Math.PI / 9));
+  }
+  const aspect = canvas.clientWidth / Math.max(1, canvas.clientHeight);
+  const half = THREE.MathUtils.degToRad(camera.fov / 2);
+  const halfMin = Math.min(half, Math.atan(Math.tan(half) * aspect));
+  const distance = (sphere.radius / Math.sin(halfMin)) * 1.1;
+  void up;
+  return { target: sphere.center.clone(), position: sphere.center.clone().addScaledVector(dir, distance) };
+}
+
+function goHome() {
+  leavePhoto();
+  camera.position.copy(home.position);
+  controls.target.copy(home.target);
+  restoreOrbitProjection();
+  controls.update();
+  setState('orbit');
+}
+
+// ---- presentation mode ----
+let snap = null;          // the running camera animation onto a photo
+let restCount = 0, rotated = false, interactionStartEye = null;
+let interactionStartPos = null, resumeView = -1;  // a click on a photo (no motion) keeps the photo
+const lastEye = new THREE.Vector3(), lastQuat = new THREE.Quaternion();
+
+function cameraProjectionFor(view) {
+  const d = camera.position.distanceTo(sphere.center);
+  nearFar(d);
+  return photoProjection(view, canvas.clientWidth, Math.max(1, canvas.clientHeight), camera.near, camera.far);
+}
+
+function setProjection(m) {
+  camera.projectionMatrix.copy(m);
+  camera.projectionMatrixInverse.copy(m).invert();
+}
+
+function startSnap(index, animate = true) {
+  const view = v.views[index], pose = poses[index];
+  v.snappedView = index;
+  snap = {
+    index, t0: performance.now(), duration: animate ? SNAP_MS : 0,
+    fromPos: camera.position.clone(), fromQuat: camera.quaternion.clone(), fromProj: camera.projectionMatrix.clone(),
+    pose, view, photoReady: false,
+  };
+  setState('snapping');
+  const src = new URL(view.photo, location.href).href;
+  if (photoEl.src !== src) photoEl.src = src;
+  const s = snap;
+  photoEl.decode().then(() => { s.photoReady = true; }, () => {
+    console.warn('photo could not be loaded: ' + view.photo);
+    s.photoReady = 'failed';
+  });
+}
+
+function stepSnap(now) {
+  const s = snap;
+  const t = s.duration > 0 ? smoothstep((now - s.t0) / s.duration) : 1;
+  camera.position.lerpVectors(s.fromPos, s.pose.position, t);
+  camera.quaternion.slerpQuaternions(s.fromQuat, s.pose.quaternion, t);
+  camera.updateMatrixWorld();
+  setProjection(blendProjection(s.fromProj, cameraProjectionFor(s.view), t));
+  if (t < 1 || !s.photoReady) return;
+  if (s.photoReady === 'failed') { snap = null; v.snappedView = -1; setState('orbit'); return; }
+  // At the photo: show it, and put the orbit target on the camera's axis near the model, so that
+  // the next drag orbits the model from here.
+  const toCenter = new THREE.Vector3().subVectors(sphere.center, s.pose.position);
+  controls.target.copy(s.pose.position).addScaledVector(s.pose.forward, Math.max(toCenter.dot(s.pose.forward), sphere.radius));
+  photoEl.classList.add('shown');
+  statusEl.textContent = `photo ${s.index + 1}/${v.views.length}: ${s.view.name}`;
+  snap = null;
+  setState('photo');
+}
+
+function leavePhoto() {
+  snap = null;
+  photoEl.classList.remove('shown');
+  if (v.state === 'photo' || v.state === 'snapping') {
+    v.snappedView = -1;
+    restoreOrbitProjection();
+    statusEl.textContent = '';
+  }
+}
+
+function viewAngles() {
+  return poses.map((p, index) => ({ index, degrees: viewpointAngle(controls.target, camera.position, p.position) }));
+}
+
+// Called each frame while settling: once the camera stops moving, snap if near a photo.
+function checkRest() {
+  const moved = camera.quaternion.angleTo(lastQuat) +
+    camera.position.distanceTo(lastEye) / Math.max(1e-9, camera.position.distanceTo(controls.target));
+  lastEye.copy(camera.position);
+  lastQuat.copy(camera.quaternion);
+  restCount = moved < REST_EPSILON ? restCount + 1 : 0;
+  if (restCount < REST_FRAMES) return;
+  const near = nearestView(controls.target, camera.position, poses);
+  v.rests += 1;
+  v.lastRest = { nearest: near.index, degrees: near.degrees, rotated };
+  document.body.dataset.rests = String(v.rests);
+  // Only a rotation ends in a snap: zooming or panning near a photo stays in 3D.
+  const still = interactionStartPos && camera.position.distanceTo(interactionStartPos) <
+    1e-4 * Math.max(1e-9, camera.position.distanceTo(controls.target));
+  if (v.presentation && rotated && near.index >= 0 && near.degrees <= v.snapDegrees) startSnap(near.index);
+  else if (v.presentation && still && resumeView >= 0) startSnap(resumeView, false);
+  else setState('orbit');
+}
+
+// ---- loading ----
+async function loadViews() {
+  try {
+    const r = await fetch('views.json');
+    if (!r.ok) return;
+    const j = await r.json();
+    v.views = Array.isArray(j.views) ? j.views : [];
+    if (typeof j.snap_degrees === 'number') v.snapDegrees = j.snap_degrees;
+    if (Array.isArray(j.up)) camera.up.fromArray(j.up).normalize();
+  } catch (e) {
+    console.warn('views.json: ' + e);
+  }
+  const q = parseFloat(params.get('snap'));
+  if (q >= 0) v.snapDegrees = q;
+  poses = v.views.map(viewPose);
+}
+
+function loadModel() {
+  return new Promise((resolve, reject) => {
+    new GLTFLoader().load('model.glb', (gltf) => resolve(gltf.scene), undefined,
+      (e) => reject(new Error('model.glb: ' + (e && e.message ? e.message : e))));
+  });
+}
+
+function setupUi() {
+  const mode = $('mode');
+  for (const opt of mode.options) {
+    const need = { texture: 'map', occlusion: 'aoMap', normals: 'normalMap' }[opt.value];
+    if (need && !v.maps[need]) opt.disabled = true;
+  }
+  mode.addEventListener('change', () => { v.mode = mode.value; applyMaterials(); });
+  $('wireframe').addEventListener('change', (e) => { v.wireframe = e.target.checked; applyMaterials(); });
+  const nm = $('normalmap');
+  nm.disabled = !v.maps.normalMap;
+  nm.addEventListener('change', (e) => { v.normalMap = e.target.checked; applyMaterials(); });
+  $('lighting').value = v.lighting;
+  $('lighting').addEventListener('change', (e) => applyLighting(e.target.value));
+  const pres = $('presentation');
+  pres.checked = v.presentation;
+  pres.disabled = !v.views.length;
+  pres.addEventListener('change', (e) => {
+    v.presentation = e.target.checked;
+    if (!v.presentation) { leavePhoto(); setState('orbit'); }
+  });
+  $('reset').addEventListener('click', goHome);
+  window.addEventListener('keydown', (e) => { if (e.key === 'r' && e.target === document.body) goHome(); });
+  $('views-count').textContent = v.views.length ? `${v.views.length} photos` : '';
+}
+
+function resize() {
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  renderer.setSize(w, h, false);
+  if (!controls) return;
+  if (v.state === 'photo') setProjection(cameraProjectionFor(v.views[v.snappedView]));
+  else if (v.state !== 'snapping') restoreOrbitProjection();
+}
+
+function frame(now) {
+  requestAnimationFrame(frame);
+  if (!controls) return;
+  if (snap) stepSnap(now);
+  else if (v.state !== 'photo') {
+    controls.update();
+    if (v.state === 'settling') checkRest();
+  }
+  renderer.render(scene, camera);
+  v.frames = (v.frames || 0) + 1;
+}
+
+async function main() {
+  setState('loading');
+  resize();
+  await loadViews();
+  let root;
+  try {
+    root = await loadModel();
+  } catch (e) {
+    fail(e.message);
+    return;
+  }
+  model = root;
+  scene.add(model);
+  model.traverse((o) => {
+    if (!o.isMesh) return;
+    const original = o.material;
+    for (const k of ['map', 'aoMap', 'normalMap']) if (original[k]) v.maps[k] = true;
+    meshes.push({ mesh: o, original, derived: {} });
+  });
+  new THREE.Box3().setFromObject(model).getBoundingSphere(sphere);
+  if (!(sphere.radius > 0)) sphere.radius = 1;
+
+  controls = new OrbitControls(camera, canvas);  // reads camera.up (set from views.json)
+  controls.enableDamping = true;
+  controls.dampingFactor = 0.12;
+  controls.screenSpacePanning = true;
+  controls.addEventListener('start', () => {
+    const wasPhoto = v.state === 'photo' || v.state === 'snapping';
+    resumeView = v.state === 'photo' ? v.snappedView : -1;
+    leavePhoto();
+    if (wasPhoto) controls.update();
+    rotated = false;
+    interactionStartEye = camera.position.clone().sub(controls.target).normalize();
+    interactionStartPos = camera.position.clone();
+    setState('orbit');
+  });
+  controls.addEventListener('change', () => {
+    if (!interactionStartEye) return;
+    const eye = camera.position.clone().sub(controls.target).normalize();
+    if (eye.angleTo(interactionStartEye) > 1e-3) rotated = true;
+  });
+  controls.addEventListener('end', () => {
+    restCount = 0;
+    lastEye.copy(camera.position);
+    lastQuat.copy(camera.quaternion);
+    setState('settling');
+  });
+
+  home = homeView();
+  applyLighting(params.get('lighting') || 'studio');
+  applyMaterials();
+  setupUi();
+  goHome();
+  if (v.presentation && v.views.length && params.get('start') !== '3d') startSnap(0, false);
+  v.ready = true;
+  document.body.dataset.ready = '1';
+  window.addEventListener('resize', resize);
+}
+
+// Live view of the state for tests and scripts.
+window.__viewer = {
+  get state() { return v.state; },
+  get snappedView() { return v.snappedView; },
+  get mode() { return v.mode; },
+  get wireframe() { return v.wireframe; },
+  get normalMap() { return v.normalMap; },
+  get lighting() { return v.lighting; },
+  get presentation() { return v.presentation; },
+  get ready() { return v.ready; },
+  get views() { return v.views; },
+  get snapDegrees() { return v.snapDegrees; },
+  get rests() { return v.rests; },
+  get lastRest() { return v.lastRest; },
+  get maps() { return { ...v.maps }; },
+  get frames() { return v.frames || 0; },
+  get error() { return v.error; },
+  get photoOpacity() { return parseFloat(getComputedStyle(photoEl).opacity); },
+  viewAngles,
+  // Degrees around the orbit up axis (for tests that drag to a chosen viewpoint).
+  azimuthOf(position) {
+    const up = camera.up.clone().normalize();
+    const d = new THREE.Vector3().fromArray(position).sub(controls.target).projectOnPlane(up).normalize();
+    const ref = poses.length ? poses[0].position.clone().sub(controls.target).projectOnPlane(up).normalize()
+      : new THREE.Vector3(0, 0, 1).projectOnPlane(up).normalize();
+    const side = new THREE.Vector3().crossVectors(up, ref);
+    return THREE.MathUtils.radToDeg(Math.atan2(d.dot(side), d.dot(ref)));
+  },
+  get azimuth() { return this.azimuthOf(camera.position.toArray()); },
+  // Hides the photo without leaving the photographed camera (checks that model and photo line up).
+  peekModel(on) { photoEl.style.visibility = on ? 'hidden' : ''; },
+};
+
+main().catch((e) => fail(String(e && e.stack ? e.stack : e)));

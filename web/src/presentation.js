@@ -1,0 +1,69 @@
+// Presentation-mode geometry, free of the DOM so it reads (and can be checked) on its own:
+// photographed views from views.json as three.js cameras, angles between viewpoints, and the
+// projection that puts a photo's pinhole camera onto a canvas of another aspect.
+import * as THREE from 'three';
+
+// A views.json entry -> { position, quaternion, forward } in world coordinates.
+export function viewPose(view) {
+  const position = new THREE.Vector3().fromArray(view.position);
+  const quaternion = new THREE.Quaternion().fromArray(view.quaternion).normalize();
+  const forward = new THREE.Vector3(0, 0, -1).applyQuaternion(quaternion);
+  return { position, quaternion, forward };
+}
+
+// The angle in degrees between two viewpoints seen from `target`: what the user changes by orbiting.
+export function viewpointAngle(target, eyeA, eyeB) {
+  const a = new THREE.Vector3().subVectors(eyeA, target).normalize();
+  const b = new THREE.Vector3().subVectors(eyeB, target).normalize();
+  return THREE.MathUtils.radToDeg(Math.acos(THREE.MathUtils.clamp(a.dot(b), -1, 1)));
+}
+
+// The photographed view nearest to `eye` (seen from `target`): { index, degrees }, index -1 if none.
+export function nearestView(target, eye, poses) {
+  let best = { index: -1, degrees: Infinity };
+  poses.forEach((p, index) => {
+    const degrees = viewpointAngle(target, eye, p.position);
+    if (degrees < best.degrees) best = { index, degrees };
+  });
+  return best;
+}
+
+// How a W x H photo sits in a canvas when fitted whole ("contain"): scale and top-left offset.
+export function fitContain(canvasW, canvasH, photoW, photoH) {
+  const scale = Math.min(canvasW / photoW, canvasH / photoH);
+  return { scale, x: (canvasW - photoW * scale) / 2, y: (canvasH - photoH * scale) / 2 };
+}
+
+// OpenGL projection of a pinhole camera with intrinsics in pixels (texforge/OpenCV convention: the
+// top-left pixel's centre at (0.5, 0.5), so the image spans [0, w] x [0, h]) on a w x h viewport.
+// three.js view space looks down -z with +y up: u = fx x / -z + cx, v = fy y / z + cy (v down).
+export function intrinsicsProjection(fx, fy, cx, cy, w, h, near, far) {
+  const m = new THREE.Matrix4();
+  m.set(
+    (2 * fx) / w, 0, 1 - (2 * cx) / w, 0,
+    0, (2 * fy) / h, (2 * cy) / h - 1, 0,
+    0, 0, -(far + near) / (far - near), (-2 * far * near) / (far - near),
+    0, 0, -1, 0);
+  return m;
+}
+
+// The projection that shows exactly the photo of `view` fitted into a canvas (letterboxed like
+// the photo element with object-fit: contain), so the 3D model and the photo line up.
+export function photoProjection(view, canvasW, canvasH, near, far) {
+  const f = fitContain(canvasW, canvasH, view.width, view.height);
+  return intrinsicsProjection(view.fx * f.scale, view.fy * f.scale, view.cx * f.scale + f.x, view.cy * f.scale + f.y,
+    canvasW, canvasH, near, far);
+}
+
+// Element-wise blend of two perspective projections: still a perspective frustum (same zero
+// pattern), moving smoothly between them while the camera animates onto a photo.
+export function blendProjection(a, b, t) {
+  const m = new THREE.Matrix4();
+  for (let i = 0; i < 16; i++) m.elements[i] = a.elements[i] * (1 - t) + b.elements[i] * t;
+  return m;
+}
+
+export function smoothstep(t) {
+  const x = Math.min(Math.max(t, 0), 1);
+  return x * x * (3 - 2 * x);
+}
