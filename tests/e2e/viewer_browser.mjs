@@ -45,21 +45,35 @@ function stopServer(s) {
 }
 
 const shot = async (page, name) => {
+  await measureUi(page);
   const buf = await page.screenshot();
   fs.writeFileSync(path.join(out, name + '.png'), buf);
   return decodePNG(buf);
 };
+let ui = [];  // [left, top, right, bottom] of the page's panels (device pixels = CSS pixels here)
+const inUi = (x, y) => ui.some((r) => x >= r[0] - 2 && x <= r[2] + 2 && y >= r[1] - 2 && y <= r[3] + 2);
+async function measureUi(page) {
+  ui = ui.concat(await page.evaluate(() => ['panel', 'status'].map((id) => document.getElementById(id).getBoundingClientRect())
+    .filter((r) => r.width > 0).map((r) => [r.left, r.top, r.right, r.bottom])));
+}
 const isBg = (c) => Math.abs(c[0] - BG[0]) + Math.abs(c[1] - BG[1]) + Math.abs(c[2] - BG[2]) <= 12;
 function objectFraction(img) {
   let n = 0;
-  for (let y = 0; y < img.height; y += 2) for (let x = 0; x < img.width; x += 2) if (!isBg(rgbAt(img, x, y))) n++;
-  return n / (Math.ceil(img.height / 2) * Math.ceil(img.width / 2));
+  let total = 0;
+  for (let y = 0; y < img.height; y += 2)
+    for (let x = 0; x < img.width; x += 2) {
+      if (inUi(x, y)) continue;
+      if (!isBg(rgbAt(img, x, y))) n++;
+      total++;
+    }
+  return n / total;
 }
 // Fraction of pixels (in the area away from the UI panel) that differ by more than 24 in sum.
 function changedFraction(a, b) {
   let n = 0, total = 0;
   for (let y = 0; y < a.height; y += 2)
-    for (let x = 220; x < a.width; x += 2) {
+    for (let x = 0; x < a.width; x += 2) {
+      if (inUi(x, y)) continue;
       const p = rgbAt(a, x, y), q = rgbAt(b, x, y);
       if (Math.abs(p[0] - q[0]) + Math.abs(p[1] - q[1]) + Math.abs(p[2] - q[2]) > 24) n++;
       total++;
@@ -79,7 +93,7 @@ function photoDifference(img, photo) {
   for (let py = 4; py < photo.height - 4; py += 3)
     for (let px = 4; px < photo.width - 4; px += 3) {
       const x = Math.round(f.x + (px + 0.5) * f.s - 0.5), y = Math.round(f.y + (py + 0.5) * f.s - 0.5);
-      if (x < 240 && y < 220) continue;  // the panel
+      if (inUi(x, y)) continue;
       const a = rgbAt(img, x, y), b = rgbAt(photo, px, py);
       sum += (Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2])) / 3;
       n++;
@@ -93,7 +107,7 @@ function silhouetteIoU(img, mask) {
   for (let py = 0; py < mask.height; py += 2)
     for (let px = 0; px < mask.width; px += 2) {
       const x = Math.round(f.x + (px + 0.5) * f.s - 0.5), y = Math.round(f.y + (py + 0.5) * f.s - 0.5);
-      if (x < 240 && y < 220) continue;
+      if (inUi(x, y)) continue;
       const a = !isBg(rgbAt(img, x, y)), b = rgbAt(mask, px, py)[0] >= 128;
       if (a && b) inter++;
       if (a || b) uni++;
@@ -124,6 +138,7 @@ const browser = await chromium.launch({
 });
 const errors = [];
 async function openPage(url) {
+  ui = [];
   const page = await browser.newPage({ viewport: { width: W, height: H }, deviceScaleFactor: 1 });
   page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
   page.on('pageerror', (e) => errors.push(`page: ${e.message}`));
@@ -197,7 +212,7 @@ try {
   check(await viewer(p2, 'snappedView') === 0, 'starts on photo 0');
   const start = await shot(p2, '5_photo0');
   const d0 = photoDifference(start, photoOf(0));
-  check(d0 < 6, `the screenshot shows photo 0 (mean difference ${d0.toFixed(2)} / 255)`);
+  check(d0 < 2, `the screenshot shows photo 0 (mean difference ${d0.toFixed(2)} / 255)`);
   const mask0 = maskOf(0);
   if (mask0) {
     await p2.evaluate(() => window.__viewer.peekModel(true));
@@ -241,7 +256,7 @@ try {
   const onPhoto = await shot(p2, '7_photo_k');
   if (k >= 0) {
     const dk = photoDifference(onPhoto, photoOf(k));
-    check(dk < 6, `the screenshot shows photo ${k} (mean difference ${dk.toFixed(2)} / 255)`);
+    check(dk < 2, `the screenshot shows photo ${k} (mean difference ${dk.toFixed(2)} / 255)`);
     const dother = photoDifference(onPhoto, photoOf(0));
     check(dother > dk + 3, `... and not photo 0 (difference ${dother.toFixed(2)})`);
     const maskK = maskOf(k);

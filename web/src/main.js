@@ -9,7 +9,9 @@ import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
-import { viewPose, nearestView, viewpointAngle, photoProjection, blendProjection, smoothstep } from './presentation.js';
+import {
+  viewPose, nearestView, viewpointAngle, photoProjection, blendProjection, smoothstep, smoothNormalsByPosition,
+} from './presentation.js';
 
 const params = new URLSearchParams(location.search);
 const $ = (id) => document.getElementById(id);
@@ -331,6 +333,7 @@ async function main() {
   scene.add(model);
   model.traverse((o) => {
     if (!o.isMesh) return;
+    if (!o.geometry.attributes.normal) smoothNormalsByPosition(o.geometry);
     const original = o.material;
     for (const k of ['map', 'aoMap', 'normalMap']) if (original[k]) v.maps[k] = true;
     meshes.push({ mesh: o, original, derived: {} });
@@ -373,6 +376,7 @@ async function main() {
   v.ready = true;
   document.body.dataset.ready = '1';
   window.addEventListener('resize', resize);
+  requestAnimationFrame(frame);
 }
 
 // Live view of the state for tests and scripts.

@@ -67,3 +67,33 @@ export function smoothstep(t) {
   const x = Math.min(Math.max(t, 0), 1);
   return x * x * (3 - 2 * x);
 }
+
+// Smooth vertex normals for a geometry that has none, averaged over every vertex at the same
+// position (texforge's GLBs split vertices at UV seams; averaging per glTF vertex would show the
+// seams as shading creases, and three.js would otherwise shade the mesh flat).
+export function smoothNormalsByPosition(geometry) {
+  const pos = geometry.attributes.position;
+  const index = geometry.index ? geometry.index.array : null;
+  const count = index ? index.length : pos.count;
+  const key = (i) => `${pos.getX(i)},${pos.getY(i)},${pos.getZ(i)}`;
+  const group = new Map(), id = new Uint32Array(pos.count);
+  for (let i = 0; i < pos.count; i++) {
+    const k = key(i);
+    if (!group.has(k)) group.set(k, group.size);
+    id[i] = group.get(k);
+  }
+  const acc = new Float32Array(group.size * 3);
+  const a = new THREE.Vector3(), b = new THREE.Vector3(), c = new THREE.Vector3();
+  for (let t = 0; t + 2 < count; t += 3) {
+    const i0 = index ? index[t] : t, i1 = index ? index[t + 1] : t + 1, i2 = index ? index[t + 2] : t + 2;
+    a.fromBufferAttribute(pos, i0); b.fromBufferAttribute(pos, i1); c.fromBufferAttribute(pos, i2);
+    const n = b.sub(a).cross(c.sub(a));  // area-weighted face normal
+    for (const i of [i0, i1, i2]) { acc[id[i] * 3] += n.x; acc[id[i] * 3 + 1] += n.y; acc[id[i] * 3 + 2] += n.z; }
+  }
+  const normals = new Float32Array(pos.count * 3);
+  for (let i = 0; i < pos.count; i++) {
+    const g = id[i] * 3, l = Math.hypot(acc[g], acc[g + 1], acc[g + 2]) || 1;
+    normals[i * 3] = acc[g] / l; normals[i * 3 + 1] = acc[g + 1] / l; normals[i * 3 + 2] = acc[g + 2] / l;
+  }
+  geometry.setAttribute('normal', new THREE.BufferAttribute(normals, 3));
+}
