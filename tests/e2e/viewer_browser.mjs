@@ -1,17 +1,19 @@
 // Browser test of `texforge view` in real headless Chromium (playwright-core + Debian's chromium).
-//   node viewer_browser.mjs TEXFORGE MODEL.glb PHOTOS_DIR OUT_DIR
-// PHOTOS_DIR holds cameras.json + images/ (+ masks/ when the photos are renderings of the model).
+//   node viewer_browser.mjs TEXFORGE MODEL.glb PHOTOS_DIR OUT_DIR [BAKED.glb]
+// PHOTOS_DIR holds cameras.json + images/ (+ masks/ when the photos are renderings of the model);
+// BAKED.glb has normal + occlusion + base-colour maps (the map toggles are checked on it).
 // Checks: no console errors; the model is drawn (object pixels vs background); a drag rotates it;
 // toggles change the picture; the page starts on photo 0; a rest far from photos stays 3D; a rest
 // near a photographed view shows that photo (state, element, screenshot pixels = the photo); with
-// masks, the snapped 3D view lines up with the photo (silhouette IoU).
+// masks, the snapped 3D view lines up with the photo (silhouette IoU, colour); the map toggles of a
+// baked model; --export's folder works from a plain static web server.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { decodePNG, rgbAt } from './png.mjs';
 
-const [texforge, model, photos, out] = process.argv.slice(2);
+const [texforge, model, photos, out, baked] = process.argv.slice(2);
 const W = 800, H = 600, BG = [232, 232, 232];
 let failures = 0;
 const check = (ok, what) => {
@@ -19,8 +21,8 @@ const check = (ok, what) => {
   if (!ok) failures++;
 };
 
-function startServer(args) {
-  const child = spawn(texforge, ['view', model, '--no-browser', ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
+function startServer(args, glb = model) {
+  const child = spawn(texforge, ['view', glb, '--no-browser', ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
   let err = '';
   child.stderr.on('data', (d) => { err += d; });
   return new Promise((resolve, reject) => {
@@ -100,19 +102,35 @@ function photoDifference(img, photo) {
     }
   return sum / n;
 }
-// Silhouette IoU between the 3D rendering (non-background pixels) and the photo's mask.
-function silhouetteIoU(img, mask) {
+// Silhouette IoU between the 3D rendering (non-background pixels) and the photo's mask, and the
+// mean colour difference inside both (the viewer's unlit texture mode vs texforge render's photo).
+function alignment(img, photo, mask) {
   const f = fit(img, mask);
-  let inter = 0, uni = 0;
+  let inter = 0, uni = 0, diff = 0;
   for (let py = 0; py < mask.height; py += 2)
     for (let px = 0; px < mask.width; px += 2) {
       const x = Math.round(f.x + (px + 0.5) * f.s - 0.5), y = Math.round(f.y + (py + 0.5) * f.s - 0.5);
       if (inUi(x, y)) continue;
-      const a = !isBg(rgbAt(img, x, y)), b = rgbAt(mask, px, py)[0] >= 128;
-      if (a && b) inter++;
+      const c = rgbAt(img, x, y), a = !isBg(c), b = rgbAt(mask, px, py)[0] >= 128;
+      if (a && b) {
+        inter++;
+        const p = rgbAt(photo, px, py);
+        diff += (Math.abs(c[0] - p[0]) + Math.abs(c[1] - p[1]) + Math.abs(c[2] - p[2])) / 3;
+      }
       if (a || b) uni++;
     }
-  return uni ? inter / uni : 0;
+  return { iou: uni ? inter / uni : 0, diff: inter ? diff / inter : 255 };
+}
+async function checkAlignment(page, k, photo, mask, name) {
+  await page.selectOption('#mode', 'texture');
+  await page.evaluate(() => window.__viewer.peekModel(true));
+  await settle(page);
+  const a = alignment(await shot(page, name), photo, mask);
+  check(a.iou > 0.95, `the 3D model at photo ${k}'s camera lines up with the photo (silhouette IoU ${a.iou.toFixed(3)})`);
+  check(a.diff < 8, `... and its unlit texture matches the photo inside the silhouette (mean difference ${a.diff.toFixed(1)} / 255)`);
+  await page.evaluate(() => window.__viewer.peekModel(false));
+  await page.selectOption('#mode', 'textured');
+  await settle(page);
 }
 
 async function drag(page, dx, dy = 0, steps = 12) {
@@ -129,6 +147,18 @@ async function waitRest(page, before) {
 async function settle(page) {  // a few frames so the canvas shows the current state
   const f = await viewer(page, 'frames');
   await page.waitForFunction((n) => window.__viewer.frames > n + 3, f);
+}
+
+async function checkToggles(page, before, toggles) {
+  for (const [what, act, undo] of toggles) {
+    await act();
+    await settle(page);
+    const img = await shot(page, 'toggle_' + what.replace(/\W+/g, '_'));
+    const d = changedFraction(before, img);
+    check(d > 0.005, `toggle ${what} changes the picture (${(100 * d).toFixed(1)}% of pixels)`);
+    await undo();
+    await settle(page);
+  }
 }
 
 const browser = await chromium.launch({
@@ -171,20 +201,12 @@ try {
   check(ch > 0.01, `a drag changes the picture (${(100 * ch).toFixed(1)}% of pixels)`);
   check(objectFraction(rotated) > 0.03, 'model still visible after the drag');
 
-  for (const [what, act, undo] of [
+  await checkToggles(page, rotated, [
     ['wireframe', () => page.check('#wireframe'), () => page.uncheck('#wireframe')],
     ['untextured (shaded)', () => page.selectOption('#mode', 'shaded'), () => page.selectOption('#mode', 'textured')],
     ['texture only', () => page.selectOption('#mode', 'texture'), () => page.selectOption('#mode', 'textured')],
     ['lighting: dramatic', () => page.selectOption('#lighting', 'dramatic'), () => page.selectOption('#lighting', 'studio')],
-  ]) {
-    await act();
-    await settle(page);
-    const img = await shot(page, 'toggle_' + what.replace(/\W+/g, '_'));
-    const d = changedFraction(rotated, img);
-    check(d > 0.005, `toggle ${what} changes the picture (${(100 * d).toFixed(1)}% of pixels)`);
-    await undo();
-    await settle(page);
-  }
+  ]);
   const back = await shot(page, '3_toggled_back');
   check(changedFraction(rotated, back) < 0.002, 'toggling back restores the picture');
   await page.click('#reset');
@@ -214,16 +236,8 @@ try {
   const d0 = photoDifference(start, photoOf(0));
   check(d0 < 2, `the screenshot shows photo 0 (mean difference ${d0.toFixed(2)} / 255)`);
   const mask0 = maskOf(0);
-  if (mask0) {
-    await p2.evaluate(() => window.__viewer.peekModel(true));
-    await settle(p2);
-    const model3d = await shot(p2, '5_photo0_model');
-    const iou = silhouetteIoU(model3d, mask0);
-    check(iou > 0.9, `the 3D model at photo 0's camera lines up with the photo (silhouette IoU ${iou.toFixed(3)})`);
-    await p2.evaluate(() => window.__viewer.peekModel(false));
-  } else {
-    console.log('note: no masks (photos are stand-ins, not renderings): 3D/photo alignment not checked');
-  }
+  if (mask0) await checkAlignment(p2, 0, photoOf(0), mask0, '5_photo0_model');
+  else console.log('note: no masks (photos are stand-ins, not renderings): 3D/photo alignment not checked');
 
   // Half-way between two photos: the drag returns to 3D and a rest there stays 3D.
   const spacing = 360 / views.length;
@@ -260,13 +274,7 @@ try {
     const dother = photoDifference(onPhoto, photoOf(0));
     check(dother > dk + 3, `... and not photo 0 (difference ${dother.toFixed(2)})`);
     const maskK = maskOf(k);
-    if (maskK) {
-      await p2.evaluate(() => window.__viewer.peekModel(true));
-      await settle(p2);
-      const iou = silhouetteIoU(await shot(p2, '7_photo_k_model'), maskK);
-      check(iou > 0.9, `the 3D model at photo ${k}'s camera lines up with it (silhouette IoU ${iou.toFixed(3)})`);
-      await p2.evaluate(() => window.__viewer.peekModel(false));
-    }
+    if (maskK) await checkAlignment(p2, k, photoOf(k), maskK, '7_photo_k_model');
   }
   // A click without motion keeps the photo; a drag returns to 3D.
   rests = await viewer(p2, 'rests');
@@ -279,6 +287,52 @@ try {
   await p2.close();
   const stop2 = await stopServer(s2);
   check(stop2.code === 0, `server 2 stops cleanly (exit ${stop2.code})`);
+
+  // ---- 3. a baked model: normal map on/off, occlusion and normal-map images ----
+  if (baked) {
+    const s3 = await startServer([], baked);
+    const p3 = await openPage(s3.url);
+    const maps = await viewer(p3, 'maps');
+    check(maps.map && maps.aoMap && maps.normalMap, `baked model has base colour, occlusion and normal maps (${Object.keys(maps)})`);
+    const b0 = await shot(p3, '8_baked');
+    check(objectFraction(b0) > 0.03, 'baked model visible');
+    // The normal map shows best on the untextured model under a single side light.
+    await p3.selectOption('#mode', 'shaded');
+    await p3.selectOption('#lighting', 'dramatic');
+    await settle(p3);
+    const withNormals = await shot(p3, '8_baked_shaded');
+    await checkToggles(p3, withNormals, [['normal map off', () => p3.uncheck('#normalmap'), () => p3.check('#normalmap')]]);
+    await p3.selectOption('#mode', 'textured');
+    await p3.selectOption('#lighting', 'studio');
+    await settle(p3);
+    await checkToggles(p3, b0, [
+      ['occlusion map', () => p3.selectOption('#mode', 'occlusion'), () => p3.selectOption('#mode', 'textured')],
+      ['normal map image', () => p3.selectOption('#mode', 'normals'), () => p3.selectOption('#mode', 'textured')],
+    ]);
+    await p3.close();
+    await stopServer(s3);
+  }
+
+  // ---- 4. --export: the folder works from a plain static server (python3 -m http.server) ----
+  const exp = path.join(out, 'export');
+  fs.rmSync(exp, { recursive: true, force: true });
+  const ex = spawn(texforge, ['view', model, '--photos', path.join(photos, 'cameras.json'), '--export', exp, '-q']);
+  const exCode = await new Promise((r) => ex.on('exit', r));
+  check(exCode === 0, `--export writes ${exp}`);
+  const port = 20000 + Math.floor(Math.random() * 20000);
+  const py = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', exp], { stdio: 'ignore' });
+  await new Promise((r) => setTimeout(r, 1000));
+  try {
+    const p4 = await openPage(`http://127.0.0.1:${port}/`);
+    await p4.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.photoOpacity === 1, null, { timeout: 15000 });
+    check(photoDifference(await shot(p4, '9_export'), photoOf(0)) < 2, 'the exported site shows photo 0');
+    await drag(p4, 100);
+    await p4.waitForFunction(() => window.__viewer.photoOpacity === 0);
+    check(objectFraction(await shot(p4, '9_export_3d')) > 0.03, 'the exported site shows the model after a drag');
+    await p4.close();
+  } finally {
+    py.kill();
+  }
 } catch (e) {
   console.log('FAIL ' + (e.stack || e));
   failures++;

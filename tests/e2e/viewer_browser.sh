@@ -25,7 +25,12 @@ else
   echo "note: texforge render --turntable not available: stand-in photos"
   node "$src/tests/e2e/viewer_photos.mjs" "$src/data/spot/spot.obj" "$tmp/photos" 8 || exit 1
 fi
+# A baked Spot (base colour + occlusion + normal maps) for the map toggles: Spot baked onto a
+# smoothed copy of itself, so that its normal map has visible detail.
+node "$src/tests/e2e/smooth_obj.mjs" "$src/data/spot/spot.obj" "$tmp/spot_smooth.obj" 4 &&
+  "$TEXFORGE" bake --high "$src/data/spot/spot.obj" --low "$tmp/spot_smooth.obj" --maps normal,ao,color --ao-rays 8 \
+    --resolution 256 --ray-fraction 0.03 -o "$tmp/spot_baked.glb" -q || { echo "FAIL: bake spot"; exit 1; }
 out="${VIEWER_TEST_OUT:-$tmp/shots}"
 mkdir -p "$out"
 # NODE_PATH: the .mjs lives in tests/e2e but its packages in the source root's node_modules.
-cd "$src" && timeout 300 node "$src/tests/e2e/viewer_browser.mjs" "$TEXFORGE" "$tmp/spot.glb" "$tmp/photos" "$out"
+cd "$src" && timeout 600 node "$src/tests/e2e/viewer_browser.mjs" "$TEXFORGE" "$tmp/spot.glb" "$tmp/photos" "$out" "$tmp/spot_baked.glb"
