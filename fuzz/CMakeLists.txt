@@ -30,4 +30,9 @@ target_link_libraries(fuzz_image PRIVATE texforge_io)
 target_link_options(fuzz_image PRIVATE -fsanitize=fuzzer)
 list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_image)
 
+add_executable(fuzz_http fuzz_http.cpp)
+target_link_libraries(fuzz_http PRIVATE texforge_web)
+target_link_options(fuzz_http PRIVATE -fsanitize=fuzzer)
+list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_http)
+
 add_custom_target(fuzz_all DEPENDS ${TEXFORGE_FUZZ_TARGETS})
