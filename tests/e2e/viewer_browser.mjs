@@ -284,6 +284,10 @@ try {
   check(await viewer(p2, 'state') === 'photo', 'a click on the photo keeps it');
   await drag(p2, -40, 10);
   check(await viewer(p2, 'state') !== 'photo', 'dragging again returns to 3D');
+  await p2.click('#reset');
+  const resetOk = await p2.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.snappedView === 0 &&
+    window.__viewer.photoOpacity === 1, null, { timeout: 15000 }).then(() => true, () => false);
+  check(resetOk && photoDifference(await shot(p2, '7_reset'), photoOf(0)) < 2, 'Reset goes back to photo 0');
   await p2.close();
   const stop2 = await stopServer(s2);
   check(stop2.code === 0, `server 2 stops cleanly (exit ${stop2.code})`);

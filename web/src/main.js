@@ -121,8 +121,6 @@ function applyLighting(name) {
 }
 
 // ---- camera framing ----
-function orbitUp() { return camera.up; }
-
 function nearFar(distance) {
   camera.near = Math.max(sphere.radius * 0.01, distance - sphere.radius * 4) ;
   camera.near = Math.max(camera.near, distance * 0.001);
@@ -136,7 +134,6 @@ function restoreOrbitProjection() {
 }
 
 function homeView() {
-  const up = orbitUp().clone().normalize();
   let dir;
   if (poses.length) {
     dir = new THREE.Vector3().subVectors(poses[0].position, sphere.center).normalize();
@@ -148,7 +145,6 @@ function homeView() {
   const half = THREE.MathUtils.degToRad(camera.fov / 2);
   const halfMin = Math.min(half, Math.atan(Math.tan(half) * aspect));
   const distance = (sphere.radius / Math.sin(halfMin)) * 1.1;
-  void up;
   return { target: sphere.center.clone(), position: sphere.center.clone().addScaledVector(dir, distance) };
 }
 
@@ -159,6 +155,16 @@ function goHome() {
   restoreOrbitProjection();
   controls.update();
   setState('orbit');
+}
+
+// Reset: back to the first photo in presentation mode (animated from here), else the home view.
+function reset() {
+  if (v.presentation && v.views.length) {
+    leavePhoto();
+    startSnap(0);
+  } else {
+    goHome();
+  }
 }
 
 // ---- presentation mode ----
@@ -293,8 +299,8 @@ function setupUi() {
     v.presentation = e.target.checked;
     if (!v.presentation) { leavePhoto(); setState('orbit'); }
   });
-  $('reset').addEventListener('click', goHome);
-  window.addEventListener('keydown', (e) => { if (e.key === 'r' && e.target === document.body) goHome(); });
+  $('reset').addEventListener('click', reset);
+  window.addEventListener('keydown', (e) => { if (e.key === 'r' && (e.target === document.body || e.target === canvas)) reset(); });
   $('views-count').textContent = v.views.length ? `${v.views.length} photos` : '';
 }
 
