@@ -288,6 +288,10 @@ try {
   const resetOk = await p2.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.snappedView === 0 &&
     window.__viewer.photoOpacity === 1, null, { timeout: 15000 }).then(() => true, () => false);
   check(resetOk && photoDifference(await shot(p2, '7_reset'), photoOf(0)) < 2, 'Reset goes back to photo 0');
+  await p2.evaluate(() => window.__viewer.snapTo(2));
+  const snapOk = await p2.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.snappedView === 2 &&
+    window.__viewer.photoOpacity === 1, null, { timeout: 15000 }).then(() => true, () => false);
+  check(snapOk && photoDifference(await shot(p2, '7_snap2'), photoOf(2)) < 2, '__viewer.snapTo(2) shows photo 2');
   await p2.close();
   const stop2 = await stopServer(s2);
   check(stop2.code === 0, `server 2 stops cleanly (exit ${stop2.code})`);

@@ -414,6 +414,13 @@ window.__viewer = {
     return THREE.MathUtils.radToDeg(Math.atan2(d.dot(side), d.dot(ref)));
   },
   get azimuth() { return this.azimuthOf(camera.position.toArray()); },
+  // Moves straight onto photographed view i (scripts, thumbnails); false when there is none.
+  snapTo(i) {
+    if (!(i >= 0 && i < v.views.length)) return false;
+    leavePhoto();
+    startSnap(i, false);
+    return true;
+  },
   // Hides the photo without leaving the photographed camera (checks that model and photo line up).
   peekModel(on) { photoEl.style.visibility = on ? 'hidden' : ''; },
 };
