@@ -144,6 +144,13 @@ for s in flood:
 time.sleep(0.5)
 check(status(get(b"/views.json")) == 200 and proc.poll() is None, "alive and serving after all of the above")
 
+# Ctrl-C with a browser still connected: an idle keep-alive connection and a half-sent request.
+held = socket.create_connection((host, port))
+held.sendall(b"GET /views.json HTTP/1.1\r\n\r\n")
+held.recv(65536)
+half = socket.create_connection((host, port))
+half.sendall(b"GET /index.html HTTP/1.1\r\nHo")
+time.sleep(0.2)
 t0 = time.time()
 proc.send_signal(signal.SIGINT)
 try:
@@ -151,5 +158,7 @@ try:
 except subprocess.TimeoutExpired:
     proc.kill()
     code = None
-check(code == 0, "SIGINT stops it: exit %s after %.2f s" % (code, time.time() - t0))
+check(code == 0 and time.time() - t0 < 2, "SIGINT stops it with connections open: exit %s after %.2f s" % (code, time.time() - t0))
+held.close()
+half.close()
 sys.exit(1 if failures else 0)
