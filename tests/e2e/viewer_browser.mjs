@@ -327,9 +327,18 @@ try {
   const ex = spawn(texforge, ['view', model, '--photos', path.join(photos, 'cameras.json'), '--export', exp, '-q']);
   const exCode = await new Promise((r) => ex.on('exit', r));
   check(exCode === 0, `--export writes ${exp}`);
-  const port = 20000 + Math.floor(Math.random() * 20000);
-  const py = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', exp], { stdio: 'ignore' });
-  await new Promise((r) => setTimeout(r, 1000));
+  // Port 0: the system picks a free one, and http.server prints it once it is listening.
+  const py = spawn('python3', ['-u', '-m', 'http.server', '0', '--bind', '127.0.0.1', '--directory', exp],
+    { stdio: ['ignore', 'pipe', 'ignore'] });
+  const port = await new Promise((resolve, reject) => {
+    let text = '';
+    const timer = setTimeout(() => reject(new Error('python3 -m http.server did not start: ' + text)), 20000);
+    py.stdout.on('data', (d) => {
+      text += d;
+      const m = text.match(/port (\d+)/);
+      if (m) { clearTimeout(timer); resolve(m[1]); }
+    });
+  });
   try {
     const p4 = await openPage(`http://127.0.0.1:${port}/`);
     await p4.waitForFunction(() => window.__viewer.state === 'photo' && window.__viewer.photoOpacity === 1, null, { timeout: 15000 });

@@ -219,6 +219,19 @@ function stepSnap(now) {
   statusEl.textContent = `photo ${s.index + 1}/${v.views.length}: ${s.view.name}`;
   snap = null;
   setState('photo');
+  prefetchNeighbours(s.index);
+}
+
+// The photos next to the one shown are the likeliest next ones: fetch them now (the browser
+// caches them), so the crossfade does not wait for a large photo to download.
+const prefetched = new Set();
+function prefetchNeighbours(index) {
+  const n = v.views.length;
+  for (const k of [(index + 1) % n, (index + n - 1) % n]) {
+    if (prefetched.has(k)) continue;
+    prefetched.add(k);
+    new Image().src = new URL(v.views[k].photo, location.href).href;
+  }
 }
 
 function leavePhoto() {
