@@ -29,6 +29,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g);
 Run add_stats(CLI::App& app, const GlobalOptions& g);
 Run add_bake(CLI::App& app, const GlobalOptions& g);
 Run add_texture(CLI::App& app, const GlobalOptions& g);
+Run add_capture(CLI::App& app, const GlobalOptions& g);
 
 // The JSON form of a distortion report (texforge stats --json, texforge unwrap --report).
 nlohmann::ordered_json distortion_json(const std::string& path, const Mesh& mesh, const DistortionReport& report);

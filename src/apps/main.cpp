@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   add("unwrap", "Cut into charts, flatten with low distortion and pack into a UV atlas", add_unwrap);
   add("bake", "Bake a high-poly mesh into normal, AO, height, position, curvature, thickness and colour maps", add_bake);
   add("texture", "Texture a mesh from calibrated photos (view selection, seam levelling) onto its atlas", add_texture);
+  add("capture", "Photos of an object -> visual hull -> light textured GLB (silhouettes, simplify, unwrap, texture)", add_capture);
   add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
 
   try {

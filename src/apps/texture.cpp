@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
+#include "apps/photo_views.hpp"
 #include "core/error.hpp"
 #include "core/file.hpp"
 #include "io/cameras.hpp"
@@ -19,31 +20,6 @@ namespace texforge::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// An 8-bit RGB(A) or grey photo, as the photo module wants it.
-Image load_photo(const std::string& path) {
-  Image img = io::read_image(path);
-  if (img.type != PixelType::u8) throw Error(path, "photos must be 8-bit (this one has 16-bit or float pixels)");
-  return img;
-}
-
-// The mask for an image: MASKS/<image stem>.png (or the same file name), 1 channel.
-Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
-  const fs::path stem = fs::path(image_name).stem();
-  fs::path p = fs::path(dir) / (stem.string() + ".png");
-  if (!fs::exists(p)) p = fs::path(dir) / fs::path(image_name).filename();
-  if (!fs::exists(p)) throw Error(p.string(), "mask not found for image " + image_name);
-  Image m = io::read_image(p.string());
-  if (m.width != photo.width || m.height != photo.height)
-    throw Error(p.string(), "mask is " + std::to_string(m.width) + "x" + std::to_string(m.height) + " but its photo is " +
-                                std::to_string(photo.width) + "x" + std::to_string(photo.height));
-  if (m.type != PixelType::u8) throw Error(p.string(), "masks must be 8-bit");
-  // Keep one channel: alpha when there is one, else the first.
-  Image one = make_image(m.width, m.height, 1, PixelType::u8, ColorSpace::linear);
-  const int src = (m.channels == 2 || m.channels == 4) ? m.channels - 1 : 0;
-  for (size_t i = 0; i < size_t(m.width) * m.height; ++i) one.data[i] = m.data[i * m.channels + src];
-  return one;
-}
 
 // Landmarks (io/landmarks.hpp) with vertex ids resolved against the mesh.
 std::vector<Landmark> mesh_landmarks(const std::string& path, const Mesh& mesh) {
@@ -108,7 +84,6 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     std::vector<PhotoView> views;
     double landmark_rms = -1;
     bool landmark_ortho = false;
-    io::CameraSet cams;
     if (!o->image.empty()) {
       PhotoView v;
       v.name = o->image;
@@ -128,20 +103,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       if (!o->masks.empty()) v.mask = load_mask(o->masks, fs::path(o->image).filename().string(), v.image);
       views.push_back(std::move(v));
     } else {
-      io::CameraReadOptions co;
-      if (o->half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
-      cams = io::read_cameras(o->cameras, o->images, co);
-      for (const std::string& w : cams.warnings) print_warning(w);
-      if (cams.views.empty()) throw Error(o->cameras, "no cameras");
-    }
-    for (const io::CameraView& cv : cams.views) {
-      PhotoView v;
-      v.name = cv.image_path.empty() ? cv.name : cv.image_path;
-      v.camera = cv.camera;
-      if (cv.image_path.empty()) throw Error(o->cameras, "camera '" + cv.name + "' has no image");
-      v.image = load_photo(cv.image_path);
-      if (!o->masks.empty()) v.mask = load_mask(o->masks, cv.name, v.image);
-      views.push_back(std::move(v));
+      views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel);
     }
     bool unwrapped = false;
     if (!o->keep_uvs || mesh.uv.empty()) {

@@ -1,0 +1,106 @@
+// capture: shape from silhouette. Silhouettes from photos (given masks, or an automatic
+// foreground/background split for a plain dark background), the visual hull carved from them,
+// and its watertight surface.
+//
+//   Image m = segment_silhouette(photo);                       // 1 channel, 255 = object
+//   Mesh hull = visual_hull({{camera, m}, ...}, HullOptions{});  // closed two-manifold
+//
+// Visual hull (Laurentini 1994): the largest shape whose projection into every calibrated view
+// lies inside that view's silhouette. Method:
+//  1. bounding box: the point nearest to every camera's optical axis, a box the cameras' fields
+//     of view can hold around it, carved coarsely; the box of what survives (+ 2 voxels) is the
+//     grid's box;
+//  2. a regular grid of sample points (the `voxel` spacing) labelled inside/outside by an
+//     adaptive octree: each cell is projected conservatively (the projected centre and the
+//     largest distance to a projected corner, + 1 pixel) and decided in every view at once by the
+//     silhouette's two distance transforms (distance to the nearest outside / inside pixel);
+//     cells that are neither all inside nor all outside in some view split into 8 down to
+//     2-voxel cells, whose points are tested exactly (one pixel lookup per view); TBB parallel
+//     over blocks, deterministic;
+//  3. surface: marching tetrahedra over the Kuhn (6-tetrahedra) split of every grid cell. The
+//     zero set of a piecewise-linear field on a simplicial complex is a closed two-manifold, so
+//     the mesh is watertight and manifold by construction, with no case table. Each vertex sits
+//     on a grid edge whose ends disagree, moved onto the silhouette boundary by bisection with the
+//     exact point test (`refine_steps` halvings).
+// A point that projects outside a view's image is not carved by that view (objects may leave
+// the frame in some photos), but a point must lie inside at least `min_views` images to stay.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/camera.hpp"
+#include "core/image.hpp"
+#include "core/math.hpp"
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+
+namespace texforge {
+
+// Foreground segmentation for a product on a plain dark background.
+//  1. luminance Y = 0.2126 R + 0.7152 G + 0.0722 B (on the stored sRGB values, 0..255);
+//  2. threshold: `threshold` if >= 0, else Otsu's (the split of Y's histogram that maximizes the
+//     between-class variance), times `threshold_scale` (< 1: conservative, keeps dark shadows on
+//     the object, as a visual hull must never cut the object);
+//  3. morphology: closing by a disk of `close_radius` pixels (bridges dark creases and shadow
+//     cracks), then opening by `open_radius` (removes specks);
+//  4. components: the largest 8-connected foreground component and every other one of at least
+//     `min_component_fraction` of its area are kept; background holes inside them are filled
+//     when `fill_holes` (a visual hull cannot use a hole a single view sees through anyway).
+struct SilhouetteOptions {
+  int threshold = -1;                  // 0..255 on luminance; -1 = Otsu
+  double threshold_scale = 0.75;
+  int close_radius = 4;
+  int open_radius = 1;
+  double min_component_fraction = 0.05;
+  bool fill_holes = true;
+};
+
+struct SilhouetteReport {
+  int threshold = 0;                   // the threshold used (after threshold_scale)
+  int otsu_threshold = -1;             // Otsu's threshold before scaling (-1 when not computed)
+  uint32_t components = 0, components_kept = 0;
+  double foreground_fraction = 0;
+};
+
+// A 1-channel 8-bit mask (255 = object, 0 = background) of the photo's size. Throws
+// texforge::Error for an empty or non-8-bit photo.
+Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = {}, SilhouetteReport* report = nullptr);
+
+struct SilhouetteView {
+  Camera camera;
+  Image mask;  // 1 channel 8-bit of the camera's size; >= 128 = object
+};
+
+struct HullOptions {
+  double voxel = 0;      // grid spacing in world units; 0 = from `accuracy`, else from `resolution`
+  double accuracy = 0;   // target surface accuracy in world units (voxel = 2 * accuracy); 0 = unused
+  int resolution = 160;  // grid cells along the box's longest side when voxel and accuracy are 0
+  int refine_steps = 6;  // bisection halvings of each surface vertex along its grid edge
+  int min_views = 0;     // images a kept point must project into; 0 = three quarters of the views (at least 1)
+};
+
+struct HullReport {
+  double voxel = 0;
+  Vec3d box_min{}, box_max{};
+  int cells[3] = {0, 0, 0};
+  uint64_t octree_cells = 0;    // cells classified by the conservative test
+  uint64_t exact_points = 0;    // grid points tested exactly
+  uint64_t inside_points = 0;
+  double volume = 0;            // enclosed volume of the surface mesh
+  uint32_t vertices = 0, faces = 0;
+  double seconds_carve = 0, seconds_surface = 0;
+};
+
+// The visual hull's surface: a closed, two-manifold, outward-oriented triangle mesh (several
+// components when the silhouettes make several). Throws texforge::Error when there are no views,
+// a mask's size differs from its camera's, or nothing survives carving.
+Mesh visual_hull(const std::vector<SilhouetteView>& views, const HullOptions& options = {}, HullReport* report = nullptr,
+                 const ProgressCallback& progress = {});
+
+// Enclosed volume of a closed, consistently oriented mesh (divergence theorem; positive when the
+// triangles are counter-clockwise seen from outside).
+double enclosed_volume(const Mesh& mesh);
+
+}  // namespace texforge

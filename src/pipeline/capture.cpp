@@ -1,0 +1,112 @@
+// capture_asset: photos -> silhouettes -> hull -> prepared mesh -> atlas -> texture (pipeline.hpp).
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+
+#include "core/error.hpp"
+#include "io/io.hpp"
+#include "pipeline/pipeline.hpp"
+
+namespace texforge {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Timer {
+  std::vector<CaptureStage>& out;
+  Clock::time_point t0 = Clock::now();
+  void lap(const char* stage) {
+    const auto t1 = Clock::now();
+    out.push_back({stage, std::chrono::duration<double>(t1 - t0).count()});
+    t0 = t1;
+  }
+};
+
+}  // namespace
+
+Mesh capture_asset(const std::vector<PhotoView>& views, const CaptureOptions& o, CaptureReport* out,
+                   const ProgressCallback& progress) {
+  if (views.empty()) throw Error("capture: no photos");
+  CaptureReport r;
+  Timer timer{r.times};
+
+  // Silhouettes: the given masks, or segmentation of the photo.
+  const size_t n = views.size();
+  r.silhouettes.resize(n);
+  r.segmented.resize(n);
+  std::vector<SilhouetteView> sil(n);
+  for (size_t i = 0; i < n; ++i) {
+    const PhotoView& v = views[i];
+    if (v.image.width != v.camera.width || v.image.height != v.camera.height)
+      throw Error(v.name, "photo is " + std::to_string(v.image.width) + "x" + std::to_string(v.image.height) + " but its camera is " +
+                              std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height));
+    if (!v.mask.empty() && (v.mask.width != v.image.width || v.mask.height != v.image.height || v.mask.channels != 1))
+      throw Error(v.name, "mask must be 1 channel of the photo's size");
+    sil[i].camera = v.camera;
+    r.segmented[i] = v.mask.empty();
+  }
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    if (views[i].mask.empty()) {
+      sil[i].mask = segment_silhouette(views[i].image, o.silhouette, &r.silhouettes[i]);
+    } else {
+      sil[i].mask = views[i].mask;
+      size_t on = 0;
+      for (uint8_t m : sil[i].mask.data) on += m >= 128;
+      r.silhouettes[i].foreground_fraction = double(on) / double(sil[i].mask.data.size());
+    }
+  });
+  report(progress, "silhouettes", 1);
+  timer.lap("silhouettes");
+
+  // Visual hull, then the mesh a web viewer wants: one clean closed surface, a few thousand faces.
+  Mesh mesh = visual_hull(sil, o.hull, &r.hull, progress);
+  timer.lap("hull");
+  r.components_removed = remove_small_components(mesh, o.min_component_fraction);
+  r.faces_hull = uint32_t(mesh.triangles.size());
+  r.volume_hull = enclosed_volume(mesh);
+  taubin_smooth(mesh, o.smooth);
+  report(progress, "smooth", 1);
+  timer.lap("smooth");
+  mesh = simplify(mesh, o.simplify, &r.simplify);
+  report(progress, "simplify", 1);
+  timer.lap("simplify");
+  r.faces_final = uint32_t(mesh.triangles.size());
+  r.volume_final = enclosed_volume(mesh);
+  r.closed_manifold = is_closed_manifold(mesh);
+
+  // Atlas and photo texture.
+  UnwrapOptions uo = o.unwrap;
+  uo.pack.resolution = uint32_t(o.texture.resolution);
+  r.charts = unwrap(mesh, uo, progress).charts;
+  timer.lap("unwrap");
+  std::vector<PhotoView> tv;
+  if (o.mask_texture) {
+    tv = views;
+    for (size_t i = 0; i < n; ++i) tv[i].mask = sil[i].mask;
+  }
+  const Image tex = texture_from_photos(mesh, o.mask_texture ? tv : views, o.texture, &r.texture, progress);
+  tv.clear();
+  r.coverage = r.texture.texels ? 1.0 - double(r.texture.texels_unseen) / double(r.texture.texels) : 0.0;
+  timer.lap("texture");
+
+  // One material, the texture embedded as PNG.
+  Texture t;
+  t.uri = "texture.png";
+  t.mime_type = "image/png";
+  t.data = io::encode_image(tex, ".png");
+  mesh.textures = {std::move(t)};
+  Material mat;
+  mat.name = "photo_texture";
+  mat.base_color_texture = 0;
+  mesh.materials = {mat};
+  mesh.segments = {{"capture", 0}};
+  mesh.face_segment.assign(mesh.triangles.size(), 0);
+  mesh.face_chart.clear();
+  timer.lap("encode");
+  for (size_t i = 0; i < n; ++i) r.masks.push_back(std::move(sil[i].mask));
+  if (out) *out = std::move(r);
+  return mesh;
+}
+
+}  // namespace texforge
