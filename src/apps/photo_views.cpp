@@ -18,11 +18,16 @@ Image load_photo(const std::string& path) {
   return img;
 }
 
-Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+fs::path mask_path(const std::string& dir, const std::string& image_name) {
   const fs::path stem = fs::path(image_name).stem();
   fs::path p = fs::path(dir) / (stem.string() + ".png");
   if (!fs::exists(p)) p = fs::path(dir) / fs::path(image_name).filename();
   if (!fs::exists(p)) throw Error(p.string(), "mask not found for image " + image_name);
+  return p;
+}
+
+Image load_mask(const std::string& dir, const std::string& image_name, const Image& photo) {
+  const fs::path p = mask_path(dir, image_name);
   Image m = io::read_image(p.string());
   if (m.width != photo.width || m.height != photo.height)
     throw Error(p.string(), "mask is " + std::to_string(m.width) + "x" + std::to_string(m.height) + " but its photo is " +
@@ -36,7 +41,7 @@ Image load_mask(const std::string& dir, const std::string& image_name, const Ima
 }
 
 std::vector<PhotoView> load_photo_views(const std::string& cameras, const std::string& images, const std::string& masks,
-                                        bool middlebury_half_pixel) {
+                                        bool middlebury_half_pixel, bool lazy) {
   io::CameraReadOptions co;
   if (middlebury_half_pixel) co.middlebury_pixel_centers = io::PixelCenters::half;
   const io::CameraSet cams = io::read_cameras(cameras, images, co);
@@ -48,8 +53,16 @@ std::vector<PhotoView> load_photo_views(const std::string& cameras, const std::s
     v.name = cv.image_path.empty() ? cv.name : cv.image_path;
     v.camera = cv.camera;
     if (cv.image_path.empty()) throw Error(cameras, "camera '" + cv.name + "' has no image");
-    v.image = load_photo(cv.image_path);
-    if (!masks.empty()) v.mask = load_mask(masks, cv.name, v.image);
+    if (lazy) {
+      if (!masks.empty()) mask_path(masks, cv.name);
+      v.load = [path = cv.image_path, masks, name = cv.name](Image& image, Image& mask) {
+        image = load_photo(path);
+        if (!masks.empty()) mask = load_mask(masks, name, image);
+      };
+    } else {
+      v.image = load_photo(cv.image_path);
+      if (!masks.empty()) v.mask = load_mask(masks, cv.name, v.image);
+    }
     views.push_back(std::move(v));
   }
   return views;

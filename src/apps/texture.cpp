@@ -103,7 +103,8 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       if (!o->masks.empty()) v.mask = load_mask(o->masks, fs::path(o->image).filename().string(), v.image);
       views.push_back(std::move(v));
     } else {
-      views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel);
+      // Decoded on demand by the photo module (memory stays flat in the number of photos).
+      views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel, /*lazy=*/true);
     }
     bool unwrapped = false;
     if (!o->keep_uvs || mesh.uv.empty()) {

@@ -1,6 +1,7 @@
 // capture_asset: photos -> silhouettes -> hull -> prepared mesh -> atlas -> texture (pipeline.hpp).
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "core/error.hpp"
@@ -25,9 +26,17 @@ struct Timer {
 
 }  // namespace
 
-Mesh capture_asset(const std::vector<PhotoView>& views, const CaptureOptions& o, CaptureReport* out,
+Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o, CaptureReport* out,
                    const ProgressCallback& progress) {
-  if (views.empty()) throw Error("capture: no photos");
+  if (given.empty()) throw Error("capture: no photos");
+  // Every silhouette is needed at once: views that decode on demand are decoded now.
+  std::vector<PhotoView> decoded;
+  if (std::any_of(given.begin(), given.end(), [](const PhotoView& v) { return v.image.empty() && v.load; })) {
+    decoded = given;
+    for (PhotoView& v : decoded)
+      if (v.image.empty() && v.load) v.load(v.image, v.mask), v.load = nullptr;
+  }
+  const std::vector<PhotoView>& views = decoded.empty() ? given : decoded;
   CaptureReport r;
   Timer timer{r.times};
 
