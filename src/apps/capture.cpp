@@ -45,6 +45,9 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--smooth", o->c.smooth.iterations, "Taubin smoothing iterations (0 = none)")->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--min-views", o->c.hull.min_views, "Images a hull point must project into (0 = half the views)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--texture-mask-dilation", o->c.texture_mask_dilation,
+                 "Texture from photo pixels inside the silhouette grown by N pixels (-1: photos unmasked)")
+      ->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   app.add_option("--save-masks", o->masks_out, "Write the silhouettes used to this folder (<image stem>.png)");
   app.add_option("--report", o->report, "Write a JSON report to this file");

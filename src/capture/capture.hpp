@@ -68,6 +68,9 @@ struct SilhouetteReport {
 // texforge::Error for an empty or non-8-bit photo.
 Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = {}, SilhouetteReport* report = nullptr);
 
+// The mask grown by a disk of `radius` pixels (a conservative silhouette); radius <= 0 copies it.
+Image dilate_mask(const Image& mask, int radius);
+
 struct SilhouetteView {
   Camera camera;
   Image mask;  // 1 channel 8-bit of the camera's size; >= 128 = object

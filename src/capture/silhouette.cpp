@@ -95,4 +95,14 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   return mask;
 }
 
+Image dilate_mask(const Image& mask, int radius) {
+  if (radius <= 0 || mask.empty()) return mask;
+  if (mask.type != PixelType::u8 || mask.channels != 1) throw Error("dilate_mask: the mask must be 1-channel 8-bit");
+  Image out = mask;
+  const cv::Mat src(mask.height, mask.width, CV_8U, const_cast<uint8_t*>(mask.data.data()), mask.row_bytes());
+  cv::Mat dst(out.height, out.width, CV_8U, out.data.data(), out.row_bytes());
+  cv::dilate(src, dst, disk(radius), {-1, -1}, 1, cv::BORDER_REPLICATE);
+  return out;
+}
+
 }  // namespace texforge

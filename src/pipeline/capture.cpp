@@ -90,11 +90,9 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   r.charts = unwrap(mesh, uo, progress).charts;
   timer.lap("unwrap");
   std::vector<PhotoView> tv;
-  if (o.mask_texture) {
-    tv = views;
-    for (size_t i = 0; i < n; ++i) tv[i].mask = sil[i].mask;
-  }
-  const Image tex = texture_from_photos(mesh, o.mask_texture ? tv : views, o.texture, &r.texture, progress);
+  tv = views;
+  for (size_t i = 0; i < n; ++i) tv[i].mask = o.texture_mask_dilation >= 0 ? dilate_mask(sil[i].mask, o.texture_mask_dilation) : Image{};
+  const Image tex = texture_from_photos(mesh, tv, o.texture, &r.texture, progress);
   tv.clear();
   r.coverage = r.texture.texels ? 1.0 - double(r.texture.texels_unseen) / double(r.texture.texels) : 0.0;
   timer.lap("texture");

@@ -28,7 +28,9 @@ struct CaptureOptions {
   SimplifyOptions simplify;            // target_faces = 4500 by default
   UnwrapOptions unwrap;
   PhotoTextureOptions texture;         // resolution is set to 4096 by default here
-  bool mask_texture = true;            // texture only from pixels inside each silhouette
+  // Texture only from pixels inside each silhouette grown by this many pixels (the simplified,
+  // smoothed surface strays a little outside the hull at the rims); < 0: photos unmasked.
+  int texture_mask_dilation = 2;
   CaptureOptions() { texture.resolution = 4096; }
 };
 

@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "topology/topology.hpp"
@@ -49,6 +50,8 @@ void compact_vertices(Mesh& m) {
   m.colors.swap(col);
 }
 
+void split_pinched_vertices(Mesh& m);
+
 // Edge collapses that ignore the link condition leave two kinds of defect on a closed mesh:
 // "fins", a face and its twin on the same three vertices (removed together, which makes their
 // four-face edges manifold again), and pinched vertices where two fans of faces meet at one
@@ -72,11 +75,16 @@ void repair_collapse_defects(Mesh& m) {
     if (!drop[f]) kept.push_back(m.triangles[f]);
   m.triangles.swap(kept);
 
+  split_pinched_vertices(m);
   // A fin glued along one edge leaves a small hole where it is removed: close it with a fan.
   for (const std::vector<uint32_t>& loop : build_topology(m).boundary_loops)
     if (loop.size() >= 3 && loop.size() <= 8)
       for (size_t k = 1; k + 1 < loop.size(); ++k) m.triangles.push_back({loop[0], loop[k + 1], loop[k]});
+  split_pinched_vertices(m);
+}
 
+// Each fan of faces around a vertex beyond the first gets its own copy of the vertex.
+void split_pinched_vertices(Mesh& m) {
   // Fans: corners of one vertex joined across manifold edges (union-find over corners).
   const Topology topo = build_topology(m);
   std::vector<uint32_t> parent(m.triangles.size() * 3);
@@ -178,8 +186,12 @@ Mesh simplify(const Mesh& mesh, const SimplifyOptions& o, SimplifyReport* report
     std::vector<uint32_t> idx(n), dst(n);
     for (size_t f = 0; f < mesh.triangles.size(); ++f)
       for (int c = 0; c < 3; ++c) idx[f * 3 + size_t(c)] = mesh.triangles[f][size_t(c)];
-    double target = o.target_faces;
-    for (int a = 0; a < std::max(1, o.attempts); ++a, target *= 1.15) {
+    // Budgets tried: the target, then a few slightly smaller ones (the result stays within the
+    // budget), then larger ones.
+    std::vector<double> budgets;
+    for (int a = 0; a < std::max(1, o.attempts); ++a) budgets.push_back(o.target_faces * (1.0 - 0.04 * a));
+    for (int a = 1; a <= std::max(1, o.attempts); ++a) budgets.push_back(o.target_faces * std::pow(1.15, a));
+    for (const double target : budgets) {
       ++r.attempts;
       float err = 0;
       const size_t m = meshopt_simplify(dst.data(), idx.data(), n, &mesh.positions[0].x, mesh.positions.size(), sizeof(Vec3f),

@@ -28,10 +28,13 @@ void taubin_smooth(Mesh& mesh, const SmoothOptions& options = {});
 uint32_t remove_small_components(Mesh& mesh, double min_fraction);
 
 // Simplification to a face budget with meshoptimizer's edge-collapse simplifier (quadric error,
-// positions only), then unused vertices dropped. A mesh that was closed and two-manifold must stay
-// so: when a result is not (meshoptimizer does not promise it), the budget is raised by 15% and
-// simplification retried from the input, up to `attempts` times; if none succeeds the input is
-// returned unchanged and the report says so. Keeps positions and triangles only.
+// positions only), then unused vertices dropped. meshoptimizer does not check the link condition,
+// so on thin parts it can leave fins (a face and its twin), pinched vertices and small holes;
+// these are repaired (fins removed, pinched fans given their own vertex copy, holes of <= 8 edges
+// closed). A mesh that was closed and two-manifold must stay so: when a repaired result is not,
+// simplification is retried from the input with budgets 4% smaller (`attempts` times: the face
+// count stays within the target), then 15% larger; if none succeeds the input is returned
+// unchanged and the report says so. Keeps positions and triangles only.
 struct SimplifyOptions {
   uint32_t target_faces = 4500;
   float max_error = 1.0f;   // meshopt target error, relative to the mesh's extent (1 = unbounded)
