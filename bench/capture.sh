@@ -5,7 +5,7 @@
 # mask (texforge's own segmentation, saved by --save-masks, and a plain 0.19 threshold) and PSNR
 # inside it. Then the bundled-sample timing: texforge render's turntable frames of data/spot
 # captured back (with and without the rendered masks). Run by hand, not in CI.
-#   bench/capture.sh                     ARGS="--faces 4500" (extra capture options)
+#   bench/capture.sh                     ARGS="--faces 4500" (extra capture options), PARTS="dino spot"
 # Writes $BENCH_OUT (default /tmp/texforge-capture-bench)/... and a table on stdout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,11 +15,14 @@ tf="${TEXFORGE:-build/texforge}"
 [ -x "$tf" ] || { echo "capture.sh: build texforge first (scripts/setup)" >&2; exit 1; }
 out="${BENCH_OUT:-/tmp/texforge-capture-bench}"
 args="${ARGS:-}"
+parts="${PARTS:-dino spot}"
 py=/usr/bin/python3
 rm -rf "$out" && mkdir -p "$out"
 
 dino="$data/middlebury/dinoSparseRing"
-if [ -d "$dino" ]; then
+if [[ " $parts " != *" dino "* ]]; then
+  :
+elif [ -d "$dino" ]; then
   d="$out/dino"
   mkdir -p "$d/renders"
   start=$(date +%s.%N)
@@ -31,7 +34,7 @@ if [ -d "$dino" ]; then
   i=0
   for n in ${names//,/ }; do
     s="${n%.*}"
-    "$tf" render "$d/dino.glb" --cameras "$dino/dinoSR_par.txt" --camera $i --shading mask -o "$d/renders/mask_$s.png" -q
+    "$tf" render "$d/dino.glb" --cameras "$dino/dinoSR_par.txt" --camera $i --shading mask --background 0,0,0 -o "$d/renders/mask_$s.png" -q
     "$tf" render "$d/dino.glb" --cameras "$dino/dinoSR_par.txt" --camera $i --background 0,0,0 -o "$d/renders/tex_$s.png" -q
     i=$((i + 1))
   done
@@ -42,6 +45,7 @@ else
 fi
 
 # The bundled sample: 24 turntable frames of data/spot rendered by texforge, captured back.
+[[ " $parts " == *" spot "* ]] || exit 0
 s="$out/spot"
 "$tf" render data/spot/spot.obj --turntable 24 --frames "$s/frames" -q
 for masks in "" "--masks $s/frames/masks"; do

@@ -36,6 +36,7 @@ def main():
     ap.add_argument('--renders', required=True)
     ap.add_argument('--masks')
     ap.add_argument('--json')
+    ap.add_argument('--iou-only', action='store_true', help='no textured renders: IoU only')
     a = ap.parse_args()
     rows = []
     for name in a.names.split(','):
@@ -45,10 +46,12 @@ def main():
         thr = lum > 0.19 * 255
         ref = to_mask(read_png(os.path.join(a.masks, stem + '.png'))) if a.masks else thr
         rmask = to_mask(read_png(os.path.join(a.renders, f'mask_{stem}.png')))
-        tex = read_png(os.path.join(a.renders, f'tex_{stem}.png'))[..., :3].astype(np.float64)
-        mse = float(((tex[ref] - photo[ref]) ** 2).mean())
+        mse = float('nan')
+        if not a.iou_only:
+            tex = read_png(os.path.join(a.renders, f'tex_{stem}.png'))[..., :3].astype(np.float64)
+            mse = float(((tex[ref] - photo[ref]) ** 2).mean())
         rows.append({'image': name, 'iou': iou(rmask, ref), 'iou_threshold_0.19': iou(rmask, thr),
-                     'psnr': 10 * math.log10(255 ** 2 / mse) if mse > 0 else 99.0})
+                     'psnr': (10 * math.log10(255 ** 2 / mse) if mse > 0 else 99.0) if mse == mse else float('nan')})
     mean = {k: sum(r[k] for r in rows) / len(rows) for k in ('iou', 'iou_threshold_0.19', 'psnr')}
     mean['iou_min'] = min(r['iou'] for r in rows)
     print(f"{'image':<18} {'IoU':>7} {'IoU(0.19)':>10} {'PSNR dB':>8}")

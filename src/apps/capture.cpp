@@ -68,6 +68,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     for (const std::string& w : r.texture.warnings) print_warning(w);
 
     io::WriteReport wr;
+    if (const fs::path parent = fs::path(o->output).parent_path(); !parent.empty()) fs::create_directories(parent);
     io::write_mesh(mesh, o->output, {}, &wr);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!o->masks_out.empty()) {
