@@ -78,7 +78,7 @@ struct SilhouetteView {
 
 struct HullOptions {
   double voxel = 0;      // grid spacing in world units; 0 = from `accuracy`, else from `resolution`
-  double accuracy = 0;   // target surface accuracy in world units (voxel = 2 * accuracy); 0 = unused
+  double accuracy = 0;   // target surface accuracy in world units: the grid spacing (voxel = accuracy); 0 = unused
   int resolution = 160;  // grid cells along the box's longest side when voxel and accuracy are 0
   int refine_steps = 6;  // bisection halvings of each surface vertex along its grid edge
   int min_views = 0;     // images a kept point must project into; 0 = three quarters of the views (at least 1)
