@@ -38,18 +38,23 @@
 
 namespace texforge {
 
-// Foreground segmentation for a product on a plain dark background.
-//  1. luminance Y = 0.2126 R + 0.7152 G + 0.0722 B (on the stored sRGB values, 0..255);
-//  2. threshold: `threshold` if >= 0, else Otsu's (the split of Y's histogram that maximizes the
-//     between-class variance), times `threshold_scale` (< 1: conservative, keeps dark shadows on
-//     the object, as a visual hull must never cut the object);
+// Foreground segmentation for a product on a plain background.
+//  1. a feature that is low on the background: for a dark background, luminance
+//     Y = 0.2126 R + 0.7152 G + 0.0722 B (on the stored sRGB values, 0..255); for a light one
+//     (the image border's median colour has Y > 128), the largest per-channel difference from
+//     that median colour;
+//  2. threshold: `threshold` if >= 0; else, dark background: Otsu's (the split of Y's histogram
+//     that maximizes the between-class variance) times `threshold_scale` (< 1: conservative,
+//     keeps dark shadows on the object, as a visual hull must never cut the object); light
+//     background: max(10, 2 x the 99th percentile of the border's feature), just above the
+//     background's own noise (white products with dark details make Otsu split the wrong modes);
 //  3. morphology: closing by a disk of `close_radius` pixels (bridges dark creases and shadow
 //     cracks), then opening by `open_radius` (removes specks);
 //  4. components: the largest 8-connected foreground component and every other one of at least
 //     `min_component_fraction` of its area are kept; background holes inside them are filled
 //     when `fill_holes` (a visual hull cannot use a hole a single view sees through anyway).
 struct SilhouetteOptions {
-  int threshold = -1;                  // 0..255 on luminance; -1 = Otsu
+  int threshold = -1;                  // 0..255 on the feature; -1 = Otsu
   double threshold_scale = 0.75;
   int close_radius = 4;
   int open_radius = 1;
@@ -62,6 +67,7 @@ struct SilhouetteReport {
   int otsu_threshold = -1;             // Otsu's threshold before scaling (-1 when not computed)
   uint32_t components = 0, components_kept = 0;
   double foreground_fraction = 0;
+  bool light_background = false;       // the feature was the distance from the border's colour
 };
 
 // A 1-channel 8-bit mask (255 = object, 0 = background) of the photo's size. Throws

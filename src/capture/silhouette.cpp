@@ -3,6 +3,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <vector>
 #include <cmath>
 
 #include "capture/capture.hpp"
@@ -28,6 +31,42 @@ cv::Mat luminance(const Image& photo) {
   return y;
 }
 
+// Per-channel median of the image border: the background colour of a product photo.
+std::array<int, 3> border_median(const Image& photo) {
+  std::array<std::vector<uint8_t>, 3> v;
+  const int c = photo.channels;
+  auto add = [&](int x, int y) {
+    const uint8_t* p = photo.row<uint8_t>(y) + size_t(x) * c;
+    for (int k = 0; k < 3; ++k) v[size_t(k)].push_back(p[c >= 3 ? k : 0]);
+  };
+  for (int x = 0; x < photo.width; ++x) add(x, 0), add(x, photo.height - 1);
+  for (int y = 1; y + 1 < photo.height; ++y) add(0, y), add(photo.width - 1, y);
+  std::array<int, 3> m{};
+  for (int k = 0; k < 3; ++k) {
+    auto& a = v[size_t(k)];
+    std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+    m[size_t(k)] = a[a.size() / 2];
+  }
+  return m;
+}
+
+// Light background: the largest per-channel difference from the background colour.
+cv::Mat background_distance(const Image& photo, const std::array<int, 3>& bg) {
+  cv::Mat d(photo.height, photo.width, CV_8U);
+  const int c = photo.channels;
+  for (int r = 0; r < photo.height; ++r) {
+    const uint8_t* src = photo.row<uint8_t>(r);
+    uint8_t* dst = d.ptr<uint8_t>(r);
+    for (int x = 0; x < photo.width; ++x) {
+      const uint8_t* p = src + size_t(x) * c;
+      int m = 0;
+      for (int k = 0; k < 3; ++k) m = std::max(m, std::abs(int(p[c >= 3 ? k : 0]) - bg[size_t(k)]));
+      dst[x] = uint8_t(m);
+    }
+  }
+  return d;
+}
+
 cv::Mat disk(int radius) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * radius + 1, 2 * radius + 1}); }
 
 }  // namespace
@@ -36,11 +75,24 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   if (photo.empty()) throw Error("segment_silhouette: empty photo");
   if (photo.type != PixelType::u8) throw Error("segment_silhouette: the photo must be 8-bit");
   SilhouetteReport r;
-  const cv::Mat y = luminance(photo);
+  // Dark background: luminance. Light background (the border's median luminance is above mid
+  // grey): distance from the border's colour, so a light object on white still stands out.
+  const std::array<int, 3> bg = border_median(photo);
+  r.light_background = 0.2126 * bg[0] + 0.7152 * bg[1] + 0.0722 * bg[2] > 128;
+  const cv::Mat y = r.light_background ? background_distance(photo, bg) : luminance(photo);
 
   // 1-2. Threshold (Otsu unless given), scaled down so dark parts of the object stay in.
   int t = o.threshold;
-  if (t < 0) {
+  if (t < 0 && r.light_background) {
+    // Objects on white are often white themselves with dark details, so the feature has three
+    // modes (background, object, details) and Otsu splits the wrong two: the threshold sits
+    // just above the background's own spread instead (2 x the 99th percentile on the border).
+    std::vector<uint8_t> border;
+    for (int x = 0; x < y.cols; ++x) border.push_back(y.at<uint8_t>(0, x)), border.push_back(y.at<uint8_t>(y.rows - 1, x));
+    for (int row = 1; row + 1 < y.rows; ++row) border.push_back(y.at<uint8_t>(row, 0)), border.push_back(y.at<uint8_t>(row, y.cols - 1));
+    std::nth_element(border.begin(), border.begin() + border.size() * 99 / 100, border.end());
+    t = std::max(10, 2 * int(border[border.size() * 99 / 100]));
+  } else if (t < 0) {
     cv::Mat unused;
     r.otsu_threshold = int(cv::threshold(y, unused, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU));
     t = int(std::lround(r.otsu_threshold * o.threshold_scale));

@@ -139,6 +139,7 @@ TEST(Capture, SegmentationFindsTheObjectOnADarkBackground) {
   EXPECT_GT(r.otsu_threshold, 25);
   EXPECT_LT(r.otsu_threshold, 200);
   EXPECT_EQ(r.components_kept, 1u);
+  EXPECT_FALSE(r.light_background);
   size_t both = 0, either = 0;
   for (int y = 0; y < 150; ++y)
     for (int x = 0; x < 200; ++x) {
@@ -147,6 +148,31 @@ TEST(Capture, SegmentationFindsTheObjectOnADarkBackground) {
     }
   EXPECT_GT(double(both) / double(either), 0.98);  // the crack is closed, the speck gone
   EXPECT_EQ(m.row<uint8_t>(11)[181], 0);
+}
+
+TEST(Capture, SegmentationOfAPaleObjectWithDarkSpotsOnWhite) {
+  // White background, a pale disk (close to white) with dark spots, one of them on its rim.
+  Image img = make_image(200, 150, 3, PixelType::u8, ColorSpace::srgb);
+  auto in_disk = [](int x, int y) { return (x - 100) * (x - 100) + (y - 75) * (y - 75) < 55 * 55; };
+  auto in_spot = [](int x, int y) { return (x - 60) * (x - 60) + (y - 75) * (y - 75) < 15 * 15 || (x - 110) * (x - 110) + (y - 60) * (y - 60) < 12 * 12; };
+  for (int y = 0; y < 150; ++y)
+    for (int x = 0; x < 200; ++x) {
+      uint8_t* p = img.row<uint8_t>(y) + 3 * x;
+      const bool d = in_disk(x, y);
+      p[0] = d ? (in_spot(x, y) ? 20 : 250) : 255;
+      p[1] = d ? (in_spot(x, y) ? 20 : 232) : 255;
+      p[2] = d ? (in_spot(x, y) ? 20 : 225) : 255;
+    }
+  SilhouetteReport r;
+  const Image m = segment_silhouette(img, {}, &r);
+  EXPECT_TRUE(r.light_background);
+  size_t both = 0, either = 0;
+  for (int y = 0; y < 150; ++y)
+    for (int x = 0; x < 200; ++x) {
+      const bool a = m.row<uint8_t>(y)[x] >= 128, b = in_disk(x, y);
+      both += a && b, either += a || b;
+    }
+  EXPECT_GT(double(both) / double(either), 0.98);  // the whole disk, not its dark spots
 }
 
 TEST(Capture, SphereHullContainsTheSphereAndMatchesTheAnalyticHull) {
