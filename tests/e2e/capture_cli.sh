@@ -2,7 +2,8 @@
 # texforge capture end to end on a scene texforge makes itself: 16 turntable frames of the bundled
 # data/spot (texforge render --frames: images, masks, cameras.json), captured back with the masks
 # and at small sizes. Checks the GLB (embedded texture), the report (face budget, closed
-# two-manifold, coverage, stage timings), --save-masks; bad input gives a one-line error, exit 1
+# two-manifold, coverage, stage timings), --save-masks, segmentation without masks (white
+# background: the same hull volume within 3%); bad input gives a one-line error, exit 1
 # (2 for usage), and leaves no output behind.
 set -u
 : "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
@@ -32,6 +33,20 @@ sys.exit(0 if ok else 1)
 PY
 "$TEXFORGE" capture --cameras "$tmp/f/cameras.json" --images "$tmp/f/images" --masks "$tmp/f/masks" -o "$tmp/j.glb" --json "${small[@]}" \
   | "$py" -c "import json,sys; r=json.load(sys.stdin); sys.exit(0 if r['faces']['final'] <= 1000 else 1)" || die "--json report"
+
+# Without masks: the frames' plain white background is segmented; the hull's volume must agree
+# with the one carved from the rendered masks (anti-aliased rims make it slightly larger).
+"$TEXFORGE" capture --cameras "$tmp/f/cameras.json" --images "$tmp/f/images" -o "$tmp/seg.glb" --report "$tmp/seg.json" "${small[@]}" \
+  || die "capture without masks"
+"$py" - "$tmp/r.json" "$tmp/seg.json" <<'PY' || fail=1
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+va, vb = a["volume"]["hull"], b["volume"]["hull"]
+ok = all(s["segmented"] and s["background"] == "light" for s in b["silhouettes"]) and b["closed_manifold"] \
+     and abs(vb - va) < 0.03 * va
+if not ok: print(f"FAIL: segmented capture: hull volume {vb} vs {va} with masks; {json.dumps(b['silhouettes'][:2])}")
+sys.exit(0 if ok else 1)
+PY
 
 # Bad input: one line on stderr, the exit status, no output file.
 expect_error() {  # STATUS PATTERN OUTPUT ARGS...
