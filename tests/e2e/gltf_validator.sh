@@ -53,6 +53,16 @@ if "$TEXFORGE" unwrap "$src/data/spot/spot.obj" -o "$tmp/spot_u.obj" -q 2>"$tmp/
 else
   echo "FAIL: bake spot: $(cat "$tmp/log")"; fail=1
 fi
+# A captured GLB (texforge capture on turntable frames texforge renders of the bundled Spot).
+out="$tmp/spot_captured.glb"
+if "$TEXFORGE" render "$src/data/spot/spot.obj" --turntable 12 --frames "$tmp/frames" -q 2>"$tmp/log" &&
+   "$TEXFORGE" capture --cameras "$tmp/frames/cameras.json" --images "$tmp/frames/images" --masks "$tmp/frames/masks" \
+     --grid 64 --faces 1000 --resolution 256 -o "$out" -q 2>"$tmp/log"; then
+  if ! node "$src/tests/e2e/gltf_validate.mjs" "$out"; then fail=1; fi
+  checked=$((checked + 1))
+else
+  echo "FAIL: capture spot: $(cat "$tmp/log")"; fail=1
+fi
 echo "gltf validator: $checked files checked"
 [ $checked -gt 0 ] || { echo "SKIP: nothing could be converted"; exit 77; }
 exit $fail
