@@ -4,6 +4,7 @@
 // Carlo), and the surface must be closed and two-manifold; segmentation, smoothing,
 // simplification and the whole capture recipe are checked on the same scene.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <random>
@@ -200,7 +201,7 @@ TEST(Capture, SphereHullContainsTheSphereAndMatchesTheAnalyticHull) {
   EXPECT_LT(double(r.exact_points), 0.5 * (r.cells[0] + 1.0) * (r.cells[1] + 1.0) * (r.cells[2] + 1.0));
 }
 
-TEST(Capture, HullIsDeterministicAndRespectsTheVoxelSize) {
+TEST(Capture, HullIsDeterministicOverThreadCountsAndRespectsTheVoxelSize) {
   const Scene& s = sphere_scene();
   HullOptions o;
   o.voxel = 0.05;
@@ -208,7 +209,11 @@ TEST(Capture, HullIsDeterministicAndRespectsTheVoxelSize) {
   const Mesh a = visual_hull(s.silhouettes, o, &r);
   EXPECT_DOUBLE_EQ(r.voxel, 0.05);
   EXPECT_NEAR(r.cells[0] * 0.05, 2.0, 0.5);  // the box fits the sphere (+ a margin of voxels)
-  const Mesh b = visual_hull(s.silhouettes, o);
+  Mesh b;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);  // same output on one thread
+    b = visual_hull(s.silhouettes, o);
+  }
   EXPECT_EQ(a.triangles, b.triangles);
   EXPECT_EQ(a.positions, b.positions);
 }
