@@ -22,6 +22,9 @@
 //     the mesh is watertight and manifold by construction, with no case table. Each vertex sits
 //     on a grid edge whose ends disagree, moved onto the silhouette boundary by bisection with the
 //     exact point test (`refine_steps` halvings).
+// The cell test is exact for pinhole cameras (a box's image lies in its corners' convex hull);
+// with lens distortion it is approximate, the 1.5 pixel margin covering mild distortion (the
+// point tests, and so the surface, always use the exact camera model).
 // A point that projects outside a view's image is not carved by that view (objects may leave
 // the frame in some photos), but a point must lie inside at least `min_views` images to stay.
 #pragma once
