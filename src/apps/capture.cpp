@@ -45,6 +45,10 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--smooth", o->c.smooth.iterations, "Taubin smoothing iterations (0 = none)")->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--min-views", o->c.hull.min_views, "Images a hull point must project into (0 = half the views)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--carve-dilation", o->c.carve_dilation,
+                 "Grow the silhouettes by N pixels before carving (slack for calibration / segmentation errors)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   app.add_option("--texture-mask-dilation", o->c.texture_mask_dilation,
                  "Texture from photo pixels inside the silhouette grown by N pixels (-1: photos unmasked)")
       ->capture_default_str();

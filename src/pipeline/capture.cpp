@@ -69,7 +69,14 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   timer.lap("silhouettes");
 
   // Visual hull, then the mesh a web viewer wants: one clean closed surface, a few thousand faces.
-  Mesh mesh = visual_hull(sil, o.hull, &r.hull, progress);
+  Mesh mesh;
+  if (o.carve_dilation > 0) {
+    std::vector<SilhouetteView> grown = sil;
+    tbb::parallel_for(size_t(0), n, [&](size_t i) { grown[i].mask = dilate_mask(sil[i].mask, o.carve_dilation); });
+    mesh = visual_hull(grown, o.hull, &r.hull, progress);
+  } else {
+    mesh = visual_hull(sil, o.hull, &r.hull, progress);
+  }
   timer.lap("hull");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
   r.faces_hull = uint32_t(mesh.triangles.size());

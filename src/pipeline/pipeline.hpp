@@ -23,6 +23,7 @@ namespace texforge {
 struct CaptureOptions {
   SilhouetteOptions silhouette;        // used for views without a mask
   HullOptions hull;
+  int carve_dilation = 0;              // silhouettes grown by this many pixels before carving (calibration slack)
   double min_component_fraction = 0.01;  // hull components smaller than this share of the largest are dropped
   SmoothOptions smooth;
   SimplifyOptions simplify;            // target_faces = 4500 by default
