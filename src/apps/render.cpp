@@ -93,6 +93,35 @@ Image alpha_mask(const Image& rgba) {
   return out;
 }
 
+// CLI11 validators, so malformed values are usage errors (exit 2) named by their option.
+CLI::Validator view_check() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        const auto n = parse_numbers(v, 2, 3);
+        return n && (n->size() == 2 || (*n)[2] > 0) ? "" : "must be AZ,EL or AZ,EL,DIST with DIST > 0 (got '" + v + "')";
+      },
+      "AZ,EL[,DIST]");
+}
+CLI::Validator size_check() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        const auto wh = parse_numbers(v, 2, 2, 'x');
+        const bool ok = wh && std::all_of(wh->begin(), wh->end(), [](double d) { return d >= 1 && d <= 16384 && d == std::floor(d); });
+        return ok ? "" : "must be WxH with integers 1-16384 (got '" + v + "')";
+      },
+      "WxH");
+}
+CLI::Validator background_check() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        if (v == "transparent") return "";
+        const auto rgb = parse_numbers(v, 3, 3);
+        const bool ok = rgb && std::all_of(rgb->begin(), rgb->end(), [](double d) { return d >= 0 && d <= 255; });
+        return ok ? "" : "must be R,G,B with values 0-255, or 'transparent' (got '" + v + "')";
+      },
+      "R,G,B|transparent");
+}
+
 std::string frame_name(int i, int count) {
   const int digits = std::max(3, int(std::to_string(count - 1).size()));
   std::string s = std::to_string(i);
@@ -104,8 +133,8 @@ std::string frame_name(int i, int count) {
 Run add_render(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string model, output, view = "30,20,1", size, shading = "textured", background = "255,255,255";
-    std::string cameras, camera = "0", frames;
-    double fov = 40, elevation = 20;
+    std::string cameras, camera = "0", frames, elevation = "20";
+    double fov = 40;
     int samples = 4, turntable = 0, columns = 0;
     bool json = false, half_pixel = false;
   };
@@ -113,29 +142,53 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   app.add_option("MODEL", o->model, "Mesh to render (.obj .ply .off .stl .wrl .gltf .glb)")->required();
   app.add_option("-o,--output", o->output, "Image to write (.png; a contact sheet with --turntable)");
   auto* view = app.add_option("--view", o->view, "Orbit view AZ,EL[,DIST]: degrees around +y from +z, degrees up, "
-                                                 "distance as a multiple of the bounding-sphere fit")
+                                                 "distance as a multiple of the distance at which the bounding box fits (DIST also sets --turntable's)")
+                   ->check(view_check())
                    ->capture_default_str();
-  auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)");
+  auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)")
+                   ->check(size_check());
   app.add_option("--fov", o->fov, "Vertical field of view in degrees (orbit views)")->check(CLI::Range(1.0, 170.0))->capture_default_str();
   app.add_option("--shading", o->shading, "textured (unlit base colour), shaded (Lambert), normals or mask")
       ->check(CLI::IsMember({"textured", "shaded", "normals", "mask"}))
       ->capture_default_str();
-  app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")->capture_default_str();
+  app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")
+      ->check(background_check())
+      ->capture_default_str();
   app.add_option("--samples", o->samples, "Samples per pixel: 1, 4 or 16")->check(CLI::IsMember({1, 4, 16}))->capture_default_str();
   auto* cams = app.add_option("--cameras", o->cameras,
                               "Render from a calibrated camera (COLMAP, Middlebury par.txt, Bundler, MVE .cam, OpenMVS, JSON), "
                               "at its image size");
-  app.add_option("--camera", o->camera, "Which camera of --cameras: name or index")->capture_default_str();
+  auto* camera = app.add_option("--camera", o->camera, "Which camera of --cameras: name or index")->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
-  auto* turn = app.add_option("--turntable", o->turntable, "N views around +y (azimuths 0, 360/N, ...)")->check(CLI::Range(1, 4096));
-  app.add_option("--elevation", o->elevation, "Turntable elevation in degrees")->capture_default_str();
-  app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
+  auto* turn = app.add_option("--turntable", o->turntable, "N views around +y (azimuths 0, 360/N, ...) per elevation")
+                   ->check(CLI::Range(1, 4096));
+  auto* elevation = app.add_option("--elevation", o->elevation, "Turntable elevation in degrees; a list (10,40) makes one ring per elevation")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            const auto e = parse_numbers(v, 1, 16);
+            const bool ok = e && std::all_of(e->begin(), e->end(), [](double d) { return d >= -90 && d <= 90; });
+            return ok ? "" : "must be up to 16 comma-separated degrees in [-90, 90] (got '" + v + "')";
+          },
+          "DEG[,DEG...]"))
+      ->capture_default_str();
+  auto* columns = app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
   auto* frames = app.add_option("--frames", o->frames, "With --turntable: write DIR/images/NNN.png, DIR/masks/NNN.png, DIR/cameras.json");
   app.add_flag("--json", o->json, "Print a JSON report on stdout");
   cams->excludes(view)->excludes(size)->excludes(turn);
   frames->needs(turn);
+  elevation->needs(turn);
+  columns->needs(turn);
+  camera->needs(cams);
   return [o, &g]() {
-    if (o->output.empty() && o->frames.empty()) throw Error("give -o OUT.png (or --turntable N --frames DIR)");
+    if (o->output.empty() && o->frames.empty()) {
+      print_error("render: give -o OUT.png (or --turntable N --frames DIR)");
+      return 2;
+    }
+    if (o->background == "transparent" && !o->output.empty()) {
+      const std::string ext = extension_of(o->output);
+      if (ext == "jpg" || ext == "jpeg" || ext == "bmp")
+        throw Error(o->output, "a transparent background needs an image format with alpha (.png, .tif, .tga)");
+    }
     const auto t_load = std::chrono::steady_clock::now();
     RenderOptions ro;
     ro.samples = o->samples;
@@ -146,22 +199,15 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     if (o->background == "transparent") {
       ro.transparent = true;
     } else {
-      const auto rgb = parse_numbers(o->background, 3, 3);
-      if (!rgb || std::any_of(rgb->begin(), rgb->end(), [](double v) { return v < 0 || v > 255; }))
-        throw Error("--background must be R,G,B with values 0-255, or 'transparent' (got '" + o->background + "')");
+      const auto rgb = parse_numbers(o->background, 3, 3);  // validated by background_check
       ro.background = {float((*rgb)[0] / 255), float((*rgb)[1] / 255), float((*rgb)[2] / 255)};
     }
     int width = o->turntable > 0 && o->frames.empty() ? 256 : 512, height = width;
     if (!o->size.empty()) {
-      const auto wh = parse_numbers(o->size, 2, 2, 'x');
-      if (!wh || (*wh)[0] < 1 || (*wh)[1] < 1 || (*wh)[0] > 16384 || (*wh)[1] > 16384 || (*wh)[0] != std::floor((*wh)[0]) ||
-          (*wh)[1] != std::floor((*wh)[1]))
-        throw Error("--size must be WxH with integers 1-16384 (got '" + o->size + "')");
+      const auto wh = parse_numbers(o->size, 2, 2, 'x');  // validated by size_check
       width = int((*wh)[0]), height = int((*wh)[1]);
     }
-    const auto v = parse_numbers(o->view, 2, 3);
-    if (!v || (v->size() == 3 && !((*v)[2] > 0)))
-      throw Error("--view must be AZ,EL or AZ,EL,DIST with DIST > 0 (got '" + o->view + "')");
+    const auto v = parse_numbers(o->view, 2, 3);  // validated by view_check
 
     io::ReadReport rr;
     const Mesh mesh = io::read_mesh(o->model, &rr);
@@ -181,17 +227,20 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
       const io::CameraView& cv = pick_camera(set, o->camera, o->cameras);
       cameras.push_back(cv.camera);
       camera_name = cv.name;
+      const Camera& c = cv.camera;
+      if ((c.k1 != 0 || c.k2 != 0 || c.p1 != 0 || c.p2 != 0 || c.k3 != 0) && !g.quiet && !o->json)
+        print_warning(o->cameras + ": camera '" + cv.name + "' has lens distortion: rendered as its undistorted pinhole image");
     } else if (o->turntable > 0) {
-      cameras = turntable_cameras(b, o->turntable, o->elevation, v->size() == 3 ? (*v)[2] : 1.0, width, height, o->fov);
+      cameras = turntable_cameras(b, o->turntable, *parse_numbers(o->elevation, 1, 16), v->size() == 3 ? (*v)[2] : 1.0,
+                                  width, height, o->fov);
     } else {
       cameras.push_back(orbit_camera(b, (*v)[0], (*v)[1], v->size() == 3 ? (*v)[2] : 1.0, width, height, o->fov));
     }
     const double seconds_load = seconds_since(t_load);
 
     const auto t_render = std::chrono::steady_clock::now();
-    std::vector<Image> images;
-    std::vector<RenderReport> reports(cameras.size());
-    for (size_t i = 0; i < cameras.size(); ++i) images.push_back(render(mesh, cameras[i], textures, ro, &reports[i]));
+    std::vector<RenderReport> reports;
+    std::vector<Image> images = render_views(mesh, cameras, textures, ro, &reports);
     const double seconds_render = seconds_since(t_render);
     if (ro.shading == Shading::textured && !reports[0].textured && !o->json && !g.quiet)
       print_warning(o->model + ": no texture or vertex colours to show: rendered shaded");

@@ -21,8 +21,10 @@
 //
 // Colour conventions: textures and vertex colours are sRGB-encoded (unless an Image says
 // ColorSpace::linear); filtering and averaging happen in linear light; the output is sRGB.
-// Texture lookups are bilinear with repeat wrapping; v is OBJ-style (row 0 = v 1). There is no
-// mipmapping: supersample for minified textures.
+// Texture lookups are bilinear with repeat wrapping, v OBJ-style (row 0 = v 1); minified
+// textures are filtered trilinearly through a mip chain (2x2 box filter in linear light; the
+// level from the sample footprint, one sample spacing = 1/sqrt(samples) pixel), isotropic: a
+// surface seen at a grazing angle blurs along its short axis too.
 //
 // World convention of the orbit helpers: y is up. Azimuth 0 puts the camera on the +z side of
 // the object looking towards -z; azimuth grows counter-clockwise seen from above (+90 = on +x).
@@ -48,6 +50,7 @@ enum class Shading : uint8_t {
 struct RenderOptions {
   Shading shading = Shading::textured;
   int samples = 1;                      // per pixel: 1, 4 or 16 (anything else throws)
+  bool mipmaps = true;                  // trilinear texture filtering of minified textures
   Vec3f background{1.f, 1.f, 1.f};      // sRGB-encoded RGB in [0,1]
   bool transparent = false;             // background alpha 0 and RGB = the object colour alone
   // Shaded: a directional light. Headlight: from the camera, a little above and to the left of
@@ -83,6 +86,12 @@ struct RenderReport {
 Image render(const Mesh& mesh, const Camera& camera, const std::vector<Image>& textures = {},
              const RenderOptions& options = {}, RenderReport* report = nullptr);
 
+// Several views of one mesh: textures are converted and normals computed once. reports (when
+// given) gets one entry per camera; the first includes the shared setup time.
+std::vector<Image> render_views(const Mesh& mesh, const std::vector<Camera>& cameras,
+                                const std::vector<Image>& textures = {}, const RenderOptions& options = {},
+                                std::vector<RenderReport>* reports = nullptr);
+
 // What each pixel centre sees (one sample per pixel, no shading): the nearest face (kNoFace for
 // none), its camera depth z (0 for none) and the perspective-correct barycentrics b1, b2 of the
 // hit point on that face (b0 = 1 - b1 - b2). Row-major, row 0 = top. For visibility and tests.
@@ -113,6 +122,10 @@ Camera orbit_camera(const Bounds& bounds, double azimuth_deg, double elevation_d
 // keeps its size from frame to frame as on a real turntable.
 std::vector<Camera> turntable_cameras(const Bounds& bounds, int count, double elevation_deg, double distance_factor,
                                       int width, int height, double fov_deg);
+// Several rings (a camera rig at several heights): `count` azimuths per elevation, ring after
+// ring, all at one distance (the largest fitting distance over every view).
+std::vector<Camera> turntable_cameras(const Bounds& bounds, int count, const std::vector<double>& elevations_deg,
+                                      double distance_factor, int width, int height, double fov_deg);
 
 // Tiles `images` (all the same size) into a grid of `columns` columns, row-major, on `background`
 // (sRGB; alpha of the cells is kept when every image has 4 channels). 0 columns = ceil(sqrt(n)).

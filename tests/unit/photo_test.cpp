@@ -195,6 +195,80 @@ TEST(Photo, MrfSmoothsASaltAndPepperLabeling) {
   for (uint32_t l : mrf.label) EXPECT_TRUE(l >= 1 && l <= 3);
 }
 
+// Poisson blending on a strip: seam texels in column 0 with correction d, one patch 3 rows high
+// (Neumann above and below), strip width w: the harmonic correction is the 1D solution, linear
+// from d at the seam to 0 at column w + 1; the texels of another patch are untouched.
+TEST(Photo, SeamBlendingIsHarmonicInsideThePatch) {
+  const int W = 16, H = 4, w = 5;
+  Image tex = make_image(W, H, 3, PixelType::u8, ColorSpace::srgb);
+  std::fill(tex.data.begin(), tex.data.end(), uint8_t(128));
+  std::vector<uint16_t> patch(size_t(W) * H, 1);
+  for (int x = 0; x < W; ++x) patch[size_t(3) * W + x] = 2;  // row 3: another view
+  std::vector<photo_impl::SeamTexel> seams;
+  const float d = 0.1f;  // linear RGB
+  for (int y = 0; y < 3; ++y) seams.push_back({uint32_t(y * W), {d, d, -d}});
+  const size_t changed = photo_impl::blend_seams(tex, patch, seams, w);
+  EXPECT_EQ(changed, size_t(3 * (w + 1)));
+  const float base = srgb_to_linear(128 / 255.f);
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x <= w + 2; ++x) {
+      const float expect = x <= w ? d * (1.f - float(x) / float(w + 1)) : 0.f;
+      const uint8_t* p = tex.row<uint8_t>(y) + 3 * x;
+      // 8-bit rounding: half a level of sRGB is under 0.003 in linear at this grey.
+      EXPECT_NEAR(srgb_to_linear(p[0] / 255.f) - base, expect, 3e-3f) << x << "," << y;
+      EXPECT_NEAR(srgb_to_linear(p[2] / 255.f) - base, -expect, 3e-3f) << x << "," << y;
+    }
+  for (int x = 0; x < W; ++x) EXPECT_EQ(tex.row<uint8_t>(3)[3 * x], 128);
+  for (uint16_t p : patch) EXPECT_LT(p, 3);  // marks cleared
+}
+
+// Photos with different exposures: after global levelling a small jump stays at seams; local
+// blending makes neighbouring texels agree more (less squared difference between 4-neighbours
+// inside charts), without moving the texture away from the truth.
+TEST(Photo, SeamBlendingReducesTheJumpsLeftByLevelling) {
+  Scene s(10, 160, {1.f, 0.8f, 1.15f, 0.9f});
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.normalize_exposure = false;  // what levelling leaves, blending alone
+  o.seam_blend = 0;
+  const Image off = texture_from_photos(s.mesh, s.views, o);
+  o.seam_blend = 6;
+  PhotoTextureReport r;
+  const Image on = texture_from_photos(s.mesh, s.views, o, &r);
+  EXPECT_GT(r.texels_blended, 500u);
+  // Colour jump across every mesh edge: the texture just inside each of the two faces, near the
+  // edge midpoint (label seams and chart borders included; elsewhere it is the smooth truth).
+  const std::vector<uint32_t> adj = photo_impl::face_adjacency(s.mesh);
+  auto jumps = [&](const Image& tex) {
+    auto at = [&](size_t f, int a, int b) {  // texel near the midpoint of corners a, b of face f
+      Vec2f uv{0, 0};
+      for (int k = 0; k < 3; ++k) uv = uv + s.mesh.uv.at(f, k) * (k == a || k == b ? 0.45f : 0.1f);
+      const int x = std::clamp(int(uv.x * 256), 0, 255), y = std::clamp(int((1 - uv.y) * 256), 0, 255);
+      return tex.row<uint8_t>(y) + 3 * x;
+    };
+    double e = 0;
+    for (size_t f = 0; f < s.mesh.triangles.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t g = adj[3 * f + k];
+        if (g == photo_impl::kNoFace || g < f) continue;
+        const uint32_t va = s.mesh.triangles[f][k], vb = s.mesh.triangles[f][(k + 1) % 3];
+        int ga = -1, gb = -1;
+        for (int c = 0; c < 3; ++c) {
+          if (s.mesh.triangles[g][c] == va) ga = c;
+          if (s.mesh.triangles[g][c] == vb) gb = c;
+        }
+        const uint8_t *p = at(f, k, (k + 1) % 3), *q = at(g, ga, gb);
+        for (int c = 0; c < 3; ++c) e += std::pow(double(p[c]) - q[c], 2);
+      }
+    return e;
+  };
+  EXPECT_LT(jumps(on), 0.8 * jumps(off)) << jumps(on) << " vs " << jumps(off);
+  std::printf("edge jumps: blended %.0f, levelled only %.0f\n", jumps(on), jumps(off));
+  const auto [mean_off, worst_off] = texture_error(s.mesh, off);
+  const auto [mean_on, worst_on] = texture_error(s.mesh, on);
+  EXPECT_LT(mean_on, mean_off + 0.5) << mean_on << " vs " << mean_off;
+}
+
 TEST(Photo, OccludedPhotoIsRejectedAsAnOutlier) {
   Scene s;
   // Paint a red blob over the middle of photo 0 (a moving occluder the mesh does not have).
@@ -219,6 +293,8 @@ TEST(Photo, SeamLevellingEvensOutExposureDifferences) {
   Scene s(10, 160, {0.88f, 1.12f});  // +-12% exposure, as mvtex's scene B
   PhotoTextureOptions o;
   o.resolution = 256;
+  o.normalize_exposure = false;  // levelling alone
+  o.seam_blend = 0;
   o.level_seams = false;
   const Image raw = texture_from_photos(s.mesh, s.views, o);
   o.level_seams = true;
@@ -241,6 +317,42 @@ TEST(Photo, SeamLevellingEvensOutExposureDifferences) {
     return n;
   };
   EXPECT_LT(jumps(level), jumps(raw) / 2) << jumps(level) << " vs " << jumps(raw);
+}
+
+// Photos whose exposures scatter around the truth (gains with mean and median 1, plus a bias):
+// normalizing each photo towards the consensus brings the texture closer to the true colours
+// than levelling seams alone, and makes seams nearly vanish before levelling.
+TEST(Photo, ExposureNormalizationRecoversTheConsensusColours) {
+  Scene s(10, 160, {1.2f, 0.8f, 1.0f, 1.1f, 0.9f});
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.normalize_exposure = false;
+  const Image levelled = texture_from_photos(s.mesh, s.views, o);
+  o.normalize_exposure = true;
+  const Image normalized = texture_from_photos(s.mesh, s.views, o);
+  const auto [mean_l, worst_l] = texture_error(s.mesh, levelled);
+  const auto [mean_n, worst_n] = texture_error(s.mesh, normalized);
+  std::printf("mean |texture - truth|: levelled %.2f, normalized %.2f (8-bit levels)\n", mean_l, mean_n);
+  EXPECT_LT(mean_n, 0.7 * mean_l);
+  EXPECT_LT(mean_n, 4.0);
+  // The corrections themselves: a photo 20% too bright gets a gain of about 1/1.2 in sRGB terms
+  // (the photos here are scaled in sRGB-encoded values, as a camera's exposure would).
+  photo_impl::Candidates cand;
+  cand.start.push_back(0);
+  for (int f = 0; f < 200; ++f) {
+    const float base = 0.05f + 0.75f * float(f) / 200.f;  // sRGB, unclipped in every photo
+    for (uint32_t v = 0; v < 3; ++v) {
+      const float g = v == 0 ? 1.2f : (v == 1 ? 0.9f : 1.f);
+      const float sv = std::clamp(g * base, 0.f, 1.f);
+      cand.list.push_back({v, 1.f, Vec3f{1, 1, 1} * srgb_to_linear(sv)});
+    }
+    cand.start.push_back(uint32_t(cand.list.size()));
+  }
+  const auto corr = photo_impl::estimate_exposure(cand, 3);
+  EXPECT_NEAR(corr[0].gain[0], 1.f / 1.2f, 0.06f);
+  EXPECT_NEAR(corr[1].gain[1], 1.f / 0.9f, 0.06f);
+  EXPECT_NEAR(corr[2].gain[2], 1.f, 0.03f);
+  for (const auto& c : corr) EXPECT_NEAR(c.bias[0], 0.f, 0.04f);
 }
 
 TEST(Photo, BadInputIsRejected) {

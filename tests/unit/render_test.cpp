@@ -172,6 +172,31 @@ TEST(Render, TexturedQuadReproducesItsTextureUprightAtKnownPixels) {
   }
 }
 
+TEST(Render, MinifiedTexturesAreFilteredThroughMipmaps) {
+  // A 256x256 one-texel checker on a quad that covers ~29x29 pixels: ~9x9 texels per pixel.
+  Image tex = make_image(256, 256, 1, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x) tex.row<uint8_t>(y)[x] = (x + y) % 2 ? 255 : 0;
+  Mesh m = grid_square(1);
+  m.materials.push_back({});
+  m.materials[0].base_color_texture = 0;
+  m.textures.push_back({});
+  const Camera cam = front_camera(32, 32, 29.3, 16, 16, 2);
+  RenderOptions o;
+  const Image mip = render(m, cam, {tex}, o);
+  o.mipmaps = false;
+  const Image raw = render(m, cam, {tex}, o);
+  int mip_off = 0, raw_min = 255, raw_max = 0;
+  for (int y = 3; y < 29; ++y)
+    for (int x = 3; x < 29; ++x) {
+      const int a = mip.row<uint8_t>(y)[x * 4], b = raw.row<uint8_t>(y)[x * 4];
+      mip_off = std::max(mip_off, std::abs(a - 188));  // the mean in linear light: 0.5 -> sRGB 188
+      raw_min = std::min(raw_min, b), raw_max = std::max(raw_max, b);
+    }
+  EXPECT_LE(mip_off, 2);
+  EXPECT_GT(raw_max - raw_min, 150);  // bilinear alone aliases
+}
+
 TEST(Render, PerspectiveCorrectBarycentricsMatchTheRayPlaneIntersection) {
   const Mesh m = grid_square(2);
   Bounds b = bounds(m);
@@ -355,6 +380,15 @@ TEST(Render, OrbitCameraConventions) {
   EXPECT_GT(camera_center(tt[1]).x, 1);   // 90 degrees: +x
   EXPECT_LT(camera_center(tt[2]).z, -1);  // 180 degrees: -z
   for (const Camera& c : tt) EXPECT_NEAR(length(camera_center(c) - centre), length(camera_center(tt[0]) - centre), 1e-9);
+  // Two rings: 2 x 3 views, ring after ring, one distance for all.
+  const std::vector<Camera> rings = turntable_cameras(b, 3, std::vector<double>{0, 60}, 1.0, 64, 64, 40);
+  ASSERT_EQ(rings.size(), 6u);
+  const double r0 = length(camera_center(rings[0]) - centre);
+  for (size_t i = 0; i < 6; ++i) {
+    const Vec3d e = camera_center(rings[i]) - centre;
+    EXPECT_NEAR(length(e), r0, 1e-9);
+    EXPECT_NEAR(e.y / length(e), i < 3 ? 0.0 : std::sin(60 * M_PI / 180), 1e-9) << i;
+  }
 }
 
 TEST(Render, ShadedAndNormalModesOnASphere) {
@@ -438,6 +472,50 @@ TEST(Render, DeterministicAcrossThreadCountsAndThroughSavedCameras) {
   ASSERT_EQ(back.views.size(), 1u);
   EXPECT_EQ(back.views[0].image_path, "");
   EXPECT_EQ(render(spot, back.views[0].camera, tex, o).data, all.data);
+}
+
+}  // namespace
+}  // namespace texforge
+
+namespace texforge {
+namespace {
+
+// Independent check against Blender: mvtex's spot_A_clean photos are Cycles renders (unlit
+// emission of the texture, 16 samples, black background, JPEG q92) of the same Spot with known
+// cameras, and its masks are Cycles' alpha. Our textured render of the bundled Spot from those
+// cameras must match them: silhouette IoU and PSNR (JPEG noise bounds it).
+TEST(Render, MatchesBlenderRendersOfTheSameScene) {
+  TEXFORGE_REQUIRE_SHARED(scene, "mvtex/spot_A_clean/scene.json");
+  const Mesh spot = io::read_mesh(std::string(TEXFORGE_SOURCE_DIR) + "/data/spot/spot.obj");
+  std::vector<Image> tex;
+  for (const Texture& t : spot.textures) tex.push_back(io::read_image(t.path));
+  const io::CameraSet set = io::read_cameras(scene);
+  RenderOptions o;
+  o.samples = 16;
+  o.background = {0, 0, 0};
+  const std::filesystem::path dir = std::filesystem::path(scene).parent_path();
+  for (size_t i = 0; i < set.views.size(); i += 8) {
+    const io::CameraView& v = set.views[i];
+    const Image r = render(spot, v.camera, tex, o);
+    const Image photo = io::read_image(v.image_path);
+    const Image mask = io::read_image((dir / "masks" / (v.name + ".png")).string());
+    ASSERT_EQ(photo.width, r.width);
+    ASSERT_EQ(mask.channels, 1);
+    size_t inter = 0, uni = 0;
+    double se = 0;
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x) {
+        const uint8_t* p = r.row<uint8_t>(y) + x * 4;
+        const uint8_t* q = photo.row<uint8_t>(y) + x * photo.channels;
+        const bool a = p[3] >= 128, b = mask.row<uint8_t>(y)[x] >= 128;
+        inter += a && b, uni += a || b;
+        for (int c = 0; c < 3; ++c) se += (double(p[c]) - q[c]) * (double(p[c]) - q[c]);
+      }
+    const double iou = double(inter) / double(uni);
+    const double psnr = 10 * std::log10(255.0 * 255.0 / (se / (3.0 * r.width * r.height)));
+    EXPECT_GT(iou, 0.998) << v.name;  // measured 0.9989-0.9992
+    EXPECT_GT(psnr, 38.5) << v.name;  // measured 39.4-40.4 dB
+  }
 }
 
 }  // namespace
