@@ -29,6 +29,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g);
 Run add_stats(CLI::App& app, const GlobalOptions& g);
 Run add_bake(CLI::App& app, const GlobalOptions& g);
 Run add_texture(CLI::App& app, const GlobalOptions& g);
+Run add_capture(CLI::App& app, const GlobalOptions& g);
 Run add_render(CLI::App& app, const GlobalOptions& g);
 Run add_view(CLI::App& app, const GlobalOptions& g);
 
