@@ -21,22 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The decoded images of a mesh's textures (empty Image where one cannot be read: a warning).
-std::vector<Image> load_textures(const Mesh& m, const std::string& name) {
-  std::vector<Image> out(m.textures.size());
-  for (size_t i = 0; i < m.textures.size(); ++i) {
-    const Texture& t = m.textures[i];
-    try {
-      if (!t.data.empty())
-        out[i] = io::decode_image(t.data, name + ": " + (t.uri.empty() ? "embedded image" : t.uri));
-      else if (!t.path.empty())
-        out[i] = io::read_image(t.path);
-    } catch (const Error& e) {
-      print_warning(e.what());
-    }
-  }
-  return out;
-}
 
 // The file type a map is written as: --format, or PNG 8-bit for unit-range maps and 16-bit for
 // ranged ones (height, position, thickness).

@@ -4,7 +4,10 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
+#include "core/image.hpp"
+#include "core/mesh.hpp"
 #include "core/progress.hpp"
 #include "unwrap/unwrap.hpp"
 
@@ -42,6 +45,10 @@ ProgressCallback progress_bar(const GlobalOptions& g);
 
 // Diagnostics on stderr, in the one format the whole CLI uses.
 void print_warning(const std::string& message);
+
+// The decoded images of a mesh's textures (an empty Image where one cannot be read: a warning,
+// and that material goes untextured). Used by bake and render.
+std::vector<Image> load_textures(const Mesh& mesh, const std::string& name);
 void print_error(const std::string& message);
 
 }  // namespace texforge::cli

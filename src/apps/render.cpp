@@ -45,23 +45,6 @@ std::optional<std::vector<double>> parse_numbers(const std::string& s, size_t mi
   return out;
 }
 
-// The decoded images of a mesh's textures (an empty Image where one cannot be read: a warning,
-// and that material renders untextured).
-std::vector<Image> load_textures(const Mesh& m, const std::string& name) {
-  std::vector<Image> out(m.textures.size());
-  for (size_t i = 0; i < m.textures.size(); ++i) {
-    const Texture& t = m.textures[i];
-    try {
-      if (!t.data.empty())
-        out[i] = io::decode_image(t.data, name + ": " + (t.uri.empty() ? "embedded image" : t.uri));
-      else if (!t.path.empty())
-        out[i] = io::read_image(t.path);
-    } catch (const Error& e) {
-      print_warning(e.what());
-    }
-  }
-  return out;
-}
 
 // The camera called `key` (its name, file name or stem), else the one at index `key`.
 const io::CameraView& pick_camera(const io::CameraSet& set, const std::string& key, const std::string& file) {
@@ -297,6 +280,24 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     }
     return 0;
   };
+}
+
+// The decoded images of a mesh's textures (an empty Image where one cannot be read: a warning,
+// and that material renders untextured).
+std::vector<Image> load_textures(const Mesh& m, const std::string& name) {
+  std::vector<Image> out(m.textures.size());
+  for (size_t i = 0; i < m.textures.size(); ++i) {
+    const Texture& t = m.textures[i];
+    try {
+      if (!t.data.empty())
+        out[i] = io::decode_image(t.data, name + ": " + (t.uri.empty() ? "embedded image" : t.uri));
+      else if (!t.path.empty())
+        out[i] = io::read_image(t.path);
+    } catch (const Error& e) {
+      print_warning(e.what());
+    }
+  }
+  return out;
 }
 
 }  // namespace texforge::cli
