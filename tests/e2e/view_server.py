@@ -26,8 +26,9 @@ host, port = m.group(1), int(m.group(2))
 check(host == "127.0.0.1", "prints a 127.0.0.1 URL: " + line.strip())
 
 
-def raw(data, read=True, timeout=5.0):
-    """Sends bytes, returns everything the server sends until it closes (or the timeout)."""
+def raw(data, read=True, timeout=5.0, until_close=False):
+    """Sends bytes, returns everything the server sends until it closes (or the timeout), or
+    until one complete keep-alive response arrived (unless until_close)."""
     s = socket.create_connection((host, port), timeout=timeout)
     try:
         if data:
@@ -44,7 +45,7 @@ def raw(data, read=True, timeout=5.0):
             if not chunk:
                 break
             out += chunk
-            if b"\r\n\r\n" in out:
+            if b"\r\n\r\n" in out and not until_close:
                 head, _, body = out.partition(b"\r\n\r\n")
                 mlen = re.search(rb"Content-Length: (\d+)", head)
                 if mlen and len(body) >= int(mlen.group(1)) and b"Connection: keep-alive" in head:
@@ -88,7 +89,7 @@ r = get(("/" + views["views"][0]["photo"]).encode())
 check(status(r) == 200 and body(r) == open(photo0, "rb").read(), "GET the first photo -> its bytes")
 r = raw(b"HEAD /views.json HTTP/1.1\r\nConnection: close\r\n\r\n")
 check(status(r) == 200 and body(r) == b"", "HEAD -> headers only")
-r = raw(b"GET /index.html HTTP/1.1\r\n\r\nGET /views.json HTTP/1.1\r\nConnection: close\r\n\r\n")
+r = raw(b"GET /index.html HTTP/1.1\r\n\r\nGET /views.json HTTP/1.1\r\nConnection: close\r\n\r\n", until_close=True)
 check(r.count(b"HTTP/1.1 200 OK") == 2, "two pipelined requests on one connection -> two responses")
 
 # Nothing else: traversal in every spelling, absolute paths, files beside the photos.
