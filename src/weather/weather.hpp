@@ -1,0 +1,149 @@
+// weather: weathered surfaces from one photo (../shared/papers/weathered-surface-rendering.txt).
+//
+//   photo --decompose_intrinsic--> albedo (RGB) + shading (grey)
+//   shading --shape_from_shading--> height + tangent-space normal map
+//   albedo + user seeds --weathering_degree_map--> a degree in [0,1] per pixel (0 clean, 1 weathered)
+//   mesh + per-vertex degrees + that sample --synthesize_weathered--> baseColor / normal / height
+//   textures on the mesh's UV atlas (degree-guided, seamless across chart borders)
+//
+// Conventions: images are texforge::Image (core/image.hpp), row 0 = top. Inputs in sRGB are
+// linearized before any arithmetic; float outputs (albedo, shading, height, degree) are f32 in
+// linear light. Normal maps are RGB8 tangent-space, glTF convention (+x right, +y up = towards
+// row 0, +z out of the surface), encoded n * 0.5 + 0.5, the same as bake/.
+// Every function throws texforge::Error with a one-line message on bad input (an empty image, a
+// constant grey or black photo, seeds outside the image or all of one class, ...).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/image.hpp"
+#include "core/math.hpp"
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+
+namespace texforge {
+
+// ---- 1. Intrinsic decomposition: photo = albedo x shading -------------------------------------
+//   appgen   AppGen (Dong et al. 2011) as the paper implements it: intensity I = (r+g+b)/3 and
+//            chroma rgb / I; in every W x W window the pixels of one chroma share one albedo
+//            intensity and every chroma group shares the window's mean shading; alternation
+//            (EM-like) between albedo intensity and shading. User strokes (optional) mark pixels
+//            that break the local-albedo assumption.
+//   retinex  Color Retinex (Grosse et al. 2009, "Ground truth dataset and baseline evaluations
+//            for intrinsic image algorithms"): log-gradients classified as reflectance where the
+//            chromaticity changes (or the gradient is large), integrated by least squares.
+enum class IntrinsicMethod : uint8_t { appgen, retinex };
+std::optional<IntrinsicMethod> parse_intrinsic_method(std::string_view name);
+std::string_view intrinsic_method_name(IntrinsicMethod method);
+
+struct IntrinsicOptions {
+  IntrinsicMethod method = IntrinsicMethod::appgen;
+  int window = 20;                 // appgen: W
+  int iterations = 0;              // appgen: alternations; 0 = the method's default
+  bool clean_highlights = true;    // clip specular highlights and lift deep shadows in the albedo
+  // Optional 1-channel u8 mask of the photo's size: non-zero = a stroke on a region that breaks
+  // the local-albedo assumption (appgen treats those pixels as their own material).
+  const Image* strokes = nullptr;
+};
+
+struct IntrinsicResult {
+  Image albedo;    // RGB f32 linear, the photo's size
+  Image shading;   // 1-channel f32 linear; photo ~= albedo * shading (per channel)
+  double seconds = 0;
+};
+
+IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& options = {});
+
+// ---- 2. Shape from shading: a grey shading image -> height and normal map ----------------------
+//   tsai_shah   Tsai & Shah 1994: the Lambertian reflectance map linearized in the height per
+//               pixel, solved by Jacobi iterations (the paper's baseline: coarse)
+//   multiscale  texforge's default, detail-preserving (see shading.cpp for the method)
+enum class SfsMethod : uint8_t { tsai_shah, multiscale };
+std::optional<SfsMethod> parse_sfs_method(std::string_view name);
+std::string_view sfs_method_name(SfsMethod method);
+
+struct SfsOptions {
+  SfsMethod method = SfsMethod::multiscale;
+  std::optional<Vec3f> light;      // direction towards the light in image space (x right, y up,
+                                   // z towards the viewer); empty = estimate_light_direction
+  int iterations = 0;              // 0 = the method's default
+  float strength = 1.0f;           // scales the recovered slopes in the normal map
+};
+
+struct SfsResult {
+  Image height;    // 1-channel f32, zero mean, in pixel units
+  Image normal;    // RGB8 tangent-space normal map (glTF convention)
+  Vec3f light;     // the light direction used (given or estimated)
+  double seconds = 0;
+};
+
+// Light direction from a shading image (Pentland / Zheng-Chellappa style estimate of tilt and
+// slant); image space as in SfsOptions::light.
+Vec3f estimate_light_direction(const Image& shading);
+SfsResult shape_from_shading(const Image& shading, const SfsOptions& options = {});
+
+// ---- 3. Weathering degree map (appearance manifold, Wang et al. 2006) --------------------------
+struct Pixel {
+  int x = 0, y = 0;                // column, row (row 0 = top)
+};
+struct DegreeSeeds {
+  std::vector<Pixel> weathered;    // most weathered (X'1)
+  std::vector<Pixel> clean;        // least weathered (X'0)
+};
+// Seeds from JSON {"weathered": [[x, y], ...], "clean": [[x, y], ...]} or from a scribble image
+// (PNG: red = weathered, green = clean, anything else ignored). `path` names the file in errors.
+DegreeSeeds read_degree_seeds(const std::string& path);
+
+struct DegreeOptions {
+  int k = 10;                      // k-rule: neighbours per node
+  float epsilon_factor = 1.5f;     // epsilon-rule: edges longer than this x the mean edge are cut
+  float lambda = 0.95f;            // seed expansion
+  int max_nodes = 65536;           // the appearance space is quantised to at most this many nodes
+};
+
+struct DegreeResult {
+  Image degree;                    // 1-channel f32 in [0,1], the albedo's size
+  Image seed_class;                // 1-channel u8: 0 none, 1 clean (X0), 2 weathered (X1)
+  int nodes = 0, edges = 0;
+  int unreachable_nodes = 0;       // nodes with no path to a seed set (degree from the nearest node)
+  double seconds = 0;
+};
+DegreeResult weathering_degree_map(const Image& albedo, const DegreeSeeds& seeds, const DegreeOptions& options = {});
+// The paper's colour-coded view: X1 red, X0 green, others (d, d, 1 - d). RGB8 sRGB.
+Image degree_color_view(const DegreeResult& result);
+
+// ---- 4. Synthesis on a mesh --------------------------------------------------------------------
+// A weathered material sample: its albedo (RGB), normal map (RGB8, optional height) and degree
+// map, all one size; texel_size = world units one sample pixel covers on the mesh.
+struct WeatherSample {
+  Image albedo;
+  Image normal;
+  Image height;                    // optional
+  Image degree;
+  double texel_size = 0;           // 0 = sample width spans 1/4 of the mesh's bounding diagonal
+};
+
+struct SynthesisOptions {
+  int texture_size = 1024;
+  int padding = 4;
+  uint32_t seed = 1;
+};
+
+struct SynthesisResult {
+  Image base_color;                // RGB8 sRGB
+  Image normal;                    // RGB8 tangent-space (glTF)
+  Image height;                    // 1-channel u16 when the sample has one
+  double degree_mean = 0, degree_min = 0, degree_max = 0;
+  double seconds = 0;
+};
+
+// `mesh` must carry a UV atlas (mesh.uv) and tangents; degrees: one per vertex in [0,1].
+SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>& vertex_degrees,
+                                     const WeatherSample& sample, const SynthesisOptions& options = {},
+                                     const ProgressCallback& progress = {});
+
+}  // namespace texforge
