@@ -131,8 +131,8 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)")
                    ->check(size_check());
   app.add_option("--fov", o->fov, "Vertical field of view in degrees (orbit views)")->check(CLI::Range(1.0, 170.0))->capture_default_str();
-  app.add_option("--shading", o->shading, "textured (unlit base colour), shaded (Lambert), normals or mask")
-      ->check(CLI::IsMember({"textured", "shaded", "normals", "mask"}))
+  app.add_option("--shading", o->shading, "textured (unlit base colour), lit (base colour + normal map, Lambert), shaded (Lambert), normals or mask")
+      ->check(CLI::IsMember({"textured", "lit", "shaded", "normals", "mask"}))
       ->capture_default_str();
   app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")
       ->check(background_check())
@@ -178,6 +178,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     ro.shading = o->shading == "shaded"   ? Shading::shaded
                  : o->shading == "normals" ? Shading::normals
                  : o->shading == "mask"    ? Shading::mask
+                 : o->shading == "lit"     ? Shading::lit
                                            : Shading::textured;
     if (o->background == "transparent") {
       ro.transparent = true;
@@ -196,7 +197,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     const Mesh mesh = io::read_mesh(o->model, &rr);
     for (const std::string& w : rr.warnings) print_warning(w);
     if (mesh.triangles.empty()) throw Error(o->model, "mesh has no triangles");
-    const std::vector<Image> textures = ro.shading == Shading::textured ? load_textures(mesh, o->model) : std::vector<Image>{};
+    const std::vector<Image> textures = ro.shading == Shading::textured || ro.shading == Shading::lit ? load_textures(mesh, o->model) : std::vector<Image>{};
     const Bounds b = bounds(mesh);
 
     std::vector<Camera> cameras;
@@ -225,7 +226,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
     std::vector<RenderReport> reports;
     std::vector<Image> images = render_views(mesh, cameras, textures, ro, &reports);
     const double seconds_render = seconds_since(t_render);
-    if (ro.shading == Shading::textured && !reports[0].textured && !o->json && !g.quiet)
+    if ((ro.shading == Shading::textured || ro.shading == Shading::lit) && !reports[0].textured && !o->json && !g.quiet)
       print_warning(o->model + ": no texture or vertex colours to show: rendered shaded");
 
     const auto t_write = std::chrono::steady_clock::now();

@@ -431,11 +431,12 @@ struct LinearTexture {
 };
 
 // Colour channels only: a texture's alpha does not cut the surface (coverage is geometric).
-void linearize(const Image& img, bool mipmaps, LinearTexture& t) {
+// as_data: the values are data (a normal map), not colours: never decoded from sRGB.
+void linearize(const Image& img, bool mipmaps, LinearTexture& t, bool as_data = false) {
   if (img.empty()) return;
   t.width = img.width, t.height = img.height;
   t.mipmaps = mipmaps;
-  const bool srgb = img.color_space == ColorSpace::srgb;
+  const bool srgb = !as_data && img.color_space == ColorSpace::srgb;
   if (img.type == PixelType::u8) {
     t.bytes = img.data.data(), t.row_bytes = img.row_bytes(), t.channels = img.channels;
     for (int i = 0; i < 256; ++i) t.lut[i] = srgb ? srgb_to_linear(float(i) / 255.f) : float(i) / 255.f;
@@ -633,8 +634,28 @@ struct Scene {
   std::vector<Vec3f> vertex_lin;       // vertex colours in linear light (textured mode)
   CornerAttribute<Vec3f> computed_normals;
   const CornerAttribute<Vec3f>* normals = nullptr;
+  std::vector<int32_t> face_normal_tex;     // lit: per face the normal map's texture index or -1
+  CornerAttribute<Vec4f> computed_tangents;
+  const CornerAttribute<Vec4f>* tangents = nullptr;
   bool any_textured = false;
   Vec3f bg_lin;
+
+  // The normal n of face f at barycentrics (b0, b1, b2) bent by its tangent-space normal map, as
+  // glTF / MikkTSpace define it: the interpolated (unnormalized) tangent frame, bitangent =
+  // sign x cross(n, t), decoded map value 2c - 1 on (t, b, n).
+  Vec3f perturb(size_t f, Vec3f n, float b0, float b1, float b2, float lod) const {
+    const LinearTexture& tex = *lin_tex[size_t(face_normal_tex[f])];
+    const Vec2f ua = mesh.uv.at(f, 0), ub = mesh.uv.at(f, 1), uc = mesh.uv.at(f, 2);
+    const Vec3f c = sample_texture(tex, b0 * ua.x + b1 * ub.x + b2 * uc.x, b0 * ua.y + b1 * ub.y + b2 * uc.y, lod);
+    const Vec4f ta = tangents->at(f, 0), tb = tangents->at(f, 1), tc = tangents->at(f, 2);
+    const Vec3f t{b0 * ta.x + b1 * tb.x + b2 * tc.x, b0 * ta.y + b1 * tb.y + b2 * tc.y, b0 * ta.z + b1 * tb.z + b2 * tc.z};
+    const float sign = ta.w < 0 ? -1.f : 1.f;
+    const Vec3f b = cross(n, t) * sign;
+    const Vec3f m{2 * c.x - 1, 2 * c.y - 1, 2 * c.z - 1};
+    const Vec3f out = t * m.x + b * m.y + n * m.z;
+    const float len = std::sqrt(dot(out, out));
+    return len > 1e-12f && std::isfinite(len) ? out * (1.f / len) : n;
+  }
   uint8_t bg_srgb[3];
 
   Scene(const Mesh& m, const std::vector<Image>& textures, const RenderOptions& opt) : mesh(m), o(opt) {
@@ -662,13 +683,20 @@ struct Scene {
           face_tex[f] = ti;
           tex_used[size_t(ti)] = 1;
         }
+        const int32_t ni = mt.normal_texture;
+        if (mode == Shading::lit && ni >= 0 && size_t(ni) < textures.size() && !textures[size_t(ni)].empty() &&
+            !mesh.uv.empty()) {
+          if (face_normal_tex.empty()) face_normal_tex.assign(nf, -1);
+          face_normal_tex[f] = ni;
+          tex_used[size_t(ni)] = 1;
+        }
       }
-      if (mode == Shading::textured) {
+      if (mode == Shading::textured || mode == Shading::lit) {
         face_color[f] = face_tex[f] >= 0 ? FaceColor::texture : !mesh.colors.empty() ? FaceColor::vertex : FaceColor::lit;
         any_textured |= face_color[f] != FaceColor::lit;
       }
     }
-    const bool need_normals = mode == Shading::shaded || mode == Shading::normals ||
+    const bool need_normals = mode == Shading::shaded || mode == Shading::normals || mode == Shading::lit ||
                               (mode == Shading::textured &&
                                std::find(face_color.begin(), face_color.end(), FaceColor::lit) != face_color.end());
     normals = &mesh.normal;
@@ -680,11 +708,26 @@ struct Scene {
       computed_normals = std::move(tmp.normal);
       normals = &computed_normals;
     }
-    if (mode == Shading::textured) {
+    tangents = &mesh.tangent;
+    if (!face_normal_tex.empty() && mesh.tangent.empty()) {
+      Mesh tmp;
+      tmp.positions = mesh.positions;
+      tmp.triangles = mesh.triangles;
+      tmp.uv = mesh.uv;
+      tmp.normal = *normals;
+      compute_tangents(tmp);
+      computed_tangents = std::move(tmp.tangent);
+      tangents = &computed_tangents;
+    }
+    if (mode == Shading::textured || mode == Shading::lit) {
       for (size_t i = 0; i < textures.size(); ++i)
         if (tex_used[i]) {
+          // Normal maps hold encoded directions, not colours: never linearized.
+          bool is_normal_map = false;
+          for (size_t f = 0; f < face_normal_tex.size() && !is_normal_map; ++f)
+            is_normal_map = face_normal_tex[f] == int32_t(i);
           lin_tex[i] = std::make_unique<LinearTexture>();
-          linearize(textures[i], o.mipmaps, *lin_tex[i]);
+          linearize(textures[i], o.mipmaps, *lin_tex[i], is_normal_map);
         }
       if (!mesh.colors.empty()) {
         vertex_lin.resize(mesh.colors.size());
@@ -737,7 +780,10 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
     double db1, db2;
     t.source_barycentrics(x, y, db1, db2);
     const float b1 = float(db1), b2 = float(db2), b0 = 1.f - b1 - b2;
-    if (mode == Shading::textured && scene.face_color[f] == FaceColor::texture) {
+    const bool coloured = mode == Shading::textured || mode == Shading::lit;
+    Vec3f albedo = scene.face_factor[f] * 0.8f;  // lit faces without texture or colours: as `shaded`
+    float lod = 0;
+    if (coloured && scene.face_color[f] == FaceColor::texture) {
       const Vec2f a = mesh.uv.at(f, 0), b = mesh.uv.at(f, 1), c = mesh.uv.at(f, 2);
       auto uv_at = [&](float q1, float q2) {
         const float q0 = 1.f - q1 - q2;
@@ -745,7 +791,6 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
       };
       const Vec2f uv = uv_at(b1, b2);
       const LinearTexture& tex = *scene.lin_tex[size_t(scene.face_tex[f])];
-      float lod = 0;
       if (cache.tri == ti) {
         lod = cache.lod;
       } else if (tex.mipmaps) {
@@ -761,24 +806,27 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
       }
       const Vec3f col = sample_texture(tex, uv.x, uv.y, lod);
       const Vec3f k = scene.face_factor[f];
-      return {col.x * k.x, col.y * k.y, col.z * k.z};
-    }
-    if (mode == Shading::textured && scene.face_color[f] == FaceColor::vertex) {
+      albedo = {col.x * k.x, col.y * k.y, col.z * k.z};
+      if (mode == Shading::textured) return albedo;
+    } else if (coloured && scene.face_color[f] == FaceColor::vertex) {
       const Tri& tri = mesh.triangles[f];
       const Vec3f a = scene.vertex_lin[tri[0]], b = scene.vertex_lin[tri[1]], c = scene.vertex_lin[tri[2]];
       const Vec3f k = scene.face_factor[f];
-      return {(b0 * a.x + b1 * b.x + b2 * c.x) * k.x, (b0 * a.y + b1 * b.y + b2 * c.y) * k.y,
-              (b0 * a.z + b1 * b.z + b2 * c.z) * k.z};
+      albedo = {(b0 * a.x + b1 * b.x + b2 * c.x) * k.x, (b0 * a.y + b1 * b.y + b2 * c.y) * k.y,
+                (b0 * a.z + b1 * b.z + b2 * c.z) * k.z};
+      if (mode == Shading::textured) return albedo;
     }
     const Vec3f na = normals.at(f, 0), nb = normals.at(f, 1), nc = normals.at(f, 2);
     Vec3f n = normalized(Vec3f{b0 * na.x + b1 * nb.x + b2 * nc.x, b0 * na.y + b1 * nb.y + b2 * nc.y,
                                b0 * na.z + b1 * nb.z + b2 * nc.z});
     if (mode == Shading::normals)
       return {decode(0.5f * n.x + 0.5f), decode(0.5f * n.y + 0.5f), decode(0.5f * n.z + 0.5f)};
+    if (mode == Shading::lit && !scene.face_normal_tex.empty() && scene.face_normal_tex[f] >= 0)
+      n = scene.perturb(f, n, b0, b1, b2, lod);
     if (back_face[f]) n = n * -1.f;  // two-sided: light the side the camera sees
     const float lambert = std::max(0.f, dot(n, L));
     const float k = ambient + (1.f - ambient) * lambert;
-    return scene.face_factor[f] * (0.8f * k);
+    return albedo * k;
   };
 
   // 3. Tiles: rasterize, shade, resolve. Pixels no sample covers are the background.

@@ -45,6 +45,9 @@ enum class Shading : uint8_t {
   shaded,    // Lambert + ambient on a grey (or material factor) albedo, two-sided
   normals,   // world-space unit normal n as colour (n + 1) / 2 (sRGB-encoded values)
   mask,      // white object (coverage in alpha; over the background when opaque)
+  lit,       // the textured base colour lit like `shaded` (Lambert + ambient), with the material's
+             // tangent-space normal map (glTF convention) perturbing the normal where it has one:
+             // tangents are the mesh's when present, else compute_tangents (MikkTSpace)
 };
 
 struct RenderOptions {

@@ -414,6 +414,48 @@ TEST(Render, ShadedAndNormalModesOnASphere) {
   EXPECT_GT(limb, int(std::lround(linear_to_srgb(0.8f * 0.2f) * 255)) - 1);
 }
 
+TEST(Render, LitModeBendsTheNormalByTheNormalMapInTheTangentFrame) {
+  // A white square in the z = 0 plane (u along +x, v along +y) seen from +z, lit from a world
+  // direction with ambient 0: the pixel is the Lambert term of the normal-mapped normal.
+  Image white = make_image(1, 1, 3, PixelType::u8, ColorSpace::srgb);
+  std::fill(white.data.begin(), white.data.end(), uint8_t(255));
+  auto normal_map = [](float x, float y) {
+    Image nm = make_image(4, 4, 3, PixelType::u8, ColorSpace::linear);
+    const float z = std::sqrt(std::max(0.f, 1 - x * x - y * y));
+    for (size_t i = 0; i < nm.data.size(); i += 3) {
+      nm.data[i] = uint8_t(std::lround((x * 0.5f + 0.5f) * 255));
+      nm.data[i + 1] = uint8_t(std::lround((y * 0.5f + 0.5f) * 255));
+      nm.data[i + 2] = uint8_t(std::lround((z * 0.5f + 0.5f) * 255));
+    }
+    return nm;
+  };
+  Mesh m = grid_square(2);
+  m.materials.push_back({});
+  m.materials[0].base_color_texture = 0;
+  m.materials[0].normal_texture = 1;
+  m.textures.resize(2);
+  const Camera cam = front_camera(32, 32, 32, 16, 16, 2);
+  RenderOptions o;
+  o.shading = Shading::lit;
+  o.headlight = false;
+  o.ambient = 0;
+  auto lambert_at_centre = [&](float nx, float ny, Vec3f light) {
+    o.light_direction = light;
+    const Image img = render(m, cam, {white, normal_map(nx, ny)}, o);
+    return srgb_to_linear(img.row<uint8_t>(16)[16 * 4] / 255.f);
+  };
+  const float s = std::sqrt(0.5f);
+  EXPECT_NEAR(lambert_at_centre(0, 0, {1, 0, 1}), s, 0.02);              // flat map: n = +z
+  EXPECT_NEAR(lambert_at_centre(0.6f, 0, {1, 0, 1}), 1.4f * s, 0.03);    // tilted towards +u = +x
+  EXPECT_NEAR(lambert_at_centre(-0.6f, 0, {1, 0, 1}), 0.2f * s, 0.03);   // away from the light
+  EXPECT_NEAR(lambert_at_centre(0, 0.6f, {0, 1, 1}), 1.4f * s, 0.03);    // +y of the map = +v = +y
+  EXPECT_NEAR(lambert_at_centre(0, -0.6f, {0, 1, 1}), 0.2f * s, 0.03);
+  // textured mode ignores the normal map and the light.
+  o.shading = Shading::textured;
+  const Image flat = render(m, cam, {white, normal_map(-0.6f, 0)}, o);
+  EXPECT_EQ(flat.row<uint8_t>(16)[16 * 4], 255);
+}
+
 TEST(Render, VertexColoursWhenThereIsNoTexture) {
   Mesh m = grid_square(2);
   m.uv = {};
