@@ -137,7 +137,10 @@ struct SynthesisResult {
   Image base_color;                // RGB8 sRGB
   Image normal;                    // RGB8 tangent-space (glTF)
   Image height;                    // 1-channel u16 when the sample has one
-  double degree_mean = 0, degree_min = 0, degree_max = 0;
+  double degree_mean = 0, degree_min = 0, degree_max = 0;  // over the texels under a chart
+  uint64_t texels = 0;             // texels under a chart
+  double texel_size = 0;           // the sample's texel size used (world units per sample pixel)
+  int bins_borrowed = 0;           // degree bins with no patch of their own in the sample
   double seconds = 0;
 };
 
