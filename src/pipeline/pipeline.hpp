@@ -15,6 +15,13 @@
 //   scan's own texture / vertex colours (bake/ colour) -> normal map decolourised into a relief
 //   image + contrast (fuse/) -> relief fused into the diffuse (fuse/) -> the fused texture moved
 //   onto the scan too (scan unwrapped, colour baked low -> high). Both meshes get one material.
+//
+// weather_sample: one photo of a weathered material -> a sample (../shared/papers/
+//   weathered-surface-rendering.txt): intrinsic decomposition (weather/) -> shape from shading on
+//   the shading image (weather/) -> weathering degree map from the albedo and user seeds (weather/).
+// weather_asset: a mesh + per-vertex degrees + a sample -> a weathered asset: UV atlas (unwrap/,
+//   unless the mesh's own is kept) -> tangents -> degree-guided synthesis of base colour, normal
+//   and height maps (weather/) -> Mesh with one material (base colour + normal map).
 #pragma once
 
 #include <cstdint>
@@ -29,6 +36,7 @@
 #include "photo/photo.hpp"
 #include "prepare/prepare.hpp"
 #include "unwrap/unwrap.hpp"
+#include "weather/weather.hpp"
 
 namespace texforge {
 
@@ -151,5 +159,40 @@ struct MorphResult {
 // failure (photos that see no face, ...).
 MorphResult morph_asset(const Mesh& scan, const std::vector<Image>& scan_textures, const std::vector<PhotoView>& views,
                         const MorphOptions& options = {}, const ProgressCallback& progress = {});
+
+struct WeatherSampleOptions {
+  IntrinsicOptions intrinsic;
+  SfsOptions sfs;
+  DegreeOptions degree;
+};
+
+struct WeatherSampleResult {
+  IntrinsicResult intrinsic;        // albedo (RGB f32 linear), shading (f32)
+  SfsResult shape;                  // height (f32), normal (RGB8), light
+  DegreeResult degree;              // empty images without seeds
+  std::vector<CaptureStage> times;
+};
+
+// `seeds` may be null: no degree map (every texel of the sample then has degree 0).
+WeatherSampleResult weather_sample(const Image& photo, const DegreeSeeds* seeds, const WeatherSampleOptions& options = {},
+                                   const ProgressCallback& progress = {});
+
+struct WeatherAssetOptions {
+  bool keep_uv = false;             // synthesize on the mesh's own atlas (it must not overlap itself)
+  UnwrapOptions unwrap;             // otherwise: a new atlas (pack resolution = texture size)
+  SynthesisOptions synthesis;
+};
+
+struct WeatherAssetResult {
+  Mesh mesh;                        // with the atlas, tangents and one material: base colour + normal map
+  SynthesisResult maps;
+  uint32_t charts = 0;              // of a new atlas (0 when kept)
+  std::vector<CaptureStage> times;
+};
+
+// `degrees`: one per vertex of `mesh`, in [0,1] (vertex_degrees). Throws texforge::Error for a
+// mesh without faces, bad degrees or a bad sample.
+WeatherAssetResult weather_asset(const Mesh& mesh, const std::vector<float>& degrees, const WeatherSample& sample,
+                                 const WeatherAssetOptions& options = {}, const ProgressCallback& progress = {});
 
 }  // namespace texforge

@@ -149,4 +149,31 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
                                      const WeatherSample& sample, const SynthesisOptions& options = {},
                                      const ProgressCallback& progress = {});
 
+// ---- 4b. Where the mesh's degrees come from --------------------------------------------------
+//   radial[:CX,CY,CZ[,R]]   0 at the centre (default: the bounding box's) growing linearly to 1
+//                           at distance R (default: the farthest vertex): the paper's plate
+//   axis:[+-]x|y|z          0 at the lowest vertex along the axis, 1 at the highest ('-': reversed)
+//   vertex-colors           the grey (mean of R, G, B) of the mesh's vertex colours
+//   texture:PATH            a greyscale image sampled at the mesh's own UVs (mean over a vertex's corners)
+//   values:PATH             a text file, one number in [0,1] per vertex, one per line
+struct DegreeRule {
+  enum class Kind : uint8_t { radial, axis, vertex_colors, texture, values } kind = Kind::radial;
+  std::optional<Vec3f> centre;     // radial
+  float radius = 0;                // radial; 0 = the farthest vertex
+  int axis = 1;                    // axis: 0 x, 1 y, 2 z
+  bool reversed = false;           // axis
+  std::string path;                // texture, values
+};
+// Throws texforge::Error naming `option` for text that is not one of the forms above.
+DegreeRule parse_degree_rule(std::string_view text, const std::string& option = "--degree");
+// One degree in [0,1] per vertex; throws for a mesh without faces, a missing attribute (no vertex
+// colours, no UVs), a file that cannot be read, a value that is not a number or is outside [0,1]
+// (naming the file and line), a wrong number of values.
+std::vector<float> vertex_degrees(const Mesh& mesh, const DegreeRule& rule);
+
+// ---- 4c. A sample on disk (what `texforge weather sample` writes, `weather apply` reads) ------
+// DIR/albedo.png (RGB8 sRGB), normal.png (RGB8), height.png (16-bit grey, optional),
+// degree.png (16-bit grey, optional: without it every sample texel has degree 0).
+WeatherSample read_weather_sample(const std::string& dir);
+
 }  // namespace texforge
