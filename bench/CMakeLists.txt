@@ -33,3 +33,8 @@ target_link_libraries(colorize PRIVATE texforge_io)
 # prepare's isotropic remeshing on its own (time and peak memory for bench/RESULTS.md).
 add_executable(remesh_bench remesh.cpp)
 target_link_libraries(remesh_bench PRIVATE texforge_io texforge_prepare)
+
+# weather/'s intrinsic decomposition against Color Retinex and trivial baselines on the Blender
+# ground truth of bench/weather/make_intrinsic_scenes.py (bench/weather_intrinsic.sh).
+add_executable(weather_intrinsic weather_intrinsic.cpp)
+target_link_libraries(weather_intrinsic PRIVATE texforge_io texforge_weather)

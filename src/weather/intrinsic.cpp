@@ -1,0 +1,506 @@
+// Intrinsic decomposition: photo = albedo x shading (weather.hpp, section 1).
+//
+// Both methods work on the linear photo's intensity I = (r + g + b) / 3 and chroma rgb / I, and
+// estimate the albedo intensity rho; then shading S = I / rho and albedo = rgb / S (= rho x chroma),
+// so albedo x shading reproduces the photo exactly wherever clean_highlights did not step in.
+//
+// appgen  (Dong et al. 2011, as the paper's section 3.2.3 states it.) Chroma is clustered (a
+//   deterministic k-means on the chromaticity (r, g) / (r + g + b), as many clusters as a tolerance
+//   needs, at most kMaxClusters); stroked pixels are a material of their own (their cluster + K).
+//   Local albedo: in a W x W window, the pixels of one cluster share one albedo intensity i_c.
+//   Local shading: every cluster in the window has the window's mean shading, so
+//   E0(window, c) = mean_{window, c}(I) / mean_window(I / rho), and F0 = sum over the windows holding
+//   x of |rho(x) - E0|^2.
+//   Solving F0 by its EM alternation alone (S = I / rho; rho(x) = the mean over the windows holding
+//   x of E0) spreads information W/2 pixels per round: a region L pixels wide needs ~(L / W)^2
+//   rounds. So the alternation starts from F0's linearisation, solved globally: at F0's fixed
+//   point rho is constant along a cluster inside a window and, between neighbours p, q of clusters
+//   a != b, log rho(q) - log rho(p) = log mean_a,b-window ratio: the equal-mean-shading condition
+//   log(mean_{window, b} I) - log(mean_{window, a} I) (averaged over the windows centred on p and q).
+//   These log-albedo gradients (0 inside a cluster) are integrated by least squares (the Neumann
+//   Poisson equation, solved exactly by a DCT), then `iterations` EM rounds (default 2) refine rho
+//   with the exact E0 (the windows are all W x W windows, clipped at the image border; every
+//   window sum is a box filter).
+// retinex  Color Retinex (Grosse et al. 2009): a log-intensity gradient between neighbours is
+//   reflectance where the unit-RGB chromaticity changes by more than kRetinexChroma or the
+//   log-intensity gradient exceeds kRetinexGray, else shading (set to 0); the reflectance gradients
+//   are integrated by least squares (the same Poisson solver).
+// clean_highlights  deep shadows (I < 2% of the photo's 95th percentile: rho there is noise) and
+//   highlights (a clipped photo channel, or rho over 1.25 x its 99.5th percentile) take the albedo of
+//   their window's other pixels (a normalised box mean), or are clipped where none is near.
+// Scale: rho is only known up to a factor; the result has the shading's 95th percentile at 1 (the
+//   well-lit parts keep the photo's colour as albedo), lowered where the albedo's 99.9th percentile
+//   channel would exceed 1.
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <string>
+
+#include "core/error.hpp"
+#include "weather/weather.hpp"
+
+namespace texforge {
+namespace {
+
+using Plane = std::vector<float>;
+
+constexpr int kMaxClusters = 12;
+constexpr float kChromaTolerance = 0.03f;   // chromaticity distance a cluster may span
+constexpr int kDefaultIterations = 2;
+constexpr float kRetinexChroma = 0.03f;     // unit-RGB chromaticity step that marks reflectance
+constexpr float kRetinexGray = 0.35f;       // log-intensity step that marks reflectance
+constexpr float kShadowFraction = 0.02f;    // deep shadow: I below this x the 95th percentile
+
+[[noreturn]] void fail(const std::string& what) { throw Error("decompose_intrinsic: " + what); }
+
+template <typename F>
+void parallel_rows(int h, int w, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, std::max(1, 16384 / std::max(1, w))),
+                    [&](const tbb::blocked_range<int>& r) {
+                      for (int y = r.begin(); y != r.end(); ++y) f(y);
+                    });
+}
+
+struct Photo {
+  int w = 0, h = 0;
+  std::vector<float> rgb;  // linear, interleaved
+  Plane intensity;         // (r + g + b) / 3
+};
+
+// The photo as linear RGB floats (grey replicated, alpha dropped), with its sanity checks.
+Photo linear_photo(const Image& img) {
+  if (img.empty()) fail("empty photo");
+  if (img.channels < 1 || img.channels > 4) fail("photo has " + std::to_string(img.channels) + " channels");
+  if (img.data.size() < img.row_bytes() * size_t(img.height)) fail("photo data is shorter than its size");
+  Photo p;
+  p.w = img.width, p.h = img.height;
+  const size_t n = size_t(p.w) * p.h;
+  p.rgb.resize(n * 3);
+  p.intensity.resize(n);
+  const bool srgb = img.color_space == ColorSpace::srgb;
+  std::array<float, 256> lut8{};
+  for (int k = 0; k < 256; ++k) lut8[k] = srgb ? srgb_to_linear(float(k) / 255.f) : float(k) / 255.f;
+  const int colour = img.channels >= 3 ? 3 : 1;
+  parallel_rows(p.h, p.w, [&](int y) {
+    for (int x = 0; x < p.w; ++x) {
+      float v[3] = {0, 0, 0};
+      for (int c = 0; c < colour; ++c) {
+        const size_t at = size_t(x) * img.channels + c;
+        float f = 0;
+        if (img.type == PixelType::u8) f = lut8[img.row<uint8_t>(y)[at]];
+        else if (img.type == PixelType::u16) {
+          f = float(img.row<uint16_t>(y)[at]) / 65535.f;
+          if (srgb) f = srgb_to_linear(f);
+        } else {
+          f = img.row<float>(y)[at];
+          if (srgb && std::isfinite(f)) f = srgb_to_linear(std::clamp(f, 0.f, 1.f));
+        }
+        v[c] = f;
+      }
+      if (colour == 1) v[1] = v[2] = v[0];
+      const size_t i = size_t(y) * p.w + x;
+      for (int c = 0; c < 3; ++c) p.rgb[i * 3 + c] = v[c];
+      p.intensity[i] = (v[0] + v[1] + v[2]) / 3.f;
+    }
+  });
+  float lo = INFINITY, hi = -INFINITY;
+  for (float v : p.rgb) {
+    if (!std::isfinite(v)) fail("photo has non-finite pixel values");
+    lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (hi <= 1e-7f) fail("photo is black (nothing to separate)");
+  if (lo < 0) fail("photo has negative pixel values");
+  if (hi - lo <= 1e-6f * std::max(1.f, hi)) fail("photo is constant (one grey value: nothing to separate)");
+  return p;
+}
+
+std::vector<uint8_t> stroke_mask(const Image* strokes, int w, int h) {
+  if (!strokes) return {};
+  if (strokes->width != w || strokes->height != h)
+    fail("stroke mask is " + std::to_string(strokes->width) + "x" + std::to_string(strokes->height) +
+         ", the photo " + std::to_string(w) + "x" + std::to_string(h));
+  if (strokes->channels != 1 || strokes->type != PixelType::u8) fail("stroke mask must be a 1-channel u8 image");
+  if (strokes->data.size() < strokes->row_bytes() * size_t(h)) fail("stroke mask data is shorter than its size");
+  std::vector<uint8_t> m(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) m[size_t(y) * w + x] = strokes->row<uint8_t>(y)[x] != 0;
+  return m;
+}
+
+// The q-quantile (q in [0, 1]) of a copy of v.
+float quantile(Plane v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+// Every value of `v`, one per `stride`-th element (quantiles of big images on a sample).
+Plane sampled(const Plane& v, size_t max_count = 1 << 18) {
+  const size_t stride = std::max<size_t>(1, v.size() / max_count);
+  Plane s;
+  s.reserve(v.size() / stride + 1);
+  for (size_t i = 0; i < v.size(); i += stride) s.push_back(v[i]);
+  return s;
+}
+
+// W x W window sums (windows clipped at the border), centred (the anchor of an even W is W / 2).
+Plane box_sum(const Plane& in, int w, int h, int window) {
+  Plane out(in.size());
+  const cv::Mat src(h, w, CV_32F, const_cast<float*>(in.data()));
+  cv::Mat dst(h, w, CV_32F, out.data());
+  cv::boxFilter(src, dst, CV_32F, cv::Size(window, window), cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+  return out;
+}
+
+// Least-squares integration of a gradient field with Neumann borders: u minimising
+// sum (u(x+1, y) - u(x, y) - gx)^2 + (u(x, y+1) - u(x, y) - gy)^2 (gx in the last column and gy
+// in the last row unused), zero mean. The normal equations are the 5-point Poisson equation, which
+// the DCT-II diagonalises (cv::dct needs even sizes: an odd side gets one more column / row joined
+// by zero gradients, which leaves the rest of the solution unchanged).
+Plane integrate_gradients(const Plane& gx, const Plane& gy, int w, int h) {
+  const int W = w + (w & 1), H = h + (h & 1);
+  cv::Mat f(H, W, CV_64F, cv::Scalar(0));
+  for (int y = 0; y < h; ++y) {
+    double* row = f.ptr<double>(y);
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      double d = 0;
+      if (x + 1 < w) d += gx[i];
+      if (x > 0) d -= gx[i - 1];
+      if (y + 1 < h) d += gy[i];
+      if (y > 0) d -= gy[i - w];
+      row[x] = d;
+    }
+  }
+  cv::Mat F;
+  cv::dct(f, F);
+  std::vector<double> cx(W), cy(H);
+  for (int k = 0; k < W; ++k) cx[k] = 2.0 * std::cos(std::numbers::pi * k / W) - 2.0;
+  for (int l = 0; l < H; ++l) cy[l] = 2.0 * std::cos(std::numbers::pi * l / H) - 2.0;
+  for (int l = 0; l < H; ++l) {
+    double* row = F.ptr<double>(l);
+    for (int k = 0; k < W; ++k) row[k] = (k == 0 && l == 0) ? 0.0 : row[k] / (cx[k] + cy[l]);
+  }
+  cv::Mat u;
+  cv::dct(F, u, cv::DCT_INVERSE);
+  Plane out(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) out[size_t(y) * w + x] = float(u.at<double>(y, x));
+  return out;
+}
+
+// ---- chroma clusters --------------------------------------------------------------------------
+
+struct Labels {
+  int count = 0;               // labels 0 .. count - 1
+  std::vector<uint8_t> id;     // per pixel
+};
+
+std::array<float, 2> chromaticity(const float* rgb, float eps) {
+  const float s = rgb[0] + rgb[1] + rgb[2] + 3 * eps;
+  return {(rgb[0] + eps) / s, (rgb[1] + eps) / s};
+}
+
+float dist2(const std::array<float, 2>& a, const std::array<float, 2>& b) {
+  return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]);
+}
+
+// Deterministic k-means on the chromaticity of a sample of the pixels that are not deep shadow:
+// farthest-point seeding while a sample lies farther than kChromaTolerance from every centre, Lloyd
+// rounds, clusters under 0.3% of the sample dropped; then every pixel takes its nearest centre.
+// Stroked pixels get their cluster + K.
+Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright) {
+  const size_t n = size_t(p.w) * p.h;
+  const float eps = 1e-4f * bright;
+  const size_t stride = std::max<size_t>(1, n / 40000);
+  std::vector<std::array<float, 2>> s;
+  for (size_t i = 0; i < n; i += stride)
+    if (p.intensity[i] >= kShadowFraction * bright) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+  if (s.empty())
+    for (size_t i = 0; i < n; i += stride) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+  std::vector<std::array<float, 2>> centre;
+  {
+    std::array<float, 2> m{0, 0};
+    for (const auto& c : s) m[0] += c[0], m[1] += c[1];
+    centre.push_back({m[0] / float(s.size()), m[1] / float(s.size())});
+  }
+  std::vector<float> d(s.size());
+  std::vector<int> owner(s.size());
+  auto assign = [&] {
+    for (size_t i = 0; i < s.size(); ++i) {
+      float best = INFINITY;
+      for (size_t k = 0; k < centre.size(); ++k)
+        if (const float e = dist2(s[i], centre[k]); e < best) best = e, owner[i] = int(k);
+      d[i] = best;
+    }
+  };
+  auto lloyd = [&](int rounds) {
+    for (int r = 0; r < rounds; ++r) {
+      assign();
+      std::vector<std::array<double, 3>> acc(centre.size(), {0, 0, 0});
+      for (size_t i = 0; i < s.size(); ++i) acc[owner[i]][0] += s[i][0], acc[owner[i]][1] += s[i][1], acc[owner[i]][2] += 1;
+      for (size_t k = 0; k < centre.size(); ++k)
+        if (acc[k][2] > 0) centre[k] = {float(acc[k][0] / acc[k][2]), float(acc[k][1] / acc[k][2])};
+    }
+    assign();
+  };
+  const float tol2 = kChromaTolerance * kChromaTolerance;
+  while (int(centre.size()) < kMaxClusters) {
+    lloyd(3);
+    size_t far = 0;
+    for (size_t i = 1; i < s.size(); ++i)
+      if (d[i] > d[far]) far = i;
+    if (d[far] <= tol2) break;
+    centre.push_back(s[far]);
+  }
+  lloyd(10);
+  {
+    std::vector<size_t> members(centre.size(), 0);
+    for (int o : owner) ++members[o];
+    std::vector<std::array<float, 2>> kept;
+    for (size_t k = 0; k < centre.size(); ++k)
+      if (double(members[k]) >= 0.003 * double(s.size())) kept.push_back(centre[k]);
+    if (!kept.empty() && kept.size() < centre.size()) {
+      centre = kept;
+      lloyd(3);
+    }
+  }
+  Labels L;
+  const int K = int(centre.size());
+  L.count = strokes.empty() ? K : 2 * K;
+  L.id.resize(n);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      const auto c = chromaticity(&p.rgb[i * 3], eps);
+      int best = 0;
+      float bd = INFINITY;
+      for (int k = 0; k < K; ++k)
+        if (const float e = dist2(c, centre[k]); e < bd) bd = e, best = k;
+      L.id[i] = uint8_t(best + (!strokes.empty() && strokes[i] ? K : 0));
+    }
+  });
+  return L;
+}
+
+// ---- appgen ---------------------------------------------------------------------------------
+
+// log rho from F0's linearisation: between neighbours of different clusters a (at p) and b (at q),
+// log rho(q) - log rho(p) = the windows' log(mean_b I) - log(mean_a I); 0 between neighbours of one
+// cluster. One pass per cluster: its window means (two box sums), added into the gradients of the
+// edges it borders.
+Plane appgen_log_albedo(const Photo& p, const Labels& L, int window) {
+  const int w = p.w, h = p.h;
+  const size_t n = size_t(w) * h;
+  Plane gx(n, 0.f), gy(n, 0.f);
+  Plane in(n), mask(n);
+  for (int c = 0; c < L.count; ++c) {
+    bool present = false;
+    for (size_t i = 0; i < n; ++i) {
+      const bool m = L.id[i] == c;
+      present |= m;
+      mask[i] = m ? 1.f : 0.f;
+      in[i] = m ? p.intensity[i] : 0.f;
+    }
+    if (!present) continue;
+    const Plane sum = box_sum(in, w, h, window), count = box_sum(mask, w, h, window);
+    auto log_mean = [&](size_t i) {
+      return std::log(std::max(sum[i], 1e-12f * count[i] + 1e-30f) / std::max(count[i], 1e-6f));
+    };
+    parallel_rows(h, w, [&](int y) {
+      for (int x = 0; x < w; ++x) {
+        const size_t i = size_t(y) * w + x;
+        const int a = L.id[i];
+        if (x + 1 < w && L.id[i + 1] != a && (a == c || L.id[i + 1] == c)) {
+          const float v = 0.5f * (log_mean(i) + log_mean(i + 1));
+          gx[i] += L.id[i + 1] == c ? v : -v;
+        }
+        if (y + 1 < h && L.id[i + w] != a && (a == c || L.id[i + w] == c)) {
+          const float v = 0.5f * (log_mean(i) + log_mean(i + w));
+          gy[i] += L.id[i + w] == c ? v : -v;
+        }
+      }
+    });
+  }
+  return integrate_gradients(gx, gy, w, h);
+}
+
+// EM rounds on F0: S = I / rho, M = the windows' mean S, E0(window, c) = mean_{window, c} I / M,
+// rho(x) = the mean of E0(window, c(x)) over the windows holding x (every window holding x holds a
+// pixel of c(x): x itself).
+void appgen_em(const Photo& p, const Labels& L, int window, int rounds, Plane& rho) {
+  const int w = p.w, h = p.h;
+  const size_t n = size_t(w) * h;
+  Plane shading(n), in(n), mask(n), e0(n), next(n, 0.f);
+  const Plane ones(n, 1.f);
+  const Plane window_pixels = box_sum(ones, w, h, window);
+  for (int r = 0; r < rounds; ++r) {
+    for (size_t i = 0; i < n; ++i) shading[i] = p.intensity[i] / rho[i];
+    Plane mean_shading = box_sum(shading, w, h, window);
+    for (size_t i = 0; i < n; ++i) mean_shading[i] = std::max(mean_shading[i] / window_pixels[i], 1e-20f);
+    for (int c = 0; c < L.count; ++c) {
+      bool present = false;
+      for (size_t i = 0; i < n; ++i) {
+        const bool m = L.id[i] == c;
+        present |= m;
+        mask[i] = m ? 1.f : 0.f;
+        in[i] = m ? p.intensity[i] : 0.f;
+      }
+      if (!present) continue;
+      const Plane sum = box_sum(in, w, h, window), count = box_sum(mask, w, h, window);
+      Plane has(n);
+      for (size_t i = 0; i < n; ++i) {
+        has[i] = count[i] > 0.5f ? 1.f : 0.f;
+        e0[i] = count[i] > 0.5f ? sum[i] / count[i] / mean_shading[i] : 0.f;
+      }
+      const Plane e0_sum = box_sum(e0, w, h, window), has_sum = box_sum(has, w, h, window);
+      for (size_t i = 0; i < n; ++i)
+        if (L.id[i] == c) next[i] = std::max(e0_sum[i] / std::max(has_sum[i], 1.f), 1e-20f);
+    }
+    rho.swap(next);
+  }
+}
+
+// ---- retinex --------------------------------------------------------------------------------
+
+Plane retinex_log_albedo(const Photo& p, const std::vector<uint8_t>& strokes, float bright) {
+  const int w = p.w, h = p.h;
+  const size_t n = size_t(w) * h;
+  const float eps = 1e-4f * bright;
+  Plane log_i(n), unit(n * 3);
+  for (size_t i = 0; i < n; ++i) {
+    log_i[i] = std::log(p.intensity[i] + eps);
+    const float* c = &p.rgb[i * 3];
+    const float norm = std::sqrt((c[0] + eps) * (c[0] + eps) + (c[1] + eps) * (c[1] + eps) + (c[2] + eps) * (c[2] + eps));
+    for (int k = 0; k < 3; ++k) unit[i * 3 + k] = (c[k] + eps) / norm;
+  }
+  Plane gx(n, 0.f), gy(n, 0.f);
+  auto reflectance = [&](size_t a, size_t b) {
+    const float dl = log_i[b] - log_i[a];
+    float dc = 0;
+    for (int k = 0; k < 3; ++k) dc += (unit[b * 3 + k] - unit[a * 3 + k]) * (unit[b * 3 + k] - unit[a * 3 + k]);
+    const bool stroke_edge = !strokes.empty() && strokes[a] != strokes[b];
+    return (std::sqrt(dc) > kRetinexChroma || std::abs(dl) > kRetinexGray || stroke_edge) ? dl : 0.f;
+  };
+  parallel_rows(h, w, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      if (x + 1 < w) gx[i] = reflectance(i, i + 1);
+      if (y + 1 < h) gy[i] = reflectance(i, i + w);
+    }
+  });
+  return integrate_gradients(gx, gy, w, h);
+}
+
+// ---- common ---------------------------------------------------------------------------------
+
+// Pixels flagged in `bad` take the normalised box mean of rho over the window's other pixels
+// (several passes for wide regions); returns false where none was near (left unchanged).
+void fill_from_neighbours(Plane& rho, const std::vector<uint8_t>& bad, int w, int h, int window) {
+  const size_t n = rho.size();
+  std::vector<uint8_t> todo = bad;
+  for (int pass = 0; pass < 4; ++pass) {
+    Plane v(n), m(n);
+    size_t left = 0;
+    for (size_t i = 0; i < n; ++i) {
+      m[i] = todo[i] ? 0.f : 1.f;
+      v[i] = todo[i] ? 0.f : rho[i];
+      left += todo[i];
+    }
+    if (left == 0) return;
+    const Plane vs = box_sum(v, w, h, window), ms = box_sum(m, w, h, window);
+    for (size_t i = 0; i < n; ++i)
+      if (todo[i] && ms[i] >= 1.f) rho[i] = vs[i] / ms[i], todo[i] = 0;
+  }
+}
+
+void clean(const Photo& p, Plane& rho, float bright, int window) {
+  const size_t n = rho.size();
+  const float hi = 1.25f * quantile(sampled(rho), 0.995);
+  float photo_max = 0;
+  for (float v : p.rgb) photo_max = std::max(photo_max, v);
+  std::vector<uint8_t> bad(n, 0);
+  size_t count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const float* c = &p.rgb[i * 3];
+    const bool clipped = photo_max > 0.5f && std::max({c[0], c[1], c[2]}) >= 0.995f * photo_max && photo_max >= 0.99f;
+    bad[i] = p.intensity[i] < kShadowFraction * bright || clipped || rho[i] > hi;
+    count += bad[i];
+  }
+  if (count == 0 || count == n) return;
+  fill_from_neighbours(rho, bad, p.w, p.h, window);
+  for (size_t i = 0; i < n; ++i) rho[i] = std::min(rho[i], hi);
+}
+
+IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOptions& o, const Plane& cleaned_rho) {
+  const size_t n = size_t(p.w) * p.h;
+  Plane shading(n);
+  for (size_t i = 0; i < n; ++i) shading[i] = p.intensity[i] / std::max(cleaned_rho[i], 1e-20f);
+  // albedo = rgb / S on the untouched pixels (exact reproduction); cleaned pixels keep the photo's
+  // chroma at the new intensity.
+  std::vector<float> albedo(n * 3);
+  const float tiny = 1e-7f;
+  for (size_t i = 0; i < n; ++i) {
+    const float I = p.intensity[i];
+    for (int k = 0; k < 3; ++k)
+      albedo[i * 3 + k] = I > tiny ? p.rgb[i * 3 + k] * (cleaned_rho[i] / I) : cleaned_rho[i];
+  }
+  // global scale: shading's 95th percentile -> 1, unless the albedo's 99.9th percentile channel
+  // would exceed 1
+  double scale = 1.0 / std::max(1e-20f, quantile(sampled(shading), 0.95));
+  {
+    Plane amax(n);
+    for (size_t i = 0; i < n; ++i) amax[i] = std::max({albedo[i * 3], albedo[i * 3 + 1], albedo[i * 3 + 2]});
+    const double a999 = quantile(sampled(amax), 0.999);
+    if (a999 / scale > 1.0) scale = a999;
+  }
+  (void)rho_in;
+  (void)o;
+  IntrinsicResult r;
+  r.albedo = make_image(p.w, p.h, 3, PixelType::f32, ColorSpace::linear);
+  r.shading = make_image(p.w, p.h, 1, PixelType::f32, ColorSpace::linear);
+  float* a = reinterpret_cast<float*>(r.albedo.data.data());
+  float* s = reinterpret_cast<float*>(r.shading.data.data());
+  for (size_t i = 0; i < n; ++i) {
+    s[i] = float(shading[i] * scale);
+    for (int k = 0; k < 3; ++k) a[i * 3 + k] = float(albedo[i * 3 + k] / scale);
+  }
+  return r;
+}
+
+}  // namespace
+
+IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (options.window < 2) fail("window must be at least 2 pixels (got " + std::to_string(options.window) + ")");
+  if (options.iterations < 0) fail("iterations must not be negative (got " + std::to_string(options.iterations) + ")");
+  const Photo p = linear_photo(photo);
+  const std::vector<uint8_t> strokes = stroke_mask(options.strokes, p.w, p.h);
+  const float bright = std::max(1e-12f, quantile(sampled(p.intensity), 0.95));
+  const int window = std::min(options.window, std::max(p.w, p.h));
+  Plane rho;
+  if (options.method == IntrinsicMethod::appgen) {
+    const Labels labels = chroma_labels(p, strokes, bright);
+    rho = appgen_log_albedo(p, labels, window);
+    for (float& v : rho) v = std::exp(v);
+    appgen_em(p, labels, window, options.iterations > 0 ? options.iterations : kDefaultIterations, rho);
+  } else {
+    rho = retinex_log_albedo(p, strokes, bright);
+    for (float& v : rho) v = std::exp(v);
+  }
+  Plane cleaned = rho;
+  if (options.clean_highlights) clean(p, cleaned, bright, window);
+  IntrinsicResult r = assemble(p, rho, options, cleaned);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace texforge
