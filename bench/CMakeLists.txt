@@ -33,3 +33,8 @@ target_link_libraries(colorize PRIVATE texforge_io)
 # prepare's isotropic remeshing on its own (time and peak memory for bench/RESULTS.md).
 add_executable(remesh_bench remesh.cpp)
 target_link_libraries(remesh_bench PRIVATE texforge_io texforge_prepare)
+
+# Shape from shading of weather/ (bench/weather_sfs.sh): tsai-shah vs multiscale on analytic
+# height fields and on the Blender Cycles scenes of /work/weather-gt.
+add_executable(weather_sfs weather_sfs.cpp)
+target_link_libraries(weather_sfs PRIVATE texforge_io texforge_weather nlohmann_json::nlohmann_json)
