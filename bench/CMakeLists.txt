@@ -38,3 +38,8 @@ target_link_libraries(remesh_bench PRIVATE texforge_io texforge_prepare)
 # ground truth of bench/weather/make_intrinsic_scenes.py (bench/weather_intrinsic.sh).
 add_executable(weather_intrinsic weather_intrinsic.cpp)
 target_link_libraries(weather_intrinsic PRIVATE texforge_io texforge_weather)
+
+# Shape from shading of weather/ (bench/weather_sfs.sh): tsai-shah vs multiscale on analytic
+# height fields and on the Blender Cycles scenes of /work/weather-gt.
+add_executable(weather_sfs weather_sfs.cpp)
+target_link_libraries(weather_sfs PRIVATE texforge_io texforge_weather nlohmann_json::nlohmann_json)
