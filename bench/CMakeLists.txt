@@ -33,3 +33,8 @@ target_link_libraries(colorize PRIVATE texforge_io)
 # prepare's isotropic remeshing on its own (time and peak memory for bench/RESULTS.md).
 add_executable(remesh_bench remesh.cpp)
 target_link_libraries(remesh_bench PRIVATE texforge_io texforge_prepare)
+
+# weathering_degree_map on real photos and blends through known degree fields
+# (bench/weather_degree.sh, bench/results_weather_degree.md).
+add_executable(weather_degree_bench weather_degree.cpp)
+target_link_libraries(weather_degree_bench PRIVATE texforge_io texforge_weather opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
