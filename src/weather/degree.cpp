@@ -406,6 +406,7 @@ DegreeResult weathering_degree_map(const Image& albedo, const DegreeSeeds& seeds
   const std::vector<float> from0 = dijkstra(graph, seed0), from1 = dijkstra(graph, seed1);
   float phi = kInf;
   for (uint32_t v : seed1) phi = std::min(phi, from0[v]);
+  if (!std::isfinite(phi) || !(phi > 0)) throw Error("weathering_degree_map: the clean and weathered seeds are not connected in the appearance graph");
   const float threshold = options.lambda * phi;
   std::vector<uint8_t> node_class(n, 0);
   std::vector<uint32_t> x0, x1;
