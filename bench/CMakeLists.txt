@@ -43,3 +43,8 @@ target_link_libraries(weather_intrinsic PRIVATE texforge_io texforge_weather)
 # height fields and on the Blender Cycles scenes of /work/weather-gt.
 add_executable(weather_sfs weather_sfs.cpp)
 target_link_libraries(weather_sfs PRIVATE texforge_io texforge_weather nlohmann_json::nlohmann_json)
+
+# weathering_degree_map on real photos and blends through known degree fields
+# (bench/weather_degree.sh, bench/results_weather_degree.md).
+add_executable(weather_degree_bench weather_degree.cpp)
+target_link_libraries(weather_degree_bench PRIVATE texforge_io texforge_weather opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
