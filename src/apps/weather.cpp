@@ -208,7 +208,8 @@ Run add_apply(CLI::App& app, const GlobalOptions& g) {
     }
     WeatherSample sample = read_weather_sample(o->sample);
     sample.texel_size = o->scale;
-    if (!fs::exists(fs::path(o->sample) / "degree.png"))
+    const bool has_degree = fs::exists(fs::path(o->sample) / "degree.png");
+    if (!has_degree)
       print_warning(o->sample + ": no degree.png (sampled without --seeds): every texel is drawn from the whole sample");
 
     WeatherAssetResult r;
@@ -218,7 +219,7 @@ Run add_apply(CLI::App& app, const GlobalOptions& g) {
       if (!e.file().empty()) throw;
       throw Error(e.message().find("sample") != std::string::npos ? o->sample : o->mesh, e.message());
     }
-    if (r.maps.bins_borrowed > 0)
+    if (r.maps.bins_borrowed > 0 && has_degree)
       print_warning(o->sample + ": " + std::to_string(r.maps.bins_borrowed) + " of 8 degree ranges have no texels in the sample; "
                     "their texels come from the nearest range");
 

@@ -204,6 +204,15 @@ struct Texel {
   float height = 0;
 };
 
+// A blend of tilings: the mean (of the bins' means) and the deviation from it, kept apart so that
+// blending several independent tilings (bins, projection planes) can keep the deviation's
+// contrast: sum w_i dev_i / sqrt(sum w_i^2) (the variance-preserving blend once more).
+struct Blend {
+  Vec3f albedo_mean{0, 0, 0}, albedo_dev{0, 0, 0};
+  float height_mean = 0, height_dev = 0;
+  Vec2f slope{0, 0};   // a deviation (its mean is 0)
+};
+
 // Nearest-pixel degree at (x, y_up) in sample pixels (clamped).
 float degree_at(const PreparedSample& s, float x, float yup) {
   const int ix = std::clamp(int(x), 0, s.w - 1), iy = std::clamp(int(float(s.h) - yup), 0, s.h - 1);
@@ -229,8 +238,7 @@ Texel lookup(const PreparedSample& s, float x, float yup) {
 struct Lattice {
   int vid[3][2];
   float w[3];
-  float dx[3], dy[3];   // q relative to each vertex, rotated into the patch
-  float cs[3], sn[3];
+  float ex[3], ey[3];   // q relative to each vertex (plane pixels)
   uint32_t hash[3];
   float gain = 1;       // 1 / sqrt(sum w^2): the variance-preserving blend
 };
@@ -256,24 +264,29 @@ Lattice lattice_at(const PreparedSample& s, Vec2f q, uint32_t axis_seed) {
   float w2 = 0;
   for (int i = 0; i < 3; ++i) {
     L.hash[i] = hash3(L.vid[i][0], L.vid[i][1], axis_seed);
-    const float angle = float(hash3(L.vid[i][1], L.vid[i][0], axis_seed ^ 0x5bd1e995u) >> 8) * (6.2831853f / 16777216.f);
-    L.cs[i] = std::cos(angle), L.sn[i] = std::sin(angle);
     // The lattice vertex in plane pixels (unskewed).
     const float vu = (float(L.vid[i][0]) + float(L.vid[i][1]) * 0.5f) * float(s.cell);
     const float vv = float(L.vid[i][1]) * 0.8660254f * float(s.cell);
-    const float ex = q.x - vu, ey = q.y - vv;
-    L.dx[i] = L.cs[i] * ex - L.sn[i] * ey, L.dy[i] = L.sn[i] * ex + L.cs[i] * ey;
+    L.ex[i] = q.x - vu, L.ey[i] = q.y - vv;
     w2 += L.w[i] * L.w[i];
   }
   L.gain = 1.f / std::sqrt(std::max(w2, 1e-8f));
   return L;
 }
 
-// Vertex i's patch in bin `bin`: the sample position q maps to.
-Vec2f patch_point(const PreparedSample& s, const Lattice& L, int i, int bin) {
+// Vertex i's patch in bin `bin`: a random centre of the bin and a random rotation (both drawn
+// per vertex and bin, so the bins' patches are independent), and the sample position q maps to.
+struct Patch {
+  Vec2f point;
+  float cs, sn;
+};
+Patch patch_point(const PreparedSample& s, const Lattice& L, int i, int bin) {
   const std::vector<Vec2f>& centres = s.centres[size_t(bin)];
-  const Vec2f c = centres[(L.hash[i] ^ (uint32_t(bin) * 0x9e3779b9u)) % centres.size()];
-  return {c.x + L.dx[i], c.y + L.dy[i]};
+  const uint32_t h = hash3(int32_t(L.hash[i]), bin, 0x27d4eb2fu);
+  const Vec2f c = centres[h % centres.size()];
+  const float angle = float(hash3(int32_t(h), bin, 0x5bd1e995u) >> 8) * (6.2831853f / 16777216.f);
+  const float cs = std::cos(angle), sn = std::sin(angle);
+  return {{c.x + cs * L.ex[i] - sn * L.ey[i], c.y + sn * L.ex[i] + cs * L.ey[i]}, cs, sn};
 }
 
 // The degree bin `bin`'s tiling shows at this lattice point: the sample's degree under it.
@@ -281,31 +294,29 @@ float bin_degree(const PreparedSample& s, const Lattice& L, int bin) {
   float d = 0;
   for (int i = 0; i < 3; ++i) {
     if (L.w[i] <= 0) continue;
-    const Vec2f pt = patch_point(s, L, i, bin);
+    const Vec2f pt = patch_point(s, L, i, bin).point;
     d += L.w[i] * degree_at(s, pt.x, pt.y);
   }
   return d;
 }
 
 // The variance-preserving blend of bin `bin`'s three patches.
-Texel bin_texel(const PreparedSample& s, const Lattice& L, int bin) {
-  Texel mean;
-  mean.albedo = s.mean_albedo[size_t(bin)], mean.height = s.mean_height[size_t(bin)];
-  Texel acc;
+Blend bin_texel(const PreparedSample& s, const Lattice& L, int bin) {
+  Blend out;
+  out.albedo_mean = s.mean_albedo[size_t(bin)], out.height_mean = s.mean_height[size_t(bin)];
   for (int i = 0; i < 3; ++i) {
     if (L.w[i] <= 0) continue;
-    const Vec2f pt = patch_point(s, L, i, bin);
-    const Texel t = lookup(s, pt.x, pt.y);
+    const Patch pt = patch_point(s, L, i, bin);
+    const Texel t = lookup(s, pt.point.x, pt.point.y);
     // The patch is rotated in the sample: its slopes come back rotated the other way.
-    const Vec2f sl{L.cs[i] * t.slope.x + L.sn[i] * t.slope.y, -L.sn[i] * t.slope.x + L.cs[i] * t.slope.y};
-    acc.albedo = acc.albedo + (t.albedo - mean.albedo) * L.w[i];
-    acc.slope = acc.slope + sl * L.w[i];
-    acc.height += (t.height - mean.height) * L.w[i];
+    const Vec2f sl{pt.cs * t.slope.x + pt.sn * t.slope.y, -pt.sn * t.slope.x + pt.cs * t.slope.y};
+    out.albedo_dev = out.albedo_dev + (t.albedo - out.albedo_mean) * L.w[i];
+    out.slope = out.slope + sl * L.w[i];
+    out.height_dev += (t.height - out.height_mean) * L.w[i];
   }
-  Texel out;
-  out.albedo = mean.albedo + acc.albedo * L.gain;
-  out.slope = acc.slope * L.gain;
-  out.height = mean.height + acc.height * L.gain;
+  out.albedo_dev = out.albedo_dev * L.gain;
+  out.slope = out.slope * L.gain;
+  out.height_dev *= L.gain;
   return out;
 }
 
@@ -313,7 +324,7 @@ Texel bin_texel(const PreparedSample& s, const Lattice& L, int bin) {
 // degree it shows here matches the wanted degree d (a Gaussian of width kSigma), so the texel
 // shows sample texels of its own degree wherever some bin has them. Smooth in q and d.
 constexpr float kSigma = 0.08f;
-Texel tile_degree(const PreparedSample& s, Vec2f q, float d, uint32_t axis_seed) {
+Blend tile_degree(const PreparedSample& s, Vec2f q, float d, uint32_t axis_seed) {
   const Lattice L = lattice_at(s, q, axis_seed);
   float wb[kBins], best = 1e30f;
   for (int b = 0; b < kBins; ++b) {
@@ -328,15 +339,19 @@ Texel tile_degree(const PreparedSample& s, Vec2f q, float d, uint32_t axis_seed)
     if (wb[b] < 1e-3f) wb[b] = 0;
     wsum += wb[b];
   }
-  Texel t;
+  Blend t;
+  float w2 = 0;
   for (int b = 0; b < kBins; ++b) {
     if (wb[b] == 0) continue;
     const float w = wb[b] / wsum;
-    const Texel x = bin_texel(s, L, b);
-    t.albedo = t.albedo + x.albedo * w;
+    const Blend x = bin_texel(s, L, b);
+    t.albedo_mean = t.albedo_mean + x.albedo_mean * w, t.height_mean += x.height_mean * w;
+    t.albedo_dev = t.albedo_dev + x.albedo_dev * w, t.height_dev += x.height_dev * w;
     t.slope = t.slope + x.slope * w;
-    t.height += x.height * w;
+    w2 += w * w;
   }
+  const float g = 1.f / std::sqrt(std::max(w2, 1e-8f));
+  t.albedo_dev = t.albedo_dev * g, t.height_dev *= g, t.slope = t.slope * g;
   return t;
 }
 
@@ -406,8 +421,8 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
           float wa[3], wsum = 0;
           for (int a = 0; a < 3; ++a) wa[a] = std::pow(std::max(ax[a] - 0.2f, 0.f), 4.f), wsum += wa[a];
           if (!(wsum > 0)) wa[0] = wa[1] = wa[2] = 1.f / 3.f, wsum = 1;
-          Vec3f albedo{0, 0, 0}, slope3{0, 0, 0};
-          float height = 0;
+          Vec3f albedo_mean{0, 0, 0}, albedo_dev{0, 0, 0}, slope3{0, 0, 0};
+          float height_mean = 0, height_dev = 0, w2 = 0;
           for (int a = 0; a < 3; ++a) {
             const float w = wa[a] / wsum;
             if (w < 1e-3f) continue;
@@ -417,12 +432,18 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
             else if (a == 1) e1 = {1, 0, 0}, e2 = {0, 0, -sg};
             else e1 = {sg, 0, 0}, e2 = {0, 1, 0};
             const Vec2f q{dot(p, e1) * inv_ts, dot(p, e2) * inv_ts};
-            const Texel tx = tile_degree(s, q, d, options.seed * 3u + uint32_t(a));
-            albedo = albedo + tx.albedo * w;
-            height += tx.height * w;
+            const Blend tx = tile_degree(s, q, d, options.seed * 3u + uint32_t(a));
+            albedo_mean = albedo_mean + tx.albedo_mean * w, albedo_dev = albedo_dev + tx.albedo_dev * w;
+            height_mean += tx.height_mean * w, height_dev += tx.height_dev * w;
             const Vec3f e1t = e1 - n * dot(n, e1), e2t = e2 - n * dot(n, e2);
             slope3 = slope3 + (e1t * tx.slope.x + e2t * tx.slope.y) * w;
+            w2 += w * w;
           }
+          // The planes' tilings are independent: their deviations blend variance-preserving too.
+          const float g = 1.f / std::sqrt(std::max(w2, 1e-8f));
+          const Vec3f albedo = albedo_mean + albedo_dev * g;
+          const float height = height_mean + height_dev * g;
+          slope3 = slope3 * g;
           const Vec3f np = normalized(n + slope3);
           Vec3f m{dot(np, t), dot(np, bt), dot(np, n)};
           m = normalized(m);

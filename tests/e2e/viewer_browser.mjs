@@ -1,7 +1,9 @@
 // Browser test of `texforge view` in real headless Chromium (playwright-core + Debian's chromium).
-//   node viewer_browser.mjs TEXFORGE MODEL.glb PHOTOS_DIR OUT_DIR [BAKED.glb]
+//   node viewer_browser.mjs TEXFORGE MODEL.glb PHOTOS_DIR OUT_DIR [BAKED.glb [WEATHERED.glb]]
 // PHOTOS_DIR holds cameras.json + images/ (+ masks/ when the photos are renderings of the model);
-// BAKED.glb has normal + occlusion + base-colour maps (the map toggles are checked on it).
+// BAKED.glb has normal + occlusion + base-colour maps (the map toggles are checked on it);
+// WEATHERED.glb (texforge weather apply: base colour + normal map): its normal map changes the
+// textured picture.
 // Checks: no console errors; the model is drawn (object pixels vs background); a drag rotates it;
 // toggles change the picture; the page starts on photo 0; a rest far from photos stays 3D; a rest
 // near a photographed view shows that photo (state, element, screenshot pixels = the photo); with
@@ -13,7 +15,7 @@ import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { decodePNG, rgbAt } from './png.mjs';
 
-const [texforge, model, photos, out, baked] = process.argv.slice(2);
+const [texforge, model, photos, out, baked, weathered] = process.argv.slice(2);
 const W = 800, H = 600, BG = [232, 232, 232];
 let failures = 0;
 const check = (ok, what) => {
@@ -319,6 +321,22 @@ try {
     ]);
     await p3.close();
     await stopServer(s3);
+  }
+
+  // ---- 3b. a weathered model: textured with its normal map, which changes the lit picture ----
+  if (weathered) {
+    const s5 = await startServer([], weathered);
+    const p5 = await openPage(s5.url);
+    const maps = await viewer(p5, 'maps');
+    check(maps.map && maps.normalMap, `weathered model has base colour and normal maps (${Object.keys(maps)})`);
+    await p5.selectOption('#lighting', 'dramatic');
+    await settle(p5);
+    const w0 = await shot(p5, '10_weathered');
+    check(objectFraction(w0) > 0.03, 'weathered model visible');
+    await checkToggles(p5, w0, [['weathered normal map off', () => p5.uncheck('#normalmap'), () => p5.check('#normalmap')]]);
+    await p5.close();
+    const stop5 = await stopServer(s5);
+    check(stop5.code === 0, `weathered model's server stops cleanly (exit ${stop5.code})`);
   }
 
   // ---- 4. --export: the folder works from a plain static server (python3 -m http.server) ----

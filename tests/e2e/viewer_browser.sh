@@ -30,7 +30,12 @@ fi
 node "$src/tests/e2e/smooth_obj.mjs" "$src/data/spot/spot.obj" "$tmp/spot_smooth.obj" 4 &&
   "$TEXFORGE" bake --high "$src/data/spot/spot.obj" --low "$tmp/spot_smooth.obj" --maps normal,ao,color --ao-rays 8 \
     --resolution 256 --ray-fraction 0.03 -o "$tmp/spot_baked.glb" -q || { echo "FAIL: bake spot"; exit 1; }
+# A weathered Spot (texforge weather: base colour + normal map) from a synthetic rusted-plate photo.
+python3 "$src/tests/e2e/weather_photo.py" "$tmp" 128 &&
+  "$TEXFORGE" weather sample "$tmp/photo.png" --seeds "$tmp/seeds.json" --strength 3 -o "$tmp/wsample" -q &&
+  "$TEXFORGE" weather apply "$src/data/spot/spot.obj" --sample "$tmp/wsample" -o "$tmp/spot_weathered.glb" --scale 0.004 \
+    --texture-size 512 -q || { echo "FAIL: weather spot"; exit 1; }
 out="${VIEWER_TEST_OUT:-$tmp/shots}"
 mkdir -p "$out"
 # NODE_PATH: the .mjs lives in tests/e2e but its packages in the source root's node_modules.
-cd "$src" && timeout 600 node "$src/tests/e2e/viewer_browser.mjs" "$TEXFORGE" "$tmp/spot.glb" "$tmp/photos" "$out" "$tmp/spot_baked.glb"
+cd "$src" && timeout 600 node "$src/tests/e2e/viewer_browser.mjs" "$TEXFORGE" "$tmp/spot.glb" "$tmp/photos" "$out" "$tmp/spot_baked.glb" "$tmp/spot_weathered.glb"

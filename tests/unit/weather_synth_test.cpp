@@ -95,10 +95,11 @@ TEST(WeatherSynthesis, ColourFollowsTheDegree) {
     sxy += ex * dy, sxx += ex * ex, syy += dy * dy;
   }
   EXPECT_GT(sxy / std::sqrt(sxx * syy), 0.85);
-  // A flat sample gives flat normals.
+  // A flat sample gives flat normals (code 128 decodes to +0.004, a 0.2-degree tilt in random
+  // directions, which the variance-preserving blends keep: +-2 codes).
   for (size_t i = 0; i < r.normal.data.size(); i += 3) {
-    ASSERT_NEAR(r.normal.data[i], 128, 1);
-    ASSERT_NEAR(r.normal.data[i + 1], 128, 1);
+    ASSERT_NEAR(r.normal.data[i], 128, 2);
+    ASSERT_NEAR(r.normal.data[i + 1], 128, 2);
     ASSERT_GE(r.normal.data[i + 2], 254);
   }
 }
