@@ -3,9 +3,13 @@
 //
 //   weather_sfs analytic [SIZE]        analytic height fields (exact normals, Lambertian shading)
 //   weather_sfs blender DIR...         Blender Cycles scenes (layout: /work/weather-gt/README.md)
+//   weather_sfs timing [SIZE]          seconds per method on a SIZE x SIZE shading, light estimated
+// Environment: SFS_ITERATIONS=N (both methods' iteration count), SFS_TILT=DEG (analytic scenes'
+// light tilt), SFS_DEBUG=1 (the true shading's rho / ambient fit on stderr).
 //
 // Prints markdown table rows.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -196,12 +200,38 @@ double flat_error(const Scene& s) {
   return sum / wsum;
 }
 
+std::string tilt_slant(Vec3f l) {
+  double t = std::atan2(l.y, l.x) * 180 / std::numbers::pi;
+  if (t < 0) t += 360;
+  const double sl = std::acos(std::clamp(double(l.z), -1.0, 1.0)) * 180 / std::numbers::pi;
+  char b[64];
+  std::snprintf(b, sizeof b, "%.0f/%.0f", t, sl);
+  return b;
+}
+
 int iterations_override() {
   const char* e = std::getenv("SFS_ITERATIONS");
   return e ? std::atoi(e) : 0;
 }
 
+// SFS_DEBUG: the shading's fit E ~ rho max(0, n.L) + ambient with the true normals, percentiles.
+void debug_stats(const Scene& s, const Image& shading) {
+  double sd = 0, sdd = 0, se = 0, sde = 0, n = 0;
+  std::vector<float> v;
+  for (int r = 0; r < s.h; ++r)
+    for (int c = 0; c < s.w; ++c) {
+      const double d = std::max(0.f, dot(s.normal[size_t(r) * s.w + c], s.light)), e = shading.row<float>(r)[c];
+      sd += d, sdd += d * d, se += e, sde += d * e, n += 1, v.push_back(float(e));
+    }
+  const double rho = (n * sde - sd * se) / (n * sdd - sd * sd), amb = (se - rho * sd) / n;
+  std::sort(v.begin(), v.end());
+  auto pct = [&](double p) { return v[size_t(p * (v.size() - 1))]; };
+  std::fprintf(stderr, "%s: rho %.3f ambient %.3f mean %.3f p0.5 %.3f p5 %.3f p50 %.3f p99.5 %.3f\n", s.name.c_str(), rho, amb,
+               se / n, pct(0.005), pct(0.05), pct(0.5), pct(0.995));
+}
+
 void run(const Scene& s, const Image& shading, const std::string& input) {
+  if (std::getenv("SFS_DEBUG")) debug_stats(s, shading);
   const Vec3f est = estimate_light_direction(shading);
   const double light_err = angle_deg(est, s.light);
   const double flat = flat_error(s);
@@ -217,14 +247,15 @@ void run(const Scene& s, const Image& shading, const std::string& input) {
       secs[m] = res.seconds;
     }
     std::printf("| %s | %dx%d | %s | %s | %.2f | %.2f | %.2f | %+.0f%% | %.2f / %.2f |\n", s.name.c_str(), s.w, s.h,
-                input.c_str(), given ? "given" : ("est. (" + std::to_string(int(std::lround(light_err))) + " deg off)").c_str(),
+                input.c_str(), given ? ("given " + tilt_slant(s.light)).c_str()
+                      : ("est. " + tilt_slant(est) + ", " + std::to_string(int(std::lround(light_err))) + " deg off").c_str(),
                 flat, err[0], err[1], 100 * (err[1] - err[0]) / err[0], secs[0], secs[1]);
     std::fflush(stdout);
   }
 }
 
 void header() {
-  std::printf("| scene | size | input | light | flat (deg) | tsai-shah (deg) | multiscale (deg) | change | seconds ts / ms |\n");
+  std::printf("| scene | size | input | light tilt/slant | flat (deg) | tsai-shah (deg) | multiscale (deg) | change | seconds ts / ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
 }
 
@@ -245,10 +276,62 @@ int analytic(int n) {
   return 0;
 }
 
+Image grey_of(const Image& rgb) {
+  Image g = make_image(rgb.width, rgb.height, 1, PixelType::f32, ColorSpace::linear);
+  for (int r = 0; r < rgb.height; ++r)
+    for (int c = 0; c < rgb.width; ++c) {
+      const float* p = rgb.row<float>(r) + size_t(c) * rgb.channels;
+      g.row<float>(r)[c] = rgb.channels >= 3 ? (p[0] + p[1] + p[2]) / 3.f : p[0];
+    }
+  return g;
+}
+
+// Seconds per method on a SIZE x SIZE shading (the 512 noise scene tiled, mirrored at the seams).
+int timing(int size) {
+  const Rendered r = render("noise", 512, noise_field(512, 3, 0.35), light_from(-60, 40), false);
+  Image big = make_image(size, size, 1, PixelType::f32, ColorSpace::linear);
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const int tx = (x / 512) % 2 ? 511 - x % 512 : x % 512, ty = (y / 512) % 2 ? 511 - y % 512 : y % 512;
+      big.row<float>(y)[x] = r.shading.row<float>(ty)[tx];
+    }
+  for (int m = 0; m < 2; ++m) {
+    SfsOptions o;
+    o.method = m == 0 ? SfsMethod::tsai_shah : SfsMethod::multiscale;
+    const auto t0 = std::chrono::steady_clock::now();
+    const SfsResult res = shape_from_shading(big, o);  // light estimated
+    const double all = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("| %s | %dx%d (%.1f Mpixel) | %.2f |\n", std::string(sfs_method_name(o.method)).c_str(), size, size,
+                size * double(size) / 1e6, all);
+    (void)res;
+  }
+  return 0;
+}
+
 int blender(const std::vector<std::string>& dirs) {
-  (void)dirs;
-  std::fprintf(stderr, "blender: not implemented yet\n");
-  return 2;
+  header();
+  for (const std::string& dir : dirs) {
+    Scene s;
+    std::string d = dir;
+    while (d.size() > 1 && d.back() == '/') d.pop_back();
+    s.name = d.substr(d.find_last_of('/') + 1);
+    std::ifstream lf(dir + "/light.json");
+    if (!lf) throw Error(dir + "/light.json", "cannot open");
+    const nlohmann::json lj = nlohmann::json::parse(lf);
+    s.light = normalized(Vec3f{lj["direction"][0].get<float>(), lj["direction"][1].get<float>(), lj["direction"][2].get<float>()});
+    const Image normal = io::read_image(dir + "/normal.exr");
+    if (normal.type != PixelType::f32 || normal.channels < 3) throw Error(dir + "/normal.exr", "expected f32 RGB");
+    s.w = normal.width, s.h = normal.height;
+    s.normal.resize(size_t(s.w) * s.h), s.mask.assign(s.normal.size(), 1.f);
+    for (int r = 0; r < s.h; ++r)
+      for (int c = 0; c < s.w; ++c) {
+        const float* p = normal.row<float>(r) + size_t(c) * normal.channels;
+        s.normal[size_t(r) * s.w + c] = normalized(Vec3f{p[0], p[1], p[2]});  // Normal pass = image space
+      }
+    run(s, grey_of(io::read_image(dir + "/shading.exr")), "true shading");
+    run(s, grey_of(io::read_image(dir + "/image.exr")), "photo intensity");
+  }
+  return 0;
 }
 
 }  // namespace
@@ -257,6 +340,7 @@ int main(int argc, char** argv) {
   try {
     const std::string mode = argc > 1 ? argv[1] : "analytic";
     if (mode == "analytic") return analytic(argc > 2 ? std::atoi(argv[2]) : 512);
+    if (mode == "timing") return timing(argc > 2 ? std::atoi(argv[2]) : 2048);
     if (mode == "blender") return blender(std::vector<std::string>(argv + 2, argv + argc));
     std::fprintf(stderr, "usage: weather_sfs analytic [SIZE] | blender DIR...\n");
     return 2;

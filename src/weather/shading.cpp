@@ -32,8 +32,9 @@
 //     forms where the shading is reliable are integrated almost exactly, fine scales dominated by
 //     noise or albedo texture are damped, and no scale is smoothed away by a fixed prior
 //     (Tsai-Shah's propagation keeps the coarse forms and loses the detail, as the paper found).
-//  3. b = t_perp . grad h of that height, rho re-estimated, back to 1 (`iterations` outer passes,
-//     default 3).
+//  3. optionally (`iterations` outer passes, default 1: on the Blender scenes more passes did not
+//     help, see bench/results_weather_sfs.md) b = t_perp . grad h of that height, rho re-estimated,
+//     back to 1.
 // Cost: two FFTs of the padded image per pass, O(N log N), a few seconds for 16 Mpixel on 2 cores.
 //
 // Normal map: central differences of the height (one-sided at the border), slopes x `strength`,
@@ -41,19 +42,24 @@
 //
 // estimate_light_direction: tilt axis from the shading's gradient structure tensor (Pentland's
 // linear shading: E - mean ~ -rho (L_xy . grad h), so for an isotropic surface the shading varies
-// most along the tilt; 3:1 in power for a Gaussian surface); its sign, which Lambertian shading
-// alone cannot give (flipping L_xy and h gives the same image), from cast shadows (sharp edges
-// where the shadow ends lie on the side away from the light) when there are enough of them, else
-// from a bump prior (peaks sharper than valleys: the derivative of E along the light is then
-// positively skewed). Slant: Zheng & Chellappa's moments (mean and mean square of E) when they
-// are consistent (a sphere-like spread of normals), else the ratio of the mean to the bright end
-// (E at the 99.5th percentile ~ rho: the most lit pixels face the light).
+// most along the tilt; 3:1 in power for a Gaussian surface). Its sign, which Lambertian shading
+// alone cannot give (flipping L_xy and h gives the same image), from cast shadows (the sharp edges
+// where a cast shadow ends rise away from the light) when at least 1% of the image is in shadow
+// (within 4% of the range above the darkest percent: ambient light lifts shadows off zero) and
+// the edges agree, else from a bump prior (peaks sharper than valleys: the derivative of E along
+// the light is then positively skewed). Both cues are weak: see bench/results_weather_sfs.md.
+// Slant: cos = median(E) / E at the 99.5th percentile (flat ground ~ rho Lz, the most lit pixels
+// face the light ~ rho). Zheng & Chellappa's moment formula (cos = 4 mu1 / sqrt(6 pi^2 mu2 -
+// 48 mu1^2)) assumes a sphere's spread of normals; on surface textures it gave cos >= 1 (no
+// answer) on 3 of the 6 Blender scenes and 3 of the 5 analytic ones, so it is not used.
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -342,8 +348,16 @@ Image normal_map(const std::vector<float>& hgt, int w, int h, float strength) {
 Vec3f estimate_light_direction(const Image& shading) {
   const Grey E = to_grey(shading, "estimate_light_direction");
   const int w = E.w, h = E.h;
-  const float hi = *std::max_element(E.v.begin(), E.v.end());
-  const float shadow_thr = 0.03f * hi;
+  // Shadows: within 4% of the range above the darkest percent (ambient light and
+  // inter-reflections lift them off zero).
+  std::vector<float> sorted = E.v;
+  auto pct = [&](double p) {
+    const size_t k = std::min(sorted.size() - 1, size_t(p * double(sorted.size())));
+    std::nth_element(sorted.begin(), sorted.begin() + ptrdiff_t(k), sorted.end());
+    return double(sorted[k]);
+  };
+  const double hi_e = pct(0.995), med = pct(0.5), lo_e = pct(0.01);
+  const float shadow_thr = float(lo_e + 0.04 * (hi_e - lo_e));
   // Structure tensor (image space x right, y up) and shadow bookkeeping.
   double jxx = 0, jxy = 0, jyy = 0;
   std::vector<float> ex(E.v.size(), 0.f), ey(E.v.size(), 0.f);
@@ -381,25 +395,18 @@ Vec3f estimate_light_direction(const Image& shading) {
       }
     }
   bool flip = false;
-  if (double(shadows) > 0.005 * double(interior) && edge_abs > 0 && std::abs(edge) > 0.2 * edge_abs)
+  if (double(shadows) > 0.01 * double(interior) && edge_abs > 0 && std::abs(edge) > 0.1 * edge_abs)
     flip = edge > 0;  // the sharp edges that end cast shadows rise away from the light
   else
     flip = m3 < 0;    // bumps: the shading's derivative along the light is positively skewed
   if (flip) vx = -vx, vy = -vy;
   // Slant.
-  double mu1 = 0, mu2 = 0;
-  for (float x : E.v) mu1 += x, mu2 += double(x) * x;
-  mu1 /= double(E.v.size()), mu2 /= double(E.v.size());
-  const double pi = std::numbers::pi;
-  const double g2 = 6 * pi * pi * mu2 - 48 * mu1 * mu1;
-  double cos_slant = 2;
-  if (g2 > 0) cos_slant = 4 * mu1 / std::sqrt(g2);
-  if (!(cos_slant > 0 && cos_slant < 1)) {
-    std::vector<float> sorted = E.v;
-    const size_t k = std::min(sorted.size() - 1, size_t(0.995 * double(sorted.size())));
-    std::nth_element(sorted.begin(), sorted.begin() + ptrdiff_t(k), sorted.end());
-    cos_slant = mu1 / std::max(1e-12, double(sorted[k]));
-  }
+  const double ratio = med / std::max(1e-12, hi_e);
+  if (std::getenv("TEXFORGE_SFS_DEBUG"))
+    std::fprintf(stderr, "estimate_light_direction: tilt %.1f slant %.1f shadows %.4f edge %.3f skew %.3f\n",
+                 std::atan2(vy, vx) * 180 / std::numbers::pi, std::acos(std::clamp(ratio, 0.0, 1.0)) * 180 / std::numbers::pi,
+                 double(shadows) / double(interior), edge / std::max(1e-12, edge_abs), m3 / std::pow(std::max(m2, 1e-30), 1.5));
+  double cos_slant = ratio;
   cos_slant = std::clamp(cos_slant, 0.1, 0.995);
   const double sin_slant = std::sqrt(1 - cos_slant * cos_slant);
   return Vec3f{float(vx * sin_slant), float(vy * sin_slant), float(cos_slant)};
@@ -417,7 +424,7 @@ SfsResult shape_from_shading(const Image& shading, const SfsOptions& options) {
   std::vector<float> hgt;
   switch (options.method) {
     case SfsMethod::tsai_shah: hgt = tsai_shah(E, res.light, rho, options.iterations ? options.iterations : 5); break;
-    case SfsMethod::multiscale: hgt = multiscale(E, res.light, options.iterations ? options.iterations : 3); break;
+    case SfsMethod::multiscale: hgt = multiscale(E, res.light, options.iterations ? options.iterations : 1); break;
   }
   const double m = mean_of(hgt);
   for (float& x : hgt) x = float(x - m);
