@@ -356,7 +356,7 @@ Vec3f estimate_light_direction(const Image& shading) {
     std::nth_element(sorted.begin(), sorted.begin() + ptrdiff_t(k), sorted.end());
     return double(sorted[k]);
   };
-  const double hi_e = pct(0.995), med = pct(0.5), lo_e = pct(0.01);
+  const double hi_e = pct(0.995), med = pct(0.5), lo_e = pct(0.001);
   const float shadow_thr = float(lo_e + 0.04 * (hi_e - lo_e));
   // Structure tensor (image space x right, y up) and shadow bookkeeping.
   double jxx = 0, jxy = 0, jyy = 0;

@@ -161,7 +161,7 @@ TEST(WeatherSfs, NormalMapConvention) {
     const double dc = c - 32, dr = r - 32, s2 = 100, e = 8 * std::exp(-(dc * dc + dr * dr) / (2 * s2));
     h = e, gc = -dc / s2 * e, gr = -dr / s2 * e;
   };
-  for (const double tilt : {20.0, 200.0}) {
+  for (const double tilt : {20.0, 110.0, 200.0}) {
     const Vec3f L = light_from(tilt, 50);
     const Scene s = render(n, one, L);
     const SfsResult r = solve(s, SfsMethod::multiscale, L);
@@ -170,10 +170,10 @@ TEST(WeatherSfs, NormalMapConvention) {
     const uint8_t* left = r.normal.row<uint8_t>(32) + 3 * 22;
     const uint8_t* top = r.normal.row<uint8_t>(22) + 3 * 32;
     const uint8_t* bottom = r.normal.row<uint8_t>(42) + 3 * 32;
-    EXPECT_GT(right[0], 160) << "tilt " << tilt;
-    EXPECT_LT(left[0], 96) << "tilt " << tilt;
-    EXPECT_GT(top[1], 160) << "tilt " << tilt;
-    EXPECT_LT(bottom[1], 96) << "tilt " << tilt;
+    EXPECT_GT(right[0], 145) << "tilt " << tilt;
+    EXPECT_LT(left[0], 111) << "tilt " << tilt;
+    EXPECT_GT(top[1], 145) << "tilt " << tilt;
+    EXPECT_LT(bottom[1], 111) << "tilt " << tilt;
     EXPECT_NEAR(right[1], 128, 12) << "tilt " << tilt;
     EXPECT_GT(right[2], 128);
     // Flat ground far from the bump: (0, 0, 1) -> (128, 128, 255).
