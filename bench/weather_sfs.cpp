@@ -5,7 +5,8 @@
 //   weather_sfs blender DIR...         Blender Cycles scenes (layout: /work/weather-gt/README.md)
 //   weather_sfs timing [SIZE]          seconds per method on a SIZE x SIZE shading, light estimated
 // Environment: SFS_ITERATIONS=N (both methods' iteration count), SFS_TILT=DEG (analytic scenes'
-// light tilt), SFS_DEBUG=1 (the true shading's rho / ambient fit on stderr).
+// light tilt), SFS_AMBIENT=X (subtract X from the shading first), SFS_DEBUG=1 (the true
+// shading's rho / ambient fit on stderr).
 //
 // Prints markdown table rows.
 #include <algorithm>
@@ -230,8 +231,12 @@ void debug_stats(const Scene& s, const Image& shading) {
                se / n, pct(0.005), pct(0.05), pct(0.5), pct(0.995));
 }
 
-void run(const Scene& s, const Image& shading, const std::string& input) {
-  if (std::getenv("SFS_DEBUG")) debug_stats(s, shading);
+void run(const Scene& s, const Image& shading_in, const std::string& input) {
+  if (std::getenv("SFS_DEBUG")) debug_stats(s, shading_in);
+  Image shading = shading_in;
+  if (const char* a = std::getenv("SFS_AMBIENT"))  // experiment: subtract a known ambient level
+    for (int r = 0; r < shading.height; ++r)
+      for (int c = 0; c < shading.width; ++c) shading.row<float>(r)[c] = std::max(0.f, shading.row<float>(r)[c] - float(std::atof(a)));
   const Vec3f est = estimate_light_direction(shading);
   const double light_err = angle_deg(est, s.light);
   const double flat = flat_error(s);
