@@ -54,7 +54,7 @@ struct Rendered {
   Image shading;
 };
 
-Rendered render(const std::string& name, int n, const Field& f, Vec3f L, bool cast_shadows) {
+Rendered render(const std::string& name, int n, const Field& f, Vec3f L, bool cast_shadows, float ambient = 0.f) {
   Rendered out;
   Scene& s = out.scene;
   s.name = name, s.w = n, s.h = n, s.light = L;
@@ -85,7 +85,7 @@ Rendered render(const std::string& name, int n, const Field& f, Vec3f L, bool ca
           if (hh[size_t(ir) * n + ic] > z + 0.5) { e = 0; break; }
         }
       }
-      out.shading.row<float>(r)[c] = e;
+      out.shading.row<float>(r)[c] = e + ambient;
     }
   return out;
 }
@@ -136,6 +136,28 @@ Field noise_field(int n, uint32_t seed, double slope) {
       h += w.amp * std::sin(a);
       gc += w.amp * w.kc * std::cos(a), gr += w.amp * w.kr * std::cos(a);
     }
+  };
+}
+
+// Half-buried spheres (caps 0.7 R high, steep rims: attached and cast shadows, as in the Blender
+// scenes) on fine noise.
+Field spheres_field(int n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  auto caps = std::make_shared<std::vector<Bump>>();
+  for (int i = 0; i < n * n / 2500; ++i) caps->push_back({U(rng) * n, U(rng) * n, 5 + 12 * U(rng), 0});
+  auto fine = noise_field(n, seed + 5, 0.12);
+  return [caps, fine](double c, double r, double& h, double& gc, double& gr) {
+    fine(c, r, h, gc, gr);
+    double best = 0, bc = 0, br = 0;
+    for (const Bump& b : *caps) {
+      const double dc = c - b.c, dr = r - b.r, R2 = b.radius * b.radius, d2 = dc * dc + dr * dr;
+      const double z2 = R2 - d2;
+      if (z2 <= 0.09 * R2) continue;
+      const double z = std::sqrt(z2), hh = z - 0.3 * b.radius;
+      if (hh > best) best = hh, bc = -dc / z, br = -dr / z;
+    }
+    h += best, gc += bc, gr += br;
   };
 }
 
@@ -194,6 +216,23 @@ double mean_angular_error(const Scene& s, const Image& normal_map) {
   return sum / wsum;
 }
 
+// SFS_DEBUG: rms of the true slopes along the light's tilt (a) and across it (b), and of the errors.
+void slope_stats(const Scene& s, const Image& normal_map, Vec3f L) {
+  const double sl = std::hypot(L.x, L.y), tx = L.x / sl, ty = L.y / sl;
+  double ta = 0, tb = 0, ea = 0, eb = 0, ca = 0;
+  for (int r = 0; r < s.h; ++r)
+    for (int c = 0; c < s.w; ++c) {
+      const uint8_t* p = normal_map.row<uint8_t>(r) + 3 * c;
+      const Vec3f n{p[0] / 127.5f - 1.f, p[1] / 127.5f - 1.f, p[2] / 127.5f - 1.f}, t = s.normal[size_t(r) * s.w + c];
+      const double gx = -n.x / n.z, gy = -n.y / n.z, hx = -t.x / t.z, hy = -t.y / t.z;
+      const double a = tx * gx + ty * gy, b = -ty * gx + tx * gy, A = tx * hx + ty * hy, B = -ty * hx + tx * hy;
+      ta += A * A, tb += B * B, ea += (a - A) * (a - A), eb += (b - B) * (b - B), ca += a * A;
+    }
+  const double n = double(s.w) * s.h;
+  std::fprintf(stderr, "  %s: rms true a %.3f b %.3f, rms err a %.3f b %.3f, regress a_rec on a_true %.3f\n", s.name.c_str(),
+               std::sqrt(ta / n), std::sqrt(tb / n), std::sqrt(ea / n), std::sqrt(eb / n), ca / ta);
+}
+
 double flat_error(const Scene& s) {
   double sum = 0, wsum = 0;
   for (size_t i = 0; i < s.normal.size(); ++i)
@@ -249,6 +288,7 @@ void run(const Scene& s, const Image& shading_in, const std::string& input) {
       if (given) o.light = s.light;
       const SfsResult res = shape_from_shading(shading, o);
       err[m] = mean_angular_error(s, res.normal);
+      if (std::getenv("SFS_DEBUG")) slope_stats(s, res.normal, given ? s.light : res.light);
       secs[m] = res.seconds;
     }
     std::printf("| %s | %dx%d | %s | %s | %.2f | %.2f | %.2f | %+.0f%% | %.2f / %.2f |\n", s.name.c_str(), s.w, s.h,
@@ -266,16 +306,17 @@ void header() {
 
 int analytic(int n) {
   header();
-  struct Def { std::string name; Field f; Vec3f L; bool shadows; };
+  struct Def { std::string name; Field f; Vec3f L; bool shadows; float ambient = 0.f; };
   const std::vector<Def> defs = {
       {"bumps", bumps_field(n, 1, 0.0), light_from(30, 45), false},
       {"bumps-shadowed", bumps_field(n, 2, 0.0), light_from(150, 55), true},
       {"noise", noise_field(n, 3, 0.35), light_from(-60, 40), false},
       {"ridges", ridges_field(n, 4), light_from(80, 50), false},
       {"pits", pits_field(n, 5), light_from(200, 45), true},
+      {"spheres+ambient", spheres_field(n, 6), light_from(250, 50), true, 0.06f},
   };
   for (const Def& d : defs) {
-    const Rendered r = render(d.name, n, d.f, d.L, d.shadows);
+    const Rendered r = render(d.name, n, d.f, d.L, d.shadows, d.ambient);
     run(r.scene, r.shading, "shading");
   }
   return 0;

@@ -43,11 +43,15 @@
 // estimate_light_direction: tilt axis from the shading's gradient structure tensor (Pentland's
 // linear shading: E - mean ~ -rho (L_xy . grad h), so for an isotropic surface the shading varies
 // most along the tilt; 3:1 in power for a Gaussian surface). Its sign, which Lambertian shading
-// alone cannot give (flipping L_xy and h gives the same image), from cast shadows (the sharp edges
-// where a cast shadow ends rise away from the light) when at least 1% of the image is in shadow
-// (within 4% of the range above the darkest percent: ambient light lifts shadows off zero) and
-// the edges agree, else from a bump prior (peaks sharper than valleys: the derivative of E along
-// the light is then positively skewed). Both cues are weak: see bench/results_weather_sfs.md.
+// alone cannot give (flipping L_xy and h gives the same image), from cast shadows: a shadow ends,
+// on its side away from the light, in a sharp rise to lit ground, while towards the light it
+// fades out over the occluder's terminator, so the mean derivative along the light over the lit
+// pixels that touch a shadow is negative. Shadows: within 4% of the range above the 0.1th
+// percentile (ambient light and inter-reflections lift them off zero); the cue is used when at
+// least 0.1% of the image is in shadow and it is not split (|mean| > 5% of the mean magnitude),
+// else a bump prior (peaks sharper than valleys: the derivative of E along the light is then
+// positively skewed). On gentle bumps whose flanks never reach the terminator the cast-shadow cue
+// is wrong (the shadow then starts with a sharp edge too): see bench/results_weather_sfs.md.
 // Slant: cos = median(E) / E at the 99.5th percentile (flat ground ~ rho Lz, the most lit pixels
 // face the light ~ rho). Zheng & Chellappa's moment formula (cos = 4 mu1 / sqrt(6 pi^2 mu2 -
 // 48 mu1^2)) assumes a sphere's spread of normals; on surface textures it gave cos >= 1 (no
@@ -395,7 +399,7 @@ Vec3f estimate_light_direction(const Image& shading) {
       }
     }
   bool flip = false;
-  if (double(shadows) > 0.01 * double(interior) && edge_abs > 0 && std::abs(edge) > 0.1 * edge_abs)
+  if (double(shadows) >= 0.001 * double(interior) && edge_abs > 0 && std::abs(edge) > 0.05 * edge_abs)
     flip = edge > 0;  // the sharp edges that end cast shadows rise away from the light
   else
     flip = m3 < 0;    // bumps: the shading's derivative along the light is positively skewed

@@ -1,4 +1,5 @@
-// weather/ shape from shading: light estimate on an analytic bump field, multiscale against
+// weather/ shape from shading: light estimate on analytic scenes (with cast shadows: direction;
+// gentle bumps: tilt axis and slant), multiscale against
 // Tsai-Shah (mean angular error of the normal map against the exact normals), the normal map's
 // glTF convention and the height's sign, bad inputs.
 #include <gtest/gtest.h>
@@ -35,17 +36,34 @@ struct Scene {
 };
 using Field = std::function<void(double c, double r, double& h, double& gc, double& gr)>;
 
-Scene render(int n, const Field& f, Vec3f light) {
+// cast_shadows: marched towards the light over the height; ambient added everywhere.
+Scene render(int n, const Field& f, Vec3f light, bool cast_shadows = false, float ambient = 0.f) {
   Scene s;
   s.n = n;
   s.shading = make_image(n, n, 1, PixelType::f32, ColorSpace::linear);
+  std::vector<double> hh;
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c) {
       double h, gc, gr;
       f(c, r, h, gc, gr);
       const Vec3f nn = normalized(Vec3f{float(-gc), float(gr), 1.f});  // rows run down, y up
       s.normal.push_back(nn);
-      s.shading.row<float>(r)[c] = 0.8f * std::max(0.f, dot(nn, light));
+      hh.push_back(h);
+    }
+  const double sxy = std::hypot(light.x, light.y);
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      float e = 0.8f * std::max(0.f, dot(s.normal[size_t(r) * n + c], light));
+      if (cast_shadows && e > 0 && sxy > 0) {
+        double cc = c, rr = r, z = hh[size_t(r) * n + c];
+        for (int k = 0; k < 2 * n; ++k) {
+          cc += light.x / sxy, rr -= light.y / sxy, z += light.z / sxy;
+          const int ic = int(std::lround(cc)), ir = int(std::lround(rr));
+          if (ic < 0 || ir < 0 || ic >= n || ir >= n) break;
+          if (hh[size_t(ir) * n + ic] > z + 0.5) { e = 0; break; }
+        }
+      }
+      s.shading.row<float>(r)[c] = e + ambient;
     }
   return s;
 }
@@ -64,6 +82,22 @@ Field bumps(int n, uint32_t seed) {
     for (const Bump& k : b) {
       const double dc = c - k.c, dr = r - k.r, s2 = k.radius * k.radius, e = k.height * std::exp(-(dc * dc + dr * dr) / (2 * s2));
       h += e, gc -= dc / s2 * e, gr -= dr / s2 * e;
+    }
+  };
+}
+// Half-buried spheres with steep rims (attached + cast shadows, like the Blender scenes).
+Field spheres(int n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<Bump> b;
+  for (int i = 0; i < n * n / 900; ++i) b.push_back({U(rng) * n, U(rng) * n, 4 + 6 * U(rng), 0});
+  return [b](double c, double r, double& h, double& gc, double& gr) {
+    h = gc = gr = 0;
+    for (const Bump& k : b) {
+      const double dc = c - k.c, dr = r - k.r, R2 = k.radius * k.radius, z2 = R2 - dc * dc - dr * dr;
+      if (z2 <= 0.09 * R2) continue;
+      const double z = std::sqrt(z2);
+      if (z - 0.3 * k.radius > h) h = z - 0.3 * k.radius, gc = -dc / z, gr = -dr / z;
     }
   };
 }
@@ -109,13 +143,27 @@ SfsResult solve(const Scene& s, SfsMethod m, std::optional<Vec3f> light) {
   return shape_from_shading(s.shading, o);
 }
 
-TEST(WeatherSfs, LightEstimateOnBumps) {
+// Steep caps cast shadows: tilt with its sign (from the shadows' sharp far edges) and slant.
+TEST(WeatherSfs, LightEstimateWithCastShadows) {
+  for (const double tilt : {30.0, 150.0, -100.0, 250.0}) {
+    const Vec3f L = light_from(tilt, 50);
+    const Scene s = render(96, spheres(96, 7), L, true, 0.05f);
+    const Vec3f est = estimate_light_direction(s.shading);
+    EXPECT_NEAR(length(est), 1.f, 1e-4f);
+    EXPECT_LT(angle_deg(est, L), 15.0) << "tilt " << tilt << ": estimate (" << est.x << ", " << est.y << ", " << est.z << ")";
+  }
+}
+
+// Gentle bumps without cast shadows: the tilt's axis and the slant (the sign is a prior there).
+TEST(WeatherSfs, LightAxisOnGentleBumps) {
   for (const double tilt : {30.0, 150.0, -100.0}) {
     const Vec3f L = light_from(tilt, 45);
     const Scene s = render(96, bumps(96, 7), L);
     const Vec3f est = estimate_light_direction(s.shading);
-    EXPECT_NEAR(length(est), 1.f, 1e-4f);
-    EXPECT_LT(angle_deg(est, L), 15.0) << "tilt " << tilt << ": estimate (" << est.x << ", " << est.y << ", " << est.z << ")";
+    const double axis = std::abs(double(est.x) * L.x + double(est.y) * L.y) /
+                        (std::hypot(est.x, est.y) * std::hypot(L.x, L.y));
+    EXPECT_GT(axis, std::cos(15 * std::numbers::pi / 180)) << "tilt " << tilt;
+    EXPECT_NEAR(std::acos(est.z) * 180 / std::numbers::pi, 45.0, 10.0) << "tilt " << tilt;
   }
 }
 
