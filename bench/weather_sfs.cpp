@@ -5,7 +5,8 @@
 //   weather_sfs blender DIR...         Blender Cycles scenes (layout: /work/weather-gt/README.md)
 //   weather_sfs timing [SIZE]          seconds per method on a SIZE x SIZE shading, light estimated
 // Environment: SFS_ITERATIONS=N (both methods' iteration count), SFS_TILT=DEG (analytic scenes'
-// light tilt), SFS_AMBIENT=X (subtract X from the shading first), SFS_DEBUG=1 (the true
+// light tilt), SFS_AMBIENT=X (subtract X from the shading first),
+// SFS_IDEAL=1 (Blender: also max(0, n.L) of the Normal pass), SFS_DEBUG=1 (the true
 // shading's rho / ambient fit on stderr).
 //
 // Prints markdown table rows.
@@ -375,6 +376,12 @@ int blender(const std::vector<std::string>& dirs) {
         s.normal[size_t(r) * s.w + c] = normalized(Vec3f{p[0], p[1], p[2]});  // Normal pass = image space
       }
     run(s, grey_of(io::read_image(dir + "/shading.exr")), "true shading");
+    if (std::getenv("SFS_IDEAL")) {  // experiment: max(0, n.L) of the Normal pass (no ambient, shadows, noise)
+      Image ideal = make_image(s.w, s.h, 1, PixelType::f32, ColorSpace::linear);
+      for (int r = 0; r < s.h; ++r)
+        for (int c = 0; c < s.w; ++c) ideal.row<float>(r)[c] = std::max(0.f, dot(s.normal[size_t(r) * s.w + c], s.light));
+      run(s, ideal, "ideal Lambertian");
+    }
     run(s, grey_of(io::read_image(dir + "/image.exr")), "photo intensity");
   }
   return 0;

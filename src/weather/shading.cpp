@@ -352,6 +352,7 @@ Image normal_map(const std::vector<float>& hgt, int w, int h, float strength) {
 Vec3f estimate_light_direction(const Image& shading) {
   const Grey E = to_grey(shading, "estimate_light_direction");
   const int w = E.w, h = E.h;
+  if (w < 3 || h < 3) throw Error("estimate_light_direction: the shading must be at least 3 x 3 pixels");
   // Shadows: within 4% of the range above the darkest percent (ambient light and
   // inter-reflections lift them off zero).
   std::vector<float> sorted = E.v;
@@ -381,7 +382,6 @@ Vec3f estimate_light_direction(const Image& shading) {
       near_shadow[i] = ns;
       shadows += E.v[i] < shadow_thr;
     }
-  if (w < 3 || h < 3) throw Error("estimate_light_direction: the shading must be at least 3 x 3 pixels");
   // Major eigenvector of [[jxx, jxy], [jxy, jyy]].
   const double ang = 0.5 * std::atan2(2 * jxy, jxx - jyy);
   double vx = std::cos(ang), vy = std::sin(ang);
