@@ -62,8 +62,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -387,7 +385,7 @@ Vec3f estimate_light_direction(const Image& shading) {
   double vx = std::cos(ang), vy = std::sin(ang);
   // Sign.
   const size_t interior = size_t(w - 2) * (h - 2);
-  double edge = 0, edge_abs = 0, m3 = 0, m2 = 0;
+  double edge = 0, edge_abs = 0, m3 = 0;
   for (int r = 1; r + 1 < h; ++r)
     for (int c = 1; c + 1 < w; ++c) {
       const size_t i = size_t(r) * w + c;
@@ -395,7 +393,7 @@ Vec3f estimate_light_direction(const Image& shading) {
       if (near_shadow[i]) {
         if (E.v[i] >= shadow_thr) edge += d, edge_abs += std::abs(d);
       } else {
-        m2 += d * d, m3 += d * d * d;
+        m3 += d * d * d;
       }
     }
   bool flip = false;
@@ -406,10 +404,6 @@ Vec3f estimate_light_direction(const Image& shading) {
   if (flip) vx = -vx, vy = -vy;
   // Slant.
   const double ratio = med / std::max(1e-12, hi_e);
-  if (std::getenv("TEXFORGE_SFS_DEBUG"))
-    std::fprintf(stderr, "estimate_light_direction: tilt %.1f slant %.1f shadows %.4f edge %.3f skew %.3f\n",
-                 std::atan2(vy, vx) * 180 / std::numbers::pi, std::acos(std::clamp(ratio, 0.0, 1.0)) * 180 / std::numbers::pi,
-                 double(shadows) / double(interior), edge / std::max(1e-12, edge_abs), m3 / std::pow(std::max(m2, 1e-30), 1.5));
   double cos_slant = ratio;
   cos_slant = std::clamp(cos_slant, 0.1, 0.995);
   const double sin_slant = std::sqrt(1 - cos_slant * cos_slant);
