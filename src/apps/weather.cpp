@@ -235,6 +235,7 @@ Run add_apply(CLI::App& app, const GlobalOptions& g) {
     j["texels"] = r.maps.texels;
     j["degree"] = {{"min", r.maps.degree_min}, {"mean", r.maps.degree_mean}, {"max", r.maps.degree_max}};
     j["bins_borrowed"] = r.maps.bins_borrowed;
+    j["degree_error"] = r.maps.degree_error;
     j["seconds"] = times_json(r.times);
 
     std::vector<std::pair<std::string, std::vector<uint8_t>>> files;

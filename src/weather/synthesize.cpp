@@ -38,6 +38,10 @@ namespace texforge {
 namespace {
 
 constexpr int kBins = 8;
+// Lattice cell = the sample's short side / kCellDivisor. Measured on the plate of
+// bench/weather_e2e.sh (degree_error 4: 0.112, 8: 0.086, 16: 0.067): smaller patches match the
+// degree better but carry less of the sample's structure (16 shows the lattice); 8 in between.
+constexpr int kCellDivisor = 8;
 
 // The sample, as plain float planes (row-major, row 0 = top).
 struct PreparedSample {
@@ -137,9 +141,8 @@ PreparedSample prepare_sample(const WeatherSample& s) {
     p.height_min = *lo, p.height_max = *hi;
   }
 
-  // Lattice cell: a quarter of the sample's short side (patches big enough to carry its
-  // structure; the candidate region keeps one cell of margin on every side).
-  p.cell = std::max(6, std::min(p.w, p.h) / 4);
+  // Lattice cell (see kCellDivisor); the candidate region keeps one cell of margin on every side.
+  p.cell = std::max(6, std::min(p.w, p.h) / kCellDivisor);
   const int margin = p.cell + 1;
   const std::vector<float> local = box_mean(degree, p.w, p.h, std::max(1, p.cell / 2));
   const int stride = std::max(1, p.cell / 6);
@@ -211,6 +214,7 @@ struct Blend {
   Vec3f albedo_mean{0, 0, 0}, albedo_dev{0, 0, 0};
   float height_mean = 0, height_dev = 0;
   Vec2f slope{0, 0};   // a deviation (its mean is 0)
+  float degree = 0;    // the sample degree the blend shows (the degree map through the same patches)
 };
 
 // Nearest-pixel degree at (x, y_up) in sample pixels (clamped).
@@ -327,8 +331,10 @@ constexpr float kSigma = 0.08f;
 Blend tile_degree(const PreparedSample& s, Vec2f q, float d, uint32_t axis_seed) {
   const Lattice L = lattice_at(s, q, axis_seed);
   float wb[kBins], best = 1e30f;
+  float shown[kBins];
   for (int b = 0; b < kBins; ++b) {
-    const float e = bin_degree(s, L, b) - d;
+    shown[b] = bin_degree(s, L, b);
+    const float e = shown[b] - d;
     wb[b] = e * e;
     best = std::min(best, wb[b]);
   }
@@ -348,6 +354,7 @@ Blend tile_degree(const PreparedSample& s, Vec2f q, float d, uint32_t axis_seed)
     t.albedo_mean = t.albedo_mean + x.albedo_mean * w, t.height_mean += x.height_mean * w;
     t.albedo_dev = t.albedo_dev + x.albedo_dev * w, t.height_dev += x.height_dev * w;
     t.slope = t.slope + x.slope * w;
+    t.degree += shown[b] * w;
     w2 += w * w;
   }
   const float g = 1.f / std::sqrt(std::max(w2, 1e-8f));
@@ -394,6 +401,7 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
   if (with_height) r.height = make_image(W, W, 1, PixelType::u16, ColorSpace::linear);
   std::vector<uint8_t> mask(size_t(W) * size_t(W), 0);
   std::vector<float> texel_degree(size_t(W) * size_t(W), -1.f);
+  std::vector<float> texel_error(size_t(W) * size_t(W), 0.f);
   const float hspan = s.height_max - s.height_min;
 
   report(progress, "synthesize", 0);
@@ -422,7 +430,7 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
           for (int a = 0; a < 3; ++a) wa[a] = std::pow(std::max(ax[a] - 0.2f, 0.f), 4.f), wsum += wa[a];
           if (!(wsum > 0)) wa[0] = wa[1] = wa[2] = 1.f / 3.f, wsum = 1;
           Vec3f albedo_mean{0, 0, 0}, albedo_dev{0, 0, 0}, slope3{0, 0, 0};
-          float height_mean = 0, height_dev = 0, w2 = 0;
+          float height_mean = 0, height_dev = 0, w2 = 0, shown_degree = 0;
           for (int a = 0; a < 3; ++a) {
             const float w = wa[a] / wsum;
             if (w < 1e-3f) continue;
@@ -437,6 +445,7 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
             height_mean += tx.height_mean * w, height_dev += tx.height_dev * w;
             const Vec3f e1t = e1 - n * dot(n, e1), e2t = e2 - n * dot(n, e2);
             slope3 = slope3 + (e1t * tx.slope.x + e2t * tx.slope.y) * w;
+            shown_degree += tx.degree * w;
             w2 += w * w;
           }
           // The planes' tilings are independent: their deviations blend variance-preserving too.
@@ -461,6 +470,7 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
           }
           mask[ti] = 1;
           texel_degree[ti] = d;
+          texel_error[ti] = std::abs(shown_degree - d);
         }
       },
       [&](size_t done, size_t total) { report(progress, "synthesize", double(done) / double(total)); });
@@ -474,15 +484,18 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
   for (size_t i = 0; i < src.size(); ++i)
     if (src[i] < 0) r.normal.data[i * 3] = r.normal.data[i * 3 + 1] = 128, r.normal.data[i * 3 + 2] = 255;
 
-  double sum = 0, lo = 1, hi = 0;
+  double sum = 0, lo = 1, hi = 0, err = 0;
   size_t cnt = 0;
-  for (float d : texel_degree)
-    if (d >= 0) sum += d, lo = std::min(lo, double(d)), hi = std::max(hi, double(d)), ++cnt;
+  for (size_t i = 0; i < texel_degree.size(); ++i) {
+    const float d = texel_degree[i];
+    if (d >= 0) sum += d, lo = std::min(lo, double(d)), hi = std::max(hi, double(d)), err += texel_error[i], ++cnt;
+  }
   if (cnt == 0) throw Error("weather: no texel of the " + std::to_string(W) + "x" + std::to_string(W) + " atlas is under a chart");
   r.degree_mean = sum / double(cnt), r.degree_min = lo, r.degree_max = hi;
   r.bins_borrowed = s.bins_borrowed;
   r.texels = cnt;
   r.texel_size = texel_size;
+  r.degree_error = err / double(cnt);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

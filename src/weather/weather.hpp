@@ -141,6 +141,10 @@ struct SynthesisResult {
   uint64_t texels = 0;             // texels under a chart
   double texel_size = 0;           // the sample's texel size used (world units per sample pixel)
   int bins_borrowed = 0;           // degree bins with no patch of their own in the sample
+  // Mean |shown - wanted| over the texels: the sample degree under the texels drawn (the degree
+  // map through the same patches) against the mesh's degree there. 0 = every texel shows sample
+  // texels of exactly its degree.
+  double degree_error = 0;
   double seconds = 0;
 };
 

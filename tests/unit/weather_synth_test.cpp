@@ -27,8 +27,8 @@ Mesh plane(int n, bool rotated_uv = false) {
     }
   for (const Vec3f& p : m.positions) {
     const float u = (p.x + 1) / 2, v = (p.y + 1) / 2;
-    // rotated: a quarter turn and a shrink into the atlas's corner, a different layout of one surface
-    m.uv.values.push_back(rotated_uv ? Vec2f{0.1f + 0.8f * v, 0.1f + 0.8f * (1 - u)} : Vec2f{u, v});
+    // rotated: the atlas turned a quarter, another layout of the same surface
+    m.uv.values.push_back(rotated_uv ? Vec2f{v, 1 - u} : Vec2f{u, v});
   }
   m.uv.index = m.triangles;
   compute_normals(m);
@@ -113,21 +113,24 @@ TEST(WeatherSynthesis, TheSameSurfacePointGetsTheSameTexelWhateverTheAtlas) {
   s.texel_size = 2.0 / 64;
   const SynthesisResult ra = synthesize_weathered(a, degrees_along_x(a), s, o);
   const SynthesisResult rb = synthesize_weathered(b, degrees_along_x(b), s, o);
-  // Surface point (x, y) -> texel of layout a and of layout b (nearest texel centres).
-  int compared = 0, close = 0;
-  for (float y = -0.9f; y <= 0.9f; y += 0.1f)
-    for (float x = -0.9f; x <= 0.9f; x += 0.1f) {
-      const float u = (x + 1) / 2, v = (y + 1) / 2;
-      const float ub = 0.1f + 0.8f * v, vb = 0.1f + 0.8f * (1 - u);
-      const int ax = std::min(127, int(u * 128)), ay = std::min(127, int((1 - v) * 128));
-      const int bx = std::min(127, int(ub * 128)), by = std::min(127, int((1 - vb) * 128));
-      const uint8_t* ca = ra.base_color.row<uint8_t>(ay) + ax * 3;
-      const uint8_t* cb = rb.base_color.row<uint8_t>(by) + bx * 3;
+  // Texel (x, y) of layout a is the surface point that texel (W-1-y, x) of layout b shows.
+  const int W = 128;
+  int compared = 0, same = 0;
+  for (int y = 0; y < W; ++y)
+    for (int x = 0; x < W; ++x) {
+      const uint8_t* ca = ra.base_color.row<uint8_t>(y) + x * 3;
+      const uint8_t* cb = rb.base_color.row<uint8_t>(x) + (W - 1 - y) * 3;
+      const uint8_t* na = ra.normal.row<uint8_t>(y) + x * 3;
+      const uint8_t* nb = rb.normal.row<uint8_t>(x) + (W - 1 - y) * 3;
       ++compared;
-      // Texel centres differ by < 1 texel of layout a: allow for the texture's local gradient.
-      close += std::abs(int(ca[0]) - int(cb[0])) <= 40 && std::abs(int(ca[2]) - int(cb[2])) <= 40;
+      bool ok = true;
+      for (int c = 0; c < 3; ++c) ok &= std::abs(int(ca[c]) - int(cb[c])) <= 2;
+      // The tangent frame turns with the atlas, so the normal map's x and y differ between the
+      // layouts; its z (the world normal's component along the surface normal) must not.
+      ok &= std::abs(int(na[2]) - int(nb[2])) <= 2;
+      same += ok;
     }
-  EXPECT_GE(close, compared * 9 / 10) << close << " of " << compared;
+  EXPECT_GE(same, compared * 99 / 100) << same << " of " << compared;
 }
 
 TEST(WeatherSynthesis, SlopedSampleKeepsItsSlopeUnderRandomPatchRotations) {
