@@ -28,6 +28,8 @@
 #include <cmath>
 #include <string>
 
+#include <Eigen/Dense>
+#include <boost/math/special_functions/erf.hpp>
 #include <tbb/parallel_for.h>
 
 #include "core/error.hpp"
@@ -44,9 +46,70 @@ constexpr int kBins = 8;
 constexpr int kCellDivisor = 8;
 
 // The sample, as plain float planes (row-major, row 0 = top).
+// Heitz & Neyret's histogram-preserving blend needs Gaussian inputs: the sample's colours are
+// decorrelated (PCA of linear RGB) and each axis mapped through its own rank -> standard normal
+// transform; blends happen there and come back through the inverse (a quantile table per axis),
+// so blended texels keep the sample's colour histogram (rust and paint, not their beige mean).
+struct ColourGaussianizer {
+  static constexpr int kLevels = 1024;
+  Vec3f mean{0, 0, 0};
+  float axes[3][3] = {};                    // rows: principal axes (unit)
+  std::array<std::vector<float>, 3> quantile;  // per axis, kLevels values at u = (j + 0.5) / kLevels
+
+  // Fits the transform to `linear` and replaces every colour by its Gaussian-space value.
+  void fit_and_apply(std::vector<Vec3f>& linear) {
+    const size_t n = linear.size();
+    Eigen::Vector3d mu = Eigen::Vector3d::Zero();
+    for (const Vec3f& a : linear) mu += Eigen::Vector3d(a.x, a.y, a.z);
+    mu /= double(n);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const Vec3f& a : linear) {
+      const Eigen::Vector3d d = Eigen::Vector3d(a.x, a.y, a.z) - mu;
+      cov += d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov / double(n));
+    mean = {float(mu.x()), float(mu.y()), float(mu.z())};
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) axes[k][c] = float(eig.eigenvectors()(c, k));
+    std::vector<std::pair<float, uint32_t>> order(n);
+    std::array<std::vector<float>, 3> g;
+    for (int k = 0; k < 3; ++k) {
+      for (size_t i = 0; i < n; ++i) order[i] = {project(linear[i], k), uint32_t(i)};
+      std::sort(order.begin(), order.end());
+      quantile[size_t(k)].resize(kLevels);
+      for (int j = 0; j < kLevels; ++j)
+        quantile[size_t(k)][size_t(j)] = order[std::min(n - 1, size_t((j + 0.5) / kLevels * double(n)))].first;
+      g[size_t(k)].resize(n);
+      for (size_t r = 0; r < n; ++r) g[size_t(k)][order[r].second] = gaussian_of((double(r) + 0.5) / double(n));
+    }
+    for (size_t i = 0; i < n; ++i) linear[i] = {g[0][i], g[1][i], g[2][i]};
+  }
+  float project(Vec3f a, int k) const {
+    const Vec3f d = a - mean;
+    return axes[k][0] * d.x + axes[k][1] * d.y + axes[k][2] * d.z;
+  }
+  static float gaussian_of(double u) { return float(std::sqrt(2.0) * boost::math::erf_inv(2 * u - 1)); }
+  // Gaussian-space colour -> linear RGB.
+  Vec3f inverse(Vec3f g) const {
+    float c[3];
+    for (int k = 0; k < 3; ++k) {
+      const double gk = k == 0 ? g.x : k == 1 ? g.y : g.z;
+      const double u = 0.5 * std::erfc(-gk / std::sqrt(2.0));  // the normal CDF
+      const double x = std::clamp(u * kLevels - 0.5, 0.0, double(kLevels - 1));
+      const int j = std::min(int(x), kLevels - 2);
+      const float f = float(x - j);
+      c[k] = quantile[size_t(k)][size_t(j)] * (1 - f) + quantile[size_t(k)][size_t(j) + 1] * f;
+    }
+    Vec3f out = mean;
+    for (int k = 0; k < 3; ++k) out = out + Vec3f{axes[k][0], axes[k][1], axes[k][2]} * c[k];
+    return out;
+  }
+};
+
 struct PreparedSample {
+  ColourGaussianizer colour;
   int w = 0, h = 0;
-  std::vector<Vec3f> albedo;   // linear RGB
+  std::vector<Vec3f> albedo;   // the albedo in Gaussian space (see ColourGaussianizer)
   std::vector<Vec2f> slope;    // -grad h in the (x right, y up) frame, per pixel
   std::vector<float> height;   // empty when the sample has none
   std::vector<float> degree;   // the sample's degree map
@@ -133,6 +196,7 @@ PreparedSample prepare_sample(const WeatherSample& s) {
                     std::to_string(y) + ") is outside [0, 1]");
       degree[i] = std::clamp(d, 0.f, 1.f);
     }
+  p.colour.fit_and_apply(p.albedo);
   if (!s.height.empty()) {
     p.height.resize(n);
     for (int y = 0; y < p.h; ++y)
@@ -450,7 +514,7 @@ SynthesisResult synthesize_weathered(const Mesh& mesh, const std::vector<float>&
           }
           // The planes' tilings are independent: their deviations blend variance-preserving too.
           const float g = 1.f / std::sqrt(std::max(w2, 1e-8f));
-          const Vec3f albedo = albedo_mean + albedo_dev * g;
+          const Vec3f albedo = s.colour.inverse(albedo_mean + albedo_dev * g);
           const float height = height_mean + height_dev * g;
           slope3 = slope3 * g;
           const Vec3f np = normalized(n + slope3);
