@@ -17,6 +17,8 @@
 //       score. Writes the colour view to OUT.png.
 //   weather_degree_bench timing PHOTO SEEDS SCALE REPEATS
 //       PHOTO upscaled (bicubic) by SCALE, seeds scaled alike; REPEATS runs, each timed.
+// Environment (ablations): BENCH_MAX_NODES, BENCH_K, BENCH_EPSILON override DegreeOptions;
+// BENCH_NOISE=SIGMA adds Gaussian noise (8-bit units) to the timing image.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -25,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -103,6 +106,14 @@ float smoothstep(float e0, float e1, float x) {
   return t * t * (3 - 2 * t);
 }
 
+DegreeOptions bench_options() {
+  DegreeOptions o;
+  if (const char* v = std::getenv("BENCH_MAX_NODES")) o.max_nodes = std::atoi(v);
+  if (const char* v = std::getenv("BENCH_K")) o.k = std::atoi(v);
+  if (const char* v = std::getenv("BENCH_EPSILON")) o.epsilon_factor = std::strtof(v, nullptr);
+  return o;
+}
+
 std::vector<float> image_floats(const Image& d) {
   const float* p = reinterpret_cast<const float*>(d.data.data());
   return std::vector<float>(p, p + size_t(d.width) * d.height);
@@ -176,7 +187,7 @@ int synthetic(const std::string& clean_path, const std::string& weathered_path, 
         seeds.clean.push_back({int(lo % w), int(lo / w)});
         seeds.weathered.push_back({int(hi % w), int(hi / w)});
       }
-      const DegreeResult res = weathering_degree_map(blend, seeds);
+      const DegreeResult res = weathering_degree_map(blend, seeds, bench_options());
       const std::vector<float> degree = image_floats(res.degree);
       std::printf("| %s | %s | %.3f | %.3f | %.3f | %d | %d | %d | %.3f |\n", field.name, v.name, spearman(degree, field.f),
                   spearman(degree, alpha), spearman(alpha, field.f), res.nodes, res.edges, res.unreachable_nodes, res.seconds);
@@ -202,7 +213,7 @@ int real(const std::string& photo_path, const std::string& seeds_path, const std
   const Image photo = io::read_image(photo_path);
   const DegreeSeeds seeds = read_degree_seeds(seeds_path);
   nlohmann::json doc = nlohmann::json::parse(std::ifstream(regions_path));
-  const DegreeResult res = weathering_degree_map(photo, seeds);
+  const DegreeResult res = weathering_degree_map(photo, seeds, bench_options());
   const std::vector<float> degree = image_floats(res.degree);
   std::vector<float> in[2];  // 0 clean rectangles, 1 weathered rectangles
   for (int c = 0; c < 2; ++c)
@@ -242,14 +253,19 @@ int timing(const std::string& photo_path, const std::string& seeds_path, int sca
   const Image photo = io::read_image(photo_path);
   cv::Mat up;
   cv::resize(to_mat(photo), up, cv::Size(photo.width * scale, photo.height * scale), 0, 0, cv::INTER_CUBIC);
-  const Image big = from_mat(up);
+  Image big = from_mat(up);
+  if (const char* v = std::getenv("BENCH_NOISE")) {  // sensor-like noise: many more distinct colours
+    std::mt19937 rng(5);
+    std::normal_distribution<float> g(0.f, std::strtof(v, nullptr));
+    for (uint8_t& c : big.data) c = uint8_t(std::clamp(float(c) + g(rng), 0.f, 255.f));
+  }
   DegreeSeeds seeds = read_degree_seeds(seeds_path);
   for (auto* list : {&seeds.weathered, &seeds.clean})
     for (Pixel& p : *list) p = {p.x * scale + scale / 2, p.y * scale + scale / 2};
   std::printf("%dx%d (%.2f MP)\n", big.width, big.height, double(big.width) * big.height / 1e6);
   for (int i = 0; i < repeats; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    const DegreeResult res = weathering_degree_map(big, seeds);
+    const DegreeResult res = weathering_degree_map(big, seeds, bench_options());
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("run %d: %.3f s (DegreeResult::seconds %.3f), %d nodes, %d edges, %d unreachable\n", i + 1, wall, res.seconds,
                 res.nodes, res.edges, res.unreachable_nodes);

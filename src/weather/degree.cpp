@@ -171,11 +171,19 @@ Nodes quantise(const std::vector<Lab3>& lab, int max_nodes) {
   auto coarse_key = [&](uint32_t key, uint32_t m) {
     return pack(((key >> 20) & 1023u) / m, ((key >> 10) & 1023u) / m, (key & 1023u) / m);
   };
-  auto occupied = [&](uint32_t m) {
-    std::vector<uint32_t> keys(fine);
-    for (size_t f = 0; f < fine; ++f) keys[f] = coarse_key(fine_key[f], m);
-    tbb::parallel_sort(keys.begin(), keys.end());
-    return size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
+  auto occupied = [&](uint32_t m) {  // occupied coarse cells, counted in a bitmap of the coarse grid
+    const uint64_t side = (kFineCells - 1) / m + 1;
+    std::vector<uint64_t> bits((side * side * side + 63) / 64, 0);
+    size_t count = 0;
+    for (size_t f = 0; f < fine; ++f) {
+      const uint32_t k = fine_key[f];
+      const uint64_t cell = ((uint64_t((k >> 20) & 1023u) / m) * side + ((k >> 10) & 1023u) / m) * side + (k & 1023u) / m;
+      uint64_t& word = bits[cell >> 6];
+      const uint64_t bit = uint64_t(1) << (cell & 63);
+      count += (word & bit) == 0;
+      word |= bit;
+    }
+    return count;
   };
   uint32_t m = 1;
   if (fine > size_t(max_nodes)) {
