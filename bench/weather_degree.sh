@@ -7,8 +7,8 @@
 # 1. synthetic: the clean and the rusted steel photo blended through known degree fields (Spearman
 #    of the recovered degree with the field); 2. real: the rust-patches photo with hand-marked seeds
 #    and evaluation rectangles (degree inside each, AUC), its colour view written to
-#    bench/results_weather_degree/; 3. timing: that photo upscaled to 2048 x 2048 (4.2 MP), 3 runs
-#    on all cores and 3 pinned to one core (taskset).
+#    bench/results_weather_degree/; 3. timing: that photo upscaled to 2048 x 2048 (4.2 MP), as it is
+#    and with added noise, 3 runs each on all cores and pinned to one core (taskset).
 # Writes the synthetic cases' blends and views to $BENCH_OUT (default /tmp/texforge-weather-degree).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,7 +26,11 @@ echo "## real photo with hand-marked seeds and regions ($data/paint_rust_patches
 echo
 echo "## timing, 4x upscale, $(nproc) cores (load before: $(cut -d' ' -f1-3 /proc/loadavg))"
 "$bin" timing "$data/paint_rust_patches.jpg" "$data/paint_rust_patches_seeds.json" 4 3
+echo "## timing, 4x upscale + Gaussian noise sigma 4 (many more distinct colours: the grid coarsens to max_nodes)"
+BENCH_NOISE=4 "$bin" timing "$data/paint_rust_patches.jpg" "$data/paint_rust_patches_seeds.json" 4 3
 if command -v taskset > /dev/null; then
   echo "## timing, 4x upscale, one core (taskset -c 0)"
   taskset -c 0 "$bin" timing "$data/paint_rust_patches.jpg" "$data/paint_rust_patches_seeds.json" 4 3
+  echo "## timing, 4x upscale + noise sigma 4, one core (taskset -c 0)"
+  BENCH_NOISE=4 taskset -c 0 "$bin" timing "$data/paint_rust_patches.jpg" "$data/paint_rust_patches_seeds.json" 4 3
 fi
