@@ -1,4 +1,5 @@
-# libFuzzer targets, one per mesh reader, one per camera file parser, one for image decoding. Built only with
+# libFuzzer targets, one per mesh reader, one per camera file parser, one for image decoding,
+# landmarks, per-vertex value files and HTTP requests. Built only with
 # -DTEXFORGE_FUZZ=ON and clang; the top-level CMakeLists already compiles all code with
 # -fsanitize=fuzzer-no-link,address,undefined. Run them through scripts/fuzz.
 set(TEXFORGE_FUZZ_FORMATS obj ply off stl vrml gltf glb)
@@ -24,6 +25,11 @@ add_executable(fuzz_landmarks fuzz_landmarks.cpp)
 target_link_libraries(fuzz_landmarks PRIVATE texforge_io)
 target_link_options(fuzz_landmarks PRIVATE -fsanitize=fuzzer)
 list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_landmarks)
+
+add_executable(fuzz_vertex_values fuzz_vertex_values.cpp)
+target_link_libraries(fuzz_vertex_values PRIVATE texforge_io)
+target_link_options(fuzz_vertex_values PRIVATE -fsanitize=fuzzer)
+list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_vertex_values)
 
 add_executable(fuzz_image fuzz_image.cpp)
 target_link_libraries(fuzz_image PRIVATE texforge_io)

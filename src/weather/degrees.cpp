@@ -10,6 +10,7 @@
 #include "core/file.hpp"
 #include "io/io.hpp"
 #include "io/text.hpp"
+#include "io/vertex_values.hpp"
 #include "weather/weather.hpp"
 
 namespace texforge {
@@ -57,33 +58,6 @@ float grey_at(const Image& im, float u, float v) {
   const int y0 = wrap(long(fy), im.height), y1 = wrap(long(fy) + 1, im.height);
   const float top = px(x0, y0) * (1 - ax) + px(x1, y0) * ax, bot = px(x0, y1) * (1 - ax) + px(x1, y1) * ax;
   return top * (1 - ay) + bot * ay;
-}
-
-std::vector<float> read_values(const std::string& path, size_t count) {
-  const std::vector<char> bytes = read_file(path);
-  iod::LineCursor lines(std::string_view(bytes.data(), bytes.size()));
-  std::vector<float> out;
-  out.reserve(count);
-  std::string_view line;
-  while (lines.next(line)) {
-    std::string_view rest = line;
-    iod::skip_space(rest);
-    if (rest.empty() || rest[0] == '#') continue;  // blank lines and comments
-    const std::string_view tok = iod::take_token(rest);
-    iod::skip_space(rest);
-    float v = 0;
-    const char* end = iod::parse_float(tok.data(), tok.data() + tok.size(), v);
-    if (!end || end != tok.data() + tok.size() || !rest.empty())
-      throw Error::at_line(path, lines.line_number(), "expected one number per line, got '" + iod::printable(line, 60) + "'");
-    if (!std::isfinite(v) || v < 0 || v > 1)
-      throw Error::at_line(path, lines.line_number(), "degree " + std::string(tok) + " is outside [0, 1]");
-    if (out.size() == count)
-      throw Error::at_line(path, lines.line_number(), "more values than the mesh's " + std::to_string(count) + " vertices");
-    out.push_back(v);
-  }
-  if (out.size() != count)
-    throw Error(path, std::to_string(out.size()) + " values for the mesh's " + std::to_string(count) + " vertices");
-  return out;
 }
 
 }  // namespace
@@ -177,7 +151,7 @@ std::vector<float> vertex_degrees(const Mesh& mesh, const DegreeRule& rule) {
       break;
     }
     case DegreeRule::Kind::values:
-      d = read_values(rule.path, n);
+      d = io::read_vertex_values(rule.path, n);
       break;
   }
   return d;
