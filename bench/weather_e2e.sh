@@ -38,9 +38,8 @@ teapot=../shared/data/meshes/teapot/teapot.obj
 # Pictures: the sample's maps, the weathered meshes.
 python3 bench/weather/montage.py "$out/sample_maps.png" 256 "$out/sample/albedo.png" "$out/sample/normal.png" \
   "$out/sample/degree.png" "$out/sample/degree_view.png"
-lits=("$out/plate_lit.png" "$out/spot_lit.png")
-[ -f "$out/teapot_lit.png" ] && lits+=("$out/teapot_lit.png")
-python3 bench/weather/montage.py "$out/weathered.png" 320 "${lits[@]}"
+# (the docs picture: the plate and Spot, whose licences allow it; the teapot's source gives none)
+python3 bench/weather/montage.py "$out/weathered.png" 384 "$out/plate_lit.png" "$out/spot_lit.png"
 if [ -x /usr/bin/chromium ] && [ -d node_modules/playwright-core ]; then
   node bench/weather/viewer_shot.mjs "$T" "$out/spot.glb" "$out/spot_viewer.png" >/dev/null
 fi
