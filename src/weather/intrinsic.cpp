@@ -21,10 +21,17 @@
 //   Poisson equation, solved exactly by a DCT), then `iterations` EM rounds (default 2) refine rho
 //   with the exact E0 (the windows are all W x W windows, clipped at the image border; every
 //   window sum is a box filter).
+//   Coloured ambient (AppGen assumes white light): a cast shadow lit by a bluish sky has another
+//   chroma than the sunlit part of the same material and would be clustered as a material of its
+//   own, which puts the shadow into the albedo. shadow_untint finds such shadows (dark against the
+//   window's bright pixels, and closer to their chroma once a global shadow tint, estimated from the
+//   darkest candidates, is divided out) and clusters them by their un-tinted colour, so the shadow
+//   goes to the shading; their albedo takes the un-tinted chroma.
 // retinex  Color Retinex (Grosse et al. 2009): a log-intensity gradient between neighbours is
 //   reflectance where the unit-RGB chromaticity changes by more than kRetinexChroma or the
 //   log-intensity gradient exceeds kRetinexGray, else shading (set to 0); the reflectance gradients
-//   are integrated by least squares (the same Poisson solver).
+//   are integrated by least squares (the same Poisson solver). Stroke borders are reflectance.
+//   Thresholds: the best mean LMSE over the six scenes of bench/weather (bench/results_weather_intrinsic.md).
 // clean_highlights  deep shadows (I < 2% of the photo's 95th percentile: rho there is noise) and
 //   highlights (a clipped photo channel, or rho over 1.25 x its 99.5th percentile) take the albedo of
 //   their window's other pixels (a normalised box mean), or are clipped where none is near.
@@ -55,8 +62,8 @@ using Plane = std::vector<float>;
 constexpr int kMaxClusters = 12;
 constexpr float kChromaTolerance = 0.03f;   // chromaticity distance a cluster may span
 constexpr int kDefaultIterations = 2;
-constexpr float kRetinexChroma = 0.03f;     // unit-RGB chromaticity step that marks reflectance
-constexpr float kRetinexGray = 0.35f;       // log-intensity step that marks reflectance
+constexpr float kRetinexChroma = 0.05f;     // unit-RGB chromaticity step that marks reflectance
+constexpr float kRetinexGray = 2.0f;       // log-intensity step that marks reflectance
 constexpr float kShadowFraction = 0.02f;    // deep shadow: I below this x the 95th percentile
 
 [[noreturn]] void fail(const std::string& what) { throw Error("decompose_intrinsic: " + what); }
@@ -214,17 +221,95 @@ float dist2(const std::array<float, 2>& a, const std::array<float, 2>& b) {
   return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]);
 }
 
+// Cast shadows under a coloured ambient (sky) have another chroma than the lit parts of the same
+// material, and would be clustered as a material of their own (then the window means make the
+// shadow part of the albedo). Shadow candidates are pixels darker than kShadowDark x the window's
+// upper envelope (the max over 2W + 1 of a 3x3 mean); their lit reference is the window's mean
+// colour of its bright pixels (I >= half the envelope). The shadow tint t is the per-channel median
+// over the candidates of (candidate chroma / reference chroma); a candidate is a shadow if dividing
+// its colour by t brings its chromaticity closer to its reference's. Returns the per-pixel
+// multiplier that removes the tint (1 where not a shadow, or everywhere when t is ~white).
+constexpr float kShadowDark = 0.15f;
+constexpr float kTintQuantile = 0.25f;  // the tint from the darkest quarter of the candidates
+
+std::vector<std::array<float, 4>> shadow_untint(const Photo& p, int window, float bright) {
+  const int w = p.w, h = p.h;
+  const size_t n = size_t(w) * h;
+  std::vector<std::array<float, 4>> out;
+  cv::Mat I(h, w, CV_32F, const_cast<float*>(p.intensity.data())), blurred, envelope;
+  cv::blur(I, blurred, cv::Size(3, 3));
+  cv::dilate(blurred, envelope, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * window + 1, 2 * window + 1)));
+  Plane mask(n), ch[3] = {Plane(n), Plane(n), Plane(n)};
+  for (size_t i = 0; i < n; ++i) {
+    const bool lit = p.intensity[i] >= 0.5f * envelope.at<float>(int(i / w), int(i % w));
+    mask[i] = lit ? 1.f : 0.f;
+    for (int k = 0; k < 3; ++k) ch[k][i] = lit ? p.rgb[i * 3 + k] : 0.f;
+  }
+  const Plane count = box_sum(mask, w, h, window);
+  Plane ref[3];
+  for (int k = 0; k < 3; ++k) ref[k] = box_sum(ch[k], w, h, window);
+  const float eps = 1e-4f * bright;
+  std::vector<size_t> cand;
+  for (size_t i = 0; i < n; ++i)
+    if (count[i] >= 1.f && p.intensity[i] < kShadowDark * envelope.at<float>(int(i / w), int(i % w)) &&
+        p.intensity[i] > 0.002f * bright)
+      cand.push_back(i);
+  if (cand.size() < std::max<size_t>(50, n / 1000)) return out;
+  auto chroma3 = [&](float r, float g, float b) {
+    const float s = r + g + b + 3 * eps;
+    return std::array<float, 3>{(r + eps) / s, (g + eps) / s, (b + eps) / s};
+  };
+  Plane ratio[3];
+  // the tint from the darkest candidates (darker than albedo alone makes them: cast shadows)
+  std::vector<size_t> deepest;
+  {
+    Plane rel;
+    for (size_t i : cand) rel.push_back(p.intensity[i] / envelope.at<float>(int(i / w), int(i % w)));
+    const float cut = quantile(rel, kTintQuantile);
+    for (size_t j = 0; j < cand.size(); ++j)
+      if (rel[j] <= cut) deepest.push_back(cand[j]);
+  }
+  const size_t stride = std::max<size_t>(1, deepest.size() / 50000);
+  for (size_t j = 0; j < deepest.size(); j += stride) {
+    const size_t i = deepest[j];
+    const auto c = chroma3(p.rgb[i * 3], p.rgb[i * 3 + 1], p.rgb[i * 3 + 2]);
+    const auto r = chroma3(ref[0][i], ref[1][i], ref[2][i]);
+    for (int k = 0; k < 3; ++k) ratio[k].push_back(c[k] / r[k]);
+  }
+  std::array<float, 3> t;
+  for (int k = 0; k < 3; ++k) t[k] = quantile(ratio[k], 0.5);
+  const float mean = (t[0] + t[1] + t[2]) / 3;
+  for (float& v : t) v /= mean;
+  if (std::max({std::abs(t[0] - 1), std::abs(t[1] - 1), std::abs(t[2] - 1)}) < 0.05f) return out;
+  out.assign(n, {1.f, 1.f, 1.f, 0.f});
+  for (size_t i : cand) {
+    const float* c = &p.rgb[i * 3];
+    const auto before = chroma3(c[0], c[1], c[2]), after = chroma3(c[0] / t[0], c[1] / t[1], c[2] / t[2]);
+    const auto r = chroma3(ref[0][i], ref[1][i], ref[2][i]);
+    float db = 0, da = 0;
+    for (int k = 0; k < 3; ++k) db += (before[k] - r[k]) * (before[k] - r[k]), da += (after[k] - r[k]) * (after[k] - r[k]);
+    if (da < db) out[i] = {1.f / t[0], 1.f / t[1], 1.f / t[2], 1.f};
+  }
+  return out;
+}
+
 // Deterministic k-means on the chromaticity of a sample of the pixels that are not deep shadow:
 // farthest-point seeding while a sample lies farther than kChromaTolerance from every centre, Lloyd
 // rounds, clusters under 0.3% of the sample dropped; then every pixel takes its nearest centre.
 // Stroked pixels get their cluster + K.
-Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright) {
+Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright,
+                     const std::vector<std::array<float, 4>>& untint) {
   const size_t n = size_t(p.w) * p.h;
   const float eps = 1e-4f * bright;
   const size_t stride = std::max<size_t>(1, n / 40000);
   std::vector<std::array<float, 2>> s;
+  auto colour = [&](size_t i) {
+    if (untint.empty()) return std::array<float, 3>{p.rgb[i * 3], p.rgb[i * 3 + 1], p.rgb[i * 3 + 2]};
+    return std::array<float, 3>{p.rgb[i * 3] * untint[i][0], p.rgb[i * 3 + 1] * untint[i][1], p.rgb[i * 3 + 2] * untint[i][2]};
+  };
+  auto is_shadow = [&](size_t i) { return !untint.empty() && untint[i][3] == 1.f; };
   for (size_t i = 0; i < n; i += stride)
-    if (p.intensity[i] >= kShadowFraction * bright) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+    if (p.intensity[i] >= kShadowFraction * bright && !is_shadow(i)) s.push_back(chromaticity(colour(i).data(), eps));
   if (s.empty())
     for (size_t i = 0; i < n; i += stride) s.push_back(chromaticity(&p.rgb[i * 3], eps));
   std::vector<std::array<float, 2>> centre;
@@ -280,7 +365,7 @@ Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float 
   L.id.resize(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      const auto c = chromaticity(&p.rgb[i * 3], eps);
+      const auto c = chromaticity(colour(i).data(), eps);
       int best = 0;
       float bd = INFINITY;
       for (int k = 0; k < K; ++k)
@@ -440,7 +525,7 @@ void clean(const Photo& p, Plane& rho, float bright, int window) {
   for (size_t i = 0; i < n; ++i) rho[i] = std::min(rho[i], hi);
 }
 
-IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOptions& o, const Plane& cleaned_rho) {
+IntrinsicResult assemble(const Photo& p, const std::vector<std::array<float, 4>>& untint, const Plane& cleaned_rho) {
   const size_t n = size_t(p.w) * p.h;
   Plane shading(n);
   for (size_t i = 0; i < n; ++i) shading[i] = p.intensity[i] / std::max(cleaned_rho[i], 1e-20f);
@@ -452,6 +537,11 @@ IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOpt
     const float I = p.intensity[i];
     for (int k = 0; k < 3; ++k)
       albedo[i * 3 + k] = I > tiny ? p.rgb[i * 3 + k] * (cleaned_rho[i] / I) : cleaned_rho[i];
+    if (!untint.empty() && untint[i][0] != 1.f && I > tiny) {  // a shadow: its chroma without the tint
+      float c[3], sum = 0;
+      for (int k = 0; k < 3; ++k) c[k] = p.rgb[i * 3 + k] * untint[i][k], sum += c[k];
+      for (int k = 0; k < 3; ++k) albedo[i * 3 + k] = cleaned_rho[i] * 3.f * c[k] / std::max(sum, 1e-20f);
+    }
   }
   // global scale: shading's 95th percentile -> 1, unless the albedo's 99.9th percentile channel
   // would exceed 1
@@ -462,8 +552,6 @@ IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOpt
     const double a999 = quantile(sampled(amax), 0.999);
     if (a999 / scale > 1.0) scale = a999;
   }
-  (void)rho_in;
-  (void)o;
   IntrinsicResult r;
   r.albedo = make_image(p.w, p.h, 3, PixelType::f32, ColorSpace::linear);
   r.shading = make_image(p.w, p.h, 1, PixelType::f32, ColorSpace::linear);
@@ -487,8 +575,10 @@ IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& 
   const float bright = std::max(1e-12f, quantile(sampled(p.intensity), 0.95));
   const int window = std::min(options.window, std::max(p.w, p.h));
   Plane rho;
+  std::vector<std::array<float, 4>> untint;
   if (options.method == IntrinsicMethod::appgen) {
-    const Labels labels = chroma_labels(p, strokes, bright);
+    untint = shadow_untint(p, window, bright);
+    const Labels labels = chroma_labels(p, strokes, bright, untint);
     rho = appgen_log_albedo(p, labels, window);
     for (float& v : rho) v = std::exp(v);
     appgen_em(p, labels, window, options.iterations > 0 ? options.iterations : kDefaultIterations, rho);
@@ -498,7 +588,7 @@ IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& 
   }
   Plane cleaned = rho;
   if (options.clean_highlights) clean(p, cleaned, bright, window);
-  IntrinsicResult r = assemble(p, rho, options, cleaned);
+  IntrinsicResult r = assemble(p, untint, cleaned);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
