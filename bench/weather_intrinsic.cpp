@@ -2,6 +2,7 @@
 // baselines scored against ground truth (bench/weather_intrinsic.sh).
 //
 //   weather_intrinsic GT_DIR [SCENE ...] [--out DIR] [--window W] [--iterations N] [--no-clean]
+//   weather_intrinsic --time PHOTO K    time both methods on PHOTO tiled K x K (mirrored), no scores
 //
 // GT_DIR/<scene>/ as bench/weather/make_intrinsic_scenes.py writes it: image.png (the photo, sRGB
 // 8-bit), albedo.exr (true albedo, linear RGB), shading.exr (true shading, linear grey). Scenes:
@@ -20,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -109,7 +111,36 @@ struct Row {
 
 }  // namespace
 
+// PHOTO mirrored K x K times (a multi-megapixel photo with the statistics of a real one).
+Image tiled(const Image& im, int k) {
+  Image out = make_image(im.width * k, im.height * k, im.channels, im.type, im.color_space);
+  const size_t px = size_t(im.channels) * bytes_per_channel(im.type);
+  for (int y = 0; y < out.height; ++y) {
+    const int ty = y / im.height, sy = ty % 2 ? im.height - 1 - y % im.height : y % im.height;
+    for (int x = 0; x < out.width; ++x) {
+      const int tx = x / im.width, sx = tx % 2 ? im.width - 1 - x % im.width : x % im.width;
+      std::memcpy(out.row<uint8_t>(y) + size_t(x) * px, im.row<uint8_t>(sy) + size_t(sx) * px, px);
+    }
+  }
+  return out;
+}
+
+int time_methods(const std::string& path, int k) {
+  const Image photo = tiled(io::read_image(path), k);
+  for (IntrinsicMethod m : {IntrinsicMethod::appgen, IntrinsicMethod::retinex}) {
+    IntrinsicOptions o;
+    o.method = m;
+    for (int run = 0; run < 2; ++run) {
+      const IntrinsicResult r = decompose_intrinsic(photo, o);
+      std::printf("%s %dx%d (%.1f MP) run %d: %.2f s\n", std::string(intrinsic_method_name(m)).c_str(), photo.width,
+                  photo.height, photo.width * double(photo.height) / 1e6, run + 1, r.seconds);
+    }
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 4 && std::strcmp(argv[1], "--time") == 0) return time_methods(argv[2], std::atoi(argv[3]));
   std::string gt_dir, out_dir;
   std::vector<std::string> scenes;
   IntrinsicOptions base;

@@ -1,7 +1,7 @@
 """Ground truth for weather/'s intrinsic decomposition and shape from shading (Blender 3.4 Cycles).
 
   blender -b --factory-startup -P bench/weather/make_intrinsic_scenes.py -- OUT_DIR
-          [--scenes a,b,...] [--samples N] [--threads N]
+          [--scenes a,b,...] [--samples N] [--threads N] [--seed-offset K]
 
 Made the way MPI-Sintel's intrinsic set was: the same scene rendered once, with the render passes
 giving the true albedo (Diffuse Color) and the true shading (Diffuse Direct + Indirect). Every scene
@@ -62,6 +62,8 @@ def parse_args():
     p.add_argument('--scenes', default=','.join(SCENES))
     p.add_argument('--samples', type=int, default=48)
     p.add_argument('--threads', type=int, default=2)
+    p.add_argument('--seed-offset', type=int, default=0,
+                   help='other noise patches and shape placements, same recipes (held-out scenes)')
     return p.parse_args(argv)
 
 
@@ -83,10 +85,14 @@ def blender_texture(name, kind, **kw):
     return t
 
 
+RELIEF_ORIGIN = [None]  # an empty whose position shifts the relief textures (--seed-offset)
+
+
 def add_displace(obj, tex, strength, mid=0.5):
     m = obj.modifiers.new(tex.name, 'DISPLACE')
     m.texture = tex
-    m.texture_coords = 'GLOBAL'
+    m.texture_coords = 'OBJECT'
+    m.texture_coords_object = RELIEF_ORIGIN[0]
     m.strength = strength
     m.mid_level = mid
     m.direction = 'Z'
@@ -99,8 +105,12 @@ def apply_modifiers(obj):
         bpy.ops.object.modifier_apply(modifier=m.name)
 
 
-def make_relief(kind, res, seed):
+def make_relief(kind, res, seed, offset):
     """A 2 x 2 grid plane (about 1.5 vertices per pixel) with a procedural displacement."""
+    origin = bpy.data.objects.new('relief_origin', None)
+    origin.location = (offset * 3.1, offset * 1.7, 0.0)
+    bpy.context.scene.collection.objects.link(origin)
+    RELIEF_ORIGIN[0] = origin
     n = int(res * 1.5)
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=n, y_subdivisions=n, size=2.0)
     plane = bpy.context.active_object
@@ -139,7 +149,7 @@ def make_relief(kind, res, seed):
     objs = [plane]
     # a few larger shapes, half buried, placed from the seed
     import random
-    rnd = random.Random(seed)
+    rnd = random.Random(seed + 1000 * offset)
     for i in range(3):
         r = rnd.uniform(0.12, 0.25)
         x, y = rnd.uniform(-0.7, 0.7), rnd.uniform(-0.7, 0.7)
@@ -439,7 +449,7 @@ def write_grey_shading(out_dir):
     bpy.data.images.remove(img)
 
 
-def render_scene(name, cfg, out_root, samples, threads):
+def render_scene(name, cfg, out_root, samples, threads, offset):
     t0 = time.perf_counter()
     clear_scene()
     scene = bpy.context.scene
@@ -447,8 +457,8 @@ def render_scene(name, cfg, out_root, samples, threads):
     os.makedirs(out_dir, exist_ok=True)
     for f in os.listdir(out_dir):
         os.remove(os.path.join(out_dir, f))
-    objs = make_relief(cfg['relief'], cfg['res'], cfg['seed'])
-    mat = make_albedo(cfg['albedo'], cfg['seed'])
+    objs = make_relief(cfg['relief'], cfg['res'], cfg['seed'], offset)
+    mat = make_albedo(cfg['albedo'], cfg['seed'] + 13 * offset)
     for o in objs:
         o.data.materials.clear()
         o.data.materials.append(mat)
@@ -472,7 +482,7 @@ def render_scene(name, cfg, out_root, samples, threads):
         'sun_color': list(cfg['sun']), 'sun_strength_w_m2': cfg['strength'],
         'ambient_color': list(cfg['ambient']),
         'resolution': cfg['res'], 'samples': samples, 'relief': cfg['relief'], 'albedo': cfg['albedo'],
-        'pixel_size_world': 2.0 / cfg['res'],
+        'pixel_size_world': 2.0 / cfg['res'], 'seed_offset': offset,
     }
     with open(os.path.join(out_dir, 'light.json'), 'w') as fh:
         json.dump(light, fh, indent=2)
@@ -489,7 +499,7 @@ def main():
             sys.exit('make_intrinsic_scenes.py: unknown scene ' + n)
     os.makedirs(args.out_dir, exist_ok=True)
     for n in names:
-        render_scene(n, SCENES[n], os.path.abspath(args.out_dir), args.samples, args.threads)
+        render_scene(n, SCENES[n], os.path.abspath(args.out_dir), args.samples, args.threads, args.seed_offset)
     print('TOTAL_SECONDS %.1f' % (time.perf_counter() - T_START), flush=True)
 
 

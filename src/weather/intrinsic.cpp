@@ -65,6 +65,7 @@ constexpr int kDefaultIterations = 2;
 constexpr float kRetinexChroma = 0.05f;     // unit-RGB chromaticity step that marks reflectance
 constexpr float kRetinexGray = 2.0f;       // log-intensity step that marks reflectance
 constexpr float kShadowFraction = 0.02f;    // deep shadow: I below this x the 95th percentile
+constexpr float kShadowDark = 0.15f;        // shadow candidate: I below this x the local envelope
 
 [[noreturn]] void fail(const std::string& what) { throw Error("decompose_intrinsic: " + what); }
 
@@ -221,97 +222,10 @@ float dist2(const std::array<float, 2>& a, const std::array<float, 2>& b) {
   return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]);
 }
 
-// Cast shadows under a coloured ambient (sky) have another chroma than the lit parts of the same
-// material, and would be clustered as a material of their own (then the window means make the
-// shadow part of the albedo). Shadow candidates are pixels darker than kShadowDark x the window's
-// upper envelope (the max over 2W + 1 of a 3x3 mean); their lit reference is the window's mean
-// colour of its bright pixels (I >= half the envelope). The shadow tint t is the per-channel median
-// over the candidates of (candidate chroma / reference chroma); a candidate is a shadow if dividing
-// its colour by t brings its chromaticity closer to its reference's. Returns the per-pixel
-// multiplier that removes the tint (1 where not a shadow, or everywhere when t is ~white).
-constexpr float kShadowDark = 0.15f;
-constexpr float kTintQuantile = 0.25f;  // the tint from the darkest quarter of the candidates
-
-std::vector<std::array<float, 4>> shadow_untint(const Photo& p, int window, float bright) {
-  const int w = p.w, h = p.h;
-  const size_t n = size_t(w) * h;
-  std::vector<std::array<float, 4>> out;
-  cv::Mat I(h, w, CV_32F, const_cast<float*>(p.intensity.data())), blurred, envelope;
-  cv::blur(I, blurred, cv::Size(3, 3));
-  cv::dilate(blurred, envelope, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * window + 1, 2 * window + 1)));
-  Plane mask(n), ch[3] = {Plane(n), Plane(n), Plane(n)};
-  for (size_t i = 0; i < n; ++i) {
-    const bool lit = p.intensity[i] >= 0.5f * envelope.at<float>(int(i / w), int(i % w));
-    mask[i] = lit ? 1.f : 0.f;
-    for (int k = 0; k < 3; ++k) ch[k][i] = lit ? p.rgb[i * 3 + k] : 0.f;
-  }
-  const Plane count = box_sum(mask, w, h, window);
-  Plane ref[3];
-  for (int k = 0; k < 3; ++k) ref[k] = box_sum(ch[k], w, h, window);
-  const float eps = 1e-4f * bright;
-  std::vector<size_t> cand;
-  for (size_t i = 0; i < n; ++i)
-    if (count[i] >= 1.f && p.intensity[i] < kShadowDark * envelope.at<float>(int(i / w), int(i % w)) &&
-        p.intensity[i] > 0.002f * bright)
-      cand.push_back(i);
-  if (cand.size() < std::max<size_t>(50, n / 1000)) return out;
-  auto chroma3 = [&](float r, float g, float b) {
-    const float s = r + g + b + 3 * eps;
-    return std::array<float, 3>{(r + eps) / s, (g + eps) / s, (b + eps) / s};
-  };
-  Plane ratio[3];
-  // the tint from the darkest candidates (darker than albedo alone makes them: cast shadows)
-  std::vector<size_t> deepest;
-  {
-    Plane rel;
-    for (size_t i : cand) rel.push_back(p.intensity[i] / envelope.at<float>(int(i / w), int(i % w)));
-    const float cut = quantile(rel, kTintQuantile);
-    for (size_t j = 0; j < cand.size(); ++j)
-      if (rel[j] <= cut) deepest.push_back(cand[j]);
-  }
-  const size_t stride = std::max<size_t>(1, deepest.size() / 50000);
-  for (size_t j = 0; j < deepest.size(); j += stride) {
-    const size_t i = deepest[j];
-    const auto c = chroma3(p.rgb[i * 3], p.rgb[i * 3 + 1], p.rgb[i * 3 + 2]);
-    const auto r = chroma3(ref[0][i], ref[1][i], ref[2][i]);
-    for (int k = 0; k < 3; ++k) ratio[k].push_back(c[k] / r[k]);
-  }
-  std::array<float, 3> t;
-  for (int k = 0; k < 3; ++k) t[k] = quantile(ratio[k], 0.5);
-  const float mean = (t[0] + t[1] + t[2]) / 3;
-  for (float& v : t) v /= mean;
-  if (std::max({std::abs(t[0] - 1), std::abs(t[1] - 1), std::abs(t[2] - 1)}) < 0.05f) return out;
-  out.assign(n, {1.f, 1.f, 1.f, 0.f});
-  for (size_t i : cand) {
-    const float* c = &p.rgb[i * 3];
-    const auto before = chroma3(c[0], c[1], c[2]), after = chroma3(c[0] / t[0], c[1] / t[1], c[2] / t[2]);
-    const auto r = chroma3(ref[0][i], ref[1][i], ref[2][i]);
-    float db = 0, da = 0;
-    for (int k = 0; k < 3; ++k) db += (before[k] - r[k]) * (before[k] - r[k]), da += (after[k] - r[k]) * (after[k] - r[k]);
-    if (da < db) out[i] = {1.f / t[0], 1.f / t[1], 1.f / t[2], 1.f};
-  }
-  return out;
-}
-
-// Deterministic k-means on the chromaticity of a sample of the pixels that are not deep shadow:
-// farthest-point seeding while a sample lies farther than kChromaTolerance from every centre, Lloyd
-// rounds, clusters under 0.3% of the sample dropped; then every pixel takes its nearest centre.
-// Stroked pixels get their cluster + K.
-Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright,
-                     const std::vector<std::array<float, 4>>& untint) {
-  const size_t n = size_t(p.w) * p.h;
-  const float eps = 1e-4f * bright;
-  const size_t stride = std::max<size_t>(1, n / 40000);
-  std::vector<std::array<float, 2>> s;
-  auto colour = [&](size_t i) {
-    if (untint.empty()) return std::array<float, 3>{p.rgb[i * 3], p.rgb[i * 3 + 1], p.rgb[i * 3 + 2]};
-    return std::array<float, 3>{p.rgb[i * 3] * untint[i][0], p.rgb[i * 3 + 1] * untint[i][1], p.rgb[i * 3 + 2] * untint[i][2]};
-  };
-  auto is_shadow = [&](size_t i) { return !untint.empty() && untint[i][3] == 1.f; };
-  for (size_t i = 0; i < n; i += stride)
-    if (p.intensity[i] >= kShadowFraction * bright && !is_shadow(i)) s.push_back(chromaticity(colour(i).data(), eps));
-  if (s.empty())
-    for (size_t i = 0; i < n; i += stride) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+// Deterministic k-means on chromaticities: farthest-point seeding while a sample lies farther than
+// kChromaTolerance from every centre (at most kMaxClusters), Lloyd rounds, clusters under 0.3% of
+// the sample dropped.
+std::vector<std::array<float, 2>> kmeans_centres(const std::vector<std::array<float, 2>>& s) {
   std::vector<std::array<float, 2>> centre;
   {
     std::array<float, 2> m{0, 0};
@@ -348,24 +262,127 @@ Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float 
     centre.push_back(s[far]);
   }
   lloyd(10);
-  {
-    std::vector<size_t> members(centre.size(), 0);
-    for (int o : owner) ++members[o];
-    std::vector<std::array<float, 2>> kept;
-    for (size_t k = 0; k < centre.size(); ++k)
-      if (double(members[k]) >= 0.003 * double(s.size())) kept.push_back(centre[k]);
-    if (!kept.empty() && kept.size() < centre.size()) {
-      centre = kept;
-      lloyd(3);
-    }
+  std::vector<size_t> members(centre.size(), 0);
+  for (int o : owner) ++members[o];
+  std::vector<std::array<float, 2>> kept;
+  for (size_t k = 0; k < centre.size(); ++k)
+    if (double(members[k]) >= 0.003 * double(s.size())) kept.push_back(centre[k]);
+  if (!kept.empty() && kept.size() < centre.size()) {
+    centre = kept;
+    lloyd(3);
   }
+  return centre;
+}
+
+// Shadow candidates: darker than kShadowDark x the upper envelope of I (the max over 2W + 1 of a
+// 3x3 mean), not black, with a lit reference: the mean colour of the window's lit pixels (I at
+// least half the envelope). Returns the candidates' pixel indices and references.
+struct Candidates {
+  std::vector<size_t> index;
+  std::vector<std::array<float, 3>> reference;
+};
+
+Candidates shadow_candidates(const Photo& p, int window, float bright) {
+  const int w = p.w, h = p.h;
+  const size_t n = size_t(w) * h;
+  cv::Mat I(h, w, CV_32F, const_cast<float*>(p.intensity.data())), blurred, envelope;
+  cv::blur(I, blurred, cv::Size(3, 3));
+  cv::dilate(blurred, envelope, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * window + 1, 2 * window + 1)));
+  const float* env = envelope.ptr<float>(0);
+  Plane mask(n), ch[3] = {Plane(n), Plane(n), Plane(n)};
+  for (size_t i = 0; i < n; ++i) {
+    const bool lit = p.intensity[i] >= 0.5f * env[i];
+    mask[i] = lit ? 1.f : 0.f;
+    for (int k = 0; k < 3; ++k) ch[k][i] = lit ? p.rgb[i * 3 + k] : 0.f;
+  }
+  const Plane count = box_sum(mask, w, h, window);
+  Plane ref[3];
+  for (int k = 0; k < 3; ++k) ref[k] = box_sum(ch[k], w, h, window);
+  Candidates c;
+  for (size_t i = 0; i < n; ++i)
+    if (count[i] >= 1.f && p.intensity[i] < kShadowDark * env[i] && p.intensity[i] > 0.002f * bright) {
+      c.index.push_back(i);
+      c.reference.push_back({ref[0][i] / count[i], ref[1][i] / count[i], ref[2][i] / count[i]});
+    }
+  return c;
+}
+
+// Cast shadows lit by a coloured sky only have another chroma than the sunlit part of the same
+// material: chroma(albedo x sky) instead of chroma(albedo x sun). One global shadow tint explains
+// all of them: the un-tinting multipliers m (searched on a grid of chromaticity ratios, log r/g and
+// log b/g in [-1.5, 1.5] in steps of 0.1) that best map the candidates' colours x m onto their lit
+// references' chromaticity (sum of squared distances capped at 2 kChromaTolerance); m counts only
+// if it halves that cost against m = 1. A candidate is then a shadow when x m brings it nearer its
+// reference. Returns per pixel the multipliers ([3] = 1 on shadows), or nothing without a tint.
+std::vector<std::array<float, 4>> shadow_untint(const Photo& p, const Candidates& cand, float bright) {
+  const size_t n = size_t(p.w) * p.h;
+  const float eps = 1e-4f * bright;
+  if (cand.index.size() < std::max<size_t>(50, n / 1000)) return {};
+  std::vector<std::array<float, 2>> ref(cand.index.size());
+  for (size_t j = 0; j < ref.size(); ++j) ref[j] = chromaticity(cand.reference[j].data(), eps);
+  const size_t stride = std::max<size_t>(1, cand.index.size() / 4000);
+  const float cap2 = 4 * kChromaTolerance * kChromaTolerance;
+  auto cost = [&](const std::array<float, 3>& m) {
+    double c = 0;
+    for (size_t j = 0; j < cand.index.size(); j += stride) {
+      const float* v = &p.rgb[cand.index[j] * 3];
+      const float u[3] = {v[0] * m[0], v[1] * m[1], v[2] * m[2]};
+      c += std::min(cap2, dist2(chromaticity(u, eps), ref[j]));
+    }
+    return c;
+  };
+  const double none = cost({1.f, 1.f, 1.f});
+  double best = none;
+  std::array<float, 3> m_best{1.f, 1.f, 1.f};
+  for (int a = -15; a <= 15; ++a)
+    for (int b = -15; b <= 15; ++b) {
+      const std::array<float, 3> m{std::exp(0.1f * a), 1.f, std::exp(0.1f * b)};
+      if (const double c = cost(m); c < best) best = c, m_best = m;
+    }
+  if (best > 0.5 * none) return {};
+  std::vector<std::array<float, 4>> out(n, {1.f, 1.f, 1.f, 0.f});
+  const float norm = 3.f / (m_best[0] + m_best[1] + m_best[2]);
+  for (size_t j = 0; j < cand.index.size(); ++j) {
+    const size_t i = cand.index[j];
+    const float* v = &p.rgb[i * 3];
+    const float u[3] = {v[0] * m_best[0], v[1] * m_best[1], v[2] * m_best[2]};
+    if (dist2(chromaticity(u, eps), ref[j]) < dist2(chromaticity(v, eps), ref[j]))
+      out[i] = {m_best[0] * norm, m_best[1] * norm, m_best[2] * norm, 1.f};
+  }
+  return out;
+}
+
+// Chroma clusters (labels): k-means on a sample of the pixels that are neither deep shadow nor a
+// shadow found by shadow_untint; shadows are labelled by their un-tinted colour. Every pixel takes
+// its nearest centre; stroked pixels get their cluster + K.
+Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright, int window,
+                     std::vector<std::array<float, 4>>& untint) {
+  const size_t n = size_t(p.w) * p.h;
+  const float eps = 1e-4f * bright;
+  const size_t stride = std::max<size_t>(1, n / 40000);
+  const Candidates cand = shadow_candidates(p, window, bright);
+  std::vector<uint8_t> is_cand(n, 0);
+  for (size_t i : cand.index) is_cand[i] = 1;
+  auto sample = [&](auto&& keep) {
+    std::vector<std::array<float, 2>> s;
+    for (size_t i = 0; i < n; i += stride)
+      if (p.intensity[i] >= kShadowFraction * bright && keep(i)) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+    if (s.empty())
+      for (size_t i = 0; i < n; i += stride) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+    return s;
+  };
+  untint = shadow_untint(p, cand, bright);
+  auto is_shadow = [&](size_t i) { return !untint.empty() && untint[i][3] == 1.f; };
+  const std::vector<std::array<float, 2>> centre = kmeans_centres(sample([&](size_t i) { return !is_shadow(i); }));
   Labels L;
   const int K = int(centre.size());
   L.count = strokes.empty() ? K : 2 * K;
   L.id.resize(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      const auto c = chromaticity(colour(i).data(), eps);
+      float u[3];
+      for (int k = 0; k < 3; ++k) u[k] = p.rgb[i * 3 + k] * (is_shadow(i) ? untint[i][k] : 1.f);
+      const auto c = chromaticity(u, eps);
       int best = 0;
       float bd = INFINITY;
       for (int k = 0; k < K; ++k)
@@ -577,8 +594,7 @@ IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& 
   Plane rho;
   std::vector<std::array<float, 4>> untint;
   if (options.method == IntrinsicMethod::appgen) {
-    untint = shadow_untint(p, window, bright);
-    const Labels labels = chroma_labels(p, strokes, bright, untint);
+    const Labels labels = chroma_labels(p, strokes, bright, window, untint);
     rho = appgen_log_albedo(p, labels, window);
     for (float& v : rho) v = std::exp(v);
     appgen_em(p, labels, window, options.iterations > 0 ? options.iterations : kDefaultIterations, rho);
