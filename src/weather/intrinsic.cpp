@@ -160,13 +160,72 @@ Plane sampled(const Plane& v, size_t max_count = 1 << 18) {
   return s;
 }
 
-// W x W window sums (windows clipped at the border), centred (the anchor of an even W is W / 2).
-Plane box_sum(const Plane& in, int w, int h, int window) {
-  Plane out(in.size());
-  const cv::Mat src(h, w, CV_32F, const_cast<float*>(in.data()));
-  cv::Mat dst(h, w, CV_32F, out.data());
-  cv::boxFilter(src, dst, CV_32F, cv::Size(window, window), cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+// W x W window sums (windows clipped at the border, outside = 0): the window of pixel q spans
+// q - W/2 .. q + W/2 - 1 (integer division; centred for odd W). `mirrored` sums instead over the
+// windows holding q: the centres q - W/2 + 1 .. q + W/2 (the same for odd W).
+// Running sums in double along rows, then down strips of columns, both in parallel (O(1) per
+// pixel at any W). `scratch` is reused (fresh multi-megabyte buffers cost more in page faults than
+// the sums themselves).
+void box_sum(const float* in, int w, int h, int window, bool mirrored, float* out, Plane& scratch) {
+  const int a = mirrored ? window - 1 - window / 2 : window / 2;
+  if (scratch.size() < size_t(w) * h) scratch.resize(size_t(w) * h);
+  float* rows = scratch.data();
+  // out[x] = sum of src[x - a .. x - a + W - 1] (inside the image)
+  parallel_rows(h, w, [&](int y) {
+    const float* src = in + size_t(y) * w;
+    float* dst = rows + size_t(y) * w;
+    double sum = 0;
+    for (int k = 0; k < std::min(w, window - a); ++k) sum += src[k];
+    for (int x = 0; x < w; ++x) {
+      dst[x] = float(sum);
+      if (x - a + window < w) sum += src[x - a + window];
+      if (x - a >= 0) sum -= src[x - a];
+    }
+  });
+  constexpr int kStrip = 64;
+  tbb::parallel_for(tbb::blocked_range<int>(0, (w + kStrip - 1) / kStrip), [&](const tbb::blocked_range<int>& r) {
+    double sum[kStrip];
+    for (int s = r.begin(); s != r.end(); ++s) {
+      const int x0 = s * kStrip, sw = std::min(kStrip, w - x0);
+      std::fill(sum, sum + sw, 0.0);
+      for (int k = 0; k < std::min(h, window - a); ++k)
+        for (int x = 0; x < sw; ++x) sum[x] += rows[size_t(k) * w + x0 + x];
+      for (int y = 0; y < h; ++y) {
+        float* dst = out + size_t(y) * w + x0;
+        for (int x = 0; x < sw; ++x) dst[x] = float(sum[x]);
+        if (y - a + window < h) {
+          const float* add = rows + size_t(y - a + window) * w + x0;
+          for (int x = 0; x < sw; ++x) sum[x] += add[x];
+        }
+        if (y - a >= 0) {
+          const float* sub = rows + size_t(y - a) * w + x0;
+          for (int x = 0; x < sw; ++x) sum[x] -= sub[x];
+        }
+      }
+    }
+  });
+}
+
+Plane box_sum(const Plane& in, int w, int h, int window, bool mirrored = false) {
+  Plane out(in.size()), scratch;
+  box_sum(in.data(), w, h, window, mirrored, out.data(), scratch);
   return out;
+}
+
+// Reused buffers of the per-cluster passes.
+struct Work {
+  Plane in, mask, sum, count, e0, e0_sum, scratch;
+  void size(size_t n) {
+    for (Plane* p : {&in, &mask, &sum, &count, &e0, &e0_sum})
+      if (p->size() < n) p->resize(n);
+  }
+};
+
+template <typename F>
+void parallel_n(size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) f(i);
+  });
 }
 
 // Least-squares integration of a gradient field with Neumann borders: u minimising
@@ -395,6 +454,45 @@ Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float 
 
 // ---- appgen ---------------------------------------------------------------------------------
 
+// A cluster's pixels' bounding box grown by W (clipped): every window sum that involves the cluster
+// lies inside, so its box filters run on that crop only.
+struct Roi {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // half-open
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+std::vector<Roi> cluster_rois(const Labels& L, int w, int h, int margin) {
+  std::vector<Roi> r(L.count, Roi{w, h, 0, 0});
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      Roi& b = r[L.id[size_t(y) * w + x]];
+      b.x0 = std::min(b.x0, x), b.y0 = std::min(b.y0, y), b.x1 = std::max(b.x1, x + 1), b.y1 = std::max(b.y1, y + 1);
+    }
+  for (Roi& b : r)
+    if (!b.empty())
+      b = {std::max(0, b.x0 - margin), std::max(0, b.y0 - margin), std::min(w, b.x1 + margin), std::min(h, b.y1 + margin)};
+  return r;
+}
+
+// Per cluster c on its crop: the window sums of I over c's pixels and the count of c's pixels
+// (into work.sum, work.count, crop-sized).
+void cluster_sums(const Photo& p, const Labels& L, int c, const Roi& b, int window, Work& work) {
+  const int rw = b.width(), rh = b.height();
+  work.size(size_t(rw) * rh);
+  parallel_rows(rh, rw, [&](int y) {
+    for (int x = 0; x < rw; ++x) {
+      const size_t i = size_t(y + b.y0) * p.w + (x + b.x0), j = size_t(y) * rw + x;
+      const bool m = L.id[i] == c;
+      work.mask[j] = m ? 1.f : 0.f;
+      work.in[j] = m ? p.intensity[i] : 0.f;
+    }
+  });
+  box_sum(work.in.data(), rw, rh, window, false, work.sum.data(), work.scratch);
+  box_sum(work.mask.data(), rw, rh, window, false, work.count.data(), work.scratch);
+}
+
 // log rho from F0's linearisation: between neighbours of different clusters a (at p) and b (at q),
 // log rho(q) - log rho(p) = the windows' log(mean_b I) - log(mean_a I); 0 between neighbours of one
 // cluster. One pass per cluster: its window means (two box sums), added into the gradients of the
@@ -403,30 +501,29 @@ Plane appgen_log_albedo(const Photo& p, const Labels& L, int window) {
   const int w = p.w, h = p.h;
   const size_t n = size_t(w) * h;
   Plane gx(n, 0.f), gy(n, 0.f);
-  Plane in(n), mask(n);
+  const std::vector<Roi> rois = cluster_rois(L, w, h, window);
+  Work work;
   for (int c = 0; c < L.count; ++c) {
-    bool present = false;
-    for (size_t i = 0; i < n; ++i) {
-      const bool m = L.id[i] == c;
-      present |= m;
-      mask[i] = m ? 1.f : 0.f;
-      in[i] = m ? p.intensity[i] : 0.f;
-    }
-    if (!present) continue;
-    const Plane sum = box_sum(in, w, h, window), count = box_sum(mask, w, h, window);
-    auto log_mean = [&](size_t i) {
-      return std::log(std::max(sum[i], 1e-12f * count[i] + 1e-30f) / std::max(count[i], 1e-6f));
+    const Roi& b = rois[c];
+    if (b.empty()) continue;
+    cluster_sums(p, L, c, b, window, work);
+    const Work& cs = work;
+    const int rw = b.width();
+    auto log_mean = [&](int x, int y) {  // image coordinates inside the crop
+      const size_t j = size_t(y - b.y0) * rw + (x - b.x0);
+      return std::log(std::max(cs.sum[j], 1e-12f * cs.count[j] + 1e-30f) / std::max(cs.count[j], 1e-6f));
     };
-    parallel_rows(h, w, [&](int y) {
-      for (int x = 0; x < w; ++x) {
+    parallel_rows(b.height(), rw, [&](int yy) {
+      const int y = yy + b.y0;
+      for (int x = b.x0; x < b.x1; ++x) {
         const size_t i = size_t(y) * w + x;
         const int a = L.id[i];
-        if (x + 1 < w && L.id[i + 1] != a && (a == c || L.id[i + 1] == c)) {
-          const float v = 0.5f * (log_mean(i) + log_mean(i + 1));
+        if (x + 1 < b.x1 && L.id[i + 1] != a && (a == c || L.id[i + 1] == c)) {
+          const float v = 0.5f * (log_mean(x, y) + log_mean(x + 1, y));
           gx[i] += L.id[i + 1] == c ? v : -v;
         }
-        if (y + 1 < h && L.id[i + w] != a && (a == c || L.id[i + w] == c)) {
-          const float v = 0.5f * (log_mean(i) + log_mean(i + w));
+        if (y + 1 < b.y1 && L.id[i + w] != a && (a == c || L.id[i + w] == c)) {
+          const float v = 0.5f * (log_mean(x, y) + log_mean(x, y + 1));
           gy[i] += L.id[i + w] == c ? v : -v;
         }
       }
@@ -441,31 +538,38 @@ Plane appgen_log_albedo(const Photo& p, const Labels& L, int window) {
 void appgen_em(const Photo& p, const Labels& L, int window, int rounds, Plane& rho) {
   const int w = p.w, h = p.h;
   const size_t n = size_t(w) * h;
-  Plane shading(n), in(n), mask(n), e0(n), next(n, 0.f);
+  const std::vector<Roi> rois = cluster_rois(L, w, h, window);
+  Work work;
+  Plane shading(n), next(n, 0.f);
   const Plane ones(n, 1.f);
   const Plane window_pixels = box_sum(ones, w, h, window);
+  // the number of windows holding x; each holds x, so c(x) is present in all of them
+  const Plane holding = box_sum(ones, w, h, window, true);
   for (int r = 0; r < rounds; ++r) {
-    for (size_t i = 0; i < n; ++i) shading[i] = p.intensity[i] / rho[i];
+    parallel_n(n, [&](size_t i) { shading[i] = p.intensity[i] / rho[i]; });
     Plane mean_shading = box_sum(shading, w, h, window);
-    for (size_t i = 0; i < n; ++i) mean_shading[i] = std::max(mean_shading[i] / window_pixels[i], 1e-20f);
+    parallel_n(n, [&](size_t i) { mean_shading[i] = std::max(mean_shading[i] / window_pixels[i], 1e-20f); });
     for (int c = 0; c < L.count; ++c) {
-      bool present = false;
-      for (size_t i = 0; i < n; ++i) {
-        const bool m = L.id[i] == c;
-        present |= m;
-        mask[i] = m ? 1.f : 0.f;
-        in[i] = m ? p.intensity[i] : 0.f;
-      }
-      if (!present) continue;
-      const Plane sum = box_sum(in, w, h, window), count = box_sum(mask, w, h, window);
-      Plane has(n);
-      for (size_t i = 0; i < n; ++i) {
-        has[i] = count[i] > 0.5f ? 1.f : 0.f;
-        e0[i] = count[i] > 0.5f ? sum[i] / count[i] / mean_shading[i] : 0.f;
-      }
-      const Plane e0_sum = box_sum(e0, w, h, window), has_sum = box_sum(has, w, h, window);
-      for (size_t i = 0; i < n; ++i)
-        if (L.id[i] == c) next[i] = std::max(e0_sum[i] / std::max(has_sum[i], 1.f), 1e-20f);
+      const Roi& b = rois[c];
+      if (b.empty()) continue;
+      cluster_sums(p, L, c, b, window, work);
+      const Work& cs = work;
+      const int rw = b.width(), rh = b.height();
+      float* e0 = work.e0.data();
+      parallel_rows(rh, rw, [&](int y) {
+        for (int x = 0; x < rw; ++x) {
+          const size_t j = size_t(y) * rw + x, i = size_t(y + b.y0) * w + (x + b.x0);
+          e0[j] = cs.count[j] > 0.5f ? cs.sum[j] / cs.count[j] / mean_shading[i] : 0.f;
+        }
+      });
+      box_sum(e0, rw, rh, window, true, work.e0_sum.data(), work.scratch);
+      const float* e0_sum = work.e0_sum.data();
+      parallel_rows(rh, rw, [&](int y) {
+        for (int x = 0; x < rw; ++x) {
+          const size_t j = size_t(y) * rw + x, i = size_t(y + b.y0) * w + (x + b.x0);
+          if (L.id[i] == c) next[i] = std::max(e0_sum[j] / std::max(holding[i], 1.f), 1e-20f);
+        }
+      });
     }
     rho.swap(next);
   }
