@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "core/image.hpp"
@@ -210,6 +211,22 @@ TEST(WeatherIntrinsic, ColouredCastShadowGoesToShading) {
   EXPECT_LT(in / ni, 0.3 * (out / no)) << "the shadow is dark in the shading";
   EXPECT_NEAR((ai / ni) / (ao / no), 1.0, 0.25) << "and gone from the albedo";
   EXPECT_LT(si_error(albedo, a), 0.5 * si_error(albedo, floats(photo)));
+}
+
+TEST(WeatherIntrinsic, TinyAndThinPhotosGiveFiniteResults) {
+  for (const auto& [w, h] : {std::pair{1, 1}, std::pair{1, 7}, std::pair{7, 1}, std::pair{3, 2}, std::pair{5, 40}}) {
+    Image photo = make_image(w, h, 3, PixelType::u8, ColorSpace::srgb);
+    for (size_t i = 0; i < photo.data.size(); ++i) photo.data[i] = uint8_t(40 + (i * 37) % 180);
+    for (IntrinsicMethod m : {IntrinsicMethod::appgen, IntrinsicMethod::retinex}) {
+      IntrinsicOptions o;
+      o.method = m;
+      const IntrinsicResult r = decompose_intrinsic(photo, o);
+      ASSERT_EQ(r.albedo.width, w);
+      ASSERT_EQ(r.shading.height, h);
+      for (float v : floats(r.albedo)) ASSERT_TRUE(std::isfinite(v) && v >= 0) << w << "x" << h;
+      for (float v : floats(r.shading)) ASSERT_TRUE(std::isfinite(v) && v >= 0) << w << "x" << h;
+    }
+  }
 }
 
 TEST(WeatherIntrinsic, BadInputThrowsOneLine) {
