@@ -15,7 +15,7 @@
 //   x of E0) spreads information W/2 pixels per round: a region L pixels wide needs ~(L / W)^2
 //   rounds. So the alternation starts from F0's linearisation, solved globally: at F0's fixed
 //   point rho is constant along a cluster inside a window and, between neighbours p, q of clusters
-//   a != b, log rho(q) - log rho(p) = log mean_a,b-window ratio: the equal-mean-shading condition
+//   a != b, the equal-mean-shading condition gives log rho(q) - log rho(p) =
 //   log(mean_{window, b} I) - log(mean_{window, a} I) (averaged over the windows centred on p and q).
 //   These log-albedo gradients (0 inside a cluster) are integrated by least squares (the Neumann
 //   Poisson equation, solved exactly by a DCT), then `iterations` EM rounds (default 2) refine rho
@@ -24,9 +24,9 @@
 //   Coloured ambient (AppGen assumes white light): a cast shadow lit by a bluish sky has another
 //   chroma than the sunlit part of the same material and would be clustered as a material of its
 //   own, which puts the shadow into the albedo. shadow_untint finds such shadows (dark against the
-//   window's bright pixels, and closer to their chroma once a global shadow tint, estimated from the
-//   darkest candidates, is divided out) and clusters them by their un-tinted colour, so the shadow
-//   goes to the shading; their albedo takes the un-tinted chroma.
+//   window's lit pixels, and nearer their chroma once one global shadow tint, searched on a grid, is
+//   divided out) and clusters them by their un-tinted colour, so the shadow goes to the shading;
+//   their albedo takes the un-tinted chroma.
 // retinex  Color Retinex (Grosse et al. 2009): a log-intensity gradient between neighbours is
 //   reflectance where the unit-RGB chromaticity changes by more than kRetinexChroma or the
 //   log-intensity gradient exceeds kRetinexGray, else shading (set to 0); the reflectance gradients
@@ -63,7 +63,7 @@ constexpr int kMaxClusters = 12;
 constexpr float kChromaTolerance = 0.03f;   // chromaticity distance a cluster may span
 constexpr int kDefaultIterations = 2;
 constexpr float kRetinexChroma = 0.05f;     // unit-RGB chromaticity step that marks reflectance
-constexpr float kRetinexGray = 2.0f;       // log-intensity step that marks reflectance
+constexpr float kRetinexGray = 2.0f;        // log-intensity step that marks reflectance
 constexpr float kShadowFraction = 0.02f;    // deep shadow: I below this x the 95th percentile
 constexpr float kShadowDark = 0.15f;        // shadow candidate: I below this x the local envelope
 
@@ -126,7 +126,9 @@ Photo linear_photo(const Image& img) {
   }
   if (hi <= 1e-7f) fail("photo is black (nothing to separate)");
   if (lo < 0) fail("photo has negative pixel values");
-  if (hi - lo <= 1e-6f * std::max(1.f, hi)) fail("photo is constant (one grey value: nothing to separate)");
+  bool constant = true;
+  for (size_t i = 3; i < p.rgb.size() && constant; ++i) constant = std::abs(p.rgb[i] - p.rgb[i % 3]) <= 1e-6f * hi;
+  if (constant) fail("photo is constant (every pixel the same: nothing to separate)");
   return p;
 }
 
@@ -609,7 +611,7 @@ Plane retinex_log_albedo(const Photo& p, const std::vector<uint8_t>& strokes, fl
 // ---- common ---------------------------------------------------------------------------------
 
 // Pixels flagged in `bad` take the normalised box mean of rho over the window's other pixels
-// (several passes for wide regions); returns false where none was near (left unchanged).
+// (up to 4 passes for wide regions); pixels with none near are left unchanged.
 void fill_from_neighbours(Plane& rho, const std::vector<uint8_t>& bad, int w, int h, int window) {
   const size_t n = rho.size();
   std::vector<uint8_t> todo = bad;

@@ -214,7 +214,10 @@ TEST(WeatherIntrinsic, ColouredCastShadowGoesToShading) {
 }
 
 TEST(WeatherIntrinsic, TinyAndThinPhotosGiveFiniteResults) {
-  for (const auto& [w, h] : {std::pair{1, 1}, std::pair{1, 7}, std::pair{7, 1}, std::pair{3, 2}, std::pair{5, 40}}) {
+  Image one = make_image(1, 1, 3, PixelType::u8, ColorSpace::srgb);
+  one.data = {200, 100, 50};
+  EXPECT_NE(test::error_of([&] { decompose_intrinsic(one); }).find("constant"), std::string::npos);
+  for (const auto& [w, h] : {std::pair{2, 1}, std::pair{1, 7}, std::pair{7, 1}, std::pair{3, 2}, std::pair{5, 40}}) {
     Image photo = make_image(w, h, 3, PixelType::u8, ColorSpace::srgb);
     for (size_t i = 0; i < photo.data.size(); ++i) photo.data[i] = uint8_t(40 + (i * 37) % 180);
     for (IntrinsicMethod m : {IntrinsicMethod::appgen, IntrinsicMethod::retinex}) {
@@ -236,6 +239,9 @@ TEST(WeatherIntrinsic, BadInputThrowsOneLine) {
   Image grey = make_image(16, 16, 3, PixelType::u8, ColorSpace::srgb);
   std::fill(grey.data.begin(), grey.data.end(), uint8_t(128));
   EXPECT_NE(error_of([&] { decompose_intrinsic(grey); }).find("constant"), std::string::npos);
+  Image orange = make_image(16, 16, 3, PixelType::u8, ColorSpace::srgb);
+  for (size_t i = 0; i < orange.data.size(); ++i) orange.data[i] = uint8_t(i % 3 == 0 ? 220 : i % 3 == 1 ? 120 : 30);
+  EXPECT_NE(error_of([&] { decompose_intrinsic(orange); }).find("constant"), std::string::npos);
   Image black = make_image(16, 16, 3, PixelType::u8, ColorSpace::srgb);
   EXPECT_NE(error_of([&] { decompose_intrinsic(black); }).find("black"), std::string::npos);
   const Scene s = make_scene(patches, bumps, 32);
