@@ -15,16 +15,23 @@
 //   x of E0) spreads information W/2 pixels per round: a region L pixels wide needs ~(L / W)^2
 //   rounds. So the alternation starts from F0's linearisation, solved globally: at F0's fixed
 //   point rho is constant along a cluster inside a window and, between neighbours p, q of clusters
-//   a != b, log rho(q) - log rho(p) = log mean_a,b-window ratio: the equal-mean-shading condition
+//   a != b, the equal-mean-shading condition gives log rho(q) - log rho(p) =
 //   log(mean_{window, b} I) - log(mean_{window, a} I) (averaged over the windows centred on p and q).
 //   These log-albedo gradients (0 inside a cluster) are integrated by least squares (the Neumann
 //   Poisson equation, solved exactly by a DCT), then `iterations` EM rounds (default 2) refine rho
 //   with the exact E0 (the windows are all W x W windows, clipped at the image border; every
 //   window sum is a box filter).
+//   Coloured ambient (AppGen assumes white light): a cast shadow lit by a bluish sky has another
+//   chroma than the sunlit part of the same material and would be clustered as a material of its
+//   own, which puts the shadow into the albedo. shadow_untint finds such shadows (dark against the
+//   window's lit pixels, and nearer their chroma once one global shadow tint, searched on a grid, is
+//   divided out) and clusters them by their un-tinted colour, so the shadow goes to the shading;
+//   their albedo takes the un-tinted chroma.
 // retinex  Color Retinex (Grosse et al. 2009): a log-intensity gradient between neighbours is
 //   reflectance where the unit-RGB chromaticity changes by more than kRetinexChroma or the
 //   log-intensity gradient exceeds kRetinexGray, else shading (set to 0); the reflectance gradients
-//   are integrated by least squares (the same Poisson solver).
+//   are integrated by least squares (the same Poisson solver). Stroke borders are reflectance.
+//   Thresholds: the best mean LMSE over the six scenes of bench/weather (bench/results_weather_intrinsic.md).
 // clean_highlights  deep shadows (I < 2% of the photo's 95th percentile: rho there is noise) and
 //   highlights (a clipped photo channel, or rho over 1.25 x its 99.5th percentile) take the albedo of
 //   their window's other pixels (a normalised box mean), or are clipped where none is near.
@@ -55,9 +62,10 @@ using Plane = std::vector<float>;
 constexpr int kMaxClusters = 12;
 constexpr float kChromaTolerance = 0.03f;   // chromaticity distance a cluster may span
 constexpr int kDefaultIterations = 2;
-constexpr float kRetinexChroma = 0.03f;     // unit-RGB chromaticity step that marks reflectance
-constexpr float kRetinexGray = 0.35f;       // log-intensity step that marks reflectance
+constexpr float kRetinexChroma = 0.05f;     // unit-RGB chromaticity step that marks reflectance
+constexpr float kRetinexGray = 2.0f;        // log-intensity step that marks reflectance
 constexpr float kShadowFraction = 0.02f;    // deep shadow: I below this x the 95th percentile
+constexpr float kShadowDark = 0.15f;        // shadow candidate: I below this x the local envelope
 
 [[noreturn]] void fail(const std::string& what) { throw Error("decompose_intrinsic: " + what); }
 
@@ -118,7 +126,9 @@ Photo linear_photo(const Image& img) {
   }
   if (hi <= 1e-7f) fail("photo is black (nothing to separate)");
   if (lo < 0) fail("photo has negative pixel values");
-  if (hi - lo <= 1e-6f * std::max(1.f, hi)) fail("photo is constant (one grey value: nothing to separate)");
+  bool constant = true;
+  for (size_t i = 3; i < p.rgb.size() && constant; ++i) constant = std::abs(p.rgb[i] - p.rgb[i % 3]) <= 1e-6f * hi;
+  if (constant) fail("photo is constant (every pixel the same: nothing to separate)");
   return p;
 }
 
@@ -152,13 +162,72 @@ Plane sampled(const Plane& v, size_t max_count = 1 << 18) {
   return s;
 }
 
-// W x W window sums (windows clipped at the border), centred (the anchor of an even W is W / 2).
-Plane box_sum(const Plane& in, int w, int h, int window) {
-  Plane out(in.size());
-  const cv::Mat src(h, w, CV_32F, const_cast<float*>(in.data()));
-  cv::Mat dst(h, w, CV_32F, out.data());
-  cv::boxFilter(src, dst, CV_32F, cv::Size(window, window), cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+// W x W window sums (windows clipped at the border, outside = 0): the window of pixel q spans
+// q - W/2 .. q + W/2 - 1 (integer division; centred for odd W). `mirrored` sums instead over the
+// windows holding q: the centres q - W/2 + 1 .. q + W/2 (the same for odd W).
+// Running sums in double along rows, then down strips of columns, both in parallel (O(1) per
+// pixel at any W). `scratch` is reused (fresh multi-megabyte buffers cost more in page faults than
+// the sums themselves).
+void box_sum(const float* in, int w, int h, int window, bool mirrored, float* out, Plane& scratch) {
+  const int a = mirrored ? window - 1 - window / 2 : window / 2;
+  if (scratch.size() < size_t(w) * h) scratch.resize(size_t(w) * h);
+  float* rows = scratch.data();
+  // out[x] = sum of src[x - a .. x - a + W - 1] (inside the image)
+  parallel_rows(h, w, [&](int y) {
+    const float* src = in + size_t(y) * w;
+    float* dst = rows + size_t(y) * w;
+    double sum = 0;
+    for (int k = 0; k < std::min(w, window - a); ++k) sum += src[k];
+    for (int x = 0; x < w; ++x) {
+      dst[x] = float(sum);
+      if (x - a + window < w) sum += src[x - a + window];
+      if (x - a >= 0) sum -= src[x - a];
+    }
+  });
+  constexpr int kStrip = 64;
+  tbb::parallel_for(tbb::blocked_range<int>(0, (w + kStrip - 1) / kStrip), [&](const tbb::blocked_range<int>& r) {
+    double sum[kStrip];
+    for (int s = r.begin(); s != r.end(); ++s) {
+      const int x0 = s * kStrip, sw = std::min(kStrip, w - x0);
+      std::fill(sum, sum + sw, 0.0);
+      for (int k = 0; k < std::min(h, window - a); ++k)
+        for (int x = 0; x < sw; ++x) sum[x] += rows[size_t(k) * w + x0 + x];
+      for (int y = 0; y < h; ++y) {
+        float* dst = out + size_t(y) * w + x0;
+        for (int x = 0; x < sw; ++x) dst[x] = float(sum[x]);
+        if (y - a + window < h) {
+          const float* add = rows + size_t(y - a + window) * w + x0;
+          for (int x = 0; x < sw; ++x) sum[x] += add[x];
+        }
+        if (y - a >= 0) {
+          const float* sub = rows + size_t(y - a) * w + x0;
+          for (int x = 0; x < sw; ++x) sum[x] -= sub[x];
+        }
+      }
+    }
+  });
+}
+
+Plane box_sum(const Plane& in, int w, int h, int window, bool mirrored = false) {
+  Plane out(in.size()), scratch;
+  box_sum(in.data(), w, h, window, mirrored, out.data(), scratch);
   return out;
+}
+
+// Reused buffers of the per-cluster passes.
+struct Work {
+  Plane in, mask, sum, count, e0, e0_sum, scratch;
+  void size(size_t n) {
+    for (Plane* p : {&in, &mask, &sum, &count, &e0, &e0_sum})
+      if (p->size() < n) p->resize(n);
+  }
+};
+
+template <typename F>
+void parallel_n(size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) f(i);
+  });
 }
 
 // Least-squares integration of a gradient field with Neumann borders: u minimising
@@ -214,19 +283,10 @@ float dist2(const std::array<float, 2>& a, const std::array<float, 2>& b) {
   return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]);
 }
 
-// Deterministic k-means on the chromaticity of a sample of the pixels that are not deep shadow:
-// farthest-point seeding while a sample lies farther than kChromaTolerance from every centre, Lloyd
-// rounds, clusters under 0.3% of the sample dropped; then every pixel takes its nearest centre.
-// Stroked pixels get their cluster + K.
-Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright) {
-  const size_t n = size_t(p.w) * p.h;
-  const float eps = 1e-4f * bright;
-  const size_t stride = std::max<size_t>(1, n / 40000);
-  std::vector<std::array<float, 2>> s;
-  for (size_t i = 0; i < n; i += stride)
-    if (p.intensity[i] >= kShadowFraction * bright) s.push_back(chromaticity(&p.rgb[i * 3], eps));
-  if (s.empty())
-    for (size_t i = 0; i < n; i += stride) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+// Deterministic k-means on chromaticities: farthest-point seeding while a sample lies farther than
+// kChromaTolerance from every centre (at most kMaxClusters), Lloyd rounds, clusters under 0.3% of
+// the sample dropped.
+std::vector<std::array<float, 2>> kmeans_centres(const std::vector<std::array<float, 2>>& s) {
   std::vector<std::array<float, 2>> centre;
   {
     std::array<float, 2> m{0, 0};
@@ -263,24 +323,127 @@ Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float 
     centre.push_back(s[far]);
   }
   lloyd(10);
-  {
-    std::vector<size_t> members(centre.size(), 0);
-    for (int o : owner) ++members[o];
-    std::vector<std::array<float, 2>> kept;
-    for (size_t k = 0; k < centre.size(); ++k)
-      if (double(members[k]) >= 0.003 * double(s.size())) kept.push_back(centre[k]);
-    if (!kept.empty() && kept.size() < centre.size()) {
-      centre = kept;
-      lloyd(3);
-    }
+  std::vector<size_t> members(centre.size(), 0);
+  for (int o : owner) ++members[o];
+  std::vector<std::array<float, 2>> kept;
+  for (size_t k = 0; k < centre.size(); ++k)
+    if (double(members[k]) >= 0.003 * double(s.size())) kept.push_back(centre[k]);
+  if (!kept.empty() && kept.size() < centre.size()) {
+    centre = kept;
+    lloyd(3);
   }
+  return centre;
+}
+
+// Shadow candidates: darker than kShadowDark x the upper envelope of I (the max over 2W + 1 of a
+// 3x3 mean), not black, with a lit reference: the mean colour of the window's lit pixels (I at
+// least half the envelope). Returns the candidates' pixel indices and references.
+struct Candidates {
+  std::vector<size_t> index;
+  std::vector<std::array<float, 3>> reference;
+};
+
+Candidates shadow_candidates(const Photo& p, int window, float bright) {
+  const int w = p.w, h = p.h;
+  const size_t n = size_t(w) * h;
+  cv::Mat I(h, w, CV_32F, const_cast<float*>(p.intensity.data())), blurred, envelope;
+  cv::blur(I, blurred, cv::Size(3, 3));
+  cv::dilate(blurred, envelope, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * window + 1, 2 * window + 1)));
+  const float* env = envelope.ptr<float>(0);
+  Plane mask(n), ch[3] = {Plane(n), Plane(n), Plane(n)};
+  for (size_t i = 0; i < n; ++i) {
+    const bool lit = p.intensity[i] >= 0.5f * env[i];
+    mask[i] = lit ? 1.f : 0.f;
+    for (int k = 0; k < 3; ++k) ch[k][i] = lit ? p.rgb[i * 3 + k] : 0.f;
+  }
+  const Plane count = box_sum(mask, w, h, window);
+  Plane ref[3];
+  for (int k = 0; k < 3; ++k) ref[k] = box_sum(ch[k], w, h, window);
+  Candidates c;
+  for (size_t i = 0; i < n; ++i)
+    if (count[i] >= 1.f && p.intensity[i] < kShadowDark * env[i] && p.intensity[i] > 0.002f * bright) {
+      c.index.push_back(i);
+      c.reference.push_back({ref[0][i] / count[i], ref[1][i] / count[i], ref[2][i] / count[i]});
+    }
+  return c;
+}
+
+// Cast shadows lit by a coloured sky only have another chroma than the sunlit part of the same
+// material: chroma(albedo x sky) instead of chroma(albedo x sun). One global shadow tint explains
+// all of them: the un-tinting multipliers m (searched on a grid of chromaticity ratios, log r/g and
+// log b/g in [-1.5, 1.5] in steps of 0.1) that best map the candidates' colours x m onto their lit
+// references' chromaticity (sum of squared distances capped at 2 kChromaTolerance); m counts only
+// if it halves that cost against m = 1. A candidate is then a shadow when x m brings it nearer its
+// reference. Returns per pixel the multipliers ([3] = 1 on shadows), or nothing without a tint.
+std::vector<std::array<float, 4>> shadow_untint(const Photo& p, const Candidates& cand, float bright) {
+  const size_t n = size_t(p.w) * p.h;
+  const float eps = 1e-4f * bright;
+  if (cand.index.size() < std::max<size_t>(50, n / 1000)) return {};
+  std::vector<std::array<float, 2>> ref(cand.index.size());
+  for (size_t j = 0; j < ref.size(); ++j) ref[j] = chromaticity(cand.reference[j].data(), eps);
+  const size_t stride = std::max<size_t>(1, cand.index.size() / 4000);
+  const float cap2 = 4 * kChromaTolerance * kChromaTolerance;
+  auto cost = [&](const std::array<float, 3>& m) {
+    double c = 0;
+    for (size_t j = 0; j < cand.index.size(); j += stride) {
+      const float* v = &p.rgb[cand.index[j] * 3];
+      const float u[3] = {v[0] * m[0], v[1] * m[1], v[2] * m[2]};
+      c += std::min(cap2, dist2(chromaticity(u, eps), ref[j]));
+    }
+    return c;
+  };
+  const double none = cost({1.f, 1.f, 1.f});
+  double best = none;
+  std::array<float, 3> m_best{1.f, 1.f, 1.f};
+  for (int a = -15; a <= 15; ++a)
+    for (int b = -15; b <= 15; ++b) {
+      const std::array<float, 3> m{std::exp(0.1f * a), 1.f, std::exp(0.1f * b)};
+      if (const double c = cost(m); c < best) best = c, m_best = m;
+    }
+  if (best > 0.5 * none) return {};
+  std::vector<std::array<float, 4>> out(n, {1.f, 1.f, 1.f, 0.f});
+  const float norm = 3.f / (m_best[0] + m_best[1] + m_best[2]);
+  for (size_t j = 0; j < cand.index.size(); ++j) {
+    const size_t i = cand.index[j];
+    const float* v = &p.rgb[i * 3];
+    const float u[3] = {v[0] * m_best[0], v[1] * m_best[1], v[2] * m_best[2]};
+    if (dist2(chromaticity(u, eps), ref[j]) < dist2(chromaticity(v, eps), ref[j]))
+      out[i] = {m_best[0] * norm, m_best[1] * norm, m_best[2] * norm, 1.f};
+  }
+  return out;
+}
+
+// Chroma clusters (labels): k-means on a sample of the pixels that are neither deep shadow nor a
+// shadow found by shadow_untint; shadows are labelled by their un-tinted colour. Every pixel takes
+// its nearest centre; stroked pixels get their cluster + K.
+Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float bright, int window,
+                     std::vector<std::array<float, 4>>& untint) {
+  const size_t n = size_t(p.w) * p.h;
+  const float eps = 1e-4f * bright;
+  const size_t stride = std::max<size_t>(1, n / 40000);
+  const Candidates cand = shadow_candidates(p, window, bright);
+  std::vector<uint8_t> is_cand(n, 0);
+  for (size_t i : cand.index) is_cand[i] = 1;
+  auto sample = [&](auto&& keep) {
+    std::vector<std::array<float, 2>> s;
+    for (size_t i = 0; i < n; i += stride)
+      if (p.intensity[i] >= kShadowFraction * bright && keep(i)) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+    if (s.empty())
+      for (size_t i = 0; i < n; i += stride) s.push_back(chromaticity(&p.rgb[i * 3], eps));
+    return s;
+  };
+  untint = shadow_untint(p, cand, bright);
+  auto is_shadow = [&](size_t i) { return !untint.empty() && untint[i][3] == 1.f; };
+  const std::vector<std::array<float, 2>> centre = kmeans_centres(sample([&](size_t i) { return !is_shadow(i); }));
   Labels L;
   const int K = int(centre.size());
   L.count = strokes.empty() ? K : 2 * K;
   L.id.resize(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      const auto c = chromaticity(&p.rgb[i * 3], eps);
+      float u[3];
+      for (int k = 0; k < 3; ++k) u[k] = p.rgb[i * 3 + k] * (is_shadow(i) ? untint[i][k] : 1.f);
+      const auto c = chromaticity(u, eps);
       int best = 0;
       float bd = INFINITY;
       for (int k = 0; k < K; ++k)
@@ -293,6 +456,45 @@ Labels chroma_labels(const Photo& p, const std::vector<uint8_t>& strokes, float 
 
 // ---- appgen ---------------------------------------------------------------------------------
 
+// A cluster's pixels' bounding box grown by W (clipped): every window sum that involves the cluster
+// lies inside, so its box filters run on that crop only.
+struct Roi {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // half-open
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+std::vector<Roi> cluster_rois(const Labels& L, int w, int h, int margin) {
+  std::vector<Roi> r(L.count, Roi{w, h, 0, 0});
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      Roi& b = r[L.id[size_t(y) * w + x]];
+      b.x0 = std::min(b.x0, x), b.y0 = std::min(b.y0, y), b.x1 = std::max(b.x1, x + 1), b.y1 = std::max(b.y1, y + 1);
+    }
+  for (Roi& b : r)
+    if (!b.empty())
+      b = {std::max(0, b.x0 - margin), std::max(0, b.y0 - margin), std::min(w, b.x1 + margin), std::min(h, b.y1 + margin)};
+  return r;
+}
+
+// Per cluster c on its crop: the window sums of I over c's pixels and the count of c's pixels
+// (into work.sum, work.count, crop-sized).
+void cluster_sums(const Photo& p, const Labels& L, int c, const Roi& b, int window, Work& work) {
+  const int rw = b.width(), rh = b.height();
+  work.size(size_t(rw) * rh);
+  parallel_rows(rh, rw, [&](int y) {
+    for (int x = 0; x < rw; ++x) {
+      const size_t i = size_t(y + b.y0) * p.w + (x + b.x0), j = size_t(y) * rw + x;
+      const bool m = L.id[i] == c;
+      work.mask[j] = m ? 1.f : 0.f;
+      work.in[j] = m ? p.intensity[i] : 0.f;
+    }
+  });
+  box_sum(work.in.data(), rw, rh, window, false, work.sum.data(), work.scratch);
+  box_sum(work.mask.data(), rw, rh, window, false, work.count.data(), work.scratch);
+}
+
 // log rho from F0's linearisation: between neighbours of different clusters a (at p) and b (at q),
 // log rho(q) - log rho(p) = the windows' log(mean_b I) - log(mean_a I); 0 between neighbours of one
 // cluster. One pass per cluster: its window means (two box sums), added into the gradients of the
@@ -301,30 +503,29 @@ Plane appgen_log_albedo(const Photo& p, const Labels& L, int window) {
   const int w = p.w, h = p.h;
   const size_t n = size_t(w) * h;
   Plane gx(n, 0.f), gy(n, 0.f);
-  Plane in(n), mask(n);
+  const std::vector<Roi> rois = cluster_rois(L, w, h, window);
+  Work work;
   for (int c = 0; c < L.count; ++c) {
-    bool present = false;
-    for (size_t i = 0; i < n; ++i) {
-      const bool m = L.id[i] == c;
-      present |= m;
-      mask[i] = m ? 1.f : 0.f;
-      in[i] = m ? p.intensity[i] : 0.f;
-    }
-    if (!present) continue;
-    const Plane sum = box_sum(in, w, h, window), count = box_sum(mask, w, h, window);
-    auto log_mean = [&](size_t i) {
-      return std::log(std::max(sum[i], 1e-12f * count[i] + 1e-30f) / std::max(count[i], 1e-6f));
+    const Roi& b = rois[c];
+    if (b.empty()) continue;
+    cluster_sums(p, L, c, b, window, work);
+    const Work& cs = work;
+    const int rw = b.width();
+    auto log_mean = [&](int x, int y) {  // image coordinates inside the crop
+      const size_t j = size_t(y - b.y0) * rw + (x - b.x0);
+      return std::log(std::max(cs.sum[j], 1e-12f * cs.count[j] + 1e-30f) / std::max(cs.count[j], 1e-6f));
     };
-    parallel_rows(h, w, [&](int y) {
-      for (int x = 0; x < w; ++x) {
+    parallel_rows(b.height(), rw, [&](int yy) {
+      const int y = yy + b.y0;
+      for (int x = b.x0; x < b.x1; ++x) {
         const size_t i = size_t(y) * w + x;
         const int a = L.id[i];
-        if (x + 1 < w && L.id[i + 1] != a && (a == c || L.id[i + 1] == c)) {
-          const float v = 0.5f * (log_mean(i) + log_mean(i + 1));
+        if (x + 1 < b.x1 && L.id[i + 1] != a && (a == c || L.id[i + 1] == c)) {
+          const float v = 0.5f * (log_mean(x, y) + log_mean(x + 1, y));
           gx[i] += L.id[i + 1] == c ? v : -v;
         }
-        if (y + 1 < h && L.id[i + w] != a && (a == c || L.id[i + w] == c)) {
-          const float v = 0.5f * (log_mean(i) + log_mean(i + w));
+        if (y + 1 < b.y1 && L.id[i + w] != a && (a == c || L.id[i + w] == c)) {
+          const float v = 0.5f * (log_mean(x, y) + log_mean(x, y + 1));
           gy[i] += L.id[i + w] == c ? v : -v;
         }
       }
@@ -339,31 +540,38 @@ Plane appgen_log_albedo(const Photo& p, const Labels& L, int window) {
 void appgen_em(const Photo& p, const Labels& L, int window, int rounds, Plane& rho) {
   const int w = p.w, h = p.h;
   const size_t n = size_t(w) * h;
-  Plane shading(n), in(n), mask(n), e0(n), next(n, 0.f);
+  const std::vector<Roi> rois = cluster_rois(L, w, h, window);
+  Work work;
+  Plane shading(n), next(n, 0.f);
   const Plane ones(n, 1.f);
   const Plane window_pixels = box_sum(ones, w, h, window);
+  // the number of windows holding x; each holds x, so c(x) is present in all of them
+  const Plane holding = box_sum(ones, w, h, window, true);
   for (int r = 0; r < rounds; ++r) {
-    for (size_t i = 0; i < n; ++i) shading[i] = p.intensity[i] / rho[i];
+    parallel_n(n, [&](size_t i) { shading[i] = p.intensity[i] / rho[i]; });
     Plane mean_shading = box_sum(shading, w, h, window);
-    for (size_t i = 0; i < n; ++i) mean_shading[i] = std::max(mean_shading[i] / window_pixels[i], 1e-20f);
+    parallel_n(n, [&](size_t i) { mean_shading[i] = std::max(mean_shading[i] / window_pixels[i], 1e-20f); });
     for (int c = 0; c < L.count; ++c) {
-      bool present = false;
-      for (size_t i = 0; i < n; ++i) {
-        const bool m = L.id[i] == c;
-        present |= m;
-        mask[i] = m ? 1.f : 0.f;
-        in[i] = m ? p.intensity[i] : 0.f;
-      }
-      if (!present) continue;
-      const Plane sum = box_sum(in, w, h, window), count = box_sum(mask, w, h, window);
-      Plane has(n);
-      for (size_t i = 0; i < n; ++i) {
-        has[i] = count[i] > 0.5f ? 1.f : 0.f;
-        e0[i] = count[i] > 0.5f ? sum[i] / count[i] / mean_shading[i] : 0.f;
-      }
-      const Plane e0_sum = box_sum(e0, w, h, window), has_sum = box_sum(has, w, h, window);
-      for (size_t i = 0; i < n; ++i)
-        if (L.id[i] == c) next[i] = std::max(e0_sum[i] / std::max(has_sum[i], 1.f), 1e-20f);
+      const Roi& b = rois[c];
+      if (b.empty()) continue;
+      cluster_sums(p, L, c, b, window, work);
+      const Work& cs = work;
+      const int rw = b.width(), rh = b.height();
+      float* e0 = work.e0.data();
+      parallel_rows(rh, rw, [&](int y) {
+        for (int x = 0; x < rw; ++x) {
+          const size_t j = size_t(y) * rw + x, i = size_t(y + b.y0) * w + (x + b.x0);
+          e0[j] = cs.count[j] > 0.5f ? cs.sum[j] / cs.count[j] / mean_shading[i] : 0.f;
+        }
+      });
+      box_sum(e0, rw, rh, window, true, work.e0_sum.data(), work.scratch);
+      const float* e0_sum = work.e0_sum.data();
+      parallel_rows(rh, rw, [&](int y) {
+        for (int x = 0; x < rw; ++x) {
+          const size_t j = size_t(y) * rw + x, i = size_t(y + b.y0) * w + (x + b.x0);
+          if (L.id[i] == c) next[i] = std::max(e0_sum[j] / std::max(holding[i], 1.f), 1e-20f);
+        }
+      });
     }
     rho.swap(next);
   }
@@ -403,7 +611,7 @@ Plane retinex_log_albedo(const Photo& p, const std::vector<uint8_t>& strokes, fl
 // ---- common ---------------------------------------------------------------------------------
 
 // Pixels flagged in `bad` take the normalised box mean of rho over the window's other pixels
-// (several passes for wide regions); returns false where none was near (left unchanged).
+// (up to 4 passes for wide regions); pixels with none near are left unchanged.
 void fill_from_neighbours(Plane& rho, const std::vector<uint8_t>& bad, int w, int h, int window) {
   const size_t n = rho.size();
   std::vector<uint8_t> todo = bad;
@@ -440,7 +648,7 @@ void clean(const Photo& p, Plane& rho, float bright, int window) {
   for (size_t i = 0; i < n; ++i) rho[i] = std::min(rho[i], hi);
 }
 
-IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOptions& o, const Plane& cleaned_rho) {
+IntrinsicResult assemble(const Photo& p, const std::vector<std::array<float, 4>>& untint, const Plane& cleaned_rho) {
   const size_t n = size_t(p.w) * p.h;
   Plane shading(n);
   for (size_t i = 0; i < n; ++i) shading[i] = p.intensity[i] / std::max(cleaned_rho[i], 1e-20f);
@@ -452,6 +660,11 @@ IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOpt
     const float I = p.intensity[i];
     for (int k = 0; k < 3; ++k)
       albedo[i * 3 + k] = I > tiny ? p.rgb[i * 3 + k] * (cleaned_rho[i] / I) : cleaned_rho[i];
+    if (!untint.empty() && untint[i][0] != 1.f && I > tiny) {  // a shadow: its chroma without the tint
+      float c[3], sum = 0;
+      for (int k = 0; k < 3; ++k) c[k] = p.rgb[i * 3 + k] * untint[i][k], sum += c[k];
+      for (int k = 0; k < 3; ++k) albedo[i * 3 + k] = cleaned_rho[i] * 3.f * c[k] / std::max(sum, 1e-20f);
+    }
   }
   // global scale: shading's 95th percentile -> 1, unless the albedo's 99.9th percentile channel
   // would exceed 1
@@ -462,8 +675,6 @@ IntrinsicResult assemble(const Photo& p, const Plane& rho_in, const IntrinsicOpt
     const double a999 = quantile(sampled(amax), 0.999);
     if (a999 / scale > 1.0) scale = a999;
   }
-  (void)rho_in;
-  (void)o;
   IntrinsicResult r;
   r.albedo = make_image(p.w, p.h, 3, PixelType::f32, ColorSpace::linear);
   r.shading = make_image(p.w, p.h, 1, PixelType::f32, ColorSpace::linear);
@@ -487,8 +698,9 @@ IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& 
   const float bright = std::max(1e-12f, quantile(sampled(p.intensity), 0.95));
   const int window = std::min(options.window, std::max(p.w, p.h));
   Plane rho;
+  std::vector<std::array<float, 4>> untint;
   if (options.method == IntrinsicMethod::appgen) {
-    const Labels labels = chroma_labels(p, strokes, bright);
+    const Labels labels = chroma_labels(p, strokes, bright, window, untint);
     rho = appgen_log_albedo(p, labels, window);
     for (float& v : rho) v = std::exp(v);
     appgen_em(p, labels, window, options.iterations > 0 ? options.iterations : kDefaultIterations, rho);
@@ -498,7 +710,7 @@ IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& 
   }
   Plane cleaned = rho;
   if (options.clean_highlights) clean(p, cleaned, bright, window);
-  IntrinsicResult r = assemble(p, rho, options, cleaned);
+  IntrinsicResult r = assemble(p, untint, cleaned);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
