@@ -383,6 +383,8 @@ int blender(const std::vector<std::string>& dirs) {
       run(s, ideal, "ideal Lambertian");
     }
     run(s, grey_of(io::read_image(dir + "/image.exr")), "photo intensity");
+    // What `texforge weather sample` feeds it: the shading of decompose_intrinsic (appgen) of the photo.
+    run(s, decompose_intrinsic(io::read_image(dir + "/image.png")).shading, "appgen shading (pipeline)");
   }
   return 0;
 }
