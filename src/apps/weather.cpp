@@ -244,11 +244,11 @@ Run add_apply(CLI::App& app, const GlobalOptions& g) {
       files.emplace_back((dir / "base_color.png").string(), io::encode_image(r.maps.base_color, ".png"));
       files.emplace_back((dir / "normal.png").string(), io::encode_image(r.maps.normal, ".png"));
       if (!r.maps.height.empty()) files.emplace_back((dir / "height.png").string(), io::encode_image(r.maps.height, ".png"));
-      fs::create_directories(dir);
     }
     io::WriteReport wr;
     io::write_mesh(r.mesh, o->output, {}, &wr);
     for (const std::string& w : wr.warnings) print_warning(w);
+    if (!o->maps.empty()) fs::create_directories(o->maps);  // after the mesh: a failed write leaves no folder
     write_all(files);
     const std::string text = j.dump(1) + "\n";
     if (!o->report.empty()) write_file_atomic(o->report, text.data(), text.size());

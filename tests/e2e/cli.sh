@@ -21,9 +21,10 @@ one_line_error() {
 
 check 0 "--version" -- "$TEXFORGE" --version && grep -q '^texforge [0-9]' "$tmp/out" || { echo "FAIL: version text"; fail=1; }
 check 0 "--help" -- "$TEXFORGE" --help
-for cmd in info convert repair unwrap stats bake fuse morph texture render capture view; do
+for cmd in info convert repair unwrap stats bake fuse morph texture render capture view weather "weather sample" "weather apply"; do
   check 0 "$cmd --help" -- "$TEXFORGE" $cmd --help && grep -q "Usage" "$tmp/out" || { echo "FAIL: $cmd help text"; fail=1; }
 done
+check 2 "weather without a verb" -- "$TEXFORGE" weather
 check 2 "no command" -- "$TEXFORGE"
 check 2 "unknown command" -- "$TEXFORGE" frobnicate
 check 2 "unknown option" -- "$TEXFORGE" info --bogus x.obj
