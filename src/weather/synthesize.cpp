@@ -12,7 +12,9 @@
 //    a random one of the sample's candidate centres of the wanted degree; a point is the
 //    variance-preserving blend of its triangle's three patches (mean + sum w_i (s_i - mean) /
 //    sqrt(sum w_i^2); slopes with mean 0, as the patches are randomly rotated), so patches never
-//    repeat on a grid and the blend keeps the contrast.
+//    repeat on a grid and the blend keeps the contrast. Colours blend in a Gaussianized space (PCA
+//    axes, each through its rank -> normal transform, and back), so blends keep the sample's
+//    histogram; blends of independent tilings (bins, planes) are variance-preserving too.
 //  - Degree guidance: the sample's degree map, box-filtered over a patch, sorts candidate
 //    centres into kBins bins over [0, 1] (empty bins borrow the nearest filled one, counted in the
 //    result). At each point every bin's tiling is a candidate, weighted by how closely the sample
@@ -45,7 +47,6 @@ constexpr int kBins = 8;
 // degree better but carry less of the sample's structure (16 shows the lattice); 8 in between.
 constexpr int kCellDivisor = 8;
 
-// The sample, as plain float planes (row-major, row 0 = top).
 // Heitz & Neyret's histogram-preserving blend needs Gaussian inputs: the sample's colours are
 // decorrelated (PCA of linear RGB) and each axis mapped through its own rank -> standard normal
 // transform; blends happen there and come back through the inverse (a quantile table per axis),
@@ -106,6 +107,7 @@ struct ColourGaussianizer {
   }
 };
 
+// The sample, as plain float planes (row-major, row 0 = top).
 struct PreparedSample {
   ColourGaussianizer colour;
   int w = 0, h = 0;

@@ -61,7 +61,9 @@ IntrinsicResult decompose_intrinsic(const Image& photo, const IntrinsicOptions& 
 // ---- 2. Shape from shading: a grey shading image -> height and normal map ----------------------
 //   tsai_shah   Tsai & Shah 1994: the Lambertian reflectance map linearized in the height per
 //               pixel, solved by Jacobi iterations (the paper's baseline: coarse)
-//   multiscale  texforge's default, detail-preserving (see shading.cpp for the method)
+//   multiscale  texforge's default, detail-preserving: per pixel the exact Lambertian slope along the
+//               light's tilt, integrated by a per-octave Wiener filter in the Fourier domain (see
+//               shading.cpp)
 enum class SfsMethod : uint8_t { tsai_shah, multiscale };
 std::optional<SfsMethod> parse_sfs_method(std::string_view name);
 std::string_view sfs_method_name(SfsMethod method);
@@ -81,8 +83,10 @@ struct SfsResult {
   double seconds = 0;
 };
 
-// Light direction from a shading image (Pentland / Zheng-Chellappa style estimate of tilt and
-// slant); image space as in SfsOptions::light.
+// Light direction from a shading image: the tilt axis from the shading's gradient structure tensor
+// (Pentland's linear shading), its sign from cast-shadow edges (shading alone cannot tell a light
+// from its mirror image: without shadows the sign may come out reversed), the slant from the
+// shading's median against its bright end; image space as in SfsOptions::light.
 Vec3f estimate_light_direction(const Image& shading);
 SfsResult shape_from_shading(const Image& shading, const SfsOptions& options = {});
 
