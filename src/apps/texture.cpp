@@ -12,6 +12,7 @@
 #include "io/cameras.hpp"
 #include "io/io.hpp"
 #include "io/landmarks.hpp"
+#include "core/tangents.hpp"
 #include "photo/photo.hpp"
 #include "unwrap/unwrap.hpp"
 
@@ -21,18 +22,37 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Landmarks (io/landmarks.hpp) with vertex ids resolved against the mesh.
+// Landmarks (io/landmarks.hpp) with vertex ids resolved against the mesh, each with the mesh's
+// normal there (a 3D point takes its nearest vertex's), so the fit can reject mirrored views.
 std::vector<Landmark> mesh_landmarks(const std::string& path, const Mesh& mesh) {
+  Mesh n;
+  n.positions = mesh.positions;
+  n.triangles = mesh.triangles;
+  compute_normals(n);  // one normal per position
   std::vector<Landmark> out;
   size_t i = 0;
   for (const io::LandmarkEntry& e : io::read_landmarks(path)) {
     if (e.vertex >= 0 && uint64_t(e.vertex) >= mesh.positions.size())
       throw Error(path, "landmarks[" + std::to_string(i) + "]: vertex must be an index below " +
                             std::to_string(mesh.positions.size()));
-    out.push_back({e.vertex >= 0 ? to_double(mesh.positions[size_t(e.vertex)]) : e.point, e.pixel});
+    size_t v = size_t(std::max<int64_t>(e.vertex, 0));
+    if (e.vertex < 0) {
+      double best = INFINITY;
+      for (size_t k = 0; k < mesh.positions.size(); ++k) {
+        const Vec3d d = to_double(mesh.positions[k]) - e.point;
+        if (dot(d, d) < best) best = dot(d, d), v = k;
+      }
+    }
+    out.push_back({e.vertex >= 0 ? to_double(mesh.positions[v]) : e.point, e.pixel, to_double(n.normal.values[v])});
     ++i;
   }
   return out;
+}
+
+nlohmann::ordered_json camera_json(const Camera& c) {
+  const Vec3d centre = camera_center(c);
+  return {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy},
+          {"R", c.R}, {"t", {c.t.x, c.t.y, c.t.z}}, {"centre", {centre.x, centre.y, centre.z}}};
 }
 
 }  // namespace
@@ -40,7 +60,7 @@ std::vector<Landmark> mesh_landmarks(const std::string& path, const Mesh& mesh) 
 Run add_texture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string mesh, cameras, images, masks, output, report, selection = "mrf";
-    std::string image, landmarks, landmark_model = "auto";
+    std::string image, landmarks, landmark_model = "auto", save_camera;
     PhotoTextureOptions p;
     bool keep_uvs = false, no_outliers = false, no_leveling = false, no_exposure = false, json = false, half_pixel = false;
   };
@@ -54,6 +74,9 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--landmark-model", o->landmark_model,
                  "Single-photo camera: auto, orthographic (>= 3 points) or perspective (>= 6 points)")
       ->check(CLI::IsMember({"auto", "orthographic", "perspective"}));
+  auto* save_camera = app.add_option("--save-camera", o->save_camera,
+                                     "Single-photo mode: write the fitted camera to this file (JSON cameras, as --cameras reads)");
+  save_camera->needs(image);
   cams->excludes(image);
   image->needs(landmarks);
   landmarks->needs(image);
@@ -86,12 +109,14 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     if (mesh.triangles.empty()) throw Error(o->mesh, "mesh has no triangles");
     if (o->cameras.empty() && o->image.empty()) throw Error("give --cameras (calibrated photos) or --image with --landmarks");
     std::vector<PhotoView> views;
-    double landmark_rms = -1;
-    bool landmark_ortho = false;
+    LandmarkFit landmark_fit;
     if (!o->image.empty()) {
       PhotoView v;
       v.name = o->image;
       v.image = load_photo(o->image);
+      if (v.image.width < 8 || v.image.height < 8)
+        throw Error(o->image, "the photo is " + std::to_string(v.image.width) + "x" + std::to_string(v.image.height) +
+                                  ": too small to texture from");
       const std::vector<Landmark> lm = mesh_landmarks(o->landmarks, mesh);
       const LandmarkModel model = o->landmark_model == "orthographic"  ? LandmarkModel::orthographic
                                   : o->landmark_model == "perspective" ? LandmarkModel::perspective
@@ -103,7 +128,11 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
         throw Error(o->landmarks, e.what());
       }
       v.camera = fit.camera;
-      landmark_rms = fit.rms_px, landmark_ortho = fit.orthographic;
+      landmark_fit = fit;
+      if (lm.size() == 3 || (!fit.orthographic && lm.size() == 6))
+        print_warning(o->landmarks + ": " + std::to_string(lm.size()) + " landmarks fit the " +
+                      (fit.orthographic ? "orthographic" : "perspective") +
+                      " camera exactly, so its error cannot be measured: add landmarks for a leave-one-out check");
       if (!o->masks.empty()) v.mask = load_mask(o->masks, fs::path(o->image).filename().string(), v.image);
       views.push_back(std::move(v));
     } else {
@@ -154,14 +183,25 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     io::WriteReport wr;
     io::write_mesh(mesh, o->output, {}, &wr);
     for (const std::string& w : wr.warnings) print_warning(w);
+    if (!o->save_camera.empty()) {
+      io::CameraSet set;
+      set.views.push_back({fs::path(o->image).filename().string(), o->image, landmark_fit.camera});
+      io::write_cameras(set, o->save_camera, io::CameraFormat::json);
+    }
 
     nlohmann::ordered_json j;
     j["mesh"] = o->mesh;
     if (!o->image.empty()) {
       j["image"] = o->image;
       j["landmarks"] = o->landmarks;
-      j["landmark_camera"] = landmark_ortho ? "orthographic" : "perspective";
-      j["landmark_rms_px"] = landmark_rms;
+      const LandmarkFit& f = landmark_fit;
+      j["landmark_camera"] = f.orthographic ? "orthographic" : "perspective";
+      j["landmark_rms_px"] = f.rms_px;
+      j["landmark_loo_rms_px"] = f.loo_rms_px >= 0 ? nlohmann::ordered_json(f.loo_rms_px) : nlohmann::ordered_json();
+      j["landmark_residuals_px"] = f.residual_px;
+      j["landmark_facing"] = f.facing;
+      j["camera"] = camera_json(f.camera);
+      if (!o->save_camera.empty()) j["camera_file"] = o->save_camera;
     } else {
       j["cameras"] = o->cameras;
     }

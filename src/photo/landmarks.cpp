@@ -2,7 +2,12 @@
 // perspective (Hartley-normalized DLT, RQ decomposition).
 #include <Eigen/Dense>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
 
 #include "core/error.hpp"
 #include "photo/photo.hpp"
@@ -25,7 +30,8 @@ void set_rotation(Camera& cam, const Eigen::Matrix3d& R) {
     for (int c = 0; c < 3; ++c) cam.R[size_t(3 * r + c)] = R(r, c);
 }
 
-LandmarkFit fit_orthographic(const std::vector<Landmark>& lm, int width, int height) {
+// `sign` picks one of the two exact 3-point solutions (the view tilted one way or the other).
+LandmarkFit fit_orthographic(const std::vector<Landmark>& lm, int width, int height, double sign = 1) {
   const size_t n = lm.size();
   Eigen::Vector3d X0 = Eigen::Vector3d::Zero();
   Eigen::Vector2d x0 = Eigen::Vector2d::Zero();
@@ -54,7 +60,7 @@ LandmarkFit fit_orthographic(const std::vector<Landmark>& lm, int width, int hei
     const Eigen::Matrix2d M = P2 * P3.inverse();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(M * M.transpose());
     const double l_small = std::max(es.eigenvalues()[0], 0.0), l_big = std::max(es.eigenvalues()[1], 0.0);
-    const Eigen::Vector2d c = std::sqrt(std::max(l_big - l_small, 0.0)) * es.eigenvectors().col(0);
+    const Eigen::Vector2d c = sign * std::sqrt(std::max(l_big - l_small, 0.0)) * es.eigenvectors().col(0);
     Eigen::Matrix<double, 2, 3> Ab;  // in the (e1, e2, e3) basis
     Ab << M, c;
     Eigen::Matrix3d E;
@@ -176,6 +182,9 @@ LandmarkFit fit_perspective(const std::vector<Landmark>& lm, int width, int heig
   Eigen::Matrix<double, 3, 4> P = T.inverse() * Pn * U;
   // Points in front: the depth row must be positive at the landmarks.
   if ((P.row(2) * Eigen::Vector4d(lm[0].point.x, lm[0].point.y, lm[0].point.z, 1))(0) < 0) P = -P;
+  for (const Landmark& l : lm)
+    if ((P.row(2) * Eigen::Vector4d(l.point.x, l.point.y, l.point.z, 1))(0) <= 0)
+      throw Error("landmarks: the perspective fit puts the camera among the points (some behind it): check the correspondences");
   // RQ decomposition of the left 3x3 block: B = K R with K upper triangular, R a rotation.
   const Eigen::Matrix3d B = P.block<3, 3>(0, 0);
   Eigen::Matrix3d J;
@@ -201,28 +210,116 @@ LandmarkFit fit_perspective(const std::vector<Landmark>& lm, int width, int heig
   return fit;
 }
 
+// Mean cosine between the landmarks' normals and their directions to the camera centre (0 when
+// none has a normal).
+double facing_of(const Camera& cam, const std::vector<Landmark>& lm) {
+  const Vec3d c = camera_center(cam);
+  double sum = 0;
+  int n = 0;
+  for (const Landmark& l : lm) {
+    const double nn = length(l.normal);
+    if (!(nn > 0)) continue;
+    const Vec3d d = c - l.point;
+    const double dl = length(d);
+    if (!(dl > 0)) continue;
+    sum += dot(l.normal, d) / (nn * dl), ++n;
+  }
+  return n ? sum / n : 0.0;
+}
+
+LandmarkFit fit_model(const std::vector<Landmark>& lm, int width, int height, LandmarkModel model) {
+  auto ortho = [&]() {
+    LandmarkFit a = fit_orthographic(lm, width, height, 1);
+    if (lm.size() == 3) {
+      // Two exact solutions; with normals the one that sees the surface more head on.
+      LandmarkFit b = fit_orthographic(lm, width, height, -1);
+      if (facing_of(b.camera, lm) > facing_of(a.camera, lm) + 1e-9) return b;
+    }
+    return a;
+  };
+  if (model == LandmarkModel::orthographic) return ortho();
+  if (model == LandmarkModel::perspective) return fit_perspective(lm, width, height);
+  LandmarkFit o = ortho();
+  if (lm.size() < 6) return o;
+  try {
+    LandmarkFit persp = fit_perspective(lm, width, height);
+    if (persp.rms_px <= o.rms_px) return persp;
+  } catch (const Error&) {
+    // Coplanar landmarks: the orthographic fit stands.
+  }
+  return o;
+}
+
+std::string pixel_text(Vec2d p) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "(%.6g, %.6g)", p.x, p.y);
+  return buf;
+}
+
 }  // namespace
 
 LandmarkFit fit_landmark_camera(const std::vector<Landmark>& lm, int width, int height, LandmarkModel model) {
   if (width <= 0 || height <= 0) throw Error("landmarks: the image size must be positive");
-  for (const Landmark& l : lm)
+  for (size_t i = 0; i < lm.size(); ++i) {
+    const Landmark& l = lm[i];
     if (!std::isfinite(l.point.x) || !std::isfinite(l.point.y) || !std::isfinite(l.point.z) ||
         !std::isfinite(l.pixel.x) || !std::isfinite(l.pixel.y))
       throw Error("landmarks: a point or pixel is not finite");
+    if (l.pixel.x < 0 || l.pixel.y < 0 || l.pixel.x > width || l.pixel.y > height)
+      throw Error("landmarks[" + std::to_string(i) + "]: pixel " + pixel_text(l.pixel) + " is outside the " +
+                  std::to_string(width) + "x" + std::to_string(height) + " photo");
+  }
   if (lm.size() < 3) throw Error("landmarks: at least 3 are needed (" + std::to_string(lm.size()) + " given)");
   if (model == LandmarkModel::perspective && lm.size() < 6)
     throw Error("landmarks: a perspective camera needs at least 6 (" + std::to_string(lm.size()) + " given)");
-  if (model == LandmarkModel::orthographic) return fit_orthographic(lm, width, height);
-  if (model == LandmarkModel::perspective) return fit_perspective(lm, width, height);
-  LandmarkFit ortho = fit_orthographic(lm, width, height);
-  if (lm.size() < 6) return ortho;
-  try {
-    LandmarkFit persp = fit_perspective(lm, width, height);
-    if (persp.rms_px <= ortho.rms_px) return persp;
-  } catch (const Error&) {
-    // Coplanar landmarks: the orthographic fit stands.
+  // Two landmarks on one 3D point or on one pixel (the same vertex listed twice, a copy-paste slip).
+  {
+    std::vector<size_t> order(lm.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    auto same = [&](auto key, const char* what) {
+      std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key(lm[a]) < key(lm[b]); });
+      for (size_t k = 1; k < order.size(); ++k)
+        if (key(lm[order[k - 1]]) == key(lm[order[k]]))
+          throw Error("landmarks[" + std::to_string(std::min(order[k - 1], order[k])) + "] and [" +
+                      std::to_string(std::max(order[k - 1], order[k])) + "] are on the same " + what);
+    };
+    same([](const Landmark& l) { return std::array<double, 3>{l.point.x, l.point.y, l.point.z}; }, "3D point");
+    same([](const Landmark& l) { return std::array<double, 2>{l.pixel.x, l.pixel.y}; }, "pixel");
   }
-  return ortho;
+  LandmarkFit fit = fit_model(lm, width, height, model);
+  fit.facing = facing_of(fit.camera, lm);
+  if (fit.facing < 0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.2f", fit.facing);
+    throw Error(std::string("landmarks: the fitted camera sees the surface from behind (mean facing ") + buf +
+                "): the correspondences look mirrored (left and right swapped?)");
+  }
+  for (const Landmark& l : lm) {
+    const auto q = project(fit.camera, l.point);
+    fit.residual_px.push_back(q ? std::hypot(q->x - l.pixel.x, q->y - l.pixel.y) : std::numeric_limits<double>::infinity());
+  }
+  // Leave-one-out, where the others still over-determine the model.
+  const LandmarkModel used = fit.orthographic ? LandmarkModel::orthographic : LandmarkModel::perspective;
+  const size_t need = fit.orthographic ? 3 : 6;
+  if (lm.size() > need) {
+    double se = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < lm.size(); ++i) {
+      std::vector<Landmark> rest;
+      for (size_t k = 0; k < lm.size(); ++k)
+        if (k != i) rest.push_back(lm[k]);
+      try {
+        const LandmarkFit f = fit_model(rest, width, height, used);
+        const auto q = project(f.camera, lm[i].point);
+        if (!q) continue;
+        se += (q->x - lm[i].pixel.x) * (q->x - lm[i].pixel.x) + (q->y - lm[i].pixel.y) * (q->y - lm[i].pixel.y), ++n;
+      } catch (const Error&) {
+        // That subset is degenerate: no prediction for landmark i.
+      }
+    }
+    if (n) fit.loo_rms_px = std::sqrt(se / double(n));
+  }
+  return fit;
 }
 
 }  // namespace texforge

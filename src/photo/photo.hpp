@@ -84,15 +84,30 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
 struct Landmark {
   Vec3d point;
   Vec2d pixel;
+  // The surface's outward unit normal at `point`, or (0, 0, 0) when unknown. With normals the fit
+  // tells a view of the surface's front from its mirror image (3 points fit a scaled orthographic
+  // camera exactly both ways) and rejects a fit that sees the surface from behind.
+  Vec3d normal{0, 0, 0};
 };
 enum class LandmarkModel : uint8_t { automatic, orthographic, perspective };
 struct LandmarkFit {
   Camera camera;
   bool orthographic = false;
-  double rms_px = 0;  // reprojection error of the landmarks through `camera`
+  double rms_px = 0;                  // reprojection error of the landmarks through `camera`
+  std::vector<double> residual_px;    // per landmark
+  // Leave-one-out: each landmark predicted by the same model fitted to the others, RMS over them;
+  // -1 when the others are too few (a 3-point orthographic or 6-point perspective fit is exact, so
+  // rms_px says nothing there: the facing check is what remains).
+  double loo_rms_px = -1;
+  // Mean cosine between the landmarks' normals and their directions to the camera: 1 = seen head
+  // on, < 0 = from behind; 0 when no landmark has a normal.
+  double facing = 0;
 };
-// Throws texforge::Error for fewer than 3 landmarks (6 for perspective), non-finite values or
-// degenerate (collinear / coplanar-for-DLT) configurations.
+// Throws texforge::Error (one line) for fewer than 3 landmarks (6 for perspective), non-finite
+// values, a pixel outside the width x height photo, two landmarks on one point or one pixel,
+// degenerate (collinear / coplanar-for-DLT) configurations, a mirrored camera (a reflection: the
+// correspondences' handedness disagrees, e.g. left and right swapped), points behind the camera,
+// or, with normals, a camera that sees the surface from behind.
 LandmarkFit fit_landmark_camera(const std::vector<Landmark>& landmarks, int width, int height,
                                 LandmarkModel model = LandmarkModel::automatic);
 

@@ -449,6 +449,59 @@ TEST(Landmarks, BadInputIsRejected) {
             std::string::npos);
 }
 
+// Landmarks on the unit sphere (so the normal is the point) seen by `cam`: three spread over the
+// visible cap (eyes and nose of a face, say).
+std::vector<Landmark> sphere_landmarks(const Camera& cam, const std::vector<Vec3d>& points) {
+  std::vector<Landmark> lm;
+  for (const Vec3d& p : points) {
+    const double l = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
+    const Vec3d q{p.x / l, p.y / l, p.z / l};
+    lm.push_back({q, *project(cam, q), q});
+  }
+  return lm;
+}
+
+TEST(Landmarks, MirroredCorrespondencesAndImplausibleInputAreRejected) {
+  const Camera cam = look_at({4, 0.5, 0.3}, 300);
+  // Three points: "left eye", "right eye", "nose" on the side facing the camera.
+  std::vector<Landmark> lm = sphere_landmarks(cam, {{1, 0.35, 0.3}, {1, -0.35, 0.3}, {1, 0, -0.1}});
+  const LandmarkFit ok = fit_landmark_camera(lm, 300, 300);
+  EXPECT_GT(ok.facing, 0.5);
+  EXPECT_EQ(ok.loo_rms_px, -1);  // exact with 3: no leave-one-out
+  ASSERT_EQ(ok.residual_px.size(), 3u);
+  // Without normals the mirrored fit cannot be told apart; with them it is an error.
+  std::vector<Landmark> swapped = lm;
+  std::swap(swapped[0].pixel, swapped[1].pixel);
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(swapped, 300, 300); }).find("mirrored"), std::string::npos);
+  std::vector<Landmark> blind = swapped;
+  for (Landmark& l : blind) l.normal = {0, 0, 0};
+  EXPECT_EQ(test::error_of([&] { fit_landmark_camera(blind, 300, 300); }), "no error");
+  // A pixel outside the photo, a point or pixel given twice.
+  std::vector<Landmark> far = lm;
+  far[2].pixel.x = 9000;
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(far, 300, 300); }).find("landmarks[2]: pixel (9000, "), std::string::npos);
+  std::vector<Landmark> twice = lm;
+  twice.push_back(lm[1]);
+  twice.back().pixel.x += 3;
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(twice, 300, 300); }).find("landmarks[1] and [3] are on the same 3D point"),
+            std::string::npos);
+  twice.back() = {Vec3d{0.9, 0.1, 0.42}, lm[0].pixel, {0.9, 0.1, 0.42}};
+  EXPECT_NE(test::error_of([&] { fit_landmark_camera(twice, 300, 300); }).find("landmarks[0] and [3] are on the same pixel"),
+            std::string::npos);
+}
+
+TEST(Landmarks, LeaveOneOutMeasuresTheErrorThatAnExactFitHides) {
+  const Camera cam = look_at({4, 0.5, 0.3}, 300);
+  std::vector<Landmark> lm = sphere_landmarks(cam, {{1, 0.35, 0.3}, {1, -0.35, 0.3}, {1, 0, -0.1}, {1, 0.2, -0.4}, {1, -0.3, -0.3}});
+  // 2 px of click noise on every landmark.
+  const double noise[5][2] = {{2, -1}, {-2, 1}, {1, 2}, {-1, -2}, {2, 2}};
+  for (size_t i = 0; i < lm.size(); ++i) lm[i].pixel.x += noise[i][0], lm[i].pixel.y += noise[i][1];
+  const LandmarkFit f = fit_landmark_camera(lm, 300, 300, LandmarkModel::orthographic);
+  EXPECT_GT(f.rms_px, 0.3);              // over-determined: the noise shows
+  EXPECT_GT(f.loo_rms_px, f.rms_px);     // and predicting held-out points is harder still
+  EXPECT_LT(f.loo_rms_px, 30.0);
+}
+
 TEST(Landmarks, SinglePhotoTexturesTheFrontOfTheSphere) {
   Scene s(1, 200);
   const std::vector<Landmark> lm = landmarks_through(s.views[0].camera, s.mesh, 12, 17);
