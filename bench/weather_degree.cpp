@@ -17,7 +17,7 @@
 //       score. Writes the colour view to OUT.png.
 //   weather_degree_bench timing PHOTO SEEDS SCALE REPEATS
 //       PHOTO upscaled (bicubic) by SCALE, seeds scaled alike; REPEATS runs, each timed.
-// Environment (ablations): BENCH_MAX_NODES, BENCH_K, BENCH_EPSILON override DegreeOptions;
+// Environment (ablations): BENCH_MAX_NODES, BENCH_K, BENCH_EPSILON, BENCH_SMOOTH override DegreeOptions;
 // BENCH_NOISE=SIGMA adds Gaussian noise (8-bit units) to the timing image.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -111,6 +111,7 @@ DegreeOptions bench_options() {
   if (const char* v = std::getenv("BENCH_MAX_NODES")) o.max_nodes = std::atoi(v);
   if (const char* v = std::getenv("BENCH_K")) o.k = std::atoi(v);
   if (const char* v = std::getenv("BENCH_EPSILON")) o.epsilon_factor = std::strtof(v, nullptr);
+  if (const char* v = std::getenv("BENCH_SMOOTH")) o.smooth = std::strtof(v, nullptr);
   return o;
 }
 

@@ -91,6 +91,11 @@ Run add_sample(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--light", o->light, "Light direction X,Y,Z in the image (x right, y up, z towards the viewer); default: estimated");
   app.add_option("--strength", o->w.sfs.strength, "Normal map strength (slope scale)")->check(CLI::Range(0.01, 100.0))->capture_default_str();
   app.add_option("--k", o->w.degree.k, "Degree map: neighbours per node (k-rule)")->check(CLI::Range(2, 64))->capture_default_str();
+  o->w.degree.smooth = -1;
+  app.add_option("--degree-smooth", o->w.degree.smooth,
+                 "Degree map: Gaussian sigma in pixels (0 = per pixel, the paper's; -1 = auto, the photo's short side / 64)")
+      ->check(CLI::Range(-1.0, 1000.0))
+      ->capture_default_str();
   app.add_option("--max-nodes", o->w.degree.max_nodes, "Degree map: appearance-space nodes (quantisation)")
       ->check(CLI::Range(64, 1 << 22))
       ->capture_default_str();
@@ -149,7 +154,8 @@ Run add_sample(CLI::App& app, const GlobalOptions& g) {
                      {"nodes", r.degree.nodes},
                      {"edges", r.degree.edges},
                      {"unreachable_nodes", r.degree.unreachable_nodes},
-                     {"k", w.degree.k}};
+                     {"k", w.degree.k},
+                     {"smooth", w.degree.smooth < 0 ? std::min(photo.width, photo.height) / 64.0 : double(w.degree.smooth)}};
     } else {
       j["degree"] = nullptr;
     }

@@ -22,6 +22,7 @@
 //   5. Degree: multi-source Dijkstra from X0 (d0) and from X1 (d1), degree = d0 / (d0 + d1). Nodes
 //      with no path to the seeds take the degree of their nearest (Lab) connected node.
 #include <nanoflann.hpp>
+#include <opencv2/imgproc.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -367,6 +368,7 @@ DegreeResult weathering_degree_map(const Image& albedo, const DegreeSeeds& seeds
   if (!(options.epsilon_factor > 0)) throw Error("weathering_degree_map: epsilon_factor must be positive");
   if (!(options.lambda > 0 && options.lambda <= 1)) throw Error("weathering_degree_map: lambda must be in (0, 1]");
   if (options.max_nodes < 2) throw Error("weathering_degree_map: max_nodes must be at least 2");
+  if (!(options.smooth <= 1000)) throw Error("weathering_degree_map: smooth must be at most 1000 pixels");
   if (albedo.empty()) throw Error("weathering_degree_map: the albedo is empty");
   if (seeds.weathered.empty() && seeds.clean.empty())
     throw Error("weathering_degree_map: no seeds: mark at least one weathered and one clean pixel");
@@ -465,6 +467,11 @@ DegreeResult weathering_degree_map(const Image& albedo, const DegreeSeeds& seeds
       result.seed_class.data[i] = node_class[v];
     }
   });
+  const double sigma = options.smooth < 0 ? std::min(w, h) / 64.0 : double(options.smooth);
+  if (sigma > 0) {
+    cv::Mat m(h, w, CV_32F, out);
+    cv::GaussianBlur(m, m, cv::Size(0, 0), sigma, sigma, cv::BORDER_REFLECT);
+  }
   result.nodes = int(n);
   result.edges = int(edges.size());
   result.unreachable_nodes = unreachable;

@@ -107,6 +107,12 @@ struct DegreeOptions {
   float epsilon_factor = 1.5f;     // epsilon-rule: edges longer than this x the mean edge are cut
   float lambda = 0.95f;            // seed expansion
   int max_nodes = 65536;           // the appearance space is quantised to at most this many nodes
+  // Gaussian sigma in pixels applied to the degree map: 0 = per pixel (the paper's); < 0 = auto,
+  // the photo's short side / 64. Real corrosion is spotty: a pixel's colour says whether it is
+  // rust, not how far the process has gone there; smoothing over a few spots gives that local
+  // degree (bench/RESULTS.md: Spearman with a known field and AUC on a real photo both improve at
+  // auto on 512^2 photos; much larger sigmas blur the real photo's patches).
+  float smooth = 0;
 };
 
 struct DegreeResult {

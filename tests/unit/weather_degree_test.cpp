@@ -41,6 +41,43 @@ std::string write_text(const std::string& name, const std::string& text) {
   return path;
 }
 
+TEST(WeatherDegree, SmoothingTurnsSpotsIntoTheLocalDegree) {
+  // Spotty corrosion: pixel (x, y) is rust with probability x / 63, else paint (fixed RNG). Per
+  // pixel the degree is ~0 or ~1; smoothed it follows the rust density, i.e. x.
+  const int W = 64, H = 64;
+  Image im = make_image(W, H, 3, PixelType::u8, ColorSpace::srgb);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0, 1);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const uint8_t* c = u(rng) < float(x) / float(W - 1) ? kRust : kPaint;
+      for (int k = 0; k < 3; ++k) im.row<uint8_t>(y)[3 * x + k] = c[k];
+    }
+  DegreeSeeds seeds;
+  for (int y = 0; y < H && (seeds.weathered.size() < 3 || seeds.clean.size() < 3); ++y) {
+    if (im.row<uint8_t>(y)[3 * 63] == kRust[0] && seeds.weathered.size() < 3) seeds.weathered.push_back({63, y});
+    if (im.row<uint8_t>(y)[0] == kPaint[0] && seeds.clean.size() < 3) seeds.clean.push_back({0, y});
+  }
+  // Per row, how far the degree is from the column's rust density, averaged.
+  auto error_vs_density = [&](const DegreeResult& r) {
+    double e = 0;
+    for (int y = 8; y < H - 8; ++y)
+      for (int x = 8; x < W - 8; ++x) e += std::abs(degree_at(r, x, y) - float(x) / float(W - 1));
+    return e / double((H - 16) * (W - 16));
+  };
+  const DegreeResult raw = weathering_degree_map(im, seeds);
+  DegreeOptions o;
+  o.smooth = 4;
+  const DegreeResult smooth = weathering_degree_map(im, seeds, o);
+  EXPECT_GT(error_vs_density(raw), 0.3);          // ~binary: far from the density
+  EXPECT_LT(error_vs_density(smooth), 0.15);      // close to it
+  EXPECT_LT(error_vs_density(smooth), error_vs_density(raw) / 2);
+  o.smooth = -1;  // auto: 64 / 64 = 1 pixel
+  EXPECT_LT(error_vs_density(weathering_degree_map(im, seeds, o)), error_vs_density(raw));
+  o.smooth = 2000;
+  EXPECT_NE(error_of([&] { weathering_degree_map(im, seeds, o); }).find("smooth must be at most"), std::string::npos);
+}
+
 TEST(WeatherDegree, GradientIsMonotone) {
   const Image im = gradient(96, 6);
   const DegreeResult r = weathering_degree_map(im, {{{95, 2}}, {{0, 3}}});
