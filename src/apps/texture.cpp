@@ -12,8 +12,8 @@
 #include "io/cameras.hpp"
 #include "io/io.hpp"
 #include "io/landmarks.hpp"
-#include "core/tangents.hpp"
 #include "photo/photo.hpp"
+#include "pipeline/pipeline.hpp"
 #include "unwrap/unwrap.hpp"
 
 namespace texforge::cli {
@@ -21,33 +21,6 @@ namespace texforge::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Landmarks (io/landmarks.hpp) with vertex ids resolved against the mesh, each with the mesh's
-// normal there (a 3D point takes its nearest vertex's), so the fit can reject mirrored views.
-std::vector<Landmark> mesh_landmarks(const std::string& path, const Mesh& mesh) {
-  Mesh n;
-  n.positions = mesh.positions;
-  n.triangles = mesh.triangles;
-  compute_normals(n);  // one normal per position
-  std::vector<Landmark> out;
-  size_t i = 0;
-  for (const io::LandmarkEntry& e : io::read_landmarks(path)) {
-    if (e.vertex >= 0 && uint64_t(e.vertex) >= mesh.positions.size())
-      throw Error(path, "landmarks[" + std::to_string(i) + "]: vertex must be an index below " +
-                            std::to_string(mesh.positions.size()));
-    size_t v = size_t(std::max<int64_t>(e.vertex, 0));
-    if (e.vertex < 0) {
-      double best = INFINITY;
-      for (size_t k = 0; k < mesh.positions.size(); ++k) {
-        const Vec3d d = to_double(mesh.positions[k]) - e.point;
-        if (dot(d, d) < best) best = dot(d, d), v = k;
-      }
-    }
-    out.push_back({e.vertex >= 0 ? to_double(mesh.positions[v]) : e.point, e.pixel, to_double(n.normal.values[v])});
-    ++i;
-  }
-  return out;
-}
 
 nlohmann::ordered_json camera_json(const Camera& c) {
   const Vec3d centre = camera_center(c);
@@ -108,56 +81,50 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     for (const std::string& w : rr.warnings) print_warning(w);
     if (mesh.triangles.empty()) throw Error(o->mesh, "mesh has no triangles");
     if (o->cameras.empty() && o->image.empty()) throw Error("give --cameras (calibrated photos) or --image with --landmarks");
-    std::vector<PhotoView> views;
-    LandmarkFit landmark_fit;
-    if (!o->image.empty()) {
-      PhotoView v;
-      v.name = o->image;
-      v.image = load_photo(o->image);
-      if (v.image.width < 8 || v.image.height < 8)
-        throw Error(o->image, "the photo is " + std::to_string(v.image.width) + "x" + std::to_string(v.image.height) +
-                                  ": too small to texture from");
-      const std::vector<Landmark> lm = mesh_landmarks(o->landmarks, mesh);
-      const LandmarkModel model = o->landmark_model == "orthographic"  ? LandmarkModel::orthographic
-                                  : o->landmark_model == "perspective" ? LandmarkModel::perspective
-                                                                       : LandmarkModel::automatic;
-      LandmarkFit fit;
-      try {
-        fit = fit_landmark_camera(lm, v.image.width, v.image.height, model);
-      } catch (const Error& e) {
-        throw Error(o->landmarks, e.what());
-      }
-      v.camera = fit.camera;
-      landmark_fit = fit;
-      if (lm.size() == 3 || (!fit.orthographic && lm.size() == 6))
-        print_warning(o->landmarks + ": " + std::to_string(lm.size()) + " landmarks fit the " +
-                      (fit.orthographic ? "orthographic" : "perspective") +
-                      " camera exactly, so its error cannot be measured: add landmarks for a leave-one-out check");
-      if (!o->masks.empty()) v.mask = load_mask(o->masks, fs::path(o->image).filename().string(), v.image);
-      views.push_back(std::move(v));
-    } else {
-      // Decoded on demand by the photo module (memory stays flat in the number of photos).
-      views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel, /*lazy=*/true);
-    }
-    bool unwrapped = false;
-    if (!o->keep_uvs || mesh.uv.empty()) {
-      if (o->keep_uvs) print_warning(o->mesh + ": --keep-uvs but the mesh has no UVs: unwrapping");
-      UnwrapOptions uo;
-      uo.pack.resolution = uint32_t(o->p.resolution);
-      unwrap(mesh, uo, progress);
-      unwrapped = true;
-    }
     o->p.selection = o->selection == "angle" ? ViewSelection::angle : ViewSelection::mrf;
     o->p.outlier_rejection = !o->no_outliers;
     o->p.level_seams = !o->no_leveling;
     o->p.normalize_exposure = !o->no_exposure;
+    std::vector<PhotoView> views;
+    LandmarkFit landmark_fit;
     PhotoTextureReport r;
-    const Image tex = texture_from_photos(mesh, views, o->p, &r, progress);
-    for (const std::string& w : r.warnings) print_warning(o->mesh + ": " + w);
+    Image tex;
+    bool unwrapped = false;
+    if (!o->image.empty()) {
+      SinglePhotoOptions so;
+      so.model = o->landmark_model == "orthographic"  ? LandmarkModel::orthographic
+                 : o->landmark_model == "perspective" ? LandmarkModel::perspective
+                                                      : LandmarkModel::automatic;
+      so.keep_uvs = o->keep_uvs;
+      so.photo = o->p;
+      const Image photo = load_photo(o->image);
+      const Image mask = o->masks.empty() ? Image{} : load_mask(o->masks, fs::path(o->image).filename().string(), photo);
+      const std::vector<Landmark> lm = mesh_landmarks(mesh, io::read_landmarks(o->landmarks), o->landmarks);
+      SinglePhotoResult sp = texture_from_landmarks(std::move(mesh), photo, mask, lm, so, {o->mesh, o->image, o->landmarks}, progress);
+      for (const std::string& w : sp.warnings) print_warning(w);
+      mesh = std::move(sp.mesh);
+      tex = std::move(sp.texture);
+      landmark_fit = sp.fit;
+      r = sp.report;
+      unwrapped = sp.unwrapped;
+      views.resize(1);
+    } else {
+      // Decoded on demand by the photo module (memory stays flat in the number of photos).
+      views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel, /*lazy=*/true);
+      if (!o->keep_uvs || mesh.uv.empty()) {
+        if (o->keep_uvs) print_warning(o->mesh + ": --keep-uvs but the mesh has no UVs: unwrapping");
+        UnwrapOptions uo;
+        uo.pack.resolution = uint32_t(o->p.resolution);
+        unwrap(mesh, uo, progress);
+        unwrapped = true;
+      }
+      tex = texture_from_photos(mesh, views, o->p, &r, progress);
+      for (const std::string& w : r.warnings) print_warning(o->mesh + ": " + w);
+    }
 
     // One material with the texture; the PNG is embedded (glTF) or written beside the OBJ.
     const fs::path out(o->output);
-    std::vector<uint8_t> png = io::encode_image(tex, ".png");
+    std::vector<uint8_t> png = !o->image.empty() ? std::move(mesh.textures[0].data) : io::encode_image(tex, ".png");
     Texture t;
     t.uri = out.stem().string() + "_texture.png";
     t.mime_type = "image/png";

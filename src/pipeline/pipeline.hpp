@@ -22,6 +22,10 @@
 // weather_asset: a mesh + per-vertex degrees + a sample -> a weathered asset: UV atlas (unwrap/,
 //   unless the mesh's own is kept) -> tangents -> degree-guided synthesis of base colour, normal
 //   and height maps (weather/) -> Mesh with one material (base colour + normal map).
+//
+// texture_from_landmarks: a mesh + one uncalibrated photo + >= 3 landmarks (the VRML face
+//   visualizer's single-photo mapping): camera fit (photo/ fit_landmark_camera) -> UV atlas
+//   (unwrap/, unless the mesh's own is kept) -> texture (photo/) -> Mesh with one material.
 #pragma once
 
 #include <cstdint>
@@ -32,6 +36,7 @@
 #include "capture/capture.hpp"
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
+#include "io/landmarks.hpp"
 #include "fuse/fuse.hpp"
 #include "photo/photo.hpp"
 #include "prepare/prepare.hpp"
@@ -194,5 +199,39 @@ struct WeatherAssetResult {
 // mesh without faces, bad degrees or a bad sample.
 WeatherAssetResult weather_asset(const Mesh& mesh, const std::vector<float>& degrees, const WeatherSample& sample,
                                  const WeatherAssetOptions& options = {}, const ProgressCallback& progress = {});
+
+// Landmark entries (io/landmarks.hpp) resolved against `mesh`: a vertex id becomes its position, a
+// 3D point stays as given; each gets the mesh's normal there (a point takes its nearest vertex's),
+// so the fit can reject mirrored views. Throws texforge::Error naming `name` for a vertex id out
+// of range.
+std::vector<Landmark> mesh_landmarks(const Mesh& mesh, const std::vector<io::LandmarkEntry>& entries,
+                                     const std::string& name);
+
+struct SinglePhotoOptions {
+  LandmarkModel model = LandmarkModel::automatic;
+  bool keep_uvs = false;            // texture the mesh's own atlas (unwrap when it has none)
+  UnwrapOptions unwrap;             // otherwise: a new atlas (pack resolution = photo.resolution)
+  PhotoTextureOptions photo;
+};
+
+struct SinglePhotoResult {
+  Mesh mesh;                        // with its atlas and one material: the embedded PNG texture
+  Image texture;                    // 8-bit sRGB
+  LandmarkFit fit;
+  PhotoTextureReport report;
+  bool unwrapped = false;
+  std::vector<std::string> warnings;  // whole lines, naming the input: exact fit, no UVs to keep, the photo stage's
+};
+
+// What errors name: the mesh (no faces), the photo (under 8x8), the landmarks (every
+// fit_landmark_camera error).
+struct SinglePhotoNames {
+  std::string mesh, photo, landmarks;
+};
+
+// `mask` may be empty. Throws texforge::Error (one line, naming the input at fault).
+SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Image& mask,
+                                         const std::vector<Landmark>& landmarks, const SinglePhotoOptions& options,
+                                         const SinglePhotoNames& names, const ProgressCallback& progress = {});
 
 }  // namespace texforge
