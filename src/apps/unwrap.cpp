@@ -83,7 +83,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     std::string checker, labels;
     UnwrapOptions u;
     int layout_size = 2048;
-    bool json = false;
+    bool json = false, layout_opaque = false;
   };
   auto o = std::make_shared<Opts>();
   std::string methods;
@@ -103,6 +103,12 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
       ->capture_default_str();
   app.add_option("--max-angle-rms", o->u.charts.max_angle_rms_deg,
                  "Split charts whose angle distortion RMS exceeds this (degrees; 0 = no limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--segment-max-angle-rms", o->u.charts.segment_max_angle_rms_deg,
+                 "--charts segments: keep a segment part as one chart (a disk, or a cylinder opened by one cut) when "
+                 "its angle distortion RMS is at most this, else split it in two (degrees; 0 = one chart whenever "
+                 "the flattening is valid)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--resolution", o->u.pack.resolution, "Atlas width and height in texels")
@@ -131,6 +137,9 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
       ->default_str("32");
   app.add_option("--layout", o->layout, "Draw the UV layout into this PNG");
   app.add_option("--layout-size", o->layout_size, "Layout picture size in pixels")->check(CLI::Range(16, 16384));
+  app.add_flag("--layout-opaque", o->layout_opaque,
+               "Layout picture on white without the triangle wireframe (default: RGBA, transparent background, "
+               "wireframe)");
   app.add_flag("--json", o->json, "Print the report as JSON on stdout");
   return [o, &g, &app]() {
     if (!io::mesh_format_from_path(o->output))
@@ -162,7 +171,11 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     io::WriteReport wr;
     io::write_mesh(mesh, o->output, {}, &wr);
     for (const std::string& w : wr.warnings) print_warning(w);
-    if (!o->layout.empty()) io::write_image(draw_uv_layout(mesh, o->layout_size), o->layout);
+    if (!o->layout.empty()) {
+      LayoutOptions lo;
+      lo.transparent = lo.wireframe = !o->layout_opaque;
+      io::write_image(draw_uv_layout(mesh, o->layout_size, lo), o->layout);
+    }
 
     nlohmann::ordered_json j;
     j["input"] = o->input;
@@ -174,6 +187,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     j["texel_density"] = ur.texel_density;
     j["split_charts"] = ur.split_charts;
     j["repaired_charts"] = ur.repaired_charts;
+    j["cut_charts"] = ur.cut_charts;
     nlohmann::ordered_json times = nlohmann::ordered_json::object();
     double total = 0;
     for (const StageTime& t : ur.times) times[t.stage] = t.seconds, total += t.seconds;

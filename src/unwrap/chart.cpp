@@ -18,7 +18,8 @@ uint32_t find(std::vector<uint32_t>& parent, uint32_t x) {
 
 }  // namespace
 
-std::optional<DiskChart> DiskChart::build(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces) {
+std::optional<DiskChart> DiskChart::build(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces,
+                                          std::span<const uint32_t> cuts) {
   const uint32_t nf = uint32_t(faces.size());
   if (nf == 0) return std::nullopt;
   // mesh face -> local face
@@ -34,6 +35,9 @@ std::optional<DiskChart> DiskChart::build(const Mesh& mesh, const Topology& topo
     for (int c = 0; c < 3; ++c) {
       const uint32_t o = topo.opposite[3 * size_t(faces[i]) + c];
       if (o == kNone) continue;
+      const uint32_t h = 3 * faces[i] + uint32_t(c);
+      if (!cuts.empty() && (std::binary_search(cuts.begin(), cuts.end(), h) || std::binary_search(cuts.begin(), cuts.end(), o)))
+        continue;
       auto it = local.find(o / 3);
       if (it != local.end()) opp[3 * size_t(i) + c] = 3 * it->second + o % 3;
     }

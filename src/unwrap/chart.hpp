@@ -21,7 +21,10 @@ class DiskChart {
   // The chart of `faces` (indices into mesh.triangles; distinct). nullopt when they do not form a
   // disk. Faces are joined only across edges with topo.opposite != kNone whose both faces are in
   // `faces`; every other edge of a chart face is a boundary of the chart.
-  static std::optional<DiskChart> build(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces);
+  // `cuts` (sorted mesh half-edge ids 3f+c, either half of a pair) are edges cut open inside the
+  // chart: a cylinder with a cut from one boundary loop to the other is a disk.
+  static std::optional<DiskChart> build(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces,
+                                        std::span<const uint32_t> cuts = {});
 
   uint32_t vertex_count() const { return uint32_t(positions_.size()); }
   uint32_t face_count() const { return uint32_t(triangles_.size()); }

@@ -28,17 +28,23 @@ cv::Scalar palette(uint32_t i) {  // well-separated light colours (golden-angle 
 }
 
 Image to_image(const cv::Mat& m) {
-  Image img = make_image(m.cols, m.rows, 3, PixelType::u8, ColorSpace::srgb);
-  for (int y = 0; y < m.rows; ++y) std::copy_n(m.ptr<uint8_t>(y), size_t(m.cols) * 3, img.row<uint8_t>(y));
+  const int ch = m.channels();
+  Image img = make_image(m.cols, m.rows, ch, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < m.rows; ++y) std::copy_n(m.ptr<uint8_t>(y), size_t(m.cols) * ch, img.row<uint8_t>(y));
   return img;
 }
 
+cv::Scalar with_alpha(cv::Scalar c, double a) { return {c[0], c[1], c[2], a}; }
+
 }  // namespace
 
-Image draw_uv_layout(const Mesh& mesh, int size) {
+Image draw_uv_layout(const Mesh& mesh, int size, const LayoutOptions& options) {
   if (mesh.uv.empty()) throw Error("mesh has no UVs to draw");
   if (size < 16 || size > 16384) throw Error("layout size must be between 16 and 16384 pixels");
-  cv::Mat img(size, size, CV_8UC3, cv::Scalar(255, 255, 255));
+  // BGRA throughout; the opaque variant is white with alpha 255 and drops alpha at the end.
+  const bool clear = options.transparent;
+  cv::Mat img(size, size, CV_8UC4, clear ? cv::Scalar(0, 0, 0, 0) : cv::Scalar(255, 255, 255, 255));
+  const double fill_alpha = clear ? 96 : 255;
   const int shift = 4;  // sub-pixel precision for OpenCV's drawing
   auto pt = [&](Vec2f uv) {
     return cv::Point(int(std::lround(uv.x * size * (1 << shift))), int(std::lround((1 - uv.y) * size * (1 << shift))));
@@ -53,7 +59,7 @@ Image draw_uv_layout(const Mesh& mesh, int size) {
                                     : (mesh.face_chart.empty() ? chart[f] : uint32_t(mesh.face_chart[f]));
     cv::Point p[3];
     for (int c = 0; c < 3; ++c) p[c] = pt(mesh.uv.at(f, c));
-    cv::fillConvexPoly(img, p, 3, palette(key), cv::LINE_8, shift);
+    cv::fillConvexPoly(img, p, 3, with_alpha(palette(key), fill_alpha), cv::LINE_8, shift);
     if (by_segment) {
       const Vec2f a = mesh.uv.at(f, 0), b = mesh.uv.at(f, 1), c = mesh.uv.at(f, 2);
       const double area = std::abs(double(b.x - a.x) * (c.y - a.y) - double(c.x - a.x) * (b.y - a.y));
@@ -62,7 +68,16 @@ Image draw_uv_layout(const Mesh& mesh, int size) {
       weight += area;
     }
   }
-  // Chart outlines: edges without a neighbour sharing both UV indices.
+  // Triangle wireframe (each shared edge once), then chart outlines: edges without a neighbour
+  // sharing both UV indices.
+  if (options.wireframe)
+    for (size_t f = 0; f < mesh.triangles.size(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t o = topo.opposite[3 * f + c];
+        if (o != kNone && o / 3 < f) continue;
+        const uint32_t a = mesh.uv.index[f][c], b = mesh.uv.index[f][(c + 1) % 3];
+        cv::line(img, pt(mesh.uv.values[a]), pt(mesh.uv.values[b]), cv::Scalar(60, 60, 60, 160), 1, cv::LINE_AA, shift);
+      }
   for (size_t f = 0; f < mesh.triangles.size(); ++f)
     for (int c = 0; c < 3; ++c) {
       const uint32_t o = topo.opposite[3 * f + c];
@@ -72,7 +87,7 @@ Image draw_uv_layout(const Mesh& mesh, int size) {
         const uint32_t g = o / 3, d = o % 3;
         seam = mesh.uv.index[g][d] != b || mesh.uv.index[g][(d + 1) % 3] != a;
       }
-      if (seam) cv::line(img, pt(mesh.uv.values[a]), pt(mesh.uv.values[b]), cv::Scalar(0, 0, 0), 1, cv::LINE_AA, shift);
+      if (seam) cv::line(img, pt(mesh.uv.values[a]), pt(mesh.uv.values[b]), cv::Scalar(0, 0, 0, 255), clear ? 2 : 1, cv::LINE_AA, shift);
     }
   const double scale = std::max(0.4, size / 2048.0);
   for (const auto& [seg, cw] : centres) {
@@ -82,11 +97,11 @@ Image draw_uv_layout(const Mesh& mesh, int size) {
     int base = 0;
     const cv::Size ts = cv::getTextSize(name, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base);
     const cv::Point at(int(c.x * size) - ts.width / 2, int((1 - c.y) * size) + ts.height / 2);
-    cv::putText(img, name, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255), 4, cv::LINE_AA);
-    cv::putText(img, name, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, name, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255, 255), 4, cv::LINE_AA);
+    cv::putText(img, name, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0, 255), 1, cv::LINE_AA);
   }
   cv::Mat rgb;
-  cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB);
+  cv::cvtColor(img, rgb, clear ? cv::COLOR_BGRA2RGBA : cv::COLOR_BGRA2RGB);
   return to_image(rgb);
 }
 

@@ -38,4 +38,29 @@ std::vector<std::vector<uint32_t>> connected_groups(const Topology& topo, const 
 std::array<std::vector<uint32_t>, 2> split_chart(const Topology& topo, const FaceGeometry& geo,
                                                  std::span<const uint32_t> faces);
 
+// Shape of an edge-connected part (faces joined across manifold edges between part faces):
+// boundary loops (boundary vertices grouped by boundary edges) and V - E + F over mesh vertices.
+// A disk has 1 loop and euler 1; a genus-0 part with b loops has euler 2 - b.
+struct PartShape {
+  uint32_t loops = 0;
+  int64_t euler = 0;
+};
+PartShape part_shape(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces);
+
+// Cut edges (sorted mesh half-edge ids) that open a part with several boundary loops into one
+// loop: b - 1 shortest edge paths (3D length, through interior vertices) each joining one more
+// loop to those already joined. Empty when the part has fewer than 2 loops or no path exists.
+std::vector<uint32_t> loop_cuts(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces);
+
+// split_chart followed by border straightening: a face whose edges along the other half are
+// longer than those along its own half changes sides, and pieces cut off from a half join the
+// other one, until nothing changes; every step shortens the border, so the sawtooth of the
+// Voronoi split goes. Both halves stay edge-connected and non-empty.
+std::array<std::vector<uint32_t>, 2> smooth_split(const Mesh& mesh, const Topology& topo, const FaceGeometry& geo,
+                                                  std::span<const uint32_t> faces);
+
+// Border length between the two labels (0/1) of `faces` (local order) over part-internal edges.
+double split_border_length(const Mesh& mesh, const Topology& topo, std::span<const uint32_t> faces,
+                           std::span<const uint8_t> label);
+
 }  // namespace texforge::unwrap_impl

@@ -31,7 +31,7 @@ struct Flat {  // a finished chart: local triangles and UVs, and where they come
 };
 
 struct ChartStats {
-  uint32_t splits = 0, repairs = 0;
+  uint32_t splits = 0, repairs = 0, cuts = 0;
 };
 
 class Timer {
@@ -55,19 +55,27 @@ struct Context {
 
 // Flattens `faces` as one chart; nullopt unless the map is injective and within the stretch limit
 // (a single triangle is always accepted). When the chosen method's map is not injective, LSCM is
-// tried as the repair (counted in *repairs).
+// tried as the repair (counted in *repairs). In segments mode the limit is the segment angle RMS
+// alone, and ABF is tried before LSCM. `cuts`: mesh half-edges cut open inside the chart.
 std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> faces, uint32_t block,
-                                uint32_t* repairs = nullptr) {
-  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces);
+                                uint32_t* repairs = nullptr, std::span<const uint32_t> cuts = {}) {
+  std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces, cuts);
   if (!chart) return std::nullopt;
-  const double limit = faces.size() == 1 ? std::numeric_limits<double>::infinity() : cx.options.charts.max_stretch;
+  const bool segments = cx.options.charts.source == ChartOptions::Source::segments;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double limit = faces.size() == 1 || segments ? inf : cx.options.charts.max_stretch;
   UV uv = flatten(*chart, cx.options.flatten);
-  const double angle_limit = cx.options.charts.max_angle_rms_deg;
+  const double angle_limit = segments ? cx.options.charts.segment_max_angle_rms_deg : cx.options.charts.max_angle_rms_deg;
   auto good = [&](const UV& m) {
     return l2_stretch(*chart, m) <= limit && (angle_limit <= 0 || faces.size() == 1 || angle_rms_deg(*chart, m) <= angle_limit) &&
            check_chart(*chart, m).injective();
   };
   bool ok = good(uv);
+  if (!ok && segments && cx.options.flatten.method != FlattenMethod::abf) {
+    uv = abf(*chart, 0);
+    ok = good(uv);
+    if (ok && repairs) ++*repairs;
+  }
   if (!ok && cx.options.flatten.method != FlattenMethod::lscm) {
     uv = lscm(*chart);
     ok = good(uv);
@@ -106,6 +114,47 @@ void flatten_or_split(const Context& cx, std::vector<uint32_t> faces, uint32_t b
   faces.shrink_to_fit();
   for (auto& h : halves)
     if (!h.empty()) flatten_or_split(cx, std::move(h), block, out, st);
+}
+
+// Segments mode: a part stays one chart when it is a disk, or a genus-0 part with several
+// boundary loops opened by shortest cut paths (a cylinder: one cut), and flattens within the
+// segment limit; otherwise (a closed part, a handle, too much distortion) it is split in two along
+// a straightened border and each half is treated the same way.
+void flatten_segment(const Context& cx, std::vector<uint32_t> faces, uint32_t block, std::vector<Flat>& out,
+                     ChartStats& st) {
+  if (faces.size() > 1) {
+    const PartShape shape = part_shape(cx.mesh, cx.topo, faces);
+    if (shape.loops == 1 && shape.euler == 1) {
+      if (std::optional<Flat> f = try_flatten(cx, faces, block, &st.repairs)) {
+        out.push_back(std::move(*f));
+        return;
+      }
+    } else if (shape.loops >= 2 && shape.euler == 2 - int64_t(shape.loops)) {
+      const std::vector<uint32_t> cuts = loop_cuts(cx.mesh, cx.topo, faces);
+      if (!cuts.empty())
+        if (std::optional<Flat> f = try_flatten(cx, faces, block, &st.repairs, cuts)) {
+          out.push_back(std::move(*f));
+          ++st.cuts;
+          return;
+        }
+    }
+  } else if (std::optional<Flat> f = try_flatten(cx, faces, block, &st.repairs)) {
+    out.push_back(std::move(*f));
+    return;
+  }
+  if (faces.size() == 1) {
+    Flat f;
+    f.faces = faces;
+    f.block = block;
+    out.push_back(std::move(f));
+    return;
+  }
+  ++st.splits;
+  auto halves = smooth_split(cx.mesh, cx.topo, cx.geo, faces);
+  faces.clear();
+  faces.shrink_to_fit();
+  for (auto& h : halves)
+    if (!h.empty()) flatten_segment(cx, std::move(h), block, out, st);
 }
 
 // Merges neighbouring charts while the union still flattens well: in each round, a greedy
@@ -207,8 +256,7 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
       groups.assign(mesh.face_segment.begin(), mesh.face_segment.end());
       initial = connected_groups(topo, geo, groups);
       break;
-    // (segments whose part does not flatten as one chart are cut by region growing inside it,
-    // below)
+    // (segments whose part does not flatten as one chart are cut or split inside it, below)
     case ChartOptions::Source::seams: {
       if (mesh.uv.empty()) throw Error("the mesh has no UVs whose seams could be kept");
       std::vector<uint32_t> face_chart;
@@ -226,25 +274,9 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
   std::vector<std::vector<Flat>> flats(initial.size());
   std::vector<ChartStats> stats(initial.size());
   if (options.charts.source == ChartOptions::Source::segments) {
-    // A segment part is kept whole when it flattens well; the others are cut into grown charts
-    // (region growing never crosses a segment border).
-    std::vector<uint8_t> whole(initial.size(), 0);
     tbb::parallel_for(size_t(0), initial.size(), [&](size_t i) {
-      std::optional<Flat> f = try_flatten(cx, initial[i], groups[initial[i][0]]);
-      if (f) flats[i].push_back(std::move(*f)), whole[i] = 1;
-    });
-    std::vector<uint8_t> keep(nf, 0);
-    for (size_t i = 0; i < initial.size(); ++i)
-      if (!whole[i])
-        for (uint32_t f : initial[i]) keep[f] = 1;
-    std::vector<std::vector<uint32_t>> grown = grow_charts(mesh, topo, geo, groups, options.charts);
-    std::erase_if(grown, [&](const std::vector<uint32_t>& c) { return !keep[c[0]]; });
-    flats.resize(initial.size() + grown.size());
-    stats.resize(flats.size());
-    tbb::parallel_for(size_t(0), grown.size(), [&](size_t i) {
-      const size_t k = initial.size() + i;
-      const uint32_t block = groups[grown[i][0]];
-      flatten_or_split(cx, std::move(grown[i]), block, flats[k], stats[k]);
+      const uint32_t block = groups[initial[i][0]];
+      flatten_segment(cx, std::move(initial[i]), block, flats[i], stats[i]);
     });
   } else {
     tbb::parallel_for(size_t(0), initial.size(), [&](size_t i) {
@@ -256,6 +288,7 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
   for (size_t i = 0; i < flats.size(); ++i) {
     result.split_charts += stats[i].splits;
     result.repaired_charts += stats[i].repairs;
+    result.cut_charts += stats[i].cuts;
     for (Flat& f : flats[i]) charts.push_back(std::move(f));
   }
   merge_charts(cx, charts, options.charts.merge_rounds);

@@ -59,6 +59,11 @@ struct ChartOptions {
   double max_angle_rms_deg = 1.5;          // split charts whose corner angle RMS exceeds this (0 = no limit)
   uint32_t merge_rounds = 5;               // rounds of merging neighbour charts whose union flattens well
   uint32_t min_chart_faces = 8;            // smaller charts are merged into a neighbour when possible
+  // Source::segments: a segment part stays one chart when it is a disk (or a cylinder-like part
+  // opened by shortest cuts between its boundary loops) whose flattening is injective and within
+  // this corner angle RMS; otherwise it is split in two along a straightened border, recursively.
+  // 0 = any injective flattening is accepted. max_stretch and max_angle_rms_deg do not apply there.
+  double segment_max_angle_rms_deg = 4.0;
 };
 
 struct FlattenOptions {
@@ -136,6 +141,7 @@ struct UnwrapReport {
   double texel_density = 0;           // texels per mesh unit used by the packer
   uint32_t split_charts = 0;          // charts split because flattening was invalid or stretched
   uint32_t repaired_charts = 0;       // charts re-flattened by the fallback method
+  uint32_t cut_charts = 0;            // segments mode: charts opened into a disk by cut paths
   std::vector<uint32_t> chart_atlas;  // per chart: which atlas it is in
   std::vector<StageTime> times;
 };
@@ -150,10 +156,16 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options = {}, const Progres
 
 namespace texforge {
 
+struct LayoutOptions {
+  bool transparent = true;  // RGBA on a transparent background, charts filled lightly; false: RGB on white, filled opaque
+  bool wireframe = true;    // every triangle edge (as Blender's "export UV layout")
+};
+
 // The picture a texture artist edits on: every chart filled in a colour of its segment (or of its
-// own when the mesh has no segments), chart outlines in black, segment names at their centres.
-// RGB, `size` x `size`, sRGB. Throws texforge::Error when the mesh has no UVs.
-Image draw_uv_layout(const Mesh& mesh, int size);
+// own when the mesh has no segments), the triangle wireframe, chart outlines in black, segment
+// names at their centres. `size` x `size`, sRGB; RGBA (straight alpha) when options.transparent,
+// RGB otherwise. Throws texforge::Error when the mesh has no UVs.
+Image draw_uv_layout(const Mesh& mesh, int size, const LayoutOptions& options = {});
 
 // A checkerboard with `squares` x `squares` cells and a colour ramp across it, so stretch,
 // rotation and mirroring show on the model. RGB, sRGB.
