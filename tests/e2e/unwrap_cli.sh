@@ -71,6 +71,17 @@ segs = [c["segment"] for c in d["per_chart"]]
 assert all(s >= 0 for s in segs), "chart without a segment"
 assert len(set(segs)) == 4, sorted(set(segs))
 assert d["flipped"] == 0 and d["overlap_texels"] == 0
+# Few charts per segment (issue 16: the automatic mode's limit made 44 islands here; one chart
+# per disk-shaped part at the default 4-degree segment limit gives 6).
+assert d["charts"] <= 12, d["charts"]
+PY
+# The layout picture is RGBA (PNG colour type 6) unless --layout-opaque (RGB, type 2).
+"$TEXFORGE" unwrap "$spot" -o "$tmp/seg2.obj" --labels "$tmp/labels.txt" --layout "$tmp/seg.png" --layout-size 256 -q || { echo "FAIL: segments layout"; fail=1; }
+"$TEXFORGE" unwrap "$spot" -o "$tmp/seg3.obj" --labels "$tmp/labels.txt" --layout "$tmp/seg_opaque.png" --layout-size 256 --layout-opaque -q || { echo "FAIL: opaque layout"; fail=1; }
+python3 - "$tmp/seg.png" "$tmp/seg_opaque.png" <<'PY' || fail=1
+import sys
+t = [open(p, "rb").read(26)[25] for p in sys.argv[1:3]]
+assert t == [6, 2], t
 PY
 
 # Bad input: one-line error naming the file, exit 1, no output left.
