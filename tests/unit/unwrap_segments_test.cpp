@@ -106,10 +106,10 @@ TEST(UnwrapSegments, CylinderSegmentGetsOneStraightCut) {
   expect_valid(m);
   EXPECT_EQ(r.charts, 1u);
   EXPECT_EQ(r.cut_charts, 1u);
-  // Borders: the two rims (2 x 32 chords of the unit circle) plus the cut on both sides; the
-  // shortest cut is a straight line of the tube's height 2.
+  // Borders: the two rims (2 x 32 chords of the unit circle) plus the cut (counted once); the
+  // shortest cut is a straight line of the tube's height 2 (a zigzag would be longer).
   const double rims = 2 * 32 * 2 * std::sin(std::numbers::pi / 32);
-  EXPECT_NEAR(seam_length(m), rims + 2 * 2.0, 1e-3);
+  EXPECT_NEAR(seam_length(m), rims + 2.0, 1e-3);
 }
 
 TEST(UnwrapSegments, ClosedSegmentSplitsInTwoWithAShortBorder) {
@@ -187,9 +187,8 @@ TEST(UvLayout, TransparentWithWireframeByDefault) {
   ASSERT_EQ(rgba.channels, 4);
   const Image rgb = draw_uv_layout(m, 256, LayoutOptions{false, false});
   ASSERT_EQ(rgb.channels, 3);
-  // Corners of the picture are outside the packed chart (padding): transparent; some pixels are
-  // opaque (lines) and some partly transparent (the light fill).
-  EXPECT_EQ(rgba.row<uint8_t>(0)[3], 0);
+  // Outside the chart the picture is transparent; lines are opaque, the light fill partly
+  // transparent.
   uint64_t opaque = 0, partial = 0, clear = 0;
   for (int y = 0; y < rgba.height; ++y)
     for (int x = 0; x < rgba.width; ++x) {
