@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numbers>
 #include <set>
@@ -130,8 +131,9 @@ TEST(UnwrapSegments, ClosedSegmentSplitsInTwoWithAShortBorder) {
   ASSERT_FALSE(smooth[0].empty());
   ASSERT_FALSE(smooth[1].empty());
   const double lv = border(voronoi), ls = border(smooth);
+  std::printf("sphere split border: voronoi %.3f, straightened %.3f, great circle %.3f\n", lv, ls, 2 * std::numbers::pi);
   EXPECT_LE(ls, lv);
-  EXPECT_LT(ls, 1.35 * 2 * std::numbers::pi) << "voronoi " << lv;
+  EXPECT_LT(ls, 1.15 * 2 * std::numbers::pi) << "voronoi " << lv;  // measured 6.58 vs Voronoi 9.45
   // Each half is a disk.
   for (const auto& h : smooth) {
     const unwrap_impl::PartShape s = unwrap_impl::part_shape(m, topo, h);
