@@ -82,6 +82,7 @@ add_subdirectory(src/web)
 add_subdirectory(src/capture)
 add_subdirectory(src/prepare)
 add_subdirectory(src/weather)
+add_subdirectory(src/edit)
 add_subdirectory(src/pipeline)
 add_subdirectory(src/apps)
 

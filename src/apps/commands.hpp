@@ -39,6 +39,7 @@ Run add_view(CLI::App& app, const GlobalOptions& g);
 Run add_repair(CLI::App& app, const GlobalOptions& g);
 Run add_morph(CLI::App& app, const GlobalOptions& g);
 Run add_weather(CLI::App& app, const GlobalOptions& g);
+Run add_edit(CLI::App& app, const GlobalOptions& g);
 
 // The JSON form of a distortion report (texforge stats --json, texforge unwrap --report).
 nlohmann::ordered_json distortion_json(const std::string& path, const Mesh& mesh, const DistortionReport& report);

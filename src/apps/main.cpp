@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   add("view", "Show a model in the web viewer (local server; photos at photographed views) or export it as a static site", add_view);
   add("morph", "Scan -> light model whose colour texture shows the relief (repair, decimate, unwrap, bake, decolourise, fuse)", add_morph);
   add("weather", "Weathered surfaces: a material sample from one photo (albedo, normals, weathering degrees); weather a mesh with it", add_weather);
+  add("edit", "Paint a pattern into one segment of a textured model, laid on the segment's own surface", add_edit);
   add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
 
   try {

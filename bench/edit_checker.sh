@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# texforge edit benchmark (run by hand): Spot split into 3 segments by a label file, unwrapped with
+# --charts segments at 512 texels, an 8-square checker as the base texture; a checker pattern
+# pasted into the head segment (a) on its flattened surface (texforge's way) and (b) on its UVs
+# (the naive way). For each: the pattern map's Jacobian on the mesh (cell aspect, size variation,
+# orientation against world up, from `edit --report`), changed texels under other segments'
+# UV triangles counted independently (bench/edit_leak.py), and rendered views
+# (texforge render, 4 views each) for the eye. Results: bench/RESULTS.md.
+#   bench/edit_checker.sh [BUILD_DIR] [OUT_DIR]
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+src=$(dirname "$here")
+build=${1:-$src/build}
+out=${2:-/tmp/edit_bench}
+tf="$build/texforge"
+mkdir -p "$out"
+spot="$src/data/spot/spot.obj"
+python3 - "$spot" "$out/labels.txt" <<'PY'
+import sys
+v, f = [], []
+for line in open(sys.argv[1]):
+    if line.startswith("v "): v.append([float(x) for x in line.split()[1:4]])
+    elif line.startswith("f "):
+        ids = [int(t.split("/")[0]) - 1 for t in line.split()[1:]]
+        for k in range(1, len(ids) - 1): f.append([ids[0], ids[k], ids[k + 1]])
+with open(sys.argv[2], "w") as out:
+    for t in f:
+        c = [sum(v[i][k] for i in t) / 3 for k in range(3)]
+        out.write("%d\n" % (0 if c[2] < 0.1 else 1 + (c[1] > 0.35)))
+PY
+"$tf" unwrap "$spot" --labels "$out/labels.txt" --resolution 512 --checker 8 -o "$out/seg.obj" --report "$out/unwrap.json" -q
+python3 -c "import json; d=json.load(open('$out/unwrap.json')); print('unwrap: charts', d['charts'])"
+# A 64-pixel checker of 2 x 2 cells with a coloured corner, so rotation and mirroring show.
+PYTHONPATH="$src/tests/e2e" python3 - "$out/pattern.png" <<'PY'
+import sys
+from pngio import write_png
+px = []
+for y in range(64):
+    for x in range(64):
+        on = ((x // 32) ^ (y // 32)) & 1
+        px += [230, 60, 40] if on and y < 32 else ([250, 250, 250] if on else [30, 30, 90])
+write_png(sys.argv[1], 64, 64, 3, px)
+PY
+seg=$(grep '^g ' "$out/seg.obj" | sed -n 3p | cut -c3-)
+echo "segment: $seg"
+for space in surface uv; do
+  /usr/bin/time -f "edit $space: %e s, %M KB" "$tf" edit "$out/seg.obj" --segment "$seg" --image "$out/pattern.png" \
+    --scale 0.12 --space "$space" -o "$out/edit_$space.obj" --report "$out/edit_$space.json" -q
+  "$tf" edit "$out/seg.obj" --segment "$seg" --image "$out/pattern.png" --scale 0.12 --space "$space" -o "$out/edit_$space.glb" -q
+  python3 "$here/edit_leak.py" "$out/seg.obj" "$out/seg_texture.png" "$out/edit_${space}_texture.png" "$seg" 2>/dev/null \
+    || python3 "$here/edit_leak.py" "$out/seg.obj" "$(ls "$out"/seg_tex*.png | head -1)" "$out/edit_${space}_texture.png" "$seg"
+  python3 -c "
+import json; d = json.load(open('$out/edit_$space.json')); p = d['pattern_map']
+print('$space: flattening %s, charts %d, changed %d texels, aspect mean %.3f p95 %.3f max %.2f, size cv %.3f p95/p5 %.2f, orientation rms %.1f deg'
+      % (d['flattening'], d['charts'], d['changed_texels'], p['aspect_mean'], p['aspect_p95'], p['aspect_max'], p['size_cv'], p['size_p95_over_p5'], p['orientation_rms_deg']))"
+  "$tf" render "$out/edit_$space.glb" --turntable 4 --elevation 15 --size 1024x256 --columns 4 -o "$out/render_$space.png" -q
+done
+"$tf" render "$out/edit_surface.glb" --view 35,15 --size 512x512 --samples 4 -o "$out/spot_edit.png" -q
+echo "renders: $out/render_surface.png $out/render_uv.png $out/spot_edit.png"
