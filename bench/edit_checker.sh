@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # texforge edit benchmark (run by hand): Spot split into 3 segments by a label file, unwrapped with
 # --charts segments at 512 texels, an 8-square checker as the base texture; a checker pattern
-# pasted into the head segment (a) on its flattened surface (texforge's way) and (b) on its UVs
+# pasted into each segment (the flank first) (a) on its flattened surface (texforge's way) and (b) on its UVs
 # (the naive way). For each: the pattern map's Jacobian on the mesh (cell aspect, size variation,
 # orientation against world up, from `edit --report`), changed texels under other segments'
 # UV triangles counted independently (bench/edit_leak.py), and rendered views
@@ -26,7 +26,9 @@ for line in open(sys.argv[1]):
 with open(sys.argv[2], "w") as out:
     for t in f:
         c = [sum(v[i][k] for i in t) / 3 for k in range(3)]
-        out.write("%d\n" % (0 if c[2] < 0.1 else 1 + (c[1] > 0.35)))
+        # 1 = the right flank (a disk), 2 = the head, 0 = the rest (body with holes, legs)
+        flank = c[0] > 0.22 and -0.3 < c[1] < 0.4 and -0.5 < c[2] < 0.5
+        out.write("%d\n" % (2 if c[1] > 0.4 else 1 if flank else 0))
 PY
 "$tf" unwrap "$spot" --labels "$out/labels.txt" --resolution 512 --checker 8 -o "$out/seg.obj" --report "$out/unwrap.json" -q
 python3 -c "import json; d=json.load(open('$out/unwrap.json')); print('unwrap: charts', d['charts'])"
@@ -41,19 +43,20 @@ for y in range(64):
         px += [230, 60, 40] if on and y < 32 else ([250, 250, 250] if on else [30, 30, 90])
 write_png(sys.argv[1], 64, 64, 3, px)
 PY
-seg=$(grep '^g ' "$out/seg.obj" | sed -n 3p | cut -c3-)
-echo "segment: $seg"
+for seg in "label 1" "label 2" "label 0"; do
 for space in surface uv; do
-  /usr/bin/time -f "edit $space: %e s, %M KB" "$tf" edit "$out/seg.obj" --segment "$seg" --image "$out/pattern.png" \
-    --scale 0.12 --space "$space" -o "$out/edit_$space.obj" --report "$out/edit_$space.json" -q
-  "$tf" edit "$out/seg.obj" --segment "$seg" --image "$out/pattern.png" --scale 0.12 --space "$space" -o "$out/edit_$space.glb" -q
-  python3 "$here/edit_leak.py" "$out/seg.obj" "$out/seg_texture.png" "$out/edit_${space}_texture.png" "$seg" 2>/dev/null \
-    || python3 "$here/edit_leak.py" "$out/seg.obj" "$(ls "$out"/seg_tex*.png | head -1)" "$out/edit_${space}_texture.png" "$seg"
+  tag="${seg// /}_$space"
+  /usr/bin/time -f "edit $seg $space: %e s, %M KB" "$tf" edit "$out/seg.obj" --segment "$seg" --image "$out/pattern.png" \
+    --scale 0.12 --space "$space" -o "$out/edit_$tag.obj" --report "$out/edit_$tag.json" -q
+  "$tf" edit "$out/seg.obj" --segment "$seg" --image "$out/pattern.png" --scale 0.12 --space "$space" -o "$out/edit_$tag.glb" -q
+  python3 "$here/edit_leak.py" "$out/seg.obj" "$(ls "$out"/seg_tex*.png | head -1)" "$out/edit_${tag}_texture.png" "$seg"
   python3 -c "
-import json; d = json.load(open('$out/edit_$space.json')); p = d['pattern_map']
-print('$space: flattening %s, charts %d, changed %d texels, aspect mean %.3f p95 %.3f max %.2f, size cv %.3f p95/p5 %.2f, orientation rms %.1f deg'
-      % (d['flattening'], d['charts'], d['changed_texels'], p['aspect_mean'], p['aspect_p95'], p['aspect_max'], p['size_cv'], p['size_p95_over_p5'], p['orientation_rms_deg']))"
-  "$tf" render "$out/edit_$space.glb" --turntable 4 --elevation 15 --size 1024x256 --columns 4 -o "$out/render_$space.png" -q
+import json; d = json.load(open('$out/edit_$tag.json')); p = d['pattern_map']
+print('$seg $space: flattening %s (whole-segment aspect %.2f), charts %d, area %.3f, changed %d texels, aspect mean %.3f p95 %.3f max %.2f, size cv %.3f p95/p5 %.2f, orientation rms %.1f deg'
+      % (d['flattening'], d['whole_segment_aspect'], d['charts'], d['area'], d['changed_texels'], p['aspect_mean'], p['aspect_p95'], p['aspect_max'], p['size_cv'], p['size_p95_over_p5'], p['orientation_rms_deg']))"
+  "$tf" render "$out/edit_$tag.glb" --turntable 4 --elevation 15 --size 256x256 --columns 4 -o "$out/render_$tag.png" -q
 done
-"$tf" render "$out/edit_surface.glb" --view 35,15 --size 512x512 --samples 4 -o "$out/spot_edit.png" -q
-echo "renders: $out/render_surface.png $out/render_uv.png $out/spot_edit.png"
+done
+"$tf" render "$out/edit_label1_surface.glb" --view 60,15 --size 512x512 --samples 4 -o "$out/spot_edit_surface.png" -q
+"$tf" render "$out/edit_label1_uv.glb" --view 60,15 --size 512x512 --samples 4 -o "$out/spot_edit_uv.png" -q
+echo "renders: $out/render_*.png $out/spot_edit_surface.png $out/spot_edit_uv.png"

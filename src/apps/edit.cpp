@@ -104,7 +104,27 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
     if (mesh.triangles.empty()) throw Error(o->model, "mesh has no triangles");
     if (mesh.uv.empty()) throw Error(o->model, "mesh has no UVs (texture it first: texforge unwrap / texture / bake)");
     const uint32_t seg = find_segment(mesh, o->segment, o->model);
-    const int32_t mat = mesh.segments[seg].material;
+    int32_t mat = mesh.segments[seg].material;
+    if (mat < 0 || size_t(mat) >= mesh.materials.size()) {
+      // A segment without a material (e.g. made by unwrap --labels): the mesh's one base colour
+      // texture, when there is exactly one, given to every segment that has no material.
+      int32_t only = -1, tex = -1;
+      bool unique = true;
+      for (size_t i = 0; i < mesh.materials.size(); ++i) {
+        const int32_t t = mesh.materials[i].base_color_texture;
+        if (t < 0) continue;
+        if (tex >= 0 && t != tex) unique = false;
+        if (tex < 0) { tex = t; only = int32_t(i); }
+      }
+      if (only >= 0 && unique) {
+        if (!g.quiet)
+          print_warning(o->model + ": segment '" + mesh.segments[seg].name + "' has no material: using material '" +
+                        mesh.materials[size_t(only)].name + "' (the only base colour texture) for the segments without one");
+        for (Segment& s : mesh.segments)
+          if (s.material < 0 || size_t(s.material) >= mesh.materials.size()) s.material = only;
+        mat = only;
+      }
+    }
     const int32_t ti = mat >= 0 && size_t(mat) < mesh.materials.size() ? mesh.materials[size_t(mat)].base_color_texture : -1;
     if (ti < 0 || size_t(ti) >= mesh.textures.size())
       throw Error(o->model, "segment '" + mesh.segments[seg].name + "' has no base colour texture");
@@ -158,6 +178,7 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
     j["area"] = r.area;
     j["charts"] = r.charts;
     j["flattening"] = o->space == "uv" ? "uv" : r.whole ? "whole segment" : "per chart";
+    j["whole_segment_aspect"] = r.whole_aspect;
     j["flat_size"] = {r.flat_size.x, r.flat_size.y};
     j["tile_size"] = {r.tile_size.x, r.tile_size.y};
     j["texture_size"] = {res.texture.width, res.texture.height};

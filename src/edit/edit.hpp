@@ -4,8 +4,9 @@
 //   PaintResult r = paint_segment(mesh, texture, segment, pattern, PaintOptions{});
 //
 // The pattern is laid on the segment's own flattened surface, not on its UVs: the whole segment
-// is flattened once as one chart (ARAP, LSCM as a fallback) when it is a topological disk, else
-// each of its UV charts is flattened alone, all with the same scale (flat area = 3D area, so one
+// is flattened once as one chart (ARAP, LSCM as a fallback) when it is a topological disk and that
+// map is close to conformal (mean cell aspect <= max_aspect), else each of its UV charts is
+// flattened alone (continuity across the charts' seams is then lost), all with the same scale (flat area = 3D area, so one
 // flat unit is one mesh unit along the surface) and turned so that the world +Y axis (-Z where
 // the surface faces up) projected on the surface points up in the pattern. Every texel sample of
 // the segment (raster/texels.hpp: triangle + barycentrics) gets its flat point, hence a pattern
@@ -51,6 +52,8 @@ struct PaintOptions {
   Vec2d offset_uv{0, 0};          // shift of the pattern in pattern widths / heights (right, up)
   int gutter = 8;                 // gutter texels redone around the segment's charts
   int grid = 3;                   // sub-texel samples per axis (1..8)
+  // The whole-segment flattening is used when its area-weighted mean s1/s2 is at most this.
+  double max_aspect = 1.1;
 };
 
 // How the pattern maps on the surface, over the segment's faces (area-weighted): per face the 2x2
@@ -70,6 +73,7 @@ struct PaintReport {
   double area = 0;              // 3D area of the segment (mesh units^2)
   uint32_t charts = 0;          // UV charts of the segment
   bool whole = false;           // flattened as one chart (a disk) rather than chart by chart
+  double whole_aspect = 0;      // mean s1/s2 of the whole-segment flattening (0: not a disk)
   Vec2d flat_size{0, 0};        // flat bounding box (mesh units)
   Vec2d tile_size{0, 0};        // one pattern tile / the fitted pattern (mesh units)
   uint64_t segment_texels = 0;  // texels owned by the segment
@@ -99,7 +103,9 @@ struct SegmentFlattening {
   std::vector<std::array<Vec2d, 3>> flat;
   uint32_t charts = 0;
   bool whole = false;
+  double whole_aspect = 0;  // mean s1/s2 of the whole-segment try (0: not a disk or no map)
 };
-SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space = PaintSpace::surface);
+SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space = PaintSpace::surface,
+                                  double max_aspect = 1.1);
 
 }  // namespace texforge

@@ -121,6 +121,48 @@ void orient_and_place(const Mesh& m, const std::vector<uint32_t>& faces, std::ve
     for (Vec2d& p : q) p = p + shift;
 }
 
+// Singular values (s1 >= s2) of the map from face g (in an orthonormal frame of its plane) to the
+// 2-D points t; its entries for the pattern's up direction: the surface direction (3D) that maps to
+// +y. {0, 0} on a degenerate face.
+struct FaceJacobian {
+  double s1 = 0, s2 = 0;
+  Vec3d up{0, 0, 0};
+};
+FaceJacobian face_jacobian(const FaceGeom& g, const Vec2d t[3]) {
+  FaceJacobian out;
+  const double l1 = length(g.e1);
+  if (!(g.area > 0) || !(l1 > 0)) return out;
+  const Vec3d xh = g.e1 * (1.0 / l1);
+  const Vec3d yh = normalized(g.e2 - xh * dot(g.e2, xh));
+  const double p1x = l1, p2x = dot(g.e2, xh), p2y = dot(g.e2, yh);
+  if (!(p2y > 0)) return out;
+  const Vec2d d1 = t[1] - t[0], d2 = t[2] - t[0];
+  // J (p1x, 0) = d1, J (p2x, p2y) = d2.
+  const double j11 = d1.x / p1x, j21 = d1.y / p1x;
+  const double j12 = (d2.x - j11 * p2x) / p2y, j22 = (d2.y - j21 * p2x) / p2y;
+  const double fro = j11 * j11 + j12 * j12 + j21 * j21 + j22 * j22;
+  const double sdet = j11 * j22 - j12 * j21;
+  const double disc = std::sqrt(std::max(0.0, fro * fro / 4 - sdet * sdet));
+  out.s1 = std::sqrt(fro / 2 + disc);
+  out.s2 = std::sqrt(std::max(0.0, fro / 2 - disc));
+  if (sdet != 0) out.up = xh * (-j12 / sdet) + yh * (j11 / sdet);  // J^-1 (0, 1)
+  return out;
+}
+
+// Area-weighted mean of s1 / s2 of a flattening (1 = conformal).
+double mean_aspect(const Mesh& m, const std::vector<uint32_t>& faces, const std::vector<std::array<Vec2d, 3>>& flat) {
+  double sum = 0, w = 0;
+  for (size_t i = 0; i < faces.size(); ++i) {
+    const FaceGeom g = face_geom(m, faces[i]);
+    const Vec2d t[3] = {flat[i][0], flat[i][1], flat[i][2]};
+    const FaceJacobian j = face_jacobian(g, t);
+    if (!(j.s2 > 0)) continue;
+    sum += j.s1 / j.s2 * g.area;
+    w += g.area;
+  }
+  return w > 0 ? sum / w : 1.0;
+}
+
 float overlay(float a, float b) { return a <= 0.5f ? 2.f * a * b : 1.f - 2.f * (1.f - a) * (1.f - b); }
 
 // Pattern as linear RGBA floats.
@@ -180,7 +222,7 @@ std::string_view paint_fit_name(PaintFit f) {
   return "?";
 }
 
-SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space) {
+SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space, double max_aspect) {
   if (mesh.uv.empty()) throw Error("mesh has no UVs (unwrap it first)");
   if (mesh.face_segment.size() != mesh.triangles.size() || mesh.segments.empty())
     throw Error("mesh has no segments (unwrap --charts segments or --labels makes them)");
@@ -213,7 +255,8 @@ SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace
 
   const Topology topo = build_topology(mesh);
   std::vector<std::array<Vec2d, 3>> whole = flatten_faces(mesh, topo, out.faces);
-  if (!whole.empty()) {
+  if (!whole.empty()) out.whole_aspect = mean_aspect(mesh, out.faces, whole);
+  if (!whole.empty() && out.whole_aspect <= max_aspect) {
     out.whole = true;
     out.flat = std::move(whole);
     orient_and_place(mesh, out.faces, out.flat, e_u, e_v);
@@ -243,7 +286,8 @@ PaintResult paint_segment(const Mesh& mesh, const Image& texture, uint32_t segme
   if (o.grid < 1 || o.grid > 8) throw Error("grid must be in 1..8");
   if (o.gutter < 0) throw Error("gutter must be >= 0");
 
-  const SegmentFlattening fl = flatten_segment(mesh, segment, o.space);
+  if (!(o.max_aspect >= 1)) throw Error("max aspect must be >= 1");
+  const SegmentFlattening fl = flatten_segment(mesh, segment, o.space, o.max_aspect);
   PaintResult res;
   PaintReport& r = res.report;
   r.segment = segment;
@@ -251,6 +295,7 @@ PaintResult paint_segment(const Mesh& mesh, const Image& texture, uint32_t segme
   r.faces = uint32_t(fl.faces.size());
   r.charts = fl.charts;
   r.whole = fl.whole;
+  r.whole_aspect = fl.whole_aspect;
   Vec2d lo{1e300, 1e300}, hi{-1e300, -1e300};
   for (size_t i = 0; i < fl.faces.size(); ++i) {
     r.area += face_geom(mesh, fl.faces[i]).area;
@@ -396,25 +441,13 @@ PaintResult paint_segment(const Mesh& mesh, const Image& texture, uint32_t segme
   double wsum = 0, smean = 0, orient = 0, owsum = 0;
   for (size_t i = 0; i < fl.faces.size(); ++i) {
     const FaceGeom g = face_geom(mesh, fl.faces[i]);
-    const double l1 = length(g.e1);
-    if (!(g.area > 0) || !(l1 > 0)) continue;
-    const Vec3d xh = g.e1 * (1.0 / l1);
-    const Vec3d yh = normalized(g.e2 - xh * dot(g.e2, xh));
-    // Frame coordinates of corners 1 and 2 (corner 0 at the origin).
-    const double p1x = l1, p2x = dot(g.e2, xh), p2y = dot(g.e2, yh);
     Vec2d t[3];
     for (int c = 0; c < 3; ++c) {
       const Vec2d pc = pattern_coord(fl.flat[i][c]);
       t[c] = {pc.x * pw, pc.y * ph};
     }
-    const Vec2d d1 = t[1] - t[0], d2 = t[2] - t[0];
-    // J [p1x 0; p2x p2y]^T columns: J * (p1x, 0) = d1, J * (p2x, p2y) = d2.
-    const double j11 = d1.x / p1x, j21 = d1.y / p1x;
-    const double j12 = (d2.x - j11 * p2x) / p2y, j22 = (d2.y - j21 * p2x) / p2y;
-    const double fro = j11 * j11 + j12 * j12 + j21 * j21 + j22 * j22;
-    const double det = std::abs(j11 * j22 - j12 * j21);
-    const double disc = std::sqrt(std::max(0.0, fro * fro / 4 - det * det));
-    const double s1 = std::sqrt(fro / 2 + disc), s2 = std::sqrt(std::max(0.0, fro / 2 - disc));
+    const FaceJacobian fj = face_jacobian(g, t);
+    const double s1 = fj.s1, s2 = fj.s2;
     if (!(s2 > 0)) continue;
     const double size = std::sqrt(s1 * s2);
     aspects.push_back({s1 / s2, g.area});
@@ -423,8 +456,7 @@ PaintResult paint_segment(const Mesh& mesh, const Image& texture, uint32_t segme
     wsum += g.area;
     smean += size * g.area;
     // The surface direction the pattern's up comes from: J^-1 (0, 1), in the face frame.
-    const double sdet = j11 * j22 - j12 * j21;
-    const Vec3d pup = xh * (-j12 / sdet) + yh * (j11 / sdet);
+    const Vec3d pup = fj.up;
     const Vec3d n = normalized(cross(g.e1, g.e2));
     Vec3d wup = kUp - n * dot(kUp, n);
     if (length(wup) < 0.2) continue;  // a near-horizontal face has no world up to compare with
