@@ -38,9 +38,9 @@ px = []
 for y in range(128):
     for x in range(128): px += [40 + x, 40 + y, 150]
 write_png(d + "/base.png", 128, 128, 3, px)
-open(d + "/seg.mtl", "w").write("newmtl paint\nKd 1 1 1\nmap_Kd base.png\n")
+open(d + "/model.mtl", "w").write("newmtl paint\nKd 1 1 1\nmap_Kd base.png\n")
 lines = [l for l in open(d + "/seg.obj") if not l.startswith(("mtllib", "usemtl"))]
-out = ["mtllib seg.mtl\n"]
+out = ["mtllib model.mtl\n"]
 for l in lines:
     out.append(l)
     if l.startswith("g "): out.append("usemtl paint\n")
@@ -132,8 +132,9 @@ E="$TEXFORGE edit"
 check_error "unknown segment" 1 "texforge: error: $tmp/model.obj: no segment 'sole' (segments: 0 '" -- \
   $E "$tmp/model.obj" --segment sole --image "$tmp/checker.png" -o "$tmp/bad.glb"
 check_error "segment index" 1 "no segment '7'" -- $E "$tmp/model.obj" --segment 7 --image "$tmp/checker.png" -o "$tmp/bad.glb"
-check_error "no texture" 1 "texforge: error: $tmp/seg.obj: segment '" -- \
-  $E "$tmp/seg.obj" --segment 0 --image "$tmp/checker.png" -o "$tmp/bad.glb"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\ng part\nf 1/1 2/2 3/3\n' >"$tmp/notex.obj"
+check_error "no texture" 1 "texforge: error: $tmp/notex.obj: segment 'part' has no base colour texture" -- \
+  $E "$tmp/notex.obj" --segment part --image "$tmp/checker.png" -o "$tmp/bad.glb"
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$tmp/nouv.obj"
 check_error "no uvs" 1 "texforge: error: $tmp/nouv.obj: mesh has no UVs" -- \
   $E "$tmp/nouv.obj" --segment 0 --image "$tmp/checker.png" -o "$tmp/bad.glb"

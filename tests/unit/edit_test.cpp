@@ -137,6 +137,33 @@ TEST(Edit, CheckerCellsHaveTheSurfaceSizeWhateverTheUvScale) {
   EXPECT_NEAR(n.report.pattern.aspect_mean, 2.0, 0.01);
 }
 
+TEST(Edit, CurvedDiskIsFlattenedWholeAndKeepsSquareCells) {
+  // The square bent around a vertical cylinder (radius 0.5: 115 degrees of arc): developable, so
+  // the whole-segment flattening is an isometry; the arc length is the old x, so the same cells.
+  Mesh m = two_segment_square();
+  for (Vec3f& p : m.positions) {
+    const float x = p.x;
+    p.x = 0.5f * std::sin(x / 0.5f);
+    p.z = 0.5f * std::cos(x / 0.5f);
+  }
+  const Image base = ramp_texture();
+  PaintOptions o;
+  o.scale = 0.25;
+  const PaintResult b = paint_segment(m, base, 1, checker(16), o);
+  EXPECT_TRUE(b.report.whole);
+  EXPECT_LT(b.report.whole_aspect, 1.01);
+  EXPECT_NEAR(mean_cell(b.texture, true, 96, 70, 124), 0.125 * 0.92 * kTex, 1.0);
+  EXPECT_NEAR(mean_cell(b.texture, false, 96, 66, 124), 0.125 * 0.46 * kTex, 1.0);
+  EXPECT_LT(b.report.pattern.aspect_mean, 1.01);
+  EXPECT_LT(b.report.pattern.size_cv, 0.01);
+  EXPECT_LT(b.report.pattern.orientation_rms_deg, 1.0);
+  // Rotating the pattern by 90 degrees turns the cells' "up" away from the world's up.
+  o.rotate_deg = 90;
+  const PaintResult r = paint_segment(m, base, 1, checker(16), o);
+  EXPECT_NEAR(r.report.pattern.orientation_rms_deg, 90.0, 1.0);
+  EXPECT_EQ(changed_in(base, r.texture, 0, 64, 0, kTex), 0u);
+}
+
 TEST(Edit, MultiplyKeepsTheShading) {
   const Mesh m = two_segment_square();
   const Image base = ramp_texture();
