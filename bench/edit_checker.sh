@@ -52,8 +52,8 @@ for space in surface uv; do
   python3 "$here/edit_leak.py" "$out/seg.obj" "$(ls "$out"/seg_tex*.png | head -1)" "$out/edit_${tag}_texture.png" "$seg"
   python3 -c "
 import json; d = json.load(open('$out/edit_$tag.json')); p = d['pattern_map']
-print('$seg $space: flattening %s (whole-segment aspect %.2f), charts %d, area %.3f, changed %d texels, aspect mean %.3f p95 %.3f max %.2f, size cv %.3f p95/p5 %.2f, orientation rms %.1f deg'
-      % (d['flattening'], d['whole_segment_aspect'], d['charts'], d['area'], d['changed_texels'], p['aspect_mean'], p['aspect_p95'], p['aspect_max'], p['size_cv'], p['size_p95_over_p5'], p['orientation_rms_deg']))"
+print('$seg $space: flattening %s (whole-segment aspect %.2f), charts %d, area %.3f, changed %d texels, aspect mean %.3f p95 %.3f max %.2f, size cv %.3f p95/p5 %.2f, orientation rms %.1f deg, seam jump %.3f tiles at %d vertices'
+      % (d['flattening'], d['whole_segment_aspect'], d['charts'], d['area'], d['changed_texels'], p['aspect_mean'], p['aspect_p95'], p['aspect_max'], p['size_cv'], p['size_p95_over_p5'], p['orientation_rms_deg'], p['seam_jump_tiles'], p['seam_vertices']))"
   "$tf" render "$out/edit_$tag.glb" --turntable 4 --elevation 15 --size 256x256 --columns 4 -o "$out/render_$tag.png" -q
 done
 done

@@ -191,7 +191,9 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
                         {"aspect_max", r.pattern.aspect_max},
                         {"size_cv", r.pattern.size_cv},
                         {"size_p95_over_p5", r.pattern.size_p95_over_p5},
-                        {"orientation_rms_deg", r.pattern.orientation_rms_deg}};
+                        {"orientation_rms_deg", r.pattern.orientation_rms_deg},
+                        {"seam_vertices", r.pattern.seam_vertices},
+                        {"seam_jump_tiles", r.pattern.seam_jump_tiles}};
     const std::string text = j.dump(2) + "\n";
     if (!o->report.empty()) write_file_atomic(o->report, text.data(), text.size());
     if (o->json) std::fputs(text.c_str(), stdout);

@@ -54,6 +54,7 @@ struct PaintOptions {
   int grid = 3;                   // sub-texel samples per axis (1..8)
   // The whole-segment flattening is used when its area-weighted mean s1/s2 is at most this.
   double max_aspect = 1.1;
+  bool whole_segment = true;  // false: always chart by chart
 };
 
 // How the pattern maps on the surface, over the segment's faces (area-weighted): per face the 2x2
@@ -64,6 +65,11 @@ struct PatternMapStats {
   double size_cv = 0;           // coefficient of variation of sqrt(s1 s2) (cell size)
   double size_p95_over_p5 = 1;  // spread of the cell size
   double orientation_rms_deg = 0;  // pattern "up" vs the surface's projected world up, RMS
+  // At the seams between the segment's UV charts: mesh vertices on them, and the mean distance
+  // (in pattern tiles, before tiling wraps) between a vertex's pattern points in its charts: 0 =
+  // the pattern continues across the seam (uv vertices sharing one UV count once).
+  uint64_t seam_vertices = 0;
+  double seam_jump_tiles = 0;
 };
 
 struct PaintReport {
@@ -106,6 +112,6 @@ struct SegmentFlattening {
   double whole_aspect = 0;  // mean s1/s2 of the whole-segment try (0: not a disk or no map)
 };
 SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space = PaintSpace::surface,
-                                  double max_aspect = 1.1);
+                                  double max_aspect = 1.1, bool whole_segment = true);
 
 }  // namespace texforge

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <unordered_map>
 
 #include "core/error.hpp"
 #include "edit/edit.hpp"
@@ -222,7 +223,8 @@ std::string_view paint_fit_name(PaintFit f) {
   return "?";
 }
 
-SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space, double max_aspect) {
+SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace space, double max_aspect,
+                                  bool whole_segment) {
   if (mesh.uv.empty()) throw Error("mesh has no UVs (unwrap it first)");
   if (mesh.face_segment.size() != mesh.triangles.size() || mesh.segments.empty())
     throw Error("mesh has no segments (unwrap --charts segments or --labels makes them)");
@@ -254,7 +256,8 @@ SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace
   e_u = normalized(e_u);
 
   const Topology topo = build_topology(mesh);
-  std::vector<std::array<Vec2d, 3>> whole = flatten_faces(mesh, topo, out.faces);
+  std::vector<std::array<Vec2d, 3>> whole;
+  if (whole_segment) whole = flatten_faces(mesh, topo, out.faces);
   if (!whole.empty()) out.whole_aspect = mean_aspect(mesh, out.faces, whole);
   if (!whole.empty() && out.whole_aspect <= max_aspect) {
     out.whole = true;
@@ -265,11 +268,59 @@ SegmentFlattening flatten_segment(const Mesh& mesh, uint32_t segment, PaintSpace
   std::vector<int32_t> slot(mesh.triangles.size(), -1);
   for (size_t i = 0; i < out.faces.size(); ++i) slot[out.faces[i]] = int32_t(i);
   out.flat.resize(out.faces.size());
-  for (const std::vector<uint32_t>& piece : pieces) {
+  std::vector<double> piece_area(pieces.size(), 0.0);
+  for (size_t k = 0; k < pieces.size(); ++k) {
+    const std::vector<uint32_t>& piece = pieces[k];
     std::vector<std::array<Vec2d, 3>> flat = flatten_faces(mesh, topo, piece);
     if (flat.empty()) flat = scaled_uv(mesh, piece);  // a chart the flattening cannot take: its own UVs
     orient_and_place(mesh, piece, flat, e_u, e_v);
-    for (size_t i = 0; i < piece.size(); ++i) out.flat[slot[piece[i]]] = flat[i];
+    for (size_t i = 0; i < piece.size(); ++i) {
+      out.flat[slot[piece[i]]] = flat[i];
+      piece_area[k] += face_geom(mesh, piece[i]).area;
+    }
+  }
+  // Translations that continue the pattern across the seams between the pieces (rotations stay
+  // the up rule's): from the largest piece, greedily the unplaced piece sharing most vertices with
+  // the placed ones moves by the mean offset of those vertices.
+  auto vertex_points = [&](size_t k) {
+    std::unordered_map<uint32_t, std::pair<Vec2d, int>> pts;
+    for (uint32_t f : pieces[k])
+      for (int c = 0; c < 3; ++c) {
+        auto& [p, n] = pts[mesh.triangles[f][c]];
+        p = p + out.flat[slot[f]][c];
+        ++n;
+      }
+    for (auto& [v, pn] : pts) pn.first = pn.first * (1.0 / pn.second);
+    return pts;
+  };
+  std::vector<std::unordered_map<uint32_t, std::pair<Vec2d, int>>> pts(pieces.size());
+  for (size_t k = 0; k < pieces.size(); ++k) pts[k] = vertex_points(k);
+  std::unordered_map<uint32_t, Vec2d> placed;
+  std::vector<uint8_t> done(pieces.size(), 0);
+  for (size_t round = 0; round < pieces.size(); ++round) {
+    size_t best = pieces.size();
+    size_t best_shared = 0;
+    if (placed.empty()) {
+      best = size_t(std::max_element(piece_area.begin(), piece_area.end()) - piece_area.begin());
+    } else {
+      for (size_t k = 0; k < pieces.size(); ++k) {
+        if (done[k]) continue;
+        size_t shared = 0;
+        for (auto& [v, pn] : pts[k]) shared += placed.count(v);
+        if (shared > best_shared) best_shared = shared, best = k;
+      }
+      if (best == pieces.size()) break;  // the rest touches no placed piece: centroid placement
+    }
+    Vec2d shift{0, 0};
+    if (best_shared > 0) {
+      for (auto& [v, pn] : pts[best])
+        if (auto it = placed.find(v); it != placed.end()) shift = shift + (it->second - pn.first);
+      shift = shift * (1.0 / double(best_shared));
+      for (uint32_t f : pieces[best])
+        for (Vec2d& q : out.flat[slot[f]]) q = q + shift;
+    }
+    done[best] = 1;
+    for (auto& [v, pn] : pts[best]) placed.emplace(v, pn.first + shift);
   }
   return out;
 }
@@ -287,7 +338,7 @@ PaintResult paint_segment(const Mesh& mesh, const Image& texture, uint32_t segme
   if (o.gutter < 0) throw Error("gutter must be >= 0");
 
   if (!(o.max_aspect >= 1)) throw Error("max aspect must be >= 1");
-  const SegmentFlattening fl = flatten_segment(mesh, segment, o.space, o.max_aspect);
+  const SegmentFlattening fl = flatten_segment(mesh, segment, o.space, o.max_aspect, o.whole_segment);
   PaintResult res;
   PaintReport& r = res.report;
   r.segment = segment;
@@ -476,6 +527,32 @@ PaintResult paint_segment(const Mesh& mesh, const Image& texture, uint32_t segme
     r.pattern.aspect_p95 = weighted_percentile(aspects, 0.95);
     const double p5 = weighted_percentile(sizes, 0.05), p95 = weighted_percentile(sizes, 0.95);
     r.pattern.size_p95_over_p5 = p5 > 0 ? p95 / p5 : 0;
+  }
+  // Pattern jumps at the seams between the segment's UV charts: per mesh vertex used by several
+  // charts, the spread of its pattern points (in tiles), averaged over such vertices.
+  {
+    std::unordered_map<uint32_t, std::vector<std::pair<uint32_t, Vec2d>>> at;
+    for (size_t i = 0; i < fl.faces.size(); ++i)
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t uvi = mesh.uv.index[fl.faces[i]][c];
+        auto& list = at[mesh.triangles[fl.faces[i]][c]];
+        bool seen = false;
+        for (auto& [u, p] : list) seen = seen || u == uvi;
+        if (!seen) list.push_back({uvi, pattern_coord(fl.flat[i][c])});
+      }
+    double sum = 0;
+    uint64_t n = 0;
+    for (auto& [v, list] : at) {
+      if (list.size() < 2) continue;
+      double worst = 0;
+      for (size_t a = 0; a < list.size(); ++a)
+        for (size_t b = a + 1; b < list.size(); ++b)
+          worst = std::max(worst, std::hypot(list[a].second.x - list[b].second.x, list[a].second.y - list[b].second.y));
+      sum += worst;
+      ++n;
+    }
+    r.pattern.seam_vertices = n;
+    r.pattern.seam_jump_tiles = n ? sum / double(n) : 0;
   }
   if (owsum > 0) r.pattern.orientation_rms_deg = std::sqrt(orient / owsum) * 180 / std::numbers::pi;
   return res;

@@ -164,6 +164,47 @@ TEST(Edit, CurvedDiskIsFlattenedWholeAndKeepsSquareCells) {
   EXPECT_EQ(changed_in(base, r.texture, 0, 64, 0, kTex), 0u);
 }
 
+TEST(Edit, ChartsOfOneSegmentContinueThePatternAcrossTheirSeam) {
+  // Segment b cut in two UV charts at x = 0.75, the upper-x half turned 90 degrees in UV: chart
+  // by chart, each is turned upright and moved so the pattern continues across the seam.
+  Mesh m = two_segment_square();
+  const uint32_t base_uv = uint32_t(m.uv.values.size());
+  std::vector<uint32_t> copy(m.uv.values.size(), 0xffffffffu);
+  for (size_t f = 0; f < m.triangles.size(); ++f) {
+    if (m.face_segment[f] != 1) continue;
+    const Tri& t = m.triangles[f];
+    const float cx = (m.positions[t[0]].x + m.positions[t[1]].x + m.positions[t[2]].x) / 3;
+    if (cx < 0.75f) continue;
+    for (int c = 0; c < 3; ++c) {
+      uint32_t& u = m.uv.index[f][c];
+      if (copy[u] == 0xffffffffu) {
+        const Vec3f p = m.positions[t[c]];
+        // (x, y) in [0.75, 1] x [0, 1] -> turned 90 degrees, in the free top-right of the atlas.
+        copy[u] = uint32_t(m.uv.values.size());
+        m.uv.values.push_back({0.98f - p.y * 0.2f, 0.55f + (p.x - 0.75f) * 0.4f});
+      }
+      u = copy[u];
+    }
+  }
+  ASSERT_GT(m.uv.values.size(), base_uv);
+  const Image base = ramp_texture();
+  PaintOptions o;
+  o.scale = 0.25;
+  // The segment is one planar disk: flattened whole by default; forced chart by chart here.
+  EXPECT_TRUE(paint_segment(m, base, 1, checker(16), o).report.whole);
+  o.whole_segment = false;
+  const PaintResult s = paint_segment(m, base, 1, checker(16), o);
+  EXPECT_FALSE(s.report.whole);
+  EXPECT_EQ(s.report.charts, 2u);
+  EXPECT_GT(s.report.pattern.seam_vertices, 10u);
+  EXPECT_LT(s.report.pattern.seam_jump_tiles, 1e-4);
+  EXPECT_LT(s.report.pattern.orientation_rms_deg, 0.1);
+  o.space = PaintSpace::uv;
+  const PaintResult n = paint_segment(m, base, 1, checker(16), o);
+  EXPECT_GT(n.report.pattern.seam_jump_tiles, 0.3);
+  EXPECT_GT(n.report.pattern.orientation_rms_deg, 30.0);
+}
+
 TEST(Edit, MultiplyKeepsTheShading) {
   const Mesh m = two_segment_square();
   const Image base = ramp_texture();
