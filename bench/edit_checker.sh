@@ -60,3 +60,11 @@ done
 "$tf" render "$out/edit_label1_surface.glb" --view 60,15 --size 512x512 --samples 4 -o "$out/spot_edit_surface.png" -q
 "$tf" render "$out/edit_label1_uv.glb" --view 60,15 --size 512x512 --samples 4 -o "$out/spot_edit_uv.png" -q
 echo "renders: $out/render_*.png $out/spot_edit_surface.png $out/spot_edit_uv.png"
+# docs/images/edit_spot_flank.png: the flank, texforge's way and the naive way, and the layout.
+for space in surface uv; do
+  "$tf" render "$out/edit_label1_$space.glb" --view 90,10,0.8 --size 384x384 --samples 4 -o "$out/flank_$space.png" -q
+done
+"$tf" edit "$out/seg.obj" --segment "label 1" --image "$out/pattern.png" --scale 0.12 -o "$out/layout_run.glb" \
+  --layout "$out/layout.png" --layout-size 384 -q
+python3 "$here/weather/montage.py" "$out/edit_spot_flank.png" 384 "$out/flank_surface.png" "$out/flank_uv.png" "$out/layout.png"
+echo "picture: $out/edit_spot_flank.png"
