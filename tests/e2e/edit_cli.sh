@@ -13,7 +13,7 @@ src="$TEXFORGE_SOURCE_DIR"
 spot="$src/data/spot/spot.obj"
 export PYTHONPATH="$src/tests/e2e"
 
-# Labels: 0 = back (x < -0.1... by centroid), 1 = front-bottom, 2 = front-top (the head).
+# Labels by face centroid: 1 = the right flank, 2 = the head, 0 = the rest.
 python3 - "$spot" "$tmp/labels.txt" <<'PY'
 import sys
 v, f = [], []
@@ -25,7 +25,8 @@ for line in open(sys.argv[1]):
 with open(sys.argv[2], "w") as out:
     for t in f:
         c = [sum(v[i][k] for i in t) / 3 for k in range(3)]
-        out.write("%d\n" % (0 if c[2] < 0.1 else 1 + (c[1] > 0.35)))
+        flank = c[0] > 0.22 and -0.3 < c[1] < 0.4 and -0.5 < c[2] < 0.5
+        out.write("%d\n" % (2 if c[1] > 0.4 else 1 if flank else 0))
 PY
 "$TEXFORGE" unwrap "$spot" --labels "$tmp/labels.txt" --resolution 128 --padding 2 -o "$tmp/seg.obj" -q 2>"$tmp/err" \
   || { echo "FAIL: unwrap: $(cat "$tmp/err")"; exit 1; }
@@ -55,8 +56,10 @@ for y in range(32):
     for x in range(32): px += [255 if ((x // 16) ^ (y // 16)) & 1 else 0] * 3
 write_png(sys.argv[1] + "/checker.png", 32, 32, 3, px)
 PY
-seg_name=$(grep '^g ' "$tmp/model.obj" | sed -n 3p | cut -c3-)
-[ -n "$seg_name" ] || { echo "FAIL: no third group in the unwrapped OBJ"; exit 1; }
+seg_name="label 1"
+for g in "label 0" "label 1" "label 2"; do
+  grep -qx "g $g" "$tmp/model.obj" || { echo "FAIL: no group '$g' in the unwrapped OBJ"; exit 1; }
+done
 
 if ! "$TEXFORGE" edit "$tmp/model.obj" --segment "$seg_name" --image "$tmp/checker.png" --scale 0.1 \
      -o "$tmp/edited.obj" --report "$tmp/r.json" --layout "$tmp/layout.png" --layout-size 256 -q 2>"$tmp/err"; then
