@@ -36,6 +36,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g);
 Run add_capture(CLI::App& app, const GlobalOptions& g);
 Run add_render(CLI::App& app, const GlobalOptions& g);
 Run add_view(CLI::App& app, const GlobalOptions& g);
+Run add_map(CLI::App& app, const GlobalOptions& g);
 Run add_repair(CLI::App& app, const GlobalOptions& g);
 Run add_morph(CLI::App& app, const GlobalOptions& g);
 Run add_weather(CLI::App& app, const GlobalOptions& g);
@@ -57,5 +58,9 @@ Vec3f parse_direction(const std::string& text, const std::string& option);
 // and that material goes untextured). Used by bake and render.
 std::vector<Image> load_textures(const Mesh& mesh, const std::string& name);
 void print_error(const std::string& message);
+
+// Opens `url` in the user's browser when there is a desktop (xdg-open), without waiting; says on
+// stderr what to open otherwise. `command` names the subcommand in that message.
+void open_browser(const std::string& url, const char* command);
 
 }  // namespace texforge::cli

@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   add("texture", "Texture a mesh from calibrated photos (view selection, seam levelling) onto its atlas", add_texture);
   add("capture", "Photos of an object -> visual hull -> light textured GLB (silhouettes, simplify, unwrap, texture)", add_capture);
   add("render", "Render a mesh to PNG: orbit views, calibrated cameras, turntable contact sheets and frames", add_render);
+  add("map", "Map one photo onto a mesh in the browser: pick 3+ points on each, Map, inspect, save the textured mesh", add_map);
   add("view", "Show a model in the web viewer (local server; photos at photographed views) or export it as a static site", add_view);
   add("morph", "Scan -> light model whose colour texture shows the relief (repair, decimate, unwrap, bake, decolourise, fuse)", add_morph);
   add("weather", "Weathered surfaces: a material sample from one photo (albedo, normals, weathering degrees); weather a mesh with it", add_weather);

@@ -55,11 +55,13 @@ std::string model_glb(const std::string& path) {
   }
 }
 
+}  // namespace
+
 // Opens the URL in the user's browser when there is a desktop to show it on (xdg-open without
 // one may start a text browser in this terminal). Does not wait for it.
-void open_browser(const std::string& url) {
+void open_browser(const std::string& url, const char* command) {
   if (!std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY")) {
-    std::fprintf(stderr, "texforge view: no display: open %s in a browser\n", url.c_str());
+    std::fprintf(stderr, "texforge %s: no display: open %s in a browser\n", command, url.c_str());
     return;
   }
   posix_spawn_file_actions_t actions;
@@ -69,11 +71,9 @@ void open_browser(const std::string& url) {
   pid_t pid;
   char* argv[] = {const_cast<char*>("xdg-open"), const_cast<char*>(url.c_str()), nullptr};
   if (posix_spawnp(&pid, "xdg-open", &actions, nullptr, argv, environ) != 0)
-    std::fprintf(stderr, "texforge view: could not run xdg-open: open %s in a browser\n", url.c_str());
+    std::fprintf(stderr, "texforge %s: could not run xdg-open: open %s in a browser\n", command, url.c_str());
   posix_spawn_file_actions_destroy(&actions);
 }
-
-}  // namespace
 
 Run add_view(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
@@ -123,7 +123,7 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
     signal(SIGPIPE, SIG_IGN);
     std::printf("texforge view: serving %s at %s (Ctrl-C to stop)\n", o->model.c_str(), server.url().c_str());
     std::fflush(stdout);
-    if (!o->no_browser) open_browser(server.url());
+    if (!o->no_browser) open_browser(server.url(), "view");
     server.run(stop_requested);
     // Reap a finished xdg-open, if any.
     while (::waitpid(-1, nullptr, WNOHANG) > 0) {

@@ -67,6 +67,9 @@ const char* reason(int status) {
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
     case 408: return "Request Timeout";
+    case 411: return "Length Required";
+    case 413: return "Content Too Large";
+    case 422: return "Unprocessable Content";
     case 431: return "Request Header Fields Too Large";
     case 500: return "Internal Server Error";
     case 503: return "Service Unavailable";
@@ -90,7 +93,7 @@ const std::string* HttpRequest::header(std::string_view name) const {
   return nullptr;
 }
 
-ParseResult parse_request_head(std::string_view buffer) {
+ParseResult parse_request_head(std::string_view buffer, const BodyRule& bodies) {
   ParseResult result;
   // The head ends at the first blank line (CRLF CRLF, or bare LF LF as many servers accept).
   const size_t crlf = buffer.find("\r\n\r\n"), lf = buffer.find("\n\n");
@@ -153,12 +156,39 @@ ParseResult parse_request_head(std::string_view buffer) {
     if (v.find("close") != std::string::npos) req.keep_alive = false;
     else if (v.find("keep-alive") != std::string::npos) req.keep_alive = true;
   }
-  // No request bodies: this server has nothing to upload to.
-  if (req.header("transfer-encoding")) return result;
-  if (const std::string* cl = req.header("content-length"))
-    if (*cl != "0") return result;
+  // Bodies: only under the rule's prefix, with one plain decimal Content-Length.
+  const std::string* cl = nullptr;
+  for (const auto& [k, v] : req.headers)
+    if (k == "content-length") {
+      if (cl) return result;  // repeated: which one frames the body is ambiguous (smuggling)
+      cl = &v;
+    }
+  size_t length = 0;
+  if (cl) {
+    if (cl->empty() || cl->size() > 18) return result;
+    for (char c : *cl) {
+      if (c < '0' || c > '9') return result;
+      length = length * 10 + size_t(c - '0');
+    }
+  }
+  const bool chunked = req.header("transfer-encoding") != nullptr;
+  bool body_path = false;
+  if (!bodies.prefix.empty())
+    if (const std::optional<std::string> p = site_path(req.target)) body_path = p->rfind(bodies.prefix, 0) == 0;
+  if (!body_path) {
+    if (chunked || length > 0) return result;  // this part of the server has nothing to upload to
+  } else if (chunked || (!cl && (req.method == "POST" || req.method == "PUT"))) {
+    result.status = ParseStatus::length_required;
+    result.consumed = consumed;
+    return result;
+  } else if (length > bodies.max_body) {
+    result.status = ParseStatus::body_too_large;
+    result.consumed = consumed;
+    return result;
+  }
   result.status = ParseStatus::ok;
   result.consumed = consumed;
+  result.content_length = length;
   return result;
 }
 
@@ -228,6 +258,20 @@ HttpResponse respond(const Site& site, const HttpRequest& request) {
   return r;
 }
 
+HttpResponse respond(const Site& site, const Api& api, const HttpRequest& request, std::string_view body) {
+  if (api.handle && !api.prefix.empty()) {
+    const std::optional<std::string> path = site_path(request.target);
+    if (path && path->rfind(api.prefix, 0) == 0) {
+      try {
+        return api.handle(request, *path, body);
+      } catch (const std::exception&) {
+        return error_response(500);
+      }
+    }
+  }
+  return respond(site, request);
+}
+
 std::string response_head(const HttpResponse& r, size_t content_length, bool keep_alive) {
   std::string h = "HTTP/1.1 " + std::to_string(r.status) + " " + reason(r.status) + "\r\n";
   h += "Content-Type: " + r.content_type + "\r\n";
@@ -247,6 +291,7 @@ namespace {
 constexpr int poll_ms = 100;
 constexpr auto head_timeout = std::chrono::seconds(10);
 constexpr auto idle_timeout = std::chrono::seconds(15);
+constexpr auto body_timeout = std::chrono::seconds(10);  // longest wait for the next byte of a body
 constexpr auto send_timeout = std::chrono::seconds(30);
 constexpr size_t max_connections = 64;
 
@@ -273,27 +318,85 @@ void send_response(int fd, const HttpResponse& r, bool head_only, bool keep_aliv
   if (!head_only) send_all(fd, r.body, stop);
 }
 
-// One connection: read request heads (keep-alive), answer each, until close, error or timeout.
-void serve_connection(int fd, const Site& site, const std::atomic<bool>& stop) {
+// Receives what is there within one poll interval into `buffer`: > 0 bytes, 0 nothing yet, -1
+// closed or failed.
+ssize_t receive_some(int fd, std::string& buffer) {
+  char chunk[65536];
+  pollfd p{fd, POLLIN, 0};
+  const int ready = ::poll(&p, 1, poll_ms);
+  if (ready < 0 && errno != EINTR) return -1;
+  if (ready <= 0) return 0;
+  const ssize_t n = ::recv(fd, chunk, sizeof chunk, MSG_DONTWAIT);
+  if (n == 0) return -1;  // peer closed (a truncated request ends here)
+  if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
+  buffer.append(chunk, size_t(n));
+  return n;
+}
+
+// Reads until `buffer` holds `length` bytes; false on close, stop or no byte for body_timeout
+// (then it has answered 408).
+bool receive_body(int fd, std::string& buffer, size_t length, const std::atomic<bool>& stop) {
+  auto last = std::chrono::steady_clock::now();
+  while (buffer.size() < length) {
+    if (stop) return false;
+    const ssize_t n = receive_some(fd, buffer);
+    if (n < 0) return false;
+    const auto now = std::chrono::steady_clock::now();
+    if (n > 0) last = now;
+    else if (now - last > body_timeout) {
+      send_response(fd, error_response(408), false, false, stop);
+      return false;
+    }
+  }
+  return true;
+}
+
+// After an error answer: stop sending, and read (and drop) what the client still sends for a short
+// while, so that closing with unread bytes does not reset the connection before the client has
+// read the answer (a browser uploading a refused body would show a network error, not the 413).
+void linger_close(int fd) {
+  ::shutdown(fd, SHUT_WR);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+  size_t dropped = 0;
+  char chunk[65536];
+  while (std::chrono::steady_clock::now() < deadline && dropped < (size_t(4) << 20)) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 50) <= 0) continue;
+    const ssize_t n = ::recv(fd, chunk, sizeof chunk, MSG_DONTWAIT);
+    if (n <= 0) break;
+    dropped += size_t(n);
+  }
+}
+
+// One connection: read requests (keep-alive), answer each, until close, error or timeout.
+void serve_connection(int fd, const Site& site, const Api& api, const std::atomic<bool>& stop) {
   std::string buffer;
-  char chunk[8192];
   auto last_activity = std::chrono::steady_clock::now();
+  const BodyRule rule{api.handle ? std::string_view(api.prefix) : std::string_view(), api.max_body};
   for (;;) {
-    ParseResult pr = parse_request_head(buffer);
+    ParseResult pr = parse_request_head(buffer, rule);
     if (pr.status == ParseStatus::ok) {
       buffer.erase(0, pr.consumed);
-      const HttpResponse r = respond(site, pr.request);
+      std::string body;
+      if (pr.content_length > 0) {
+        if (!receive_body(fd, buffer, pr.content_length, stop)) break;
+        body = buffer.substr(0, pr.content_length);
+        buffer.erase(0, pr.content_length);
+      }
+      const HttpResponse r = respond(site, api, pr.request, body);
       send_response(fd, r, pr.request.method == "HEAD", pr.request.keep_alive, stop);
       if (!pr.request.keep_alive) break;
       last_activity = std::chrono::steady_clock::now();
       continue;
     }
-    if (pr.status == ParseStatus::bad_request) {
-      send_response(fd, error_response(400), false, false, stop);
-      break;
-    }
-    if (pr.status == ParseStatus::too_large) {
-      send_response(fd, error_response(431), false, false, stop);
+    if (pr.status != ParseStatus::incomplete) {
+      // The connection closes: after a refused head, where its body would end is unknown.
+      const int code = pr.status == ParseStatus::too_large         ? 431
+                       : pr.status == ParseStatus::length_required ? 411
+                       : pr.status == ParseStatus::body_too_large  ? 413
+                                                                   : 400;
+      send_response(fd, error_response(code), false, false, stop);
+      linger_close(fd);
       break;
     }
     // Incomplete: wait for more bytes, bounded in time.
@@ -303,18 +406,10 @@ void serve_connection(int fd, const Site& site, const std::atomic<bool>& stop) {
       if (!buffer.empty()) send_response(fd, error_response(408), false, false, stop);
       break;
     }
-    pollfd p{fd, POLLIN, 0};
-    const int ready = ::poll(&p, 1, poll_ms);
-    if (ready < 0 && errno != EINTR) break;
-    if (ready <= 0) continue;
-    const ssize_t n = ::recv(fd, chunk, sizeof chunk, MSG_DONTWAIT);
-    if (n == 0) break;  // peer closed (a truncated request ends here)
-    if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) continue;
-      break;
-    }
-    if (buffer.empty()) last_activity = std::chrono::steady_clock::now();
-    buffer.append(chunk, size_t(n));
+    const bool was_empty = buffer.empty();
+    const ssize_t n = receive_some(fd, buffer);
+    if (n < 0) break;
+    if (n > 0 && was_empty) last_activity = std::chrono::steady_clock::now();
   }
   ::shutdown(fd, SHUT_RDWR);
   ::close(fd);
@@ -327,7 +422,8 @@ struct Connection {
 
 }  // namespace
 
-HttpServer::HttpServer(const Site& site, const ServerOptions& options) : site_(site), host_(options.host) {
+HttpServer::HttpServer(const Site& site, const ServerOptions& options, Api api)
+    : site_(site), api_(std::move(api)), host_(options.host) {
   if (options.port < 0 || options.port > 65535) throw Error("--port must be in 0..65535");
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
@@ -398,7 +494,7 @@ void HttpServer::run(const std::atomic<bool>& stop) {
     }
     Connection& c = connections.emplace_back();
     c.thread = std::thread([fd, &c, this, &stop] {
-      serve_connection(fd, site_, stop);
+      serve_connection(fd, site_, api_, stop);
       c.done = true;
     });
   }

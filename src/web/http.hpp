@@ -10,6 +10,11 @@
 // lookup from a request, so /../, %2e%2e and absolute paths can only ever give 404.
 // Limits: request head <= 16 KiB (431 beyond), GET/HEAD only (405), no request bodies (400),
 // 10 s to send a request head and 15 s idle keep-alive, at most 64 connections at once.
+//
+// An Api (texforge map) may claim the paths under one prefix ("/api/"): requests there go to its
+// handler instead of the Site, and only there a body is accepted, bounded: Content-Length is
+// required (411 without, chunked included), at most Api::max_body bytes (413 beyond), and the
+// body must keep arriving (no byte for 10 s: 408). Everything else is refused as before.
 #pragma once
 
 #include <atomic>
@@ -41,20 +46,32 @@ struct HttpRequest {
   const std::string* header(std::string_view name) const;     // lower-case name; null if absent
 };
 
-enum class ParseStatus { incomplete, ok, bad_request, too_large };
+// length_required (411) and body_too_large (413) only for targets under BodyRule::prefix.
+enum class ParseStatus { incomplete, ok, bad_request, too_large, length_required, body_too_large };
 
 struct ParseResult {
   ParseStatus status = ParseStatus::incomplete;
-  HttpRequest request;  // valid when status == ok
-  size_t consumed = 0;  // bytes of the head (including the blank line) when ok
+  HttpRequest request;      // valid when status == ok (and, for the two body statuses, the head is)
+  size_t consumed = 0;      // bytes of the head (including the blank line) when ok
+  size_t content_length = 0;  // bytes of body that follow the head (0 unless the rule allows one)
 };
 
 inline constexpr size_t max_request_head = 16 * 1024;
+inline constexpr size_t default_max_body = size_t(256) << 20;
+
+// Where a request may carry a body: targets whose site_path starts with `prefix` (an empty prefix:
+// nowhere), at most `max_body` bytes.
+struct BodyRule {
+  std::string_view prefix;
+  size_t max_body = default_max_body;
+};
 
 // Parses the request head at the start of `buffer` (bytes received so far). incomplete: no blank
 // line yet and under max_request_head; too_large: over it; bad_request: not "METHOD TARGET HTTP/1.x"
-// + "Name: value" lines, or a request with a body (Content-Length > 0 or Transfer-Encoding).
-ParseResult parse_request_head(std::string_view buffer);
+// + "Name: value" lines, a bad or repeated Content-Length, or a body outside `bodies`' prefix.
+// Under the prefix: a POST/PUT without Content-Length, or any Transfer-Encoding, is
+// length_required; a Content-Length over max_body is body_too_large.
+ParseResult parse_request_head(std::string_view buffer, const BodyRule& bodies = {});
 
 // The Site key a request target names, or nullopt when it must be refused: not origin-form
 // ("/..."), bad percent-encoding, a decoded NUL or backslash, an empty, "." or ".." segment.
@@ -70,6 +87,17 @@ struct HttpResponse {
 // What the server answers to one parsed request (HEAD: the same headers, the body is not sent).
 HttpResponse respond(const Site& site, const HttpRequest& request);
 
+// A handler for the dynamic paths under `prefix` (any method; it answers 405 itself). Called from
+// the connection threads, possibly at once: it must lock what it shares. An exception becomes a 500.
+struct Api {
+  std::string prefix = "/api/";
+  size_t max_body = default_max_body;
+  std::function<HttpResponse(const HttpRequest& request, const std::string& path, std::string_view body)> handle;
+};
+
+// respond(), but targets under the api's prefix go to its handler (when it has one).
+HttpResponse respond(const Site& site, const Api& api, const HttpRequest& request, std::string_view body);
+
 // The bytes of a response's status line and headers.
 std::string response_head(const HttpResponse& r, size_t content_length, bool keep_alive);
 
@@ -83,7 +111,7 @@ struct ServerOptions {
 class HttpServer {
  public:
   // Binds and listens; throws texforge::Error when the address cannot be used.
-  HttpServer(const Site& site, const ServerOptions& options);
+  HttpServer(const Site& site, const ServerOptions& options, Api api = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
@@ -97,6 +125,7 @@ class HttpServer {
 
  private:
   const Site& site_;
+  Api api_;
   std::string host_;
   int port_ = 0;
   int listen_fd_ = -1;

@@ -1,10 +1,14 @@
 """The server of `texforge view`, probed with raw sockets: it serves its own files and nothing
-else, survives malformed requests, binds 127.0.0.1 by default, stops on Ctrl-C (SIGINT).
-    python3 view_server.py TEXFORGE MODEL.glb CAMERAS.json
+else, survives malformed requests, binds 127.0.0.1 by default, stops on Ctrl-C (SIGINT). Then the
+same server as `texforge map` runs it, with request bodies for its /api/ paths: bounded (411
+without Content-Length, 413 beyond the limit, a truncated body does not hang a thread), and still
+no body anywhere else.
+    python3 view_server.py TEXFORGE MODEL.glb CAMERAS.json [MESH.obj]
 """
 import json, os, re, signal, socket, subprocess, sys, threading, time
 
 texforge, model, cameras = sys.argv[1:4]
+map_mesh = sys.argv[4] if len(sys.argv) > 4 else None
 failures = 0
 
 
@@ -162,4 +166,75 @@ except subprocess.TimeoutExpired:
 check(code == 0 and time.time() - t0 < 2, "SIGINT stops it with connections open: exit %s after %.2f s" % (code, time.time() - t0))
 held.close()
 half.close()
+
+# ---- texforge map: the API's bodies ----
+if map_mesh:
+    proc = subprocess.Popen([texforge, "map", map_mesh, "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    m = re.search(r"http://([^:/]+):(\d+)/", line)
+    check(m is not None, "texforge map prints its URL: " + line.strip())
+    if m:
+        host, port = m.group(1), int(m.group(2))
+
+        def post(path, data, headers=b""):
+            return raw(b"POST " + path + b" HTTP/1.1\r\nHost: x\r\nConnection: close\r\n" + headers + b"\r\n" + data, until_close=True)
+
+        r = get(b"/views.json")
+        check(status(r) == 200 and json.loads(body(r)).get("mode") == "map", "map: views.json says mode map")
+        r = get(b"/api/state")
+        st = json.loads(body(r)) if status(r) == 200 else {}
+        check((st.get("mesh") or {}).get("vertices", 0) > 0, "map: GET /api/state -> the mesh given on the command line")
+        obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+        r = post(b"/api/mesh?name=tri.obj", obj, b"Content-Length: %d\r\n" % len(obj))
+        check(status(r) == 200 and json.loads(body(r)).get("vertices") == 3, "map: POST a mesh with Content-Length -> 200, 3 vertices")
+        r = post(b"/api/mesh?name=tri.obj", obj)
+        check(status(r) == 411, "map: POST without Content-Length -> %s" % status(r))
+        r = post(b"/api/mesh?name=tri.obj", b"4\r\nabcd\r\n0\r\n\r\n", b"Transfer-Encoding: chunked\r\n")
+        check(status(r) == 411, "map: chunked POST -> %s" % status(r))
+        r = post(b"/api/mesh?name=big.obj", b"", b"Content-Length: %d\r\n" % (300 << 20))
+        check(status(r) == 413, "map: Content-Length of 300 MiB -> %s" % status(r))
+        r = post(b"/index.html", b"abcd", b"Content-Length: 4\r\n")
+        check(status(r) == 400, "map: a body to a non-API path -> %s" % status(r))
+        r = post(b"/index.html", b"", b"Content-Length: 0\r\n")
+        check(status(r) == 405, "map: POST to a non-API path -> %s" % status(r))
+        r = post(b"/api/mesh?name=tri.obj", b"v 0", b"Content-Length: 5\r\nContent-Length: 5\r\n")
+        check(status(r) == 400, "map: two Content-Length headers -> %s" % status(r))
+        r = post(b"/api/map", b"{not json", b"Content-Length: 9\r\n")
+        e = json.loads(body(r)).get("error", "") if status(r) == 422 else ""
+        check("not JSON" in e, "map: a bad map request -> 422 with a one-line error: %s" % e)
+        r = raw(b"DELETE /api/state HTTP/1.1\r\nConnection: close\r\n\r\n", until_close=True)
+        check(status(r) == 405, "map: DELETE /api/state -> %s" % status(r))
+        # Truncated bodies: the client sends part and goes away, or stalls (10 s limit per byte gap):
+        # neither blocks the others.
+        raw(b"POST /api/mesh?name=a.obj HTTP/1.1\r\nContent-Length: 1000\r\n\r\nv 0 0", read=False)
+        stalled = [socket.create_connection((host, port)) for _ in range(10)]
+        for s in stalled:
+            s.sendall(b"POST /api/mesh?name=a.obj HTTP/1.1\r\nContent-Length: 100000\r\n\r\nv 0 0 0\n")
+        t0 = time.time()
+        r = get(b"/api/state")
+        check(status(r) == 200 and time.time() - t0 < 2, "map: serves while 10 bodies stall (%.2f s)" % (time.time() - t0))
+        for s in stalled:
+            s.close()
+        # A body split over many small sends arrives whole.
+        s = socket.create_connection((host, port), timeout=5)
+        s.sendall(b"POST /api/mesh?name=tri.obj HTTP/1.1\r\nConnection: close\r\nContent-Length: %d\r\n\r\n" % len(obj))
+        for i in range(0, len(obj), 5):
+            s.sendall(obj[i:i + 5])
+            time.sleep(0.01)
+        r = b""
+        while True:
+            c = s.recv(65536)
+            if not c:
+                break
+            r += c
+        s.close()
+        check(status(r) == 200, "map: a body sent in pieces -> %s" % status(r))
+        check(proc.poll() is None, "map: alive after all of the above")
+    proc.send_signal(signal.SIGINT)
+    try:
+        code = proc.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        code = None
+    check(code == 0, "map: SIGINT stops it: exit %s" % code)
 sys.exit(1 if failures else 0)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `texforge view`: --help, the HTTP server against raw sockets (view_server.py: only its own
-# files, traversal -> 404, malformed requests survived, 127.0.0.1, SIGINT), --port conflicts, and
+# files, traversal -> 404, malformed requests survived, 127.0.0.1, SIGINT; `texforge map`'s
+# bounded API bodies), --port conflicts, and
 # --export's static folder (contents, replace, refusal to overwrite a foreign folder).
 set -u
 : "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
@@ -20,7 +21,7 @@ bad() { echo "FAIL $*"; fail=1; }
 
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert"; exit 1; }
 node "$src/tests/e2e/viewer_photos.mjs" "$src/data/spot/spot.obj" "$tmp/photos" 4 || exit 1
-python3 "$src/tests/e2e/view_server.py" "$TEXFORGE" "$tmp/spot.glb" "$tmp/photos/cameras.json" || fail=1
+python3 "$src/tests/e2e/view_server.py" "$TEXFORGE" "$tmp/spot.glb" "$tmp/photos/cameras.json" "$src/data/spot/spot.obj" || fail=1
 
 # A port in use is an error, not a silent other port.
 python3 -c 'import socket,time,sys; s=socket.socket(); s.bind(("127.0.0.1",0)); s.listen(); print(s.getsockname()[1]); sys.stdout.flush(); time.sleep(30)' >"$tmp/port" &

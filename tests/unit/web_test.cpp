@@ -79,6 +79,65 @@ TEST(WebHttp, IncompleteTooLargeAndMalformed) {
   EXPECT_EQ(status_of(std::string("\x16\x03\x01\x02\x00", 5)), ParseStatus::bad_request);  // TLS hello: no need to wait
 }
 
+TEST(WebHttp, BodiesOnlyUnderTheApiPrefixAndBounded) {
+  const BodyRule api{"/api/", 1000};
+  auto parse = [&](const std::string& s) { return parse_request_head(s, api); };
+  const std::string head = "POST /api/mesh?name=a.obj HTTP/1.1\r\nHost: x\r\nContent-Length: 12\r\n\r\n";
+  const ParseResult ok = parse(head + "v 0 0 0\nf 1");
+  ASSERT_EQ(ok.status, ParseStatus::ok);
+  EXPECT_EQ(ok.consumed, head.size());
+  EXPECT_EQ(ok.content_length, 12u);  // the body is the caller's to read: the head parse does not wait for it
+  EXPECT_EQ(parse(head).status, ParseStatus::ok);
+  EXPECT_EQ(parse("GET /api/state HTTP/1.1\r\n\r\n").content_length, 0u);
+  EXPECT_EQ(parse("POST /api/map HTTP/1.1\r\nContent-Length: 0\r\n\r\n").status, ParseStatus::ok);
+  // Under the prefix: no length -> 411 (chunked too), over the bound -> 413.
+  EXPECT_EQ(parse("POST /api/map HTTP/1.1\r\n\r\n").status, ParseStatus::length_required);
+  EXPECT_EQ(parse("PUT /api/map HTTP/1.1\r\n\r\n").status, ParseStatus::length_required);
+  EXPECT_EQ(parse("POST /api/map HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n").status, ParseStatus::length_required);
+  EXPECT_EQ(parse("POST /api/map HTTP/1.1\r\nContent-Length: 1000\r\n\r\n").status, ParseStatus::ok);
+  EXPECT_EQ(parse("POST /api/map HTTP/1.1\r\nContent-Length: 1001\r\n\r\n").status, ParseStatus::body_too_large);
+  EXPECT_EQ(parse("POST /api/map HTTP/1.1\r\nContent-Length: 99999999999999999\r\n\r\n").status, ParseStatus::body_too_large);
+  // Malformed or ambiguous lengths are refused everywhere.
+  for (const char* bad : {"POST /api/map HTTP/1.1\r\nContent-Length: -1\r\n\r\n", "POST /api/map HTTP/1.1\r\nContent-Length: 1e3\r\n\r\n",
+                          "POST /api/map HTTP/1.1\r\nContent-Length: \r\n\r\n", "POST /api/map HTTP/1.1\r\nContent-Length: 0x10\r\n\r\n",
+                          "POST /api/map HTTP/1.1\r\nContent-Length: 1234567890123456789\r\n\r\n",
+                          "POST /api/map HTTP/1.1\r\nContent-Length: 5\r\nContent-Length: 5\r\n\r\n"})
+    EXPECT_EQ(parse(bad).status, ParseStatus::bad_request) << bad;
+  // Outside the prefix (and with no rule at all) a body stays a bad request; the prefix is matched
+  // on the decoded, checked path, so traversal cannot reach it.
+  for (const char* bad : {"POST / HTTP/1.1\r\nContent-Length: 5\r\n\r\n", "POST /apix HTTP/1.1\r\nContent-Length: 5\r\n\r\n",
+                          "POST /index.html HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n",
+                          "POST /api/../x HTTP/1.1\r\nContent-Length: 5\r\n\r\n"})
+    EXPECT_EQ(parse(bad).status, ParseStatus::bad_request) << bad;
+  EXPECT_EQ(parse("POST /%61pi/map HTTP/1.1\r\nContent-Length: 5\r\n\r\n").status, ParseStatus::ok);
+  EXPECT_EQ(status_of(head), ParseStatus::bad_request);  // the default rule: no bodies anywhere
+}
+
+TEST(WebHttp, RespondSendsApiPathsToTheHandler) {
+  const Site site = tiny_site();
+  Api api;
+  std::string seen;
+  api.handle = [&](const HttpRequest& r, const std::string& path, std::string_view body) {
+    if (path == "/api/boom") throw Error("boom");
+    seen = r.method + " " + path + " " + std::string(body);
+    return HttpResponse{200, "application/json", "{}"};
+  };
+  HttpRequest r;
+  r.method = "POST", r.target = "/api/echo?x=1", r.version = "HTTP/1.1";
+  EXPECT_EQ(respond(site, api, r, "abc").status, 200);
+  EXPECT_EQ(seen, "POST /api/echo abc");
+  r.target = "/api/boom";
+  EXPECT_EQ(respond(site, api, r, "").status, 500);  // an exception never leaves the handler's thread
+  r.method = "GET", r.target = "/";
+  EXPECT_EQ(respond(site, api, r, "").body, "<html>hi</html>");
+  r.method = "POST";
+  EXPECT_EQ(respond(site, api, r, "").status, 405);  // the site stays GET/HEAD
+  r.method = "GET", r.target = "/api/../index.html";
+  EXPECT_EQ(respond(site, api, r, "").status, 404);
+  EXPECT_EQ(response_head(HttpResponse{413, "text/plain", ""}, 0, false).rfind("HTTP/1.1 413 Content Too Large\r\n", 0), 0u);
+  EXPECT_EQ(response_head(HttpResponse{411, "text/plain", ""}, 0, false).rfind("HTTP/1.1 411 Length Required\r\n", 0), 0u);
+}
+
 TEST(WebHttp, SitePathRefusesEverythingButPlainNames) {
   EXPECT_EQ(site_path("/"), "/index.html");
   EXPECT_EQ(site_path("/viewer.js?v=2#x"), "/viewer.js");

@@ -3,6 +3,9 @@
 // photographed viewpoint). Served by `texforge view`; the files it loads are model.glb and
 // views.json (see src/web/site.hpp) next to index.html.
 //
+// `texforge map` serves views.json as {"mode": "map"}: the page then runs map.js (mapping mode)
+// instead of the viewer.
+//
 // State for tests and scripts: window.__viewer (live getters) and data-* attributes on <body>.
 //   state: loading | orbit | settling | snapping | photo | error
 import * as THREE from 'three';
@@ -12,6 +15,7 @@ import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import {
   viewPose, nearestView, viewpointAngle, photoProjection, blendProjection, smoothstep, smoothNormalsByPosition,
 } from './presentation.js';
+import { startMap } from './map.js';
 
 const params = new URLSearchParams(location.search);
 const $ = (id) => document.getElementById(id);
@@ -269,11 +273,19 @@ function checkRest() {
 }
 
 // ---- loading ----
-async function loadViews() {
+async function fetchViews() {
   try {
     const r = await fetch('views.json');
-    if (!r.ok) return;
-    const j = await r.json();
+    return r.ok ? await r.json() : null;
+  } catch (e) {
+    console.warn('views.json: ' + e);
+    return null;
+  }
+}
+
+async function loadViews(j) {
+  try {
+    if (!j) return;
     v.views = Array.isArray(j.views) ? j.views : [];
     if (typeof j.snap_degrees === 'number') v.snapDegrees = j.snap_degrees;
     if (Array.isArray(j.up)) camera.up.fromArray(j.up).normalize();
@@ -337,10 +349,10 @@ function frame(now) {
   v.frames = (v.frames || 0) + 1;
 }
 
-async function main() {
+async function main(viewsJson) {
   setState('loading');
   resize();
-  await loadViews();
+  await loadViews(viewsJson);
   let root;
   try {
     root = await loadModel();
@@ -438,4 +450,5 @@ window.__viewer = {
   peekModel(on) { photoEl.style.visibility = on ? 'hidden' : ''; },
 };
 
-main().catch((e) => fail(String(e && e.stack ? e.stack : e)));
+fetchViews().then((j) => (j && j.mode === 'map' ? startMap(j) : main(j)))
+  .catch((e) => fail(String(e && e.stack ? e.stack : e)));
