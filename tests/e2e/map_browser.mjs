@@ -16,7 +16,7 @@ import { chromium } from 'playwright-core';
 import { decodePNG, rgbAt } from './png.mjs';
 
 const [texforge, tmp, out] = process.argv.slice(2);
-const W = 1100, H = 560, BG = [232, 232, 232];
+const W = 960, H = 500, BG = [232, 232, 232];
 const picks = JSON.parse(fs.readFileSync(path.join(tmp, 'picks.json'), 'utf8'));
 let failures = 0;
 const check = (ok, what) => {
@@ -50,13 +50,14 @@ async function waitMessage(page, before) {
 
 // The mesh canvas as pixels (from a page screenshot).
 async function meshShot(page, name) {
-  await page.waitForTimeout(150);  // a few frames
+  await page.waitForTimeout(100);  // a few frames
   const [x, y, w, h] = await page.evaluate(() => window.__map.meshRect());
   const buf = await page.screenshot({ clip: { x, y, width: w, height: h - 90 } });  // above the button grid
   if (name) fs.writeFileSync(path.join(out, name + '.png'), buf);
   return decodePNG(buf);
 }
-const isBg = (c) => Math.abs(c[0] - BG[0]) + Math.abs(c[1] - BG[1]) + Math.abs(c[2] - BG[2]) <= 12;
+// Background: the page's grey, or the rendering's white (also the texture's fill at silhouettes).
+const isBg = (c) => Math.abs(c[0] - BG[0]) + Math.abs(c[1] - BG[1]) + Math.abs(c[2] - BG[2]) <= 12 || Math.min(...c) >= 245;
 // Mean colour and mean chroma (max - min channel) of the non-background pixels.
 function objectStats(img) {
   let n = 0;
@@ -191,7 +192,8 @@ try {
   await page.click('#map-run');
   await page.waitForFunction(() => document.body.dataset.mapped !== '0' || window.__map.error, null, { timeout: 60000 });
   const mapped = await state(page, 'mapped');
-  check(mapped && !(await state(page, 'error')), `Map answers (${Date.now() - tMap} ms): ${await state(page, 'message')}`);
+  const mapMs = Date.now() - tMap;
+  check(mapped && !(await state(page, 'error')), `Map answers (${mapMs} ms): ${await state(page, 'message')}`);
   if (mapped) {
     check(mapped.residual_px.length === 3 && mapped.residual_px.every((r) => r < 1), `residuals ${mapped.residual_px.map((r) => r.toFixed(3))} px`);
     check(mapped.camera === 'parallel' && mapped.warnings.some((w) => /exactly/.test(w)), `parallel camera; 3 points: the exact-fit note is shown`);
@@ -206,20 +208,21 @@ try {
   check(changedFraction(before, after) > 0.1 && s1.chroma > s0.chroma + 15,
     `the mesh takes colour: chroma ${s0.chroma.toFixed(1)} -> ${s1.chroma.toFixed(1)}, ${(100 * changedFraction(before, after)).toFixed(1)}% of pixels changed`);
   check(dist < 45, `its mean colour (${s1.mean.map((v) => v.toFixed(0))}) is the photo's (${sp.mean.map((v) => v.toFixed(0))}): distance ${dist.toFixed(1)}`);
-  const rows = await page.locator('#pairs tbody tr').allTextContents();
+  const rows = await page.evaluate(() => [...document.querySelectorAll('#pairs tbody tr')].map((tr) => [...tr.cells].map((c) => c.textContent).join(' ')));
   check(rows.length === 3 && rows.every((r) => / px$/.test(r)), `the pair list shows each point's error: ${rows.join(' | ')}`);
   if (process.env.MAP_SCREENSHOT) await page.screenshot({ path: process.env.MAP_SCREENSHOT });
 
   // ---- move / rotate / zoom buttons ----
+  let prev = after;
   for (const [sel, what] of [['[data-nav=rotate][data-axis=y][data-sign="1"]', 'rotate +Y'], ['[data-nav=zoom][data-sign="1"]', 'zoom +'],
     ['[data-nav=move][data-axis=x][data-sign="1"]', 'move +X'], ['[data-nav=rotate][data-axis=z][data-sign="-1"]', 'rotate -Z']]) {
-    const a = await meshShot(page);
     await page.click('#nav ' + sel);
     const b = await meshShot(page);
-    check(changedFraction(a, b) > 0.01, `${what} changes the view (${(100 * changedFraction(a, b)).toFixed(1)}%)`);
+    check(changedFraction(prev, b) > 0.01, `${what} changes the view (${(100 * changedFraction(prev, b)).toFixed(1)}%)`);
+    prev = b;
   }
   await page.click('#nav [data-nav=reset]');
-  const back = await meshShot(page);
+  const back = await meshShot(page, 'map_3_reset');
   check(changedFraction(after, back) < 0.02, `Reset view is the front view again (${(100 * changedFraction(after, back)).toFixed(1)}% differ)`);
 
   // ---- Save ----
@@ -256,7 +259,7 @@ try {
     const n = (await state(page, 'pairs')).length;
     check(n === 2 && await page.isDisabled('#map-run'), `Delete removes it: ${n} pairs, Map disabled ("${await page.textContent('#map-reason')}")`);
   }
-  console.log(`note: page session ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  console.log(`note: Map took ${mapMs} ms; page session ${((Date.now() - t0) / 1000).toFixed(1)} s`);
 } catch (e) {
   failures++;
   console.log('FAIL ' + (e.stack || e));

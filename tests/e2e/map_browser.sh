@@ -59,7 +59,7 @@ for y in range(h - 1, -1, -1):
         row += bytes([p[2], p[1], p[0]])
     data += row + b"\0" * (stride - len(row))
 open(tmp + "/photo.bmp", "wb").write(b"BM" + struct.pack("<IHHI", 54 + len(data), 0, 0, 54) +
-    struct.pack("<iiHHIIiiII", 40, w, h, 1, 24, 0, len(data), 2835, 2835, 0, 0) + data)
+    struct.pack("<IiiHHIIiiII", 40, w, h, 1, 24, 0, len(data), 2835, 2835, 0, 0) + data)
 V = [list(map(float, l.split()[1:4])) for l in open(spot) if l.startswith("v ")]
 F = [[int(x.split("/")[0]) - 1 for x in l.split()[1:4]] for l in open(spot) if l.startswith("f ")]
 N = [[0.0, 0.0, 0.0] for _ in V]

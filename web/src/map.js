@@ -75,7 +75,10 @@ function setupScene() {
   controls = new OrbitControls(camera, canvas);
   controls.enableDamping = false;
   controls.screenSpacePanning = true;
-  controls.addEventListener('change', placeMarkers);
+  let dragging = false;
+  controls.addEventListener('start', () => { dragging = true; });
+  controls.addEventListener('end', () => { dragging = false; });
+  controls.addEventListener('change', () => { if (dragging) framed = false; placeMarkers(); });
   let down = null;
   canvas.addEventListener('pointerdown', (e) => { down = { x: e.clientX, y: e.clientY }; });
   canvas.addEventListener('pointerup', (e) => {
@@ -83,6 +86,7 @@ function setupScene() {
     down = null;
   });
   window.addEventListener('resize', resize);
+  new ResizeObserver(resize).observe(canvas);
   resize();
   requestAnimationFrame(frame);
 }
@@ -92,6 +96,7 @@ function resize() {
   renderer.setSize(canvas.clientWidth, canvas.clientHeight, false);
   camera.aspect = canvas.clientWidth / Math.max(1, canvas.clientHeight);
   camera.updateProjectionMatrix();
+  if (framed && rawMesh) frontView();  // the model stays framed until the user moves it
   fitPhoto();
   placeMarkers();
 }
@@ -103,7 +108,9 @@ function frame() {
   frames++;
 }
 
+let framed = false;  // the view is frontView()'s, not moved since
 function frontView() {
+  framed = true;
   pivot.quaternion.identity();
   pivot.position.copy(sphere.center);
   holder.position.copy(sphere.center).negate();
@@ -496,6 +503,7 @@ async function runSave() {
 function nav(kind, axis, sign) {
   const step = sphere.radius * 0.1;
   if (kind === 'reset') { frontView(); return; }
+  framed = false;
   if (kind === 'zoom') {
     const d = camera.position.clone().sub(controls.target);
     d.multiplyScalar(sign > 0 ? 1 / 1.25 : 1.25);
@@ -545,10 +553,10 @@ function setupUi(start) {
 }
 
 export async function startMap() {
-  setupScene();
   const start = await api('state');
   m.output = start.output;
-  setupUi(start);
+  setupUi(start);  // shows the mapping layout first, so that the canvas has its size
+  setupScene();
   try {
     if (start.mesh) await loadMeshFromServer(start.mesh);
     if (start.photo) await loadPhotoFromServer(start.photo);
@@ -576,5 +584,6 @@ window.__map = {
   vertexClient,
   pixelClient,
   vertexPosition(id) { return [positions[id * 3], positions[id * 3 + 1], positions[id * 3 + 2]]; },
+  get view() { return { camera: camera.position.toArray(), target: controls.target.toArray(), pivot: pivot.position.toArray(), quat: pivot.quaternion.toArray(), zoom: camera.zoom, aspect: camera.aspect, canvas: [renderer.domElement.width, renderer.domElement.height] }; },
   meshRect() { const r = $('mesh-view').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; },
 };
