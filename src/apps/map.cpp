@@ -248,9 +248,10 @@ json run_map(MapSession& s, std::string_view body) {
     resolution = s.resolution;
   }
   so.photo.resolution = resolution;
-  const std::vector<io::LandmarkEntry> entries = io::parse_landmarks(body, "landmarks");
-  const std::vector<Landmark> lm = mesh_landmarks(mesh, entries, "landmarks");
-  SinglePhotoResult r = texture_from_landmarks(std::move(mesh), photo, Image{}, lm, so, {mesh_name, photo_name, "landmarks"});
+  const std::string pairs = "the picked pairs";  // what errors and warnings about the landmarks name
+  const std::vector<io::LandmarkEntry> entries = io::parse_landmarks(body, pairs);
+  const std::vector<Landmark> lm = mesh_landmarks(mesh, entries, pairs);
+  SinglePhotoResult r = texture_from_landmarks(std::move(mesh), photo, Image{}, lm, so, {mesh_name, photo_name, pairs});
   std::string glb = glb_bytes(r.mesh, s.tmp);
   const std::string lmfile = landmarks_file(entries, mesh_name, photo_name, projection);
   const LandmarkFit& f = r.fit;

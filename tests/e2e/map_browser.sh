@@ -98,6 +98,48 @@ if [ -f "$tmp/saved.glb" ]; then
   else
     echo "FAIL texture --image --landmarks on the saved landmarks: $(cat "$tmp/err")"; fail=1
   fi
+  # The API without the page: MESH PHOTO --landmarks at start, Map, Save as OBJ + MTL + PNG.
+  "$py" - "$TEXFORGE" "$tmp" <<'PY' || fail=1
+import json, os, re, subprocess, sys, urllib.request, urllib.error
+texforge, tmp = sys.argv[1:3]
+bad = 0
+def check(ok, what):
+    global bad
+    print(("ok   " if ok else "FAIL ") + what)
+    bad += not ok
+def call(base, path, body=None):
+    req = urllib.request.Request(base + path, data=body, method="POST" if body is not None else "GET")
+    try:
+        with urllib.request.urlopen(req, timeout=60) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+for out in ["", tmp + "/api/saved.obj"]:
+    args = [texforge, "map", tmp + "/spot.wrl", tmp + "/photo.bmp", "--landmarks", tmp + "/saved.landmarks.json",
+            "--projection", "parallel", "--resolution", "64", "--no-browser"] + (["-o", out] if out else [])
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    base = re.search(r"(http://\S+)", proc.stdout.readline()).group(1)
+    st = call(base, "api/state")[1]
+    check(len(st["landmarks"]) == 3 and st["mesh"]["name"] == "spot.wrl" and st["photo"]["width"] > 0,
+          "map MESH PHOTO --landmarks: loaded at start with 3 pairs")
+    code, j = call(base, "api/save", b"{}")
+    check(code == 422 and "Map first" in j.get("error", "") if out else "-o" in j.get("error", ""),
+          "Save before Map / without -o: %s" % j.get("error"))
+    code, j = call(base, "api/map", json.dumps({"landmarks": st["landmarks"], "projection": "parallel"}).encode())
+    check(code == 200 and j["camera"] == "parallel", "POST api/map -> %s %s" % (code, j.get("error", "rms %.3f" % j.get("rms_px", -1))))
+    code, j = call(base, "api/map", json.dumps({"landmarks": st["landmarks"][:2], "projection": "parallel"}).encode())
+    check(code == 422 and "3" in j.get("error", ""), "Map with 2 pairs: %s" % j.get("error"))
+    if out:
+        os.makedirs(tmp + "/api", exist_ok=True)
+        code, j = call(base, "api/save", b"{}")
+        files = [tmp + "/api/" + f for f in ("saved.obj", "saved.mtl", "saved_texture.png", "saved.landmarks.json")]
+        check(code == 200 and all(os.path.getsize(f) > 0 for f in files if os.path.exists(f)) and all(map(os.path.exists, files)),
+              "Save as OBJ writes .obj .mtl _texture.png .landmarks.json: %s" % (j.get("written") or j.get("error")))
+        check("map_Kd saved_texture.png" in open(files[1]).read(), "the MTL names the texture")
+    proc.send_signal(2)
+    check(proc.wait(timeout=10) == 0, "stops on SIGINT")
+sys.exit(1 if bad else 0)
+PY
 else
   echo "FAIL Save wrote no $tmp/saved.glb"; fail=1
 fi
