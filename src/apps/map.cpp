@@ -393,6 +393,8 @@ web::HttpResponse handle(MapSession& s, const web::HttpRequest& r, const std::st
     return json_response(422, {{"error", e.what()}});
   } catch (const std::bad_alloc&) {
     return json_response(413, {{"error", "out of memory for this file"}});
+  } catch (const std::exception& e) {  // a bug or the file system (the temporary folder): still one line
+    return json_response(500, {{"error", std::string("internal error: ") + e.what()}});
   }
 }
 
