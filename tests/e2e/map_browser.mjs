@@ -179,6 +179,39 @@ try {
     const d = px ? Math.hypot(px[0] - p.pixel[0], px[1] - p.pixel[1]) : Infinity;
     check(d < 1.5, `photo click ${i + 1} at (${p.pixel.map((v) => v.toFixed(1))}) gives (${px && px.map((v) => v.toFixed(1))}), ${d.toFixed(2)} px off`);
   }
+  // Zoomed in 4 steps about the first point: the marker stays on it, a click is finer.
+  {
+    const p = picks.picks[0];
+    const q = await page.evaluate(([x, y]) => window.__map.pixelClient(x, y), p.pixel);
+    await page.mouse.move(q.x + 15, q.y + 15);
+    for (let k = 0; k < 4; k++) await page.mouse.wheel(0, -100);
+    await page.waitForFunction(() => Number(document.body.dataset.photoZoom) > 2.4, null, { timeout: 5000 });
+    const mk = await page.locator('#photo-marks .mk').first().boundingBox();
+    const q2 = await page.evaluate(([x, y]) => window.__map.pixelClient(x, y), (await state(page, 'pairs'))[0].pixel);
+    check(Math.hypot(mk.x + mk.width / 2 - q2.x, mk.y + mk.height / 2 - q2.y) < 1.5,
+      `wheel zooms the photo (${await page.evaluate(() => document.body.dataset.photoZoom)}x) and marker 1 stays on its pixel`);
+    const before = (await state(page, 'pairs'))[0].pixel;
+    const mkc = [mk.x + mk.width / 2, mk.y + mk.height / 2];
+    await page.mouse.move(mkc[0], mkc[1]);
+    await page.mouse.down();
+    await page.mouse.move(mkc[0] + 2.6, mkc[1] + 2, { steps: 2 });
+    await page.mouse.up();
+    const moved = (await state(page, 'pairs'))[0].pixel;
+    const dpx = Math.hypot(moved[0] - before[0], moved[1] - before[1]);
+    check(dpx > 0.3 && dpx < 2.5, `zoomed in, a 3-pixel marker drag moves the point by ${dpx.toFixed(2)} photo pixels`);
+    // Put it back exactly (at 1x a click could not be this precise) and zoom out again.
+    await page.mouse.move(mkc[0] + 2.6, mkc[1] + 2);
+    await page.mouse.down();
+    await page.mouse.move(mkc[0], mkc[1], { steps: 2 });
+    await page.mouse.up();
+    const back = (await state(page, 'pairs'))[0].pixel;
+    // Pointer events land on whole CSS pixels: zoomed in, that is a fraction of a photo pixel.
+    const err = Math.hypot(back[0] - before[0], back[1] - before[1]);
+    const cssPx = await page.evaluate(() => window.__map.photo.width / document.getElementById('photo-img').getBoundingClientRect().width);
+    check(err <= Math.SQRT2 * cssPx + 1e-6 && cssPx < 0.6, `and back to within ${err.toFixed(2)} photo pixels (one CSS pixel is ${cssPx.toFixed(2)} here)`);
+    for (let k = 0; k < 6; k++) await page.mouse.wheel(0, 100);
+    await page.waitForFunction(() => Number(document.body.dataset.photoZoom) === 1, null, { timeout: 5000 });
+  }
   check(await page.locator('#mesh-marks .mk').count() === 3 && await page.locator('#photo-marks .mk').count() === 3,
     'three numbered markers on each side');
   await page.selectOption('#projection', 'perspective');

@@ -224,16 +224,35 @@ function vertexClient(id) {
 }
 
 // ---- the photo ----
+// The photo fitted whole into its pane, times photoZoom (wheel), moved by photoPan (drag), in CSS px.
+let photoZoom = 1, photoPan = [0, 0];
 function fitPhoto() {
   const wrap = $('photo-wrap'), pane = $('photo-pane');
   if (!m.photo) return;
   const pw = pane.clientWidth - 12, ph = pane.clientHeight - 12;
-  const s = Math.min(pw / m.photo.width, ph / m.photo.height);
+  const s = Math.min(pw / m.photo.width, ph / m.photo.height) * photoZoom;
   const w = m.photo.width * s, h = m.photo.height * s;
   wrap.style.width = w + 'px';
   wrap.style.height = h + 'px';
-  wrap.style.left = (pane.clientWidth - w) / 2 + 'px';
-  wrap.style.top = (pane.clientHeight - h) / 2 + 'px';
+  wrap.style.left = (pane.clientWidth - w) / 2 + photoPan[0] + 'px';
+  wrap.style.top = (pane.clientHeight - h) / 2 + photoPan[1] + 'px';
+}
+
+// Wheel over the photo: zoom about the cursor (the pixel under it stays there), 1x to 32x.
+function zoomPhoto(e) {
+  if (!m.photo) return;
+  e.preventDefault();
+  const at = pixelFromClient(e.clientX, e.clientY);
+  photoZoom = Math.min(32, Math.max(1, photoZoom * (e.deltaY < 0 ? 1.25 : 0.8)));
+  if (photoZoom === 1) photoPan = [0, 0];
+  fitPhoto();
+  if (photoZoom > 1) {
+    const q = pixelClient(at[0], at[1]);
+    photoPan = [photoPan[0] + e.clientX - q.x, photoPan[1] + e.clientY - q.y];
+    fitPhoto();
+  }
+  placeMarkers();
+  document.body.dataset.photoZoom = String(photoZoom);
 }
 
 // Photo pixel (texforge's convention: the top-left pixel's centre is (0.5, 0.5)) <-> client.
@@ -352,6 +371,7 @@ function changed() {
   const reason = mapBlocker();
   $('map-run').disabled = reason !== '';
   $('map-reason').textContent = reason;
+  $('map-reason').title = reason;
   $('pair-delete').disabled = !(m.selected >= 0 && m.selected < m.pairs.length);
   document.body.dataset.pairs = String(complete().length);
   document.body.dataset.mapReady = reason === '' ? '1' : '0';
@@ -412,6 +432,8 @@ async function loadPhotoFromServer(info) {
   await img.decode();
   m.photo = info;
   m.mapped = null;
+  photoZoom = 1;
+  photoPan = [0, 0];
   $('photo-wrap').hidden = false;
   $('photo-hint').hidden = true;
   document.body.dataset.photo = info.name;
@@ -423,8 +445,8 @@ async function loadPhotoFromServer(info) {
 function resetResult() {
   dropTextured();
   $('map-save').disabled = true;
-  $('map-download').hidden = true;
-  $('landmarks-download').hidden = true;
+  $('map-download').classList.add('off');
+  $('landmarks-download').classList.add('off');
   $('map-result').textContent = '';
 }
 
@@ -472,10 +494,10 @@ async function runMap() {
     $('map-save').title = m.output ? `write ${m.output}` : 'start texforge map with -o OUT.glb to save here (or use Download)';
     const dl = $('map-download');
     dl.href = j.result;
-    dl.hidden = false;
+    dl.classList.remove('off');
     const ll = $('landmarks-download');
     ll.href = 'api/landmarks.json?v=' + j.version;
-    ll.hidden = false;
+    ll.classList.remove('off');
     const loo = j.loo_rms_px === null ? 'leave-one-out: needs more points than the fit has unknowns' : `leave-one-out RMS ${j.loo_rms_px.toFixed(2)} px`;
     $('map-result').textContent = `${j.camera} camera\nRMS ${j.rms_px.toFixed(2)} px\n${loo}\nfacing ${j.facing.toFixed(2)}\n` +
       `${j.faces_unseen} of ${j.faces} faces unseen` + (j.warnings.length ? '\n' + j.warnings.join('\n') : '');
@@ -543,13 +565,31 @@ function setupUi(start) {
   window.addEventListener('keydown', (e) => {
     if ((e.key === 'Delete' || e.key === 'Backspace') && e.target.tagName !== 'INPUT' && e.target.tagName !== 'SELECT') deleteSelected();
   });
+  // On the photo: a click picks a pixel, a drag pans (when zoomed in), the wheel zooms.
   const wrap = $('photo-wrap');
   let down = null;
-  wrap.addEventListener('pointerdown', (e) => { if (e.target.id === 'photo-img') down = { x: e.clientX, y: e.clientY }; });
+  wrap.addEventListener('pointerdown', (e) => {
+    if (e.target.id !== 'photo-img') return;
+    down = { x: e.clientX, y: e.clientY, pan: photoPan.slice(), panning: false };
+    wrap.setPointerCapture(e.pointerId);
+  });
+  wrap.addEventListener('pointermove', (e) => {
+    if (!down) return;
+    const dx = e.clientX - down.x, dy = e.clientY - down.y;
+    if (!down.panning && Math.hypot(dx, dy) < CLICK_PX) return;
+    down.panning = true;
+    if (photoZoom > 1) {
+      photoPan = [down.pan[0] + dx, down.pan[1] + dy];
+      fitPhoto();
+      placeMarkers();
+    }
+  });
   wrap.addEventListener('pointerup', (e) => {
-    if (down && Math.hypot(e.clientX - down.x, e.clientY - down.y) < CLICK_PX) pickPhoto(e.clientX, e.clientY);
+    if (down && !down.panning) pickPhoto(e.clientX, e.clientY);
     down = null;
   });
+  wrap.addEventListener('pointercancel', () => { down = null; });
+  $('photo-pane').addEventListener('wheel', zoomPhoto, { passive: false });
 }
 
 export async function startMap() {
