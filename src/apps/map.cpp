@@ -51,40 +51,6 @@ using json = nlohmann::ordered_json;
 std::atomic<bool> map_stop{false};
 extern "C" void on_map_stop_signal(int) { map_stop = true; }
 
-// The value of `key` in the target's query string, percent-decoded ('+' is a space); nullopt
-// when absent or badly encoded.
-std::optional<std::string> query_value(std::string_view target, std::string_view key) {
-  const size_t q = target.find('?');
-  if (q == std::string_view::npos) return std::nullopt;
-  std::string_view rest = target.substr(q + 1);
-  rest = rest.substr(0, rest.find('#'));
-  while (!rest.empty()) {
-    const size_t amp = rest.find('&');
-    const std::string_view pair = rest.substr(0, amp);
-    rest = amp == std::string_view::npos ? std::string_view() : rest.substr(amp + 1);
-    const size_t eq = pair.find('=');
-    if (pair.substr(0, eq) != key) continue;
-    const std::string_view raw = eq == std::string_view::npos ? std::string_view() : pair.substr(eq + 1);
-    std::string out;
-    for (size_t i = 0; i < raw.size(); ++i) {
-      if (raw[i] == '+') {
-        out += ' ';
-      } else if (raw[i] == '%') {
-        if (i + 2 >= raw.size()) return std::nullopt;
-        auto hex = [](char c) { return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1; };
-        const int hi = hex(raw[i + 1]), lo = hex(raw[i + 2]);
-        if (hi < 0 || lo < 0) return std::nullopt;
-        out += char(hi * 16 + lo);
-        i += 2;
-      } else {
-        out += raw[i];
-      }
-    }
-    return out;
-  }
-  return std::nullopt;
-}
-
 // The paper's checks on a file name: there is one, and it has one of the accepted types.
 std::string checked_name(const std::optional<std::string>& name, const std::vector<std::string>& types, const char* what) {
   if (!name || name->empty()) throw Error(std::string("no ") + what + " file name given (empty path)");
@@ -359,7 +325,7 @@ web::HttpResponse handle(MapSession& s, const web::HttpRequest& r, const std::st
       return bytes_response("application/json", s.result_landmarks);
     }
     if (path == "/api/mesh" && post) {
-      const std::string name = checked_name(query_value(r.target, "name"), mesh_types, "mesh");
+      const std::string name = checked_name(web::query_value(r.target, "name"), mesh_types, "mesh");
       if (body.empty()) throw Error(name, "the file is empty");
       io::ReadReport rr;
       Mesh mesh = checked_mesh(io::read_mesh(body, *io::mesh_format_from_path(name), io::Source{name, "", {}}, &rr), name);
@@ -370,7 +336,7 @@ web::HttpResponse handle(MapSession& s, const web::HttpRequest& r, const std::st
       return json_response(200, j);
     }
     if (path == "/api/photo" && post) {
-      const std::string name = checked_name(query_value(r.target, "name"), photo_types, "photo");
+      const std::string name = checked_name(web::query_value(r.target, "name"), photo_types, "photo");
       if (body.empty()) throw Error(name, "the file is empty");
       Image img;
       try {

@@ -78,6 +78,10 @@ ParseResult parse_request_head(std::string_view buffer, const BodyRule& bodies =
 // The query and fragment are dropped; "/" becomes "/index.html".
 std::optional<std::string> site_path(std::string_view target);
 
+// The value of `key` in the target's query string ("/api/mesh?name=a%20b.obj" -> "a b.obj"),
+// percent-decoded, '+' as a space; nullopt when the key is absent or its value badly encoded.
+std::optional<std::string> query_value(std::string_view target, std::string_view key);
+
 struct HttpResponse {
   int status = 200;
   std::string content_type;

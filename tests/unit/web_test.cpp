@@ -113,6 +113,18 @@ TEST(WebHttp, BodiesOnlyUnderTheApiPrefixAndBounded) {
   EXPECT_EQ(status_of(head), ParseStatus::bad_request);  // the default rule: no bodies anywhere
 }
 
+TEST(WebHttp, QueryValueDecodes) {
+  EXPECT_EQ(query_value("/api/mesh?name=face.wrl", "name"), "face.wrl");
+  EXPECT_EQ(query_value("/api/mesh?x=1&name=my%20face+2.wrl#frag", "name"), "my face 2.wrl");
+  EXPECT_EQ(query_value("/api/mesh?name=", "name"), "");
+  EXPECT_EQ(query_value("/api/mesh?name", "name"), "");
+  EXPECT_EQ(query_value("/api/mesh?name=%2e%2e%2fx", "name"), "../x");  // a name, never a path: the API only reads its extension
+  for (const char* none : {"/api/mesh", "/api/mesh?names=a", "/api/mesh?x=name", "/api/mesh#?name=a"})
+    EXPECT_FALSE(query_value(none, "name").has_value()) << none;
+  for (const char* bad : {"/api/mesh?name=a%", "/api/mesh?name=a%2", "/api/mesh?name=%zz"})
+    EXPECT_FALSE(query_value(bad, "name").has_value()) << bad;
+}
+
 TEST(WebHttp, RespondSendsApiPathsToTheHandler) {
   const Site site = tiny_site();
   Api api;
