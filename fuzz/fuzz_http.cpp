@@ -38,6 +38,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         !(with_api && resp.body.rfind("API", 0) == 0))
       std::abort();
     if (path && path->find("/../") != std::string::npos) std::abort();
+    (void)query_value(r.request.target, "name");
     (void)response_head(resp, resp.body.size(), r.request.keep_alive);
   }
   return 0;
