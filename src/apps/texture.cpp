@@ -30,12 +30,21 @@ nlohmann::ordered_json camera_json(const Camera& c) {
 
 }  // namespace
 
+// Single-photo mode's default grazing limit (faces seen more obliquely are filled instead of
+// stretched): chosen by the held-out-view PSNR sweep in bench/RESULTS.md ("Single-photo accuracy").
+constexpr float kSinglePhotoMinCos = 0.3f;
+
 Run add_texture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string mesh, cameras, images, masks, output, report, selection = "mrf";
     std::string image, landmarks, landmark_model = "auto", save_camera;
     PhotoTextureOptions p;
     bool keep_uvs = false, no_outliers = false, no_leveling = false, no_exposure = false, json = false, half_pixel = false;
+    bool refine = false, vertex_colors = false;
+    double refine_pixels = 64;
+    int refine_levels = 6;
+    std::string fill = "auto", fill_color;
+    float min_cos = -1.f;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("MESH", o->mesh, "Mesh to texture (.obj .ply .off .stl .wrl .gltf .glb)")->required();
@@ -68,6 +77,30 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--seam-blend", o->p.seam_blend,
                  "Local seam blending (Poisson) strip width in texels (-1: resolution/512; 0: off)")
       ->check(CLI::Range(-1, 1024));
+  app.add_option("--fill", o->fill,
+                 "Faces no photo sees: nearest (nearest seen colour along the surface), color (--fill-color), "
+                 "atlas (nearest seen texel in the atlas); auto: nearest with --image, atlas with --cameras")
+      ->check(CLI::IsMember({"auto", "nearest", "color", "atlas"}))
+      ->capture_default_str();
+  app.add_option("--fill-color", o->fill_color, "Base colour R,G,B (0-255, sRGB) for unseen faces (implies --fill color)");
+  app.add_option("--min-cos", o->min_cos,
+                 "Faces a photo sees more obliquely than this cosine are unseen in it (-1: auto, 0.1 for --cameras, "
+                 "0.3 for --image)")
+      ->check(CLI::Range(-1.0, 0.99))
+      ->capture_default_str();
+  auto* refine = app.add_flag("--refine", o->refine,
+                              "Single-photo mode: subdivide the faces the photo sees until each covers at most "
+                              "--refine-pixels photo pixels (before unwrapping)");
+  app.add_option("--refine-pixels", o->refine_pixels, "Largest photo area of a refined face, pixels")
+      ->check(CLI::Range(1.0, 1e9))
+      ->capture_default_str();
+  app.add_option("--refine-levels", o->refine_levels, "Most subdivision passes of --refine (each halves long edges)")
+      ->check(CLI::Range(1, 12))
+      ->capture_default_str();
+  auto* vcol = app.add_flag("--vertex-colors", o->vertex_colors,
+                            "Single-photo mode: write per-vertex colours sampled from the photo's texture instead of a texture");
+  refine->needs(image);
+  vcol->needs(image);
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print the JSON report on stdout");
@@ -85,11 +118,27 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     o->p.outlier_rejection = !o->no_outliers;
     o->p.level_seams = !o->no_leveling;
     o->p.normalize_exposure = !o->no_exposure;
+    const bool single = !o->image.empty();
+    if (!o->fill_color.empty()) {
+      int rgb[3];
+      char end = 0;
+      if (std::sscanf(o->fill_color.c_str(), "%d,%d,%d%c", &rgb[0], &rgb[1], &rgb[2], &end) != 3 || rgb[0] < 0 ||
+          rgb[0] > 255 || rgb[1] < 0 || rgb[1] > 255 || rgb[2] < 0 || rgb[2] > 255)
+        throw Error("--fill-color", "expected R,G,B with each 0-255, got '" + o->fill_color + "'");
+      o->p.fill_color = {rgb[0] / 255.f, rgb[1] / 255.f, rgb[2] / 255.f};
+      if (o->fill == "auto") o->fill = "color";
+      else if (o->fill != "color") throw Error("--fill-color", "needs --fill color (or no --fill), not --fill " + o->fill);
+    }
+    if (o->fill == "color" && o->fill_color.empty()) throw Error("--fill", "color needs --fill-color R,G,B");
+    if (o->fill == "auto") o->fill = single ? "nearest" : "atlas";
+    o->p.unseen_fill = o->fill == "nearest" ? UnseenFill::surface : o->fill == "color" ? UnseenFill::color : UnseenFill::atlas;
+    o->p.min_cos = o->min_cos >= 0 ? o->min_cos : single ? kSinglePhotoMinCos : 0.1f;
     std::vector<PhotoView> views;
     LandmarkFit landmark_fit;
     PhotoTextureReport r;
     Image tex;
     bool unwrapped = false;
+    SubdivideReport refine_report;
     if (!o->image.empty()) {
       SinglePhotoOptions so;
       so.model = o->landmark_model == "orthographic"  ? LandmarkModel::orthographic
@@ -97,6 +146,10 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
                                                       : LandmarkModel::automatic;
       so.keep_uvs = o->keep_uvs;
       so.photo = o->p;
+      so.refine = o->refine;
+      so.refine_pixels = o->refine_pixels;
+      so.subdivide.max_levels = o->refine_levels;
+      so.vertex_colors = o->vertex_colors;
       const Image photo = load_photo(o->image);
       const Image mask = o->masks.empty() ? Image{} : load_mask(o->masks, fs::path(o->image).filename().string(), photo);
       const std::vector<Landmark> lm = mesh_landmarks(mesh, io::read_landmarks(o->landmarks), o->landmarks);
@@ -107,6 +160,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       landmark_fit = sp.fit;
       r = sp.report;
       unwrapped = sp.unwrapped;
+      refine_report = sp.refine;
       views.resize(1);
     } else {
       // Decoded on demand by the photo module (memory stays flat in the number of photos).
@@ -122,8 +176,13 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       for (const std::string& w : r.warnings) print_warning(o->mesh + ": " + w);
     }
 
-    // One material with the texture; the PNG is embedded (glTF) or written beside the OBJ.
+    // One material with the texture; the PNG is embedded (glTF) or written beside the OBJ. With
+    // --vertex-colors: the colours only (glTF multiplies COLOR_0 by the texture: not both).
     const fs::path out(o->output);
+    if (o->vertex_colors) {
+      mesh.textures.clear();
+      mesh.materials = {Material{"photo_vertex_colors"}};
+    } else {
     std::vector<uint8_t> png = !o->image.empty() ? std::move(mesh.textures[0].data) : io::encode_image(tex, ".png");
     Texture t;
     t.uri = out.stem().string() + "_texture.png";
@@ -141,6 +200,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     mat.name = "photo_texture";
     mat.base_color_texture = 0;
     mesh.materials = {mat};
+    }
     if (mesh.segments.empty()) {
       mesh.segments.push_back({"mesh", 0});
       mesh.face_segment.assign(mesh.triangles.size(), 0);
@@ -181,6 +241,20 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     j["faces_per_view"] = r.faces_per_view;
     j["texels"] = r.texels;
     j["texels_unseen"] = r.texels_unseen;
+    j["texels_unseen_fraction"] = r.texels ? double(r.texels_unseen) / double(r.texels) : 0.0;
+    j["area_unseen_fraction"] = r.area > 0 ? r.area_unseen / r.area : 0.0;
+    j["fill"] = o->fill;
+    j["min_cos"] = o->p.min_cos;
+    if (single) {
+      j["refine"] = o->refine ? nlohmann::ordered_json{{"faces_before", refine_report.faces_before},
+                                                       {"faces_after", refine_report.faces_after},
+                                                       {"vertices_after", refine_report.vertices_after},
+                                                       {"passes", refine_report.passes},
+                                                       {"still_large", refine_report.still_large},
+                                                       {"max_pixels", o->refine_pixels}}
+                              : nlohmann::ordered_json();
+      j["vertex_colors"] = o->vertex_colors;
+    }
     j["texels_blended"] = r.texels_blended;
     j["resolution"] = o->p.resolution;
     j["selection"] = o->selection;

@@ -311,6 +311,16 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
     for (int k = 0; k < 3; ++k)
       if (adj[3 * f + k] != kNoFace && adj[3 * f + k] > f && lab.label[adj[3 * f + k]] != lab.label[f]) ++report.seam_edges;
   }
+  for (size_t f = 0; f < F; ++f) {
+    const double a = triangle_area(mesh, f);
+    report.area += a;
+    if (lab.label[f] == 0) report.area_unseen += a;
+  }
+  // Colours for the unseen faces' texels (linear RGB per vertex), unless the atlas fill is asked for.
+  std::vector<Vec3f> fill_vertex;
+  if (o.unseen_fill == UnseenFill::surface && report.faces_unseen > 0) fill_vertex = unseen_vertex_colors(mesh, lab.label, cand);
+  const Vec3f fill_linear{srgb_to_linear(std::clamp(o.fill_color.x, 0.f, 1.f)), srgb_to_linear(std::clamp(o.fill_color.y, 0.f, 1.f)),
+                          srgb_to_linear(std::clamp(o.fill_color.z, 0.f, 1.f))};
   report.seconds_selection = seconds_since(t0);
 
   t0 = Clock::now();
@@ -357,6 +367,7 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
   t0 = Clock::now();
   Image tex = make_image(R, R, 3, PixelType::u8, ColorSpace::srgb);
   std::vector<uint16_t> patch(size_t(R) * R, 0);  // per texel: its view + 1 (0: no colour)
+  std::vector<uint8_t> filled(o.unseen_fill == UnseenFill::atlas ? 0 : size_t(R) * R, 0);  // unseen texels given a fill
   std::vector<SeamTexel> seam_texels;
   std::atomic<uint64_t> texels{0}, unseen{0};
   std::mutex progress_mutex, seam_mutex;
@@ -391,13 +402,26 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
             sum = sum + col, ++count;
           }
           ++n_tex;
+          const uint32_t texel = tile.texel[i];
+          uint8_t* dst = tex.data.data() + size_t(texel) * 3;
           if (count == 0) {
             ++n_unseen;
+            if (o.unseen_fill == UnseenFill::atlas) continue;
+            Vec3f c = fill_linear;
+            if (!fill_vertex.empty()) {
+              c = {0, 0, 0};
+              for (uint32_t s = tile.start[i]; s < tile.start[i + 1]; ++s) {
+                const TexelSample& smp = tile.samples[s];
+                const Tri& t = mesh.triangles[smp.face];
+                c = c + fill_vertex[t[0]] * (1.f - smp.w1 - smp.w2) + fill_vertex[t[1]] * smp.w1 + fill_vertex[t[2]] * smp.w2;
+              }
+              c = c * (1.f / float(tile.start[i + 1] - tile.start[i]));
+            }
+            for (int k = 0; k < 3; ++k) dst[k] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c[k], 0.f, 1.f))));
+            filled[texel] = 1;
             continue;
           }
           const Vec3f c = sum * (1.f / float(count));
-          const uint32_t texel = tile.texel[i];
-          uint8_t* dst = tex.data.data() + size_t(texel) * 3;
           dst[0] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.x, 0.f, 1.f))));
           dst[1] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.y, 0.f, 1.f))));
           dst[2] = uint8_t(std::lround(255.f * linear_to_srgb(std::clamp(c.z, 0.f, 1.f))));
@@ -445,15 +469,18 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
   report.seconds_blending = seconds_since(t0);
   t0 = Clock::now();
   std::vector<uint8_t> seen(patch.size());
-  for (size_t i = 0; i < patch.size(); ++i) seen[i] = patch[i] != 0;
+  for (size_t i = 0; i < patch.size(); ++i) seen[i] = patch[i] != 0 || (!filled.empty() && filled[i]);
   patch = {};
   report.texels = texels, report.texels_unseen = unseen;
-  // Unseen texels and the gutters take the nearest seen texel's colour.
+  // The gutters (and with UnseenFill::atlas the unseen texels) take the nearest seen texel's colour.
   dilate_gutters(tex, seen, o.padding);
   report.seconds_texture += seconds_since(t0);
   if (report.faces_unseen > 0)
     report.warnings.push_back(std::to_string(report.faces_unseen) + " of " + std::to_string(F) +
-                              " faces are seen by no photo: filled from their neighbours");
+                              " faces are seen by no photo: filled " +
+                              (o.unseen_fill == UnseenFill::atlas     ? std::string("from their neighbours in the atlas")
+                               : o.unseen_fill == UnseenFill::surface ? std::string("with the nearest seen colour along the surface")
+                                                                      : std::string("with the fill colour")));
   if (out_report) *out_report = std::move(report);
   return tex;
 }

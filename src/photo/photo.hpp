@@ -9,8 +9,8 @@
 // (most frontal view, border faces with a colour jump re-assigned to an in-between view); global
 // seam levelling (per vertex and view colour offsets, sparse least squares, so both sides of
 // every seam agree); then every texel is sampled from its face's photo through the exact camera
-// model (bilinear, linear light) plus the interpolated offset. Unseen texels and gutters take the
-// nearest seen texel's colour.
+// model (bilinear, linear light) plus the interpolated offset. Unseen texels get the fill that
+// PhotoTextureOptions::unseen_fill says; gutters take the nearest seen texel's colour.
 #pragma once
 
 #include <cstdint>
@@ -39,6 +39,14 @@ struct PhotoView {
 
 enum class ViewSelection : uint8_t { mrf, angle };
 
+// What texels of faces no photo sees get. atlas: the nearest seen texel in the atlas (the
+// gutter dilation: stretched pixels, possibly from an unrelated chart next in UV space);
+// surface: the nearest seen colour along the surface (multi-source Dijkstra over the mesh's edges
+// from the vertices of seen faces, seeded with those faces' mean colours, then harmonic smoothing
+// of the unseen vertices' colours; per texel the barycentric blend of its face's vertices);
+// color: `fill_color`.
+enum class UnseenFill : uint8_t { atlas, surface, color };
+
 struct PhotoTextureOptions {
   int resolution = 2048;                     // texture width and height
   int samples = 4;                           // sub-texel samples per texel (a square)
@@ -51,6 +59,8 @@ struct PhotoTextureOptions {
   int seam_blend = -1;                       // local seam blending strip, texels (-1: resolution / 512, min 2; 0: off)
   float border_threshold = 0.08f;            // angle rule: colour jump (linear RGB) that moves a border face
   int padding = -1;                          // gutter texels (-1: fill the whole background)
+  UnseenFill unseen_fill = UnseenFill::atlas;
+  Vec3f fill_color{0.5f, 0.5f, 0.5f};        // sRGB in [0, 1], for UnseenFill::color
 };
 
 struct PhotoTextureReport {
@@ -59,6 +69,7 @@ struct PhotoTextureReport {
   uint32_t rejected_candidates = 0;          // (face, view) pairs removed as outliers
   std::vector<uint32_t> faces_per_view;
   uint64_t texels = 0, texels_unseen = 0;    // covered texels, and those on unseen faces
+  double area = 0, area_unseen = 0;          // surface area, and that of the unseen faces (mesh units^2)
   double energy_initial = 0, energy_final = 0;
   uint64_t texels_blended = 0;               // texels changed by local seam blending
   double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0, seconds_blending = 0;

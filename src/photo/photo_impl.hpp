@@ -34,6 +34,15 @@ std::vector<uint32_t> face_adjacency(const Mesh& mesh);
 uint32_t reject_outliers(Candidates& c);
 
 // Labels: 0 = unseen, v + 1 = view v. The MRF (alpha-expansion, Potts) and the angle rule.
+// Per vertex, a linear RGB colour for filling faces without a label (label 0): vertices of
+// labelled faces take the mean of those faces' candidate colours (their own view's); the others
+// the colour of the nearest such vertex along the mesh's edges (Dijkstra, Euclidean edge lengths),
+// then `smoothing` Jacobi iterations of the umbrella average over the unseen vertices (the seen
+// ones fixed) blur the borders between nearest-seed regions. Vertices that no seen vertex reaches
+// get the mean seed colour.
+std::vector<Vec3f> unseen_vertex_colors(const Mesh& mesh, const std::vector<uint32_t>& label, const Candidates& cand,
+                                        int smoothing = 20);
+
 struct Labeling {
   std::vector<uint32_t> label;
   double energy_initial = 0, energy_final = 0;

@@ -212,6 +212,16 @@ struct SinglePhotoOptions {
   bool keep_uvs = false;            // texture the mesh's own atlas (unwrap when it has none)
   UnwrapOptions unwrap;             // otherwise: a new atlas (pack resolution = photo.resolution)
   PhotoTextureOptions photo;
+  // Refinement (a coarse mesh under a dense photo): before unwrapping, faces the fitted camera
+  // sees (facing it, at least one corner inside the photo; occlusion is not tested) that cover
+  // more than `refine_pixels` photo pixels are subdivided (prepare's subdivide_adaptive: crack-free
+  // longest-edge bisection, Phong-rounded midpoints, original vertices kept).
+  bool refine = false;
+  double refine_pixels = 64;
+  SubdivideOptions subdivide;
+  // Per-vertex colours (sRGB, sampled from the finished texture at each vertex's UVs, so unseen
+  // vertices get the fill) in result.mesh.colors; the texture stays in the result too.
+  bool vertex_colors = false;
 };
 
 struct SinglePhotoResult {
@@ -220,6 +230,8 @@ struct SinglePhotoResult {
   LandmarkFit fit;
   PhotoTextureReport report;
   bool unwrapped = false;
+  bool refined = false;
+  SubdivideReport refine;
   std::vector<std::string> warnings;  // whole lines, naming the input: exact fit, no UVs to keep, the photo stage's
 };
 

@@ -58,6 +58,31 @@ SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Im
   v.camera = r.fit.camera;
   v.image = photo;
   v.mask = mask;
+  if (o.refine) {
+    const Camera cam = r.fit.camera;
+    const Vec3d C = camera_center(cam);
+    const double limit = o.refine_pixels, W = photo.width, H = photo.height;
+    auto seen_and_large = [&](const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+      const Vec3d n = to_double(cross(b - a, c - a));
+      if (!(dot(n, C - to_double(a)) > 0)) return false;  // facing away
+      Vec2d q[3];
+      bool inside = false;
+      const Vec3f* p[3] = {&a, &b, &c};
+      for (int k = 0; k < 3; ++k) {
+        const auto x = project(cam, to_double(*p[k]));
+        if (!x) return false;
+        q[k] = *x;
+        inside = inside || (x->x >= 0 && x->y >= 0 && x->x <= W && x->y <= H);
+      }
+      return inside && 0.5 * std::fabs(cross(q[1] - q[0], q[2] - q[0])) > limit;
+    };
+    mesh = subdivide_adaptive(mesh, seen_and_large, o.subdivide, &r.refine);
+    r.refined = true;
+    if (r.refine.still_large > 0)
+      r.warnings.push_back(names.mesh + ": --refine: " + std::to_string(r.refine.still_large) +
+                           " faces still cover more than " + std::to_string(int(limit)) +
+                           " photo pixels (level or face limit reached)");
+  }
   if (!o.keep_uvs || mesh.uv.empty()) {
     if (o.keep_uvs) r.warnings.push_back(names.mesh + ": the mesh has no UVs to keep: unwrapping");
     UnwrapOptions uo = o.unwrap;
@@ -67,6 +92,30 @@ SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Im
   }
   r.texture = texture_from_photos(mesh, {v}, o.photo, &r.report, progress);
   for (const std::string& w : r.report.warnings) r.warnings.push_back(names.mesh + ": " + w);
+  if (o.vertex_colors) {
+    // Bilinear texture samples at each corner's UV, averaged over the vertex's corners.
+    std::vector<Vec4f> sum(mesh.positions.size(), Vec4f{0, 0, 0, 0});
+    const Image& tx = r.texture;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Vec2f uv = mesh.uv.at(f, k);
+        const double fx = std::clamp(double(uv.x) * tx.width - 0.5, 0.0, tx.width - 1.0);
+        const double fy = std::clamp((1.0 - double(uv.y)) * tx.height - 0.5, 0.0, tx.height - 1.0);
+        const int x0 = int(fx), y0 = int(fy), x1 = std::min(x0 + 1, tx.width - 1), y1 = std::min(y0 + 1, tx.height - 1);
+        const double ax = fx - x0, ay = fy - y0;
+        Vec4f& acc = sum[mesh.triangles[f][k]];
+        for (int c = 0; c < 3; ++c) {
+          auto px = [&](int x, int y) { return double(tx.row<uint8_t>(y)[size_t(x) * tx.channels + size_t(c)]) / 255.0; };
+          const double v = (px(x0, y0) * (1 - ax) + px(x1, y0) * ax) * (1 - ay) + (px(x0, y1) * (1 - ax) + px(x1, y1) * ax) * ay;
+          acc[c] += float(v);
+        }
+        acc.w += 1.f;
+      }
+    mesh.colors.resize(mesh.positions.size());
+    for (size_t v = 0; v < sum.size(); ++v)
+      mesh.colors[v] = sum[v].w > 0 ? Vec4f{sum[v].x / sum[v].w, sum[v].y / sum[v].w, sum[v].z / sum[v].w, 1.f}
+                                    : Vec4f{o.photo.fill_color.x, o.photo.fill_color.y, o.photo.fill_color.z, 1.f};
+  }
   Texture t;
   t.uri = "photo_texture.png";
   t.mime_type = "image/png";

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -173,5 +174,30 @@ struct HausdorffResult {
   double seconds = 0;
 };
 HausdorffResult hausdorff_distance(const Mesh& a, const Mesh& b, const HausdorffOptions& options = {});
+
+// Adaptive, crack-free subdivision: in each pass every face that `split(a, b, c)` (its corner
+// positions) asks for gets its longest edge marked; then every face is re-triangulated by the
+// number of its marked edges (1: bisected, 2: three triangles, the quad cut along its shorter
+// diagonal, 3: four), so a marked edge is split on both of its sides and no T-junction appears
+// (longest-edge bisection, Rivara-style). Passes stop when no face asks, after `max_levels`
+// passes, or when the face count would pass `max_faces`. New vertices sit at edge midpoints,
+// moved by Phong tessellation (Boubekeur & Alexa 2008: the average of the midpoint's projections
+// onto the two end vertices' tangent planes, blended by `smooth`; 0 = flat), so the original
+// vertices stay where they are (landmarks stay valid) and a coarse curved surface gets rounder.
+// Kept: per-vertex colours (averaged), corner UVs and normals (interpolated per face corner, shared
+// across an edge unless it is a seam of that attribute), face segments and charts; tangents are
+// dropped. Closed two-manifold in, closed two-manifold out.
+struct SubdivideOptions {
+  int max_levels = 6;
+  uint32_t max_faces = 2'000'000;
+  float smooth = 0.75f;     // Phong tessellation shape factor in [0, 1]
+};
+struct SubdivideReport {
+  uint32_t faces_before = 0, faces_after = 0, vertices_before = 0, vertices_after = 0;
+  int passes = 0;           // passes that split something
+  uint32_t still_large = 0; // faces `split` still asks for at the end (level or face limit)
+};
+Mesh subdivide_adaptive(const Mesh& mesh, const std::function<bool(const Vec3f&, const Vec3f&, const Vec3f&)>& split,
+                        const SubdivideOptions& options = {}, SubdivideReport* report = nullptr);
 
 }  // namespace texforge

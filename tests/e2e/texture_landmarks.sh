@@ -3,7 +3,9 @@
 # known camera, landmarks = vertices projected through it. The fitted camera (report and
 # --save-camera file) lands near the true one; 3 landmarks warn that the fit is exact and get no
 # leave-one-out error, 8 get one; a mirrored set (two pixels swapped), a pixel outside the photo, a
-# vertex listed twice and a 1x1 photo are one-line errors with exit 1 and no output.
+# vertex listed twice and a 1x1 photo are one-line errors with exit 1 and no output. --refine,
+# --fill-color and --vertex-colors change the mesh, the unseen texels and the output as they say,
+# and the report gives the unseen area; a bad --fill-color is a one-line error.
 set -u
 : "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
 src="$TEXFORGE_SOURCE_DIR"
@@ -118,5 +120,49 @@ expect_error "are on the same 3D point" "$tmp/x3.glb" --image "$photo" --landmar
 expect_error "tiny.png: the photo is 1x1" "$tmp/x4.glb" --image "$tmp/tiny.png" --landmarks "$tmp/lm3.json"
 "$TEXFORGE" texture "$spot" --cameras "$tmp/frames/cameras.json" --save-camera "$tmp/c.json" -o "$tmp/x5.glb" 2>/dev/null
 [ $? -eq 2 ] || die "--save-camera without --image must be a usage error (exit 2)"
+
+# --refine splits the faces the photo sees into <= 4 photo pixels each; --fill-color paints the
+# faces it does not see; the report gives the refinement and the unseen area; --vertex-colors
+# writes colours per vertex and no texture.
+"$TEXFORGE" texture "$spot" --image "$photo" --landmarks "$tmp/lm8.json" --resolution 128 --refine --refine-pixels 4 \
+  --fill-color 200,150,100 -o "$tmp/ref.obj" --json -q > "$tmp/rr.json" 2> "$tmp/er.txt" || die "--refine: $(cat "$tmp/er.txt")"
+"$TEXFORGE" texture "$spot" --image "$photo" --landmarks "$tmp/lm8.json" --resolution 128 --vertex-colors \
+  -o "$tmp/vc.obj" --json -q > "$tmp/rv.json" 2> "$tmp/ev.txt" || die "--vertex-colors: $(cat "$tmp/ev.txt")"
+"$py" - "$tmp" "$src/tests/e2e" <<'PY' || fail=1
+import json, sys
+sys.path.insert(0, sys.argv[2])
+from pngio import read_png
+tmp = sys.argv[1]
+ok = True
+def check(c, what):
+    global ok
+    if not c: print("FAIL:", what); ok = False
+r8, rr, rv = (json.load(open(tmp + f)) for f in ("/r8.json", "/rr.json", "/rv.json"))
+ref = rr["refine"]
+check(ref is not None and ref["faces_before"] == r8["faces"] and ref["faces_after"] > 1.3 * ref["faces_before"],
+      "--refine adds faces: %s (plain %s)" % (ref, r8["faces"]))
+check(rr["faces"] == ref["faces_after"], "the textured mesh is the refined one")
+check(ref["passes"] >= 1 and ref["still_large"] == 0, "--refine reached its bound: %s" % ref)
+check(r8["refine"] is None, "no --refine: refine is null")
+# Spot from one side: the far side and the grazing rim are unseen, the near side seen.
+for r in (r8, rr):
+    check(0.3 < r["area_unseen_fraction"] < 0.9, "unseen area %s" % r["area_unseen_fraction"])
+    check(0.2 < r["texels_unseen_fraction"] < 0.95, "unseen texels %s" % r["texels_unseen_fraction"])
+check(r8["fill"] == "nearest" and rr["fill"] == "color", "fill modes %s %s" % (r8["fill"], rr["fill"]))
+w, h, depth, ch, rows = read_png(tmp + "/ref_texture.png")
+fill = sum(1 for y in range(h) for x in range(w) if tuple(rows[y][x * ch:x * ch + 3]) == (200, 150, 100))
+check(fill > 0.1 * w * h, "the fill colour covers the unseen texels: %d of %d" % (fill, w * h))
+obj = open(tmp + "/vc.obj").read().splitlines()
+v = [l.split() for l in obj if l.startswith("v ")]
+check(len(v) > 0 and all(len(x) == 7 for x in v), "--vertex-colors: every vertex has a colour")
+cols = set(tuple(x[4:7]) for x in v)
+check(len(cols) > 50, "--vertex-colors: %d distinct colours" % len(cols))
+import glob
+check(not glob.glob(tmp + "/vc*.png"), "--vertex-colors writes no texture")
+check(rv["vertex_colors"] is True, "report says vertex_colors")
+sys.exit(0 if ok else 1)
+PY
+expect_error "fill-color: expected R,G,B" "$tmp/x6.glb" --image "$photo" --landmarks "$tmp/lm3.json" --fill-color 300,0,0
+expect_error "fill: color needs --fill-color" "$tmp/x7.glb" --image "$photo" --landmarks "$tmp/lm3.json" --fill color
 [ $fail -eq 0 ] && echo "texture_landmarks: ok"
 exit $fail

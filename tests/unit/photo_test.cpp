@@ -7,6 +7,7 @@
 #include <atomic>
 
 #include <cmath>
+#include <cstring>
 #include <mutex>
 
 #include "core/tangents.hpp"
@@ -353,6 +354,77 @@ TEST(Photo, ExposureNormalizationRecoversTheConsensusColours) {
   EXPECT_NEAR(corr[1].gain[1], 1.f / 0.9f, 0.06f);
   EXPECT_NEAR(corr[2].gain[2], 1.f, 0.03f);
   for (const auto& c : corr) EXPECT_NEAR(c.bias[0], 0.f, 0.04f);
+}
+
+// One photo sees about a third of the sphere; the rest gets a fill. With the surface fill every
+// unseen texel takes about the colour of the nearest seen surface point (the truth there), so it
+// is far closer to that than the atlas fill's nearest texel in UV space (which can come from an
+// unrelated chart beyond a gutter); the colour fill paints exactly the given colour; the seen
+// texels and the report's unseen area are the same in all three.
+TEST(Photo, UnseenHalfOfASphereTakesTheNearestSeenColourAlongTheSurface) {
+  Scene s(1, 200);
+  PhotoTextureOptions o;
+  o.resolution = 256;
+  o.unseen_fill = UnseenFill::color;
+  o.fill_color = {1.f, 0.f, 1.f};  // magenta: no truth colour is near it
+  PhotoTextureReport rc, rs, ra;
+  const Image col = texture_from_photos(s.mesh, s.views, o, &rc);
+  o.unseen_fill = UnseenFill::surface;
+  const Image surf = texture_from_photos(s.mesh, s.views, o, &rs);
+  o.unseen_fill = UnseenFill::atlas;
+  const Image atlas = texture_from_photos(s.mesh, s.views, o, &ra);
+  EXPECT_EQ(rc.texels_unseen, rs.texels_unseen);
+  EXPECT_EQ(rc.faces_unseen, ra.faces_unseen);
+  EXPECT_GT(rs.area_unseen, 0.5 * rs.area);
+  EXPECT_LT(rs.area_unseen, 0.8 * rs.area);
+  EXPECT_NEAR(rs.area, 4 * 3.14159265, 0.2);
+  // Texel centres: surface point, face, and whether it got the colour fill.
+  struct T { uint32_t texel; Vec3f p; bool unseen; };
+  std::vector<T> texels;
+  std::vector<uint8_t> seen_vertex(s.mesh.positions.size(), 0);
+  std::mutex mu;
+  for_each_texel_tile(s.mesh, 256, 256, 1, [&](const TexelTile& tile) {
+    std::lock_guard lock(mu);
+    for (size_t i = 0; i < tile.texel.size(); ++i) {
+      const TexelSample& smp = tile.samples[tile.start[i]];
+      const Tri& t = s.mesh.triangles[smp.face];
+      const Vec3f p = s.mesh.positions[t[0]] * (1 - smp.w1 - smp.w2) + s.mesh.positions[t[1]] * smp.w1 + s.mesh.positions[t[2]] * smp.w2;
+      const uint8_t* q = col.data.data() + size_t(tile.texel[i]) * 3;
+      const bool unseen = q[0] == 255 && q[1] == 0 && q[2] == 255;
+      texels.push_back({tile.texel[i], p, unseen});
+      if (!unseen)
+        for (uint32_t v : t) seen_vertex[v] = 1;
+    }
+  });
+  double err_surface = 0, err_atlas = 0;
+  size_t n_unseen = 0, same_seen = 0, n_seen = 0;
+  for (const T& t : texels) {
+    if (!t.unseen) {
+      ++n_seen;
+      same_seen += std::memcmp(surf.data.data() + size_t(t.texel) * 3, col.data.data() + size_t(t.texel) * 3, 3) == 0;
+      continue;
+    }
+    // The truth at the nearest seen vertex (straight-line nearest: on a sphere the same one as along the surface).
+    float best = INFINITY;
+    Vec3f ref{0, 0, 0};
+    for (size_t v = 0; v < seen_vertex.size(); ++v)
+      if (seen_vertex[v]) {
+        const Vec3f d = s.mesh.positions[v] - t.p;
+        if (dot(d, d) < best) best = dot(d, d), ref = truth(s.mesh.positions[v]);
+      }
+    auto err = [&](const Image& im) {
+      const uint8_t* q = im.data.data() + size_t(t.texel) * 3;
+      return (std::fabs(q[0] - 255.0 * ref.x) + std::fabs(q[1] - 255.0 * ref.y) + std::fabs(q[2] - 255.0 * ref.z)) / 3;
+    };
+    err_surface += err(surf), err_atlas += err(atlas), ++n_unseen;
+  }
+  ASSERT_GT(n_unseen, texels.size() / 3);
+  EXPECT_EQ(same_seen, n_seen);
+  err_surface /= double(n_unseen), err_atlas /= double(n_unseen);
+  std::printf("unseen texels %zu: mean error vs the nearest seen colour: surface fill %.2f, atlas fill %.2f levels\n",
+              n_unseen, err_surface, err_atlas);
+  EXPECT_LT(err_surface, 12.0);
+  EXPECT_LT(err_surface, 0.6 * err_atlas);
 }
 
 TEST(Photo, BadInputIsRejected) {
