@@ -35,10 +35,16 @@ SIZE = 384
 os.makedirs(OUT, exist_ok=True)
 
 
-def run(*args):
+class Failed(Exception):
+    pass
+
+
+def run(*args, may_fail=False):
     t0 = time.time()
     p = subprocess.run([str(a) for a in args], capture_output=True, text=True)
     if p.returncode != 0:
+        if may_fail:
+            raise Failed(p.stderr.strip())
         raise SystemExit("FAILED (%d): %s\n%s" % (p.returncode, " ".join(map(str, args)), p.stderr))
     return p.stdout, time.time() - t0
 
@@ -59,8 +65,8 @@ lo = [min(v[k] for v in V) for k in range(3)]
 hi = [max(v[k] for v in V) for k in range(3)]
 height = hi[1] - lo[1]          # the bust, neck included
 head = 0.7 * height             # chin to crown
-# The face looks towards -z (the nose tip is the vertex of least z), y up.
-nose = min(range(len(V)), key=lambda i: V[i][2])
+# The face looks towards +z (the nose tip is the vertex of largest z), y up.
+nose = max(range(len(V)), key=lambda i: V[i][2])
 centre = [(lo[0] + hi[0]) / 2, V[nose][1] + 0.1 * head, (lo[2] + hi[2]) / 2]
 
 
@@ -86,10 +92,10 @@ with open(truth, "w") as f:
 
 
 def camera(dist_heads, yaw_deg, name):
-    """Pinhole at dist_heads x head from the centre, yaw around +y (0 = frontal, on -z), head ~ 80% of the frame."""
+    """Pinhole at dist_heads x head from the centre, yaw around +y (0 = frontal, on +z), head ~ 80% of the frame."""
     d = dist_heads * head
     a = math.radians(yaw_deg)
-    eye = [centre[0] + d * math.sin(a), centre[1], centre[2] - d * math.cos(a)]
+    eye = [centre[0] + d * math.sin(a), centre[1], centre[2] + d * math.cos(a)]
     fwd = [centre[k] - eye[k] for k in range(3)]
     n = math.sqrt(sum(c * c for c in fwd))
     zc = [c / n for c in fwd]
@@ -110,10 +116,10 @@ def project(cam, X):
 
 
 def frontmost(x, y, r=4.0):
-    """The vertex of least z (facing the photo) within r of the line (x, y, *)."""
+    """The vertex of largest z (facing the photo) within r of the line (x, y, *)."""
     best = None
     for i, v in enumerate(V):
-        if (v[0] - x) ** 2 + (v[1] - y) ** 2 <= r * r and (best is None or v[2] < V[best][2]):
+        if (v[0] - x) ** 2 + (v[1] - y) ** 2 <= r * r and (best is None or v[2] > V[best][2]):
             best = i
     return best
 
@@ -216,7 +222,11 @@ def texture(mesh, sc, tag, model=None, n=None, rng=None, extra=()):
         lj = os.path.join(sc["dir"], tag + "_landmarks.json")
         json.dump({"landmarks": lm}, open(lj, "w"))
         args = ["--image", sc["photo"], "--landmarks", lj, "--landmark-model", model]
-    _, secs = run(TEXFORGE, "texture", mesh, *args, "--resolution", "1024", "-o", glb, "--report", rep, "-q", *extra)
+    try:
+        _, secs = run(TEXFORGE, "texture", mesh, *args, "--resolution", "1024", "-o", glb, "--report", rep, "-q", *extra,
+                      may_fail=model is not None)
+    except Failed as e:  # a noisy fit texforge refuses (mirrored, behind): counted, not scored
+        return {"tag": tag, "error": str(e)}
     r = json.load(open(rep))
     ps, pa, cov = score(sc, glb, tag)
     return {"tag": tag, "psnr_seen": ps, "psnr_all": pa, "seen_fraction": cov, "seconds": secs,
@@ -245,13 +255,17 @@ for dist in DISTS:
     row = ["%g" % dist, "%.2f" % ref["psnr_seen"]]
     for model, n in CONFIGS:
         rng = random.Random(1000 * n + int(10 * dist))
-        rs = []
+        rs, failed = [], 0
         for trial in range(TRIALS):
             r = texture(MESH, sc, "%s%d_t%d" % (model[:5], n, trial), model, n, rng)
             r.update(dist=dist, model=model, points=n, trial=trial)
             results["runs"].append(r)
-            rs.append(r["psnr_seen"])
-        row.append("%.2f (%.2f-%.2f)" % (mean(rs), min(rs), max(rs)))
+            if "error" in r:
+                failed += 1
+            else:
+                rs.append(r["psnr_seen"])
+        row.append(("%.2f (%.2f-%.2f)" % (mean(rs), min(rs), max(rs)) if rs else "-") +
+                   (", %d refused" % failed if failed else ""))
     print("| " + " | ".join(row) + " |", flush=True)
 json.dump(results, open(os.path.join(OUT, "results.json"), "w"), indent=1)
 
@@ -261,7 +275,7 @@ coarse = os.path.join(OUT, "coarse.obj")
 run(DECIMATE, MESH, coarse, faces)
 sc = scenes[DISTS[0]]
 print()
-print("## Coarse head (%d faces), distance %g: held-out PSNR (dB, seen surface), mean of %d trials" % (faces, DISTS[0], TRIALS))
+print("## Coarse head (%d faces), distance %g: held-out PSNR (dB, seen surface), mean of %d trials" % (faces, DISTS[0], min(TRIALS, 3)))
 print()
 print("| landmarks | plain | --refine | faces after refine | seconds plain / refine |")
 print("|---|---|---|---|---|")
@@ -270,14 +284,18 @@ for model, n in CONFIGS:
     for refine in (False, True):
         rng = random.Random(77 + n)  # the same noisy clicks with and without --refine
         rs = []
-        for trial in range(TRIALS):
+        for trial in range(min(TRIALS, 3)):
             extra = ("--refine",) if refine else ()
             r = texture(coarse, sc, "coarse_%s%d_%s_t%d" % (model[:5], n, "r" if refine else "p", trial), model, n, rng, extra)
             r.update(dist=DISTS[0], model=model, points=n, trial=trial, coarse=faces, refined=refine)
             results["runs"].append(r)
-            rs.append(r)
+            if "error" not in r:
+                rs.append(r)
         cols[refine] = rs
     p, q = cols[False], cols[True]
+    if not p or not q:
+        print("| %s %d pts | %d of %d refused | %d refused | | |" % (model, n, 3 - len(p), 3, 3 - len(q)))
+        continue
     print("| %s %d pts | %.2f | %.2f | %s | %.1f / %.1f |" % (
         model, n, mean([r["psnr_seen"] for r in p]), mean([r["psnr_seen"] for r in q]),
         q[0]["refine"]["faces_after"] if q[0]["refine"] else "-", mean([r["seconds"] for r in p]),

@@ -70,7 +70,8 @@ TEST(Subdivide, PhongMidpointsRoundACoarseSphereAndAttributesFollow) {
   auto all = [](Vec3f, Vec3f, Vec3f) { return true; };
   const Mesh flat = subdivide_adaptive(s, all, SubdivideOptions{3, 2'000'000, 0.f});
   const Mesh round = subdivide_adaptive(s, all, o);
-  ASSERT_EQ(flat.triangles.size(), round.triangles.size());
+  // (The face counts may differ: moved midpoints change which edge is a face's longest.)
+  EXPECT_GT(round.triangles.size(), 4 * s.triangles.size());
   EXPECT_TRUE(is_closed_manifold(round));
   // Mean |radius - 1| over the new vertices: Phong midpoints lie nearer the sphere.
   auto off = [&](const Mesh& m) {
