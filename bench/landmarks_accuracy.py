@@ -208,7 +208,7 @@ def score(sc, glb, tag):
     return psnr(sse_seen, n_seen), psnr(sse_all, n_all), n_seen / max(n_all, 1)
 
 
-def texture(mesh, sc, tag, model=None, n=None, rng=None, extra=()):
+def texture(mesh, sc, tag, model=None, n=None, rng=None, extra=(), noise=2.0):
     glb = os.path.join(sc["dir"], tag + ".glb")
     rep = os.path.join(sc["dir"], tag + ".json")
     if model is None:  # the true camera
@@ -218,7 +218,7 @@ def texture(mesh, sc, tag, model=None, n=None, rng=None, extra=()):
         for k in SETS[n]:
             p = sc["truth_lm"][k]
             # A point (the fine mesh's vertex): on the coarse head it snaps to the nearest vertex's normal.
-            lm.append({"point": V[LANDMARKS[k]], "pixel": [p[0] + rng.uniform(-2, 2), p[1] + rng.uniform(-2, 2)]})
+            lm.append({"point": V[LANDMARKS[k]], "pixel": [p[0] + rng.uniform(-noise, noise), p[1] + rng.uniform(-noise, noise)]})
         lj = os.path.join(sc["dir"], tag + "_landmarks.json")
         json.dump({"landmarks": lm}, open(lj, "w"))
         args = ["--image", sc["photo"], "--landmarks", lj, "--landmark-model", model]
@@ -247,8 +247,11 @@ print()
 print("| distance (head heights) | true camera | " + " | ".join("%s %d pts" % c for c in CONFIGS) + " |")
 print("|---|---|" + "---|" * len(CONFIGS))
 scenes = {}
+ONLY = os.environ.get("ONLY", "")
 for dist in DISTS:
     sc = scenes[dist] = scene(dist)
+    if ONLY:
+        continue
     ref = texture(MESH, sc, "true")
     ref["dist"] = dist
     results["runs"].append(ref)
@@ -274,6 +277,26 @@ faces = int(os.environ.get("COARSE_FACES", "1000"))
 coarse = os.path.join(OUT, "coarse.obj")
 run(DECIMATE, MESH, coarse, faces)
 sc = scenes[DISTS[0]]
+# Exact (noise-free) 6-point perspective landmarks: what --refine and --vertex-colors do when the
+# camera is right, on the coarse head and (for reference) the full one.
+print()
+print("## Exact landmarks (6, perspective), distance %g: held-out PSNR (dB, seen surface)" % DISTS[0])
+print()
+print("| mesh | options | faces textured | PSNR | seconds |")
+print("|---|---|---|---|---|")
+for name, m in (("coarse %d" % faces, coarse), ("full 10,540", MESH)):
+    for opts in ((), ("--refine",), ("--refine", "--refine-pixels", "8"), ("--vertex-colors",),
+                 ("--vertex-colors", "--refine", "--refine-pixels", "8"), ("--vertex-colors", "--refine", "--refine-pixels", "2")):
+        if m == MESH and "--vertex-colors" not in opts and opts:
+            continue
+        tag = "exact_%s_%s" % ("c" if m == coarse else "f", "_".join(o.strip("-") for o in opts) or "plain")
+        r = texture(m, sc, tag, "perspective", 6, random.Random(0), opts, noise=0.0)
+        r.update(dist=DISTS[0], exact=True, mesh=name, options=list(opts))
+        results["runs"].append(r)
+        print("| %s | %s | %s | %s | %.1f |" % (name, " ".join(opts) or "(none)", r.get("faces", "-"),
+              "%.2f" % r["psnr_seen"] if "psnr_seen" in r else r.get("error"), r.get("seconds", 0)), flush=True)
+if ONLY:
+    sys.exit(0)
 print()
 print("## Coarse head (%d faces), distance %g: held-out PSNR (dB, seen surface), mean of %d trials" % (faces, DISTS[0], min(TRIALS, 3)))
 print()

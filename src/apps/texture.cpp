@@ -32,7 +32,7 @@ nlohmann::ordered_json camera_json(const Camera& c) {
 
 // Single-photo mode's default grazing limit (faces seen more obliquely are filled instead of
 // stretched): chosen by the held-out-view PSNR sweep in bench/RESULTS.md ("Single-photo accuracy").
-constexpr float kSinglePhotoMinCos = 0.3f;
+constexpr float kSinglePhotoMinCos = 0.2f;
 
 Run add_texture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
@@ -85,7 +85,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--fill-color", o->fill_color, "Base colour R,G,B (0-255, sRGB) for unseen faces (implies --fill color)");
   app.add_option("--min-cos", o->min_cos,
                  "Faces a photo sees more obliquely than this cosine are unseen in it (-1: auto, 0.1 for --cameras, "
-                 "0.3 for --image)")
+                 "0.2 for --image)")
       ->check(CLI::Range(-1.0, 0.99))
       ->capture_default_str();
   auto* refine = app.add_flag("--refine", o->refine,
