@@ -211,7 +211,10 @@ struct SinglePhotoOptions {
   LandmarkModel model = LandmarkModel::automatic;
   bool keep_uvs = false;            // texture the mesh's own atlas (unwrap when it has none)
   UnwrapOptions unwrap;             // otherwise: a new atlas (pack resolution = photo.resolution)
-  PhotoTextureOptions photo;
+  // Single-photo defaults (bench/RESULTS.md, "Single-photo accuracy"): faces seen more obliquely
+  // than cos 0.2 (78.5 degrees) count as unseen, and unseen faces take the nearest seen colour
+  // along the surface.
+  PhotoTextureOptions photo{.min_cos = 0.2f, .unseen_fill = UnseenFill::surface};
   // Refinement (a coarse mesh under a dense photo): before unwrapping, faces the fitted camera
   // sees (facing it, at least one corner inside the photo; occlusion is not tested) that cover
   // more than `refine_pixels` photo pixels are subdivided (prepare's subdivide_adaptive: crack-free
