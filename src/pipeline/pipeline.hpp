@@ -211,7 +211,20 @@ struct SinglePhotoOptions {
   LandmarkModel model = LandmarkModel::automatic;
   bool keep_uvs = false;            // texture the mesh's own atlas (unwrap when it has none)
   UnwrapOptions unwrap;             // otherwise: a new atlas (pack resolution = photo.resolution)
-  PhotoTextureOptions photo;
+  // Single-photo defaults (bench/RESULTS.md, "Single-photo accuracy"): faces seen more obliquely
+  // than cos 0.2 (78.5 degrees) count as unseen, and unseen faces take the nearest seen colour
+  // along the surface.
+  PhotoTextureOptions photo{.min_cos = 0.2f, .unseen_fill = UnseenFill::surface};
+  // Refinement (a coarse mesh under a dense photo): before unwrapping, faces the fitted camera
+  // sees (facing it, at least one corner inside the photo; occlusion is not tested) that cover
+  // more than `refine_pixels` photo pixels are subdivided (prepare's subdivide_adaptive: crack-free
+  // longest-edge bisection, Phong-rounded midpoints, original vertices kept).
+  bool refine = false;
+  double refine_pixels = 64;
+  SubdivideOptions subdivide;
+  // Per-vertex colours (sRGB, sampled from the finished texture at each vertex's UVs, so unseen
+  // vertices get the fill) in result.mesh.colors; the texture stays in the result too.
+  bool vertex_colors = false;
 };
 
 struct SinglePhotoResult {
@@ -220,6 +233,8 @@ struct SinglePhotoResult {
   LandmarkFit fit;
   PhotoTextureReport report;
   bool unwrapped = false;
+  bool refined = false;
+  SubdivideReport refine;
   std::vector<std::string> warnings;  // whole lines, naming the input: exact fit, no UVs to keep, the photo stage's
 };
 
