@@ -227,6 +227,7 @@ json run_map(MapSession& s, std::string_view body) {
   j["loo_rms_px"] = f.loo_rms_px >= 0 ? json(f.loo_rms_px) : json();
   j["residual_px"] = f.residual_px;
   j["facing"] = f.facing;
+  j["hidden_landmarks"] = r.hidden_landmarks;
   j["faces"] = r.report.faces;
   j["faces_unseen"] = r.report.faces_unseen;
   j["warnings"] = r.warnings;

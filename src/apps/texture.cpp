@@ -135,6 +135,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     o->p.min_cos = o->min_cos >= 0 ? o->min_cos : single ? kSinglePhotoMinCos : 0.1f;
     std::vector<PhotoView> views;
     LandmarkFit landmark_fit;
+    std::vector<size_t> hidden;  // landmarks the fitted camera sees through the surface
     PhotoTextureReport r;
     Image tex;
     bool unwrapped = false;
@@ -158,6 +159,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       mesh = std::move(sp.mesh);
       tex = std::move(sp.texture);
       landmark_fit = sp.fit;
+      hidden = sp.hidden_landmarks;
       r = sp.report;
       unwrapped = sp.unwrapped;
       refine_report = sp.refine;
@@ -227,6 +229,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       j["landmark_loo_rms_px"] = f.loo_rms_px >= 0 ? nlohmann::ordered_json(f.loo_rms_px) : nlohmann::ordered_json();
       j["landmark_residuals_px"] = f.residual_px;
       j["landmark_facing"] = f.facing;
+      j["landmarks_hidden"] = hidden;
       j["camera"] = camera_json(f.camera);
       if (!o->save_camera.empty()) j["camera_file"] = o->save_camera;
     } else {

@@ -235,11 +235,14 @@ struct SinglePhotoResult {
   bool unwrapped = false;
   bool refined = false;
   SubdivideReport refine;
+  // Landmarks the fitted camera sees through the surface (a swapped pair that still fits): one in
+  // up to a third is a warning (a point on a silhouette may graze its neighbours), more an error.
+  std::vector<size_t> hidden_landmarks;
   std::vector<std::string> warnings;  // whole lines, naming the input: exact fit, no UVs to keep, the photo stage's
 };
 
 // What errors name: the mesh (no faces), the photo (under 8x8), the landmarks (every
-// fit_landmark_camera error).
+// fit_landmark_camera error, and hidden landmarks).
 struct SinglePhotoNames {
   std::string mesh, photo, landmarks;
 };

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/tangents.hpp"
 #include "io/io.hpp"
+#include "raycast/raycast.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace texforge {
@@ -36,6 +37,30 @@ std::vector<Landmark> mesh_landmarks(const Mesh& mesh, const std::vector<io::Lan
   return out;
 }
 
+namespace {
+
+Vec3f as_float(Vec3d v) { return {float(v.x), float(v.y), float(v.z)}; }
+
+// Indices of the landmarks that something on the mesh hides from `camera` (a ray from the point,
+// started a little off the surface, towards the camera centre hits a face).
+std::vector<size_t> hidden_landmarks(const Mesh& mesh, const std::vector<Landmark>& landmarks, const Camera& camera) {
+  const RayCaster rays(mesh);
+  const Bounds b = bounds(mesh);
+  const double eps = 1e-4 * length(to_double(b.max - b.min));
+  const Vec3d C = camera_center(camera);
+  std::vector<size_t> hidden;
+  for (size_t i = 0; i < landmarks.size(); ++i) {
+    const Vec3d d = C - landmarks[i].point;
+    const double dist = length(d);
+    if (!(dist > 2 * eps)) continue;
+    const Vec3d dir = d / dist;
+    if (rays.occluded(as_float(landmarks[i].point + dir * eps), as_float(dir), float(dist - 2 * eps))) hidden.push_back(i);
+  }
+  return hidden;
+}
+
+}  // namespace
+
 SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Image& mask,
                                          const std::vector<Landmark>& landmarks, const SinglePhotoOptions& o,
                                          const SinglePhotoNames& names, const ProgressCallback& progress) {
@@ -48,6 +73,16 @@ SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Im
     r.fit = fit_landmark_camera(landmarks, photo.width, photo.height, o.model);
   } catch (const Error& e) {
     throw Error(names.landmarks, e.what());
+  }
+  r.hidden_landmarks = hidden_landmarks(mesh, landmarks, r.fit.camera);
+  if (!r.hidden_landmarks.empty()) {
+    std::string ids;
+    for (size_t i : r.hidden_landmarks) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
+    const std::string what = "the fitted camera sees landmark" + std::string(r.hidden_landmarks.size() > 1 ? "s " : " ") +
+                             ids + " through the surface: the correspondences look swapped or mirrored";
+    // One landmark on a silhouette can graze its neighbours; more than a third hidden is no view at all.
+    if (3 * r.hidden_landmarks.size() > landmarks.size()) throw Error(names.landmarks, what);
+    r.warnings.push_back(names.landmarks + ": " + what);
   }
   if (landmarks.size() == 3 || (!r.fit.orthographic && landmarks.size() == 6))
     r.warnings.push_back(names.landmarks + ": " + std::to_string(landmarks.size()) + " landmarks fit the " +
