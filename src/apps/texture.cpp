@@ -136,6 +136,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     std::vector<PhotoView> views;
     LandmarkFit landmark_fit;
     std::vector<size_t> hidden;  // landmarks the fitted camera sees through the surface
+    std::vector<std::string> warnings;
     PhotoTextureReport r;
     Image tex;
     bool unwrapped = false;
@@ -156,6 +157,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       const std::vector<Landmark> lm = mesh_landmarks(mesh, io::read_landmarks(o->landmarks), o->landmarks);
       SinglePhotoResult sp = texture_from_landmarks(std::move(mesh), photo, mask, lm, so, {o->mesh, o->image, o->landmarks}, progress);
       for (const std::string& w : sp.warnings) print_warning(w);
+      warnings = sp.warnings;
       mesh = std::move(sp.mesh);
       tex = std::move(sp.texture);
       landmark_fit = sp.fit;
@@ -266,7 +268,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     j["seconds"] = {{"visibility", r.seconds_visibility}, {"selection", r.seconds_selection},
                     {"leveling", r.seconds_leveling}, {"texture", r.seconds_texture},
                     {"blending", r.seconds_blending}};
-    j["warnings"] = r.warnings;
+    j["warnings"] = o->image.empty() ? r.warnings : warnings;
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";
       write_file_atomic(o->report, text.data(), text.size());

@@ -235,8 +235,9 @@ struct SinglePhotoResult {
   bool unwrapped = false;
   bool refined = false;
   SubdivideReport refine;
-  // Landmarks the fitted camera sees through the surface (a swapped pair that still fits): one in
-  // up to a third is a warning (a point on a silhouette may graze its neighbours), more an error.
+  // Landmarks the fitted camera sees through the surface (a swapped pair that still fits): fewer
+  // than a quarter of them is a warning (a point on a silhouette may graze its neighbours), more an
+  // error. An RMS over 2% of the photo's diagonal is a warning naming the worst landmark.
   std::vector<size_t> hidden_landmarks;
   std::vector<std::string> warnings;  // whole lines, naming the input: exact fit, no UVs to keep, the photo stage's
 };

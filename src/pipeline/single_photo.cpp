@@ -2,6 +2,7 @@
 // --image --landmarks` and the browser mapping mode (`texforge map`).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.hpp"
 #include "core/tangents.hpp"
@@ -53,7 +54,7 @@ std::vector<size_t> hidden_landmarks(const Mesh& mesh, const std::vector<Landmar
     const Vec3d d = C - landmarks[i].point;
     const double dist = length(d);
     if (!(dist > 2 * eps)) continue;
-    const Vec3d dir = d / dist;
+    const Vec3d dir = d * (1.0 / dist);
     if (rays.occluded(as_float(landmarks[i].point + dir * eps), as_float(dir), float(dist - 2 * eps))) hidden.push_back(i);
   }
   return hidden;
@@ -80,9 +81,19 @@ SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Im
     for (size_t i : r.hidden_landmarks) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
     const std::string what = "the fitted camera sees landmark" + std::string(r.hidden_landmarks.size() > 1 ? "s " : " ") +
                              ids + " through the surface: the correspondences look swapped or mirrored";
-    // One landmark on a silhouette can graze its neighbours; more than a third hidden is no view at all.
-    if (3 * r.hidden_landmarks.size() > landmarks.size()) throw Error(names.landmarks, what);
+    // A landmark on a silhouette may graze its neighbours: one in more than four is a warning.
+    if (4 * r.hidden_landmarks.size() >= landmarks.size()) throw Error(names.landmarks, what);
     r.warnings.push_back(names.landmarks + ": " + what);
+  }
+  // Landmarks that disagree with the fit (a swapped pair among many still fits, badly).
+  const double diagonal = std::hypot(double(photo.width), double(photo.height));
+  if (r.fit.rms_px > 0.02 * diagonal) {
+    const size_t worst = size_t(std::max_element(r.fit.residual_px.begin(), r.fit.residual_px.end()) - r.fit.residual_px.begin());
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the landmarks disagree with the fitted camera by %.1f px RMS (%.1f%% of the photo's diagonal); "
+                  "landmark %zu is %.1f px off: check it, or a swapped pair", r.fit.rms_px, 100 * r.fit.rms_px / diagonal, worst,
+                  r.fit.residual_px[worst]);
+    r.warnings.push_back(names.landmarks + ": " + buf);
   }
   if (landmarks.size() == 3 || (!r.fit.orthographic && landmarks.size() == 6))
     r.warnings.push_back(names.landmarks + ": " + std::to_string(landmarks.size()) + " landmarks fit the " +

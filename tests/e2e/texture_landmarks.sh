@@ -61,6 +61,12 @@ three = list(max(itertools.combinations(frontal, 3), key=lambda t: area(*(x["pix
 json.dump({"landmarks": three}, open(tmp + "/lm3.json", "w"))
 sw = json.loads(json.dumps(three)); sw[0]["pixel"], sw[1]["pixel"] = sw[1]["pixel"], sw[0]["pixel"]
 json.dump({"landmarks": sw}, open(tmp + "/lm3_swapped.json", "w"))
+# Other swaps that are no reflection: the fit sees a landmark through the surface (3 points), or
+# disagrees with the landmarks by far more than a click (8 points).
+sw = json.loads(json.dumps(three)); sw[1]["pixel"], sw[2]["pixel"] = sw[2]["pixel"], sw[1]["pixel"]
+json.dump({"landmarks": sw}, open(tmp + "/lm3_swapped12.json", "w"))
+sw = json.loads(json.dumps(picked[:8])); sw[1]["pixel"], sw[4]["pixel"] = sw[4]["pixel"], sw[1]["pixel"]
+json.dump({"landmarks": sw}, open(tmp + "/lm8_swapped.json", "w"))
 far = json.loads(json.dumps(three)); far[2]["pixel"] = [9000, 5]
 json.dump({"landmarks": far}, open(tmp + "/lm_far.json", "w"))
 json.dump({"landmarks": three + [{"vertex": three[1]["vertex"], "pixel": [20, 20]}]}, open(tmp + "/lm_twice.json", "w"))
@@ -114,6 +120,12 @@ expect_error() {  # expect_error PATTERN OUTPUT ARGS...
 }
 expect_error "lm3_swapped.json: landmarks: the fitted camera sees the surface from behind" "$tmp/x1.glb" \
   --image "$photo" --landmarks "$tmp/lm3_swapped.json"
+expect_error "lm3_swapped12.json: the fitted camera sees landmark 0 through the surface" "$tmp/x6.glb" \
+  --image "$photo" --landmarks "$tmp/lm3_swapped12.json"
+"$TEXFORGE" texture "$spot" --image "$photo" --landmarks "$tmp/lm8_swapped.json" --resolution 64 -o "$tmp/swapped8.glb" -q \
+  2> "$tmp/stderr" || die "8 landmarks with a swapped pair should still texture: $(cat "$tmp/stderr")"
+grep -q "lm8_swapped.json: the landmarks disagree with the fitted camera by .* px RMS" "$tmp/stderr" ||
+  die "a swapped pair among 8 landmarks should be a warning: $(cat "$tmp/stderr")"
 expect_error "lm_far.json: landmarks\[2\]: pixel (9000, 5) is outside the 320x320 photo" "$tmp/x2.glb" \
   --image "$photo" --landmarks "$tmp/lm_far.json"
 expect_error "are on the same 3D point" "$tmp/x3.glb" --image "$photo" --landmarks "$tmp/lm_twice.json"
