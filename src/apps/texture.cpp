@@ -183,34 +183,17 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     // One material with the texture; the PNG is embedded (glTF) or written beside the OBJ. With
     // --vertex-colors: the colours only (glTF multiplies COLOR_0 by the texture: not both).
     const fs::path out(o->output);
-    if (o->vertex_colors) {
-      mesh.textures.clear();
-      mesh.materials = {Material{"photo_vertex_colors"}};
-    } else {
-    std::vector<uint8_t> png = !o->image.empty() ? std::move(mesh.textures[0].data) : io::encode_image(tex, ".png");
-    Texture t;
-    t.uri = out.stem().string() + "_texture.png";
-    t.mime_type = "image/png";
-    if (*fmt == io::MeshFormat::obj) {
+    if (o->image.empty()) set_photo_material(mesh, o->vertex_colors ? nullptr : &tex);
+    if (*fmt == io::MeshFormat::obj && !mesh.textures.empty()) {
+      // The PNG beside the OBJ under the output's name (the OBJ writer would call it <stem>_tex0).
+      Texture& t = mesh.textures[0];
+      t.uri = out.stem().string() + "_texture.png";
       const fs::path png_path = (out.parent_path().empty() ? fs::path(".") : out.parent_path()) / t.uri;
       if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
-      write_file_atomic(png_path.string(), png.data(), png.size());
+      write_file_atomic(png_path.string(), t.data.data(), t.data.size());
       t.path = png_path.string();
-    } else {
-      t.data = std::move(png);
+      t.data.clear();
     }
-    mesh.textures = {t};
-    Material mat;
-    mat.name = "photo_texture";
-    mat.base_color_texture = 0;
-    mesh.materials = {mat};
-    }
-    if (mesh.segments.empty()) {
-      mesh.segments.push_back({"mesh", 0});
-      mesh.face_segment.assign(mesh.triangles.size(), 0);
-    }
-    for (Segment& s : mesh.segments) s.material = 0;
-    mesh.face_chart.clear();
     io::WriteReport wr;
     io::write_mesh(mesh, o->output, {}, &wr);
     for (const std::string& w : wr.warnings) print_warning(w);

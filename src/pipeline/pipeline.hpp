@@ -235,12 +235,16 @@ struct SinglePhotoResult {
   bool unwrapped = false;
   bool refined = false;
   SubdivideReport refine;
-  // Landmarks the fitted camera sees through the surface (a swapped pair that still fits): fewer
-  // than a quarter of them is a warning (a point on a silhouette may graze its neighbours), more an
-  // error. An RMS over 2% of the photo's diagonal is a warning naming the worst landmark.
+  // Landmarks the fitted camera sees through the surface (a swapped pair that still fits): an error
+  // with fewer than 6 landmarks, a warning with more. An RMS over 2% of the photo's diagonal is a
+  // warning naming the worst landmark.
   std::vector<size_t> hidden_landmarks;
   std::vector<std::string> warnings;  // whole lines, naming the input: exact fit, no UVs to keep, the photo stage's
 };
+
+// One material for a photo-textured mesh, used by every segment: base colour = `texture` embedded
+// as PNG ("photo_texture.png"), or the vertex colours when `texture` is null. Clears face_chart.
+void set_photo_material(Mesh& mesh, const Image* texture);
 
 // What errors name: the mesh (no faces), the photo (under 8x8), the landmarks (every
 // fit_landmark_camera error, and hidden landmarks).

@@ -62,6 +62,27 @@ std::vector<size_t> hidden_landmarks(const Mesh& mesh, const std::vector<Landmar
 
 }  // namespace
 
+void set_photo_material(Mesh& mesh, const Image* texture) {
+  mesh.textures.clear();
+  Material mat;
+  mat.name = texture ? "photo_texture" : "photo_vertex_colors";
+  if (texture) {
+    Texture t;
+    t.uri = "photo_texture.png";
+    t.mime_type = "image/png";
+    t.data = io::encode_image(*texture, ".png");
+    mesh.textures = {std::move(t)};
+    mat.base_color_texture = 0;
+  }
+  mesh.materials = {mat};
+  if (mesh.segments.empty()) {
+    mesh.segments.push_back({"mesh", 0});
+    mesh.face_segment.assign(mesh.triangles.size(), 0);
+  }
+  for (Segment& s : mesh.segments) s.material = 0;
+  mesh.face_chart.clear();
+}
+
 SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Image& mask,
                                          const std::vector<Landmark>& landmarks, const SinglePhotoOptions& o,
                                          const SinglePhotoNames& names, const ProgressCallback& progress) {
@@ -81,8 +102,10 @@ SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Im
     for (size_t i : r.hidden_landmarks) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
     const std::string what = "the fitted camera sees landmark" + std::string(r.hidden_landmarks.size() > 1 ? "s " : " ") +
                              ids + " through the surface: the correspondences look swapped or mirrored";
-    // A landmark on a silhouette may graze its neighbours: one in more than four is a warning.
-    if (4 * r.hidden_landmarks.size() >= landmarks.size()) throw Error(names.landmarks, what);
+    // Under 6 landmarks the fit cannot show its error (3 fit exactly), so a hidden one is taken as
+    // a swap. With more, the residuals speak (below), and points computed from a known camera may
+    // well be hidden ones: a warning.
+    if (landmarks.size() < 6) throw Error(names.landmarks, what);
     r.warnings.push_back(names.landmarks + ": " + what);
   }
   // Landmarks that disagree with the fit (a swapped pair among many still fits, badly).
@@ -162,21 +185,7 @@ SinglePhotoResult texture_from_landmarks(Mesh mesh, const Image& photo, const Im
       mesh.colors[v] = sum[v].w > 0 ? Vec4f{sum[v].x / sum[v].w, sum[v].y / sum[v].w, sum[v].z / sum[v].w, 1.f}
                                     : Vec4f{o.photo.fill_color.x, o.photo.fill_color.y, o.photo.fill_color.z, 1.f};
   }
-  Texture t;
-  t.uri = "photo_texture.png";
-  t.mime_type = "image/png";
-  t.data = io::encode_image(r.texture, ".png");
-  mesh.textures = {std::move(t)};
-  Material mat;
-  mat.name = "photo_texture";
-  mat.base_color_texture = 0;
-  mesh.materials = {mat};
-  if (mesh.segments.empty()) {
-    mesh.segments.push_back({"mesh", 0});
-    mesh.face_segment.assign(mesh.triangles.size(), 0);
-  }
-  for (Segment& s : mesh.segments) s.material = 0;
-  mesh.face_chart.clear();
+  set_photo_material(mesh, o.vertex_colors ? nullptr : &r.texture);
   r.mesh = std::move(mesh);
   return r;
 }
