@@ -5,7 +5,8 @@
 # (the naive way). For each: the pattern map's Jacobian on the mesh (cell aspect, size variation,
 # orientation against world up, from `edit --report`), changed texels under other segments'
 # UV triangles counted independently (bench/edit_leak.py), and rendered views
-# (texforge render, 4 views each) for the eye. Results: bench/RESULTS.md.
+# (texforge render, 4 views each) for the eye, and checker cells found and measured on rendered
+# views (bench/edit_render_cells.py). Results: bench/RESULTS.md.
 #   bench/edit_checker.sh [BUILD_DIR] [OUT_DIR]
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
@@ -57,9 +58,14 @@ print('$seg $space: flattening %s (whole-segment aspect %.2f), charts %d, area %
   "$tf" render "$out/edit_$tag.glb" --turntable 4 --elevation 15 --size 256x256 --columns 4 -o "$out/render_$tag.png" -q
 done
 done
+# docs/images/edit_viewer.png (needs node_modules/playwright-core and /usr/bin/chromium):
+#   node bench/weather/viewer_shot.mjs "$tf" "$out/edit_label1_surface.glb" docs/images/edit_viewer.png studio 75
 "$tf" render "$out/edit_label1_surface.glb" --view 60,15 --size 512x512 --samples 4 -o "$out/spot_edit_surface.png" -q
 "$tf" render "$out/edit_label1_uv.glb" --view 60,15 --size 512x512 --samples 4 -o "$out/spot_edit_uv.png" -q
 echo "renders: $out/render_*.png $out/spot_edit_surface.png $out/spot_edit_uv.png"
+# Cells measured on rendered views (4 head-on-ish views per segment, un-projected through face-id
+# renders): aspect, area CV and count per segment and space (bench/edit_render_cells.py).
+/usr/bin/python3 "$here/edit_render_cells.py" "$tf" "$out"
 # docs/images/edit_spot_flank.png: the flank, texforge's way and the naive way, and the layout.
 for space in surface uv; do
   "$tf" render "$out/edit_label1_$space.glb" --view 90,10,0.8 --size 384x384 --samples 4 -o "$out/flank_$space.png" -q
