@@ -107,9 +107,13 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
       ->capture_default_str();
   app.add_option("--segment-max-angle-rms", o->u.charts.segment_max_angle_rms_deg,
                  "--charts segments: keep a segment part as one chart (a disk, or a cylinder opened by one cut) when "
-                 "its angle distortion RMS is at most this, else split it in two (degrees; 0 = one chart whenever "
-                 "the flattening is valid)")
+                 "its angle distortion RMS is at most this, else split it in two (degrees; 0 = no angle limit; "
+                 "with --segment-max-stretch 0 too: one chart whenever the flattening is valid)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--segment-max-stretch", o->u.charts.segment_max_stretch,
+                 "--charts segments: and its L2 stretch at most this, so texel density stays even (0 = no limit)")
+      ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   app.add_option("--resolution", o->u.pack.resolution, "Atlas width and height in texels")
       ->check(CLI::Range(8, 65536))

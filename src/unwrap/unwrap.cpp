@@ -55,15 +55,16 @@ struct Context {
 
 // Flattens `faces` as one chart; nullopt unless the map is injective and within the stretch limit
 // (a single triangle is always accepted). When the chosen method's map is not injective, LSCM is
-// tried as the repair (counted in *repairs). In segments mode the limit is the segment angle RMS
-// alone, and ABF is tried before LSCM. `cuts`: mesh half-edges cut open inside the chart.
+// tried as the repair (counted in *repairs). In segments mode the limits are the segment angle RMS
+// and stretch, and ABF is tried before LSCM. `cuts`: mesh half-edges cut open inside the chart.
 std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> faces, uint32_t block,
                                 uint32_t* repairs = nullptr, std::span<const uint32_t> cuts = {}) {
   std::optional<DiskChart> chart = DiskChart::build(cx.mesh, cx.topo, faces, cuts);
   if (!chart) return std::nullopt;
   const bool segments = cx.options.charts.source == ChartOptions::Source::segments;
   const double inf = std::numeric_limits<double>::infinity();
-  const double limit = faces.size() == 1 || segments ? inf : cx.options.charts.max_stretch;
+  const double segment_stretch = cx.options.charts.segment_max_stretch > 0 ? cx.options.charts.segment_max_stretch : inf;
+  const double limit = faces.size() == 1 ? inf : segments ? segment_stretch : cx.options.charts.max_stretch;
   UV uv = flatten(*chart, cx.options.flatten);
   const double angle_limit = segments ? cx.options.charts.segment_max_angle_rms_deg : cx.options.charts.max_angle_rms_deg;
   auto good = [&](const UV& m) {

@@ -62,8 +62,12 @@ struct ChartOptions {
   // Source::segments: a segment part stays one chart when it is a disk (or a cylinder-like part
   // opened by shortest cuts between its boundary loops) whose flattening is injective and within
   // this corner angle RMS; otherwise it is split in two along a straightened border, recursively.
-  // 0 = any injective flattening is accepted. max_stretch and max_angle_rms_deg do not apply there.
+  // 0 = no angle limit. max_stretch and max_angle_rms_deg do not apply there.
   double segment_max_angle_rms_deg = 4.0;
+  // --charts segments: and within this L2 stretch (after area normalization), so that texel
+  // density stays even across a chart (a conformal map of a body with legs shrinks the legs
+  // many times over); 0 = no stretch limit.
+  double segment_max_stretch = 1.25;
 };
 
 struct FlattenOptions {

@@ -71,10 +71,16 @@ segs = [c["segment"] for c in d["per_chart"]]
 assert all(s >= 0 for s in segs), "chart without a segment"
 assert len(set(segs)) == 4, sorted(set(segs))
 assert d["flipped"] == 0 and d["overlap_texels"] == 0
-# Few charts per segment (issue 16: the automatic mode's limit made 44 islands here; one chart
-# per disk-shaped part at the default 4-degree segment limit gives 6).
-assert d["charts"] <= 12, d["charts"]
+# Few charts per segment (issue 16: the automatic mode's limit made 44 islands here; the default
+# 4-degree / 1.25-stretch segment limits give 16) at an even texel density (one chart per part, no
+# stretch limit, gives 6 charts at L2 stretch 3.36: the legs shrunk many times over).
+assert d["charts"] <= 20, d["charts"]
+assert d["l2_stretch"] <= 1.25, d["l2_stretch"]
 PY
+"$TEXFORGE" unwrap "$spot" -o "$tmp/seg1.ply" --labels "$tmp/labels.txt" --segment-max-stretch 0 --segment-max-angle-rms 0 \
+  --report "$tmp/seg1.json" -q 2>"$tmp/err" || { echo "FAIL: labels, no limits: $(cat "$tmp/err")"; fail=1; }
+python3 -c "import json,sys; d=json.load(open('$tmp/seg1.json'))['distortion']; sys.exit(0 if d['charts'] <= 8 and d['flipped'] == 0 and d['overlap_texels'] == 0 else 1)" ||
+  { echo "FAIL: no segment limits should give <= 8 valid charts"; fail=1; }
 # The layout picture is RGBA (PNG colour type 6) unless --layout-opaque (RGB, type 2).
 "$TEXFORGE" unwrap "$spot" -o "$tmp/seg2.obj" --labels "$tmp/labels.txt" --layout "$tmp/seg.png" --layout-size 256 -q || { echo "FAIL: segments layout"; fail=1; }
 "$TEXFORGE" unwrap "$spot" -o "$tmp/seg3.obj" --labels "$tmp/labels.txt" --layout "$tmp/seg_opaque.png" --layout-size 256 --layout-opaque -q || { echo "FAIL: opaque layout"; fail=1; }

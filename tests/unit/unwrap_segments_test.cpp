@@ -76,6 +76,7 @@ UnwrapOptions segments_options(double limit = 4.0) {
   UnwrapOptions o;
   o.charts.source = ChartOptions::Source::segments;
   o.charts.segment_max_angle_rms_deg = limit;
+  if (limit == 0) o.charts.segment_max_stretch = 0;  // no limit at all: one chart whenever valid
   return o;
 }
 
