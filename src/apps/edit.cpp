@@ -36,11 +36,13 @@ uint32_t find_segment(const Mesh& m, const std::string& key, const std::string& 
 }
 
 Vec2d parse_offset(const std::string& text) {
-  const size_t comma = text.find(',');
+  const size_t found = text.find(',');
+  const bool ok_comma = found != std::string::npos;
+  const size_t comma = ok_comma ? found : text.size();  // no pointer arithmetic past the end
   double v[2];
-  const char* b[2] = {text.data(), text.data() + comma + 1};
+  const char* b[2] = {text.data(), text.data() + std::min(comma + 1, text.size())};
   const char* e[2] = {text.data() + comma, text.data() + text.size()};
-  bool ok = comma != std::string::npos;
+  bool ok = ok_comma;
   for (int k = 0; k < 2 && ok; ++k) {
     const auto r = std::from_chars(b[k], e[k], v[k]);
     ok = r.ec == std::errc{} && r.ptr == e[k] && std::isfinite(v[k]);

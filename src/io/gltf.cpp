@@ -1293,7 +1293,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     doc["nodes"] = {{{"mesh", 0}}};
     doc["meshes"] = {{{"primitives", primitives}}};
   } else {
-    doc["scenes"] = {json::object()};
+    doc["scenes"] = json::array({json::object()});
   }
   if (!accessors.empty()) doc["accessors"] = accessors;
   if (!materials.empty()) doc["materials"] = materials;
@@ -1314,7 +1314,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     } else if (!binary) {
       buffer["uri"] = blob("data:application/octet-stream;base64,", bin.data);
     }
-    doc["buffers"] = {buffer};
+    doc["buffers"] = json::array({buffer});  // not {buffer}: compilers disagree whether that is a copy or an array
   }
 
   std::string text = doc.dump(binary ? -1 : 1);

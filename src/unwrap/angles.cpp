@@ -56,7 +56,9 @@ bool reference_gradients(const double* a, double l, double g[3][2], double& area
 UV uv_from_angles(const DiskChart& chart, const std::vector<double>& angles) {
   const uint32_t n = chart.vertex_count(), nf = chart.face_count();
   if (angles.size() != 3 * size_t(nf) || chart.boundary().empty()) return {};
-  const auto [pa, pb] = far_boundary_pair(chart);
+  // Not a structured binding: the lambda below captures pb (clang 14 cannot capture bindings).
+  const std::pair<uint32_t, uint32_t> pins = far_boundary_pair(chart);
+  const uint32_t pa = pins.first, pb = pins.second;
   if (pa == pb) return {};
   const auto& pos = chart.positions();
   const double d = length(pos[pb] - pos[pa]);

@@ -13,7 +13,9 @@ namespace texforge::unwrap_impl {
 
 UV lscm(const DiskChart& chart) {
   const uint32_t n = chart.vertex_count();
-  const auto [pa, pb] = far_boundary_pair(chart);
+  // Not a structured binding: pin_value captures pa (clang 14 cannot capture bindings).
+  const std::pair<uint32_t, uint32_t> pins = far_boundary_pair(chart);
+  const uint32_t pa = pins.first, pb = pins.second;
   if (pa == pb) return {};
   const double d = length(chart.positions()[pb] - chart.positions()[pa]);
   // Variables: u_i -> i, v_i -> n + i; pinned ones are moved to the right-hand side. The free
