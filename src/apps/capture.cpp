@@ -23,6 +23,8 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     CaptureOptions c;
     int faces = 4500;
     bool json = false, half_pixel = false;
+    std::string fill = "auto", fill_color;  // robust defaults: unseen faces, input checks
+    bool no_checks = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("--cameras", o->cameras,
@@ -53,6 +55,18 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                  "Texture from photo pixels inside the silhouette grown by N pixels (-1: photos unmasked)")
       ->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
+  // Robust defaults: what faces no photo sees get, the unseen-area warning, the input checks.
+  app.add_option("--fill", o->fill,
+                 "Faces no photo sees: nearest (nearest seen colour along the surface), color (--fill-color), "
+                 "atlas (nearest seen texel in the atlas); auto = nearest")
+      ->check(CLI::IsMember({"auto", "nearest", "color", "atlas"}))
+      ->capture_default_str();
+  app.add_option("--fill-color", o->fill_color, "Base colour R,G,B (0-255, sRGB) for unseen faces (implies --fill color)");
+  app.add_option("--unseen-warning", o->c.unseen_warning, "Warn when more than this share of the surface area is seen by no photo")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_flag("--no-checks", o->no_checks,
+               "Input checks (too few views, empty or full silhouettes, cameras not facing the object) warn instead of failing");
   app.add_option("--save-masks", o->masks_out, "Write the silhouettes used to this folder (<image stem>.png)");
   app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print the JSON report on stdout");
@@ -60,6 +74,20 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     const auto fmt = io::mesh_format_from_path(o->output);
     if (!fmt || (*fmt != io::MeshFormat::glb && *fmt != io::MeshFormat::gltf))
       throw Error(o->output, "capture writes a textured .glb or .gltf");
+    if (!o->fill_color.empty()) {
+      int rgb[3];
+      char end = 0;
+      if (std::sscanf(o->fill_color.c_str(), "%d,%d,%d%c", &rgb[0], &rgb[1], &rgb[2], &end) != 3 || rgb[0] < 0 || rgb[0] > 255 ||
+          rgb[1] < 0 || rgb[1] > 255 || rgb[2] < 0 || rgb[2] > 255)
+        throw Error("--fill-color", "expected R,G,B with each 0-255, got '" + o->fill_color + "'");
+      o->c.texture.fill_color = {rgb[0] / 255.f, rgb[1] / 255.f, rgb[2] / 255.f};
+      if (o->fill == "auto") o->fill = "color";
+      else if (o->fill != "color") throw Error("--fill-color", "needs --fill color (or no --fill), not --fill " + o->fill);
+    }
+    if (o->fill == "color" && o->fill_color.empty()) throw Error("--fill", "color needs --fill-color R,G,B");
+    if (o->fill == "auto") o->fill = "nearest";
+    o->c.texture.unseen_fill = o->fill == "color" ? UnseenFill::color : o->fill == "atlas" ? UnseenFill::atlas : UnseenFill::surface;
+    o->c.checks_fatal = !o->no_checks;
     const ProgressCallback progress = progress_bar(g);
     std::vector<PhotoView> views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel);
     o->c.simplify.target_faces = uint32_t(o->faces);
@@ -69,7 +97,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
       print_warning("simplification to " + std::to_string(o->faces) + " faces kept no closed mesh: the model has " +
                     std::to_string(r.faces_final) + " faces");
     if (!r.closed_manifold) print_warning("the model is not a closed two-manifold mesh");
-    for (const std::string& w : r.texture.warnings) print_warning(w);
+    for (const std::string& w : r.warnings) print_warning(w);
 
     io::WriteReport wr;
     if (const fs::path parent = fs::path(o->output).parent_path(); !parent.empty()) fs::create_directories(parent);
@@ -119,21 +147,42 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                     {"texels", r.texture.texels},
                     {"texels_unseen", r.texture.texels_unseen}};
     j["coverage"] = r.coverage;
+    const CoverageReport& u = r.unseen;
+    j["unseen"] = {{"faces", u.faces_unseen},
+                   {"faces_fraction", u.faces ? double(u.faces_unseen) / double(u.faces) : 0.0},
+                   {"area", u.area_unseen},
+                   {"area_fraction", u.unseen_fraction()},
+                   {"bottom", u.bottom},
+                   {"top", u.top},
+                   {"side", u.side},
+                   {"up", u.has_up ? nlohmann::ordered_json{u.up.x, u.up.y, u.up.z} : nlohmann::ordered_json()},
+                   {"fill", o->fill}};
+    nlohmann::ordered_json checks = nlohmann::ordered_json::array();
+    for (const CaptureFinding& f : r.findings) {
+      nlohmann::ordered_json names = nlohmann::ordered_json::array();
+      for (size_t i : f.views) names.push_back(views[i].name);
+      checks.push_back({{"level", f.level == FindingLevel::error ? "error" : "warning"}, {"code", f.code}, {"views", names}, {"message", f.message}});
+    }
+    j["checks"] = checks;
+    j["min_views"] = r.min_views;
     nlohmann::ordered_json secs = nlohmann::ordered_json::object();
     double total = 0;
     for (const CaptureStage& s : r.times) secs[s.stage] = s.seconds, total += s.seconds;
     secs["total"] = total;
     j["seconds"] = secs;
-    j["warnings"] = r.texture.warnings;
+    j["warnings"] = r.warnings;
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";
       write_file_atomic(o->report, text.data(), text.size());
     }
     if (o->json) std::printf("%s\n", j.dump(1).c_str());
     else if (!g.quiet)
-      std::fprintf(stderr, "wrote %s: %zu photos, hull %u faces -> %u faces, %u charts, %dx%d texture, coverage %.3f, %.1f s\n",
+      std::fprintf(stderr,
+                   "wrote %s: %zu photos, hull %u faces -> %u faces, %u charts, %dx%d texture, coverage %.3f, "
+                   "unseen %.1f%% of the area (%u faces, filled %s), %.1f s\n",
                    o->output.c_str(), views.size(), r.faces_hull, r.faces_final, r.charts, o->c.texture.resolution,
-                   o->c.texture.resolution, r.coverage, total);
+                   o->c.texture.resolution, r.coverage, 100 * r.unseen.unseen_fraction(), r.unseen.faces_unseen,
+                   o->fill.c_str(), total);
     return 0;
   };
 }

@@ -305,6 +305,7 @@ Image texture_from_photos(const Mesh& mesh, const std::vector<PhotoView>& views,
                                                          : select_views_angle(mesh, views, cand, adj, o.border_threshold);
   report.energy_initial = lab.energy_initial, report.energy_final = lab.energy_final;
   report.faces_per_view.assign(views.size(), 0);
+  report.face_view = lab.label;
   for (size_t f = 0; f < F; ++f) {
     if (lab.label[f] == 0) ++report.faces_unseen;
     else ++report.faces_per_view[lab.label[f] - 1];

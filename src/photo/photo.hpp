@@ -70,6 +70,7 @@ struct PhotoTextureReport {
   std::vector<uint32_t> faces_per_view;
   uint64_t texels = 0, texels_unseen = 0;    // covered texels, and those on unseen faces
   double area = 0, area_unseen = 0;          // surface area, and that of the unseen faces (mesh units^2)
+  std::vector<uint32_t> face_view;           // per face: 1 + the view its texels come from; 0 = seen by no photo
   double energy_initial = 0, energy_final = 0;
   uint64_t texels_blended = 0;               // texels changed by local seam blending
   double seconds_visibility = 0, seconds_selection = 0, seconds_leveling = 0, seconds_texture = 0, seconds_blending = 0;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "capture/checks.hpp"
 #include "core/error.hpp"
 #include "io/io.hpp"
 #include "pipeline/pipeline.hpp"
@@ -59,14 +60,33 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   report(progress, "silhouettes", 1);
   timer.lap("silhouettes");
 
+  // Input checks: clear errors before carving instead of a silent wrong model.
+  {
+    std::vector<std::string> names(n);
+    for (size_t i = 0; i < n; ++i) names[i] = views[i].name;
+    r.findings = check_capture_views(sil, names, o.checks);
+    for (const CaptureFinding& f : r.findings) {
+      if (f.level == FindingLevel::error && o.checks_fatal) throw Error("capture: " + f.message);
+      r.warnings.push_back(f.message);
+    }
+  }
+  HullOptions ho = o.hull;
+  if (ho.min_views == 0) {  // the hull's default, three quarters of the views, unless parts leave too many frames
+    const int all = int(n), leaving = int(views_leaving_frame(r.findings).size());
+    ho.min_views = std::max(1, (3 * all + 3) / 4);
+    if (all - leaving < ho.min_views) ho.min_views = std::max((all + 1) / 2, all - leaving);
+  }
+  r.min_views = std::min(ho.min_views, int(n));
+  timer.lap("checks");
+
   // Visual hull, then the mesh a web viewer wants: one clean closed surface, a few thousand faces.
   Mesh mesh;
   if (o.carve_dilation > 0) {
     std::vector<SilhouetteView> grown = sil;
     tbb::parallel_for(size_t(0), n, [&](size_t i) { grown[i].mask = dilate_mask(sil[i].mask, o.carve_dilation); });
-    mesh = visual_hull(grown, o.hull, &r.hull, progress);
+    mesh = visual_hull(grown, ho, &r.hull, progress);
   } else {
-    mesh = visual_hull(sil, o.hull, &r.hull, progress);
+    mesh = visual_hull(sil, ho, &r.hull, progress);
   }
   timer.lap("hull");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
@@ -94,6 +114,21 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   tv.clear();
   r.coverage = r.texture.texels ? 1.0 - double(r.texture.texels_unseen) / double(r.texture.texels) : 0.0;
   timer.lap("texture");
+
+  // What no photo sees, and where (bottom / top / sides against the ring's up axis).
+  {
+    std::vector<Camera> cams(n);
+    for (size_t i = 0; i < n; ++i) cams[i] = views[i].camera;
+    r.unseen = unseen_coverage(mesh, r.texture.face_view, cams);
+    const std::string fill = o.texture.unseen_fill == UnseenFill::surface ? "with the nearest seen colour along the surface"
+                             : o.texture.unseen_fill == UnseenFill::color ? "with the fill colour"
+                                                                          : "from their neighbours in the atlas";
+    std::string w = coverage_warning(r.unseen, o.unseen_warning);
+    if (!w.empty()) r.warnings.push_back(w + "; filled " + fill);
+    // The texture stage's own count of unseen faces is folded into the line above when it fires.
+    for (const std::string& t : r.texture.warnings)
+      if (w.empty() || t.find("seen by no photo") == std::string::npos) r.warnings.push_back(t);
+  }
 
   // One material, the texture embedded as PNG.
   Texture t;

@@ -34,6 +34,7 @@
 
 #include "bake/bake.hpp"
 #include "capture/capture.hpp"
+#include "capture/checks.hpp"
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
 #include "io/landmarks.hpp"
@@ -57,7 +58,16 @@ struct CaptureOptions {
   // Texture only from pixels inside each silhouette grown by this many pixels (the simplified,
   // smoothed surface strays a little outside the hull at the rims); < 0: photos unmasked.
   int texture_mask_dilation = 2;
-  CaptureOptions() { texture.resolution = 4096; }
+  // Robust defaults: input checks (capture/checks.hpp) before carving; their errors throw unless
+  // `checks_fatal` is false (then they are warnings); a warning when more than `unseen_warning` of
+  // the surface area is seen by no photo. Faces no photo sees get the nearest seen colour along the
+  // surface (texture.unseen_fill = surface, set below). With hull.min_views = 0 and views the
+  // object leaves the frame in, min_views is relaxed so that a part outside those frames is kept:
+  // max(half the views, the views minus those).
+  CaptureCheckOptions checks;
+  bool checks_fatal = true;
+  double unseen_warning = 0.10;
+  CaptureOptions() { texture.resolution = 4096, texture.unseen_fill = UnseenFill::surface; }
 };
 
 struct CaptureStage {
@@ -79,10 +89,18 @@ struct CaptureReport {
   double coverage = 0;                        // share of the atlas' covered texels seen by some photo
   std::vector<CaptureStage> times;
   std::vector<Image> masks;                   // the silhouettes used, per view
+  // Robust defaults: the input checks' findings (errors among them only when checks_fatal is
+  // false), the min_views the hull used, what no photo sees, and every warning (checks, coverage,
+  // texture) in the order they arose.
+  std::vector<CaptureFinding> findings;
+  int min_views = 0;
+  CoverageReport unseen;
+  std::vector<std::string> warnings;
 };
 
 // Throws texforge::Error when there are no views, a photo or mask does not match its camera's
-// size, or a stage fails (nothing survives carving, no face is seen by a photo).
+// size, an input check finds an error (with checks_fatal: the first, one line naming the views),
+// or a stage fails (nothing survives carving, no face is seen by a photo).
 Mesh capture_asset(const std::vector<PhotoView>& views, const CaptureOptions& options = {}, CaptureReport* report = nullptr,
                    const ProgressCallback& progress = {});
 
