@@ -120,6 +120,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     for (size_t i = 0; i < views.size(); ++i) {
       const SilhouetteReport& s = r.silhouettes[i];
       nlohmann::ordered_json e{{"image", views[i].name}, {"segmented", bool(r.segmented[i])}, {"foreground", s.foreground_fraction}};
+      if (i < r.hull_coverage.size()) e["hull_coverage"] = r.hull_coverage[i];
       if (r.segmented[i]) e["threshold"] = s.threshold, e["otsu_threshold"] = s.otsu_threshold, e["components_kept"] = s.components_kept,
                             e["background"] = s.light_background ? "light" : "dark";
       sil.push_back(e);

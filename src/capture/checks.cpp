@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <tbb/parallel_for.h>
+
 namespace texforge {
 
 namespace {
@@ -13,7 +15,7 @@ constexpr double kDeg = 180.0 / 3.14159265358979323846;
 
 std::string fmt(const char* f, double a) {
   char b[64];
-  std::snprintf(b, sizeof b, f, a);
+  std::snprintf(b, sizeof b, f, std::abs(a) < 1e-9 ? 0.0 : a);  // no -0 or 1e-17 from rounding
   return b;
 }
 
@@ -29,10 +31,17 @@ std::string name_list(const std::vector<size_t>& idx, const std::vector<std::str
   return s;
 }
 
-// "a, b, c" of per-view numbers (the first 8 of idx).
+// "a, b, c" of per-view numbers (the first 8 of idx); one number when they all print alike.
 std::string number_list(const std::vector<size_t>& idx, const std::vector<double>& v, const char* f) {
   std::string s;
-  for (size_t k = 0; k < idx.size() && k < 8; ++k) s += (k ? ", " : "") + fmt(f, v[idx[k]]);
+  bool same = true;
+  for (size_t k = 0; k < idx.size() && k < 8; ++k) {
+    const std::string x = fmt(f, v[idx[k]]);
+    same = same && (k == 0 || x == fmt(f, v[idx[0]]));
+    s += (k ? ", " : "") + x;
+  }
+  if (same && !idx.empty()) return fmt(f, v[idx[0]]);
+  if (idx.size() > 8) s += ", ...";
   return s;
 }
 
@@ -213,14 +222,16 @@ std::vector<CaptureFinding> check_capture_views(const std::vector<SilhouetteView
       const std::string at = "(" + fmt("%.3g", g.point.x) + ", " + fmt("%.3g", g.point.y) + ", " + fmt("%.3g", g.point.z) + ")";
       if (!behind.empty())
         add(FindingLevel::error, "camera_behind", behind,
-            "cameras " + name_list(behind, names) + " look away from the point the cameras look at " + at +
-                ": it is behind them (optical axis " + number_list(behind, g.axis_distance, "%.3g") + " from it, " +
+            (behind.size() == 1 ? "camera " + name_list(behind, names) + " looks" : "cameras " + name_list(behind, names) + " look") +
+                " away from the point the other cameras look at " + at + ", which lies behind " + (behind.size() == 1 ? "it" : "them") +
+                " (optical axis " + number_list(behind, g.axis_distance, "%.3g") + " from it, " +
                 number_list(behind, g.off_axis_deg, "%.0f") +
                 " degrees off axis); the hull keeps only points in front of every camera (check the camera file)");
       if (!outside.empty())
         add(FindingLevel::warning, "camera_off_target", outside,
-            "cameras " + name_list(outside, names) + " do not see the point the cameras look at " + at +
-                ": it is outside their image (optical axis " + number_list(outside, g.axis_distance, "%.3g") + " from it, " +
+            (outside.size() == 1 ? "camera " + name_list(outside, names) + " does" : "cameras " + name_list(outside, names) + " do") +
+                " not see the point the other cameras look at " + at + ", which lies outside " + (outside.size() == 1 ? "its" : "their") +
+                " image (optical axis " + number_list(outside, g.axis_distance, "%.3g") + " from it, " +
                 number_list(outside, g.off_axis_deg, "%.0f") + " degrees off axis); they bound nothing there");
     }
   }
@@ -236,6 +247,70 @@ std::vector<size_t> views_leaving_frame(const std::vector<CaptureFinding>& findi
   std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
   return v;
+}
+
+std::vector<double> hull_coverage(const Mesh& hull, const std::vector<SilhouetteView>& views) {
+  std::vector<double> out(views.size(), 1.0);
+  tbb::parallel_for(size_t(0), views.size(), [&](size_t i) {
+    const Camera& cam = views[i].camera;
+    const Image& mask = views[i].mask;
+    const int W = mask.width, H = mask.height;
+    if (W <= 0 || H <= 0) return;
+    std::vector<Vec2d> px(hull.positions.size());
+    std::vector<uint8_t> ok(hull.positions.size());
+    for (size_t v = 0; v < px.size(); ++v) {
+      const auto p = project(cam, to_double(hull.positions[v]));
+      ok[v] = p.has_value();
+      if (p) px[v] = *p;
+    }
+    std::vector<uint8_t> cover(size_t(W) * size_t(H), 0);
+    for (const Tri& t : hull.triangles) {
+      if (!ok[t[0]] || !ok[t[1]] || !ok[t[2]]) continue;
+      const Vec2d a = px[t[0]], b = px[t[1]], c = px[t[2]];
+      const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+      if (area == 0) continue;
+      const double sg = area > 0 ? 1 : -1;
+      const int x0 = std::max(0, int(std::floor(std::min({a.x, b.x, c.x}) - 0.5))),
+                x1 = std::min(W - 1, int(std::ceil(std::max({a.x, b.x, c.x}) - 0.5)));
+      const int y0 = std::max(0, int(std::floor(std::min({a.y, b.y, c.y}) - 0.5))),
+                y1 = std::min(H - 1, int(std::ceil(std::max({a.y, b.y, c.y}) - 0.5)));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const double qx = x + 0.5, qy = y + 0.5;  // pixel centre
+          const double e0 = sg * ((b.x - a.x) * (qy - a.y) - (b.y - a.y) * (qx - a.x));
+          const double e1 = sg * ((c.x - b.x) * (qy - b.y) - (c.y - b.y) * (qx - b.x));
+          const double e2 = sg * ((a.x - c.x) * (qy - c.y) - (a.y - c.y) * (qx - c.x));
+          if (e0 >= 0 && e1 >= 0 && e2 >= 0) cover[size_t(y) * size_t(W) + size_t(x)] = 1;
+        }
+    }
+    uint64_t sil = 0, both = 0;
+    for (int y = 0; y < H; ++y) {
+      const uint8_t* row = mask.row<uint8_t>(y);
+      for (int x = 0; x < W; ++x)
+        if (row[x] >= 128) ++sil, both += cover[size_t(y) * size_t(W) + size_t(x)];
+    }
+    out[i] = sil ? double(both) / double(sil) : 1.0;
+  });
+  return out;
+}
+
+std::vector<CaptureFinding> check_hull_coverage(const std::vector<double>& coverage, const std::vector<std::string>& names,
+                                                const ConsistencyOptions& o) {
+  std::vector<size_t> low;
+  for (size_t i = 0; i < coverage.size(); ++i)
+    if (coverage[i] < o.min_coverage) low.push_back(i);
+  if (low.empty()) return {};
+  std::vector<double> sorted = coverage, pct(coverage.size());
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  for (size_t i = 0; i < coverage.size(); ++i) pct[i] = 100 * coverage[i];
+  const bool error = median < o.error_median;
+  return {{error ? FindingLevel::error : FindingLevel::warning, "inconsistent_silhouettes", low,
+           "the silhouettes disagree: the hull covers only " + number_list(low, pct, "%.0f") + "% of the silhouette of " +
+               name_list(low, names) +
+               " (the other views carved away what these see as object: a segmentation that lost parts of the object, e.g. a "
+               "light object on a light backdrop or one cut by the frame, or cameras that do not match their photos)" +
+               (error ? "; the hull is a remnant of the object (give masks)" : "")}};
 }
 
 CoverageReport unseen_coverage(const Mesh& mesh, const std::vector<uint32_t>& face_view, const std::vector<Camera>& cams) {
@@ -270,7 +345,7 @@ std::string coverage_warning(const CoverageReport& c, double threshold) {
     s += "; bottom " + fmt("%.0f", 100 * c.bottom) + "%, top " + fmt("%.0f", 100 * c.top) + "%, sides " + fmt("%.0f", 100 * c.side) + "%)";
     if (c.bottom >= c.top && c.bottom >= c.side) s += ": the ring never looks from below (add photos of the object turned over)";
     else if (c.top >= c.side) s += ": the ring never looks from above (add a higher ring)";
-    else s += ": concavities or occluded sides (add views into them)";
+    else s += ": concavities, occluded sides or parts outside the frames (add views of them)";
   } else {
     s += ")";
   }

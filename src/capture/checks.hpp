@@ -18,7 +18,7 @@
 //    border at all (at least `touch_border_pixels` and `touch_border` of it): the object leaves
 //    the frame there, a warning (the hull is not carved beyond a view's frame, so those views do
 //    not bound the object there; a part outside more than a quarter of the frames is cut by the
-//    hull's min_views rule, which the pipeline then relaxes);
+//    hull's min_views rule, which the pipeline then says);
 //  - cameras: optical axes nearly parallel (the largest angle between two of them below
 //    `min_axis_spread_deg`) is an error (the silhouettes' cones are then nearly parallel: the hull
 //    is unbounded along them); below `low_axis_spread_deg` a warning. The point the optical axes
@@ -26,6 +26,8 @@
 //    it behind is an error (every point the hull keeps must be in front of every camera); one
 //    that has it outside its image a warning (it bounds nothing there); each names the camera,
 //    the distance of its optical axis from the point and the angle off its axis.
+// After carving, hull_coverage / check_hull_coverage: silhouettes that disagree (the other views
+// carved away what one sees as object) are named.
 #pragma once
 
 #include <cstdint>
@@ -88,6 +90,22 @@ std::vector<CaptureFinding> check_capture_views(const std::vector<SilhouetteView
 
 // Of `findings`, the views whose silhouette touches the image border (leaves_frame, fills_frame).
 std::vector<size_t> views_leaving_frame(const std::vector<CaptureFinding>& findings);
+
+// After carving: per view, the share of its silhouette's pixels that the hull's projection covers
+// (the hull rasterized into the view: triangles through the exact camera model at their
+// corners, pixel centres inside). Consistent silhouettes give ~1 in every view (the visual hull
+// projects onto each silhouette); a view the others carved away gives much less. 1 for an empty
+// silhouette.
+std::vector<double> hull_coverage(const Mesh& hull, const std::vector<SilhouetteView>& views);
+
+// "inconsistent_silhouettes" when some view's coverage is below `min_coverage`: a warning, an
+// error when the median view's is below `error_median` (the hull then is a remnant, not the object).
+struct ConsistencyOptions {
+  double min_coverage = 0.8;
+  double error_median = 0.5;
+};
+std::vector<CaptureFinding> check_hull_coverage(const std::vector<double>& coverage, const std::vector<std::string>& names,
+                                                const ConsistencyOptions& options = {});
 
 // What the photos saw of a textured mesh. `face_view` per face: 0 = seen by no photo (as
 // PhotoTextureReport::face_view). Unseen faces are placed by their normal against the ring's

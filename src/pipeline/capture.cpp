@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 
 #include "capture/checks.hpp"
 #include "core/error.hpp"
@@ -63,20 +64,24 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   // Input checks: clear errors before carving instead of a silent wrong model.
   {
     std::vector<std::string> names(n);
-    for (size_t i = 0; i < n; ++i) names[i] = views[i].name;
+    for (size_t i = 0; i < n; ++i) names[i] = std::filesystem::path(views[i].name).filename().string();  // short: one line
     r.findings = check_capture_views(sil, names, o.checks);
     for (const CaptureFinding& f : r.findings) {
       if (f.level == FindingLevel::error && o.checks_fatal) throw Error("capture: " + f.message);
       r.warnings.push_back(f.message);
     }
   }
+  // The hull keeps only points inside >= min_views images (default three quarters): with the
+  // object leaving more frames than that allows, a part outside all of them may be cut; say so
+  // (lowering min_views automatically grew spurious volume where the frames cut it: bench notes).
   HullOptions ho = o.hull;
-  if (ho.min_views == 0) {  // the hull's default, three quarters of the views, unless parts leave too many frames
-    const int all = int(n), leaving = int(views_leaving_frame(r.findings).size());
-    ho.min_views = std::max(1, (3 * all + 3) / 4);
-    if (all - leaving < ho.min_views) ho.min_views = std::max((all + 1) / 2, all - leaving);
-  }
+  if (ho.min_views <= 0) ho.min_views = std::max(1, (3 * int(n) + 3) / 4);
   r.min_views = std::min(ho.min_views, int(n));
+  if (const int leaving = int(views_leaving_frame(r.findings).size()); int(n) - leaving < r.min_views)
+    r.warnings.push_back("the object leaves " + std::to_string(leaving) + " of " + std::to_string(n) +
+                         " frames: a part outside more than " + std::to_string(int(n) - r.min_views) +
+                         " of them is cut by the hull's min-views rule (" + std::to_string(r.min_views) +
+                         " views; --min-views " + std::to_string(std::max(1, int(n) - leaving)) + " keeps it)");
   timer.lap("checks");
 
   // Visual hull, then the mesh a web viewer wants: one clean closed surface, a few thousand faces.
@@ -89,6 +94,18 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     mesh = visual_hull(sil, ho, &r.hull, progress);
   }
   timer.lap("hull");
+  // Silhouettes that disagree (a view the others carved away) make a remnant, not the object.
+  {
+    std::vector<std::string> names(n);
+    for (size_t i = 0; i < n; ++i) names[i] = std::filesystem::path(views[i].name).filename().string();
+    r.hull_coverage = hull_coverage(mesh, sil);
+    for (CaptureFinding& f : check_hull_coverage(r.hull_coverage, names, o.consistency)) {
+      if (f.level == FindingLevel::error && o.checks_fatal) throw Error("capture: " + f.message);
+      r.warnings.push_back(f.message);
+      r.findings.push_back(std::move(f));
+    }
+  }
+  timer.lap("consistency");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
   r.faces_hull = uint32_t(mesh.triangles.size());
   r.volume_hull = enclosed_volume(mesh);

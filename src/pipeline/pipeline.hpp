@@ -61,10 +61,9 @@ struct CaptureOptions {
   // Robust defaults: input checks (capture/checks.hpp) before carving; their errors throw unless
   // `checks_fatal` is false (then they are warnings); a warning when more than `unseen_warning` of
   // the surface area is seen by no photo. Faces no photo sees get the nearest seen colour along the
-  // surface (texture.unseen_fill = surface, set below). With hull.min_views = 0 and views the
-  // object leaves the frame in, min_views is relaxed so that a part outside those frames is kept:
-  // max(half the views, the views minus those).
+  // surface (texture.unseen_fill = surface, set below).
   CaptureCheckOptions checks;
+  ConsistencyOptions consistency;      // after carving: each silhouette against the hull's projection
   bool checks_fatal = true;
   double unseen_warning = 0.10;
   CaptureOptions() { texture.resolution = 4096, texture.unseen_fill = UnseenFill::surface; }
@@ -93,6 +92,7 @@ struct CaptureReport {
   // false), the min_views the hull used, what no photo sees, and every warning (checks, coverage,
   // texture) in the order they arose.
   std::vector<CaptureFinding> findings;
+  std::vector<double> hull_coverage;          // per view: share of its silhouette the hull's projection covers
   int min_views = 0;
   CoverageReport unseen;
   std::vector<std::string> warnings;

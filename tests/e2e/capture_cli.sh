@@ -76,7 +76,7 @@ open(sys.argv[2], 'wb').write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack(
                              chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
 PY
 done
-expect_error 1 "carved" "$tmp/x.glb" "${cams[@]}" --masks "$tmp/black" -o "$tmp/x.glb" --report "$tmp/x.json"
+expect_error 1 "nothing segmented" "$tmp/x.glb" "${cams[@]}" --masks "$tmp/black" -o "$tmp/x.glb" --report "$tmp/x.json"
 [ ! -e "$tmp/x.json" ] || die "a failed capture left its report behind"
 printf 'not a camera file\n' >"$tmp/bad.json"
 expect_error 1 "bad.json" "$tmp/x.glb" --cameras "$tmp/bad.json" -o "$tmp/x.glb"
