@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include <tbb/parallel_for.h>
 
@@ -78,6 +79,41 @@ bool nearest_point(const std::vector<Vec3d>& o, const std::vector<Vec3d>& d, con
     x[k] = det3(M) / det;
   }
   return std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(x.z);
+}
+
+// The ring's up axis: the cameras' mean image-up direction when they agree on one (|mean| >= 0.3;
+// image rows run down, so up is -y); else (images turned by 90 degrees, say) the normal of the
+// plane the camera centres lie nearest to (power iteration on trace - covariance), pointing away
+// from the mean viewing direction (cameras look down at an object on a table); none when the
+// centres are not near a plane or the cameras look level.
+std::optional<Vec3d> ring_up(const std::vector<Camera>& cams) {
+  const size_t n = cams.size();
+  if (n < 3) return std::nullopt;
+  Vec3d up{0, 0, 0}, mean{0, 0, 0}, look{0, 0, 0};
+  for (const Camera& cam : cams) up = up - Vec3d{cam.R[3], cam.R[4], cam.R[5]};
+  if (length(up) >= 0.3 * double(n)) return normalized(up);
+  for (const Camera& cam : cams) mean = mean + camera_center(cam) * (1.0 / double(n)), look = look + normalized(viewing_direction(cam));
+  double C[3][3] = {};
+  for (const Camera& cam : cams) {
+    const Vec3d d = camera_center(cam) - mean;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) C[i][j] += d[i] * d[j] / double(n);
+  }
+  const double tr = C[0][0] + C[1][1] + C[2][2];
+  if (!(tr > 0)) return std::nullopt;
+  Vec3d v{0.5773, 0.5774, 0.5775};
+  for (int it = 0; it < 200; ++it) {  // largest eigenvector of tr I - C = smallest of C
+    Vec3d w;
+    for (int i = 0; i < 3; ++i) w[i] = tr * v[i] - (C[i][0] * v.x + C[i][1] * v.y + C[i][2] * v.z);
+    if (!(length(w) > 0)) return std::nullopt;
+    v = normalized(w);
+  }
+  const double lmin = v.x * (C[0][0] * v.x + C[0][1] * v.y + C[0][2] * v.z) + v.y * (C[1][0] * v.x + C[1][1] * v.y + C[1][2] * v.z) +
+                      v.z * (C[2][0] * v.x + C[2][1] * v.y + C[2][2] * v.z);
+  if (!(lmin < 0.1 * tr)) return std::nullopt;  // the centres spread in 3D: no ring
+  const double s = dot(look, v) / double(n);
+  if (std::abs(s) < 0.05) return std::nullopt;  // looking level: up and down look alike
+  return s < 0 ? v : v * -1.0;
 }
 
 }  // namespace
@@ -315,9 +351,7 @@ std::vector<CaptureFinding> check_hull_coverage(const std::vector<double>& cover
 
 CoverageReport unseen_coverage(const Mesh& mesh, const std::vector<uint32_t>& face_view, const std::vector<Camera>& cams) {
   CoverageReport c;
-  Vec3d up{0, 0, 0};
-  for (const Camera& cam : cams) up = up - Vec3d{cam.R[3], cam.R[4], cam.R[5]};  // image rows run down: up is -y
-  if (!cams.empty() && length(up) >= 0.3 * double(cams.size())) c.has_up = true, c.up = normalized(up);
+  if (const auto up = ring_up(cams)) c.has_up = true, c.up = *up;
   const size_t F = mesh.triangles.size();
   c.faces = uint32_t(F);
   for (size_t f = 0; f < F; ++f) {

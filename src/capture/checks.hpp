@@ -109,12 +109,14 @@ std::vector<CaptureFinding> check_hull_coverage(const std::vector<double>& cover
 
 // What the photos saw of a textured mesh. `face_view` per face: 0 = seen by no photo (as
 // PhotoTextureReport::face_view). Unseen faces are placed by their normal against the ring's
-// up axis (the mean of the cameras' image-up directions): bottom (cos < -0.5), top (> 0.5) or side.
+// up axis (the mean of the cameras' image-up directions when they agree, else the normal of the
+// camera centres' plane pointing away from the mean viewing direction): bottom (cos < -0.5),
+// top (> 0.5) or side.
 struct CoverageReport {
   uint32_t faces = 0, faces_unseen = 0;
   double area = 0, area_unseen = 0;
   double bottom = 0, top = 0, side = 0;  // unseen area in each place, as shares of the whole area
-  bool has_up = false;                   // the cameras agree on an up direction (|mean up| >= 0.3)
+  bool has_up = false;                   // an up axis was found
   Vec3d up{0, 0, 0};
   double unseen_fraction() const { return area > 0 ? area_unseen / area : 0; }
 };

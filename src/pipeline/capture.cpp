@@ -94,7 +94,17 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     mesh = visual_hull(sil, ho, &r.hull, progress);
   }
   timer.lap("hull");
-  // Silhouettes that disagree (a view the others carved away) make a remnant, not the object.
+  r.components_removed = remove_small_components(mesh, o.min_component_fraction);
+  r.faces_hull = uint32_t(mesh.triangles.size());
+  r.volume_hull = enclosed_volume(mesh);
+  taubin_smooth(mesh, o.smooth);
+  report(progress, "smooth", 1);
+  timer.lap("smooth");
+  mesh = simplify(mesh, o.simplify, &r.simplify);
+  report(progress, "simplify", 1);
+  timer.lap("simplify");
+  // Silhouettes that disagree (a view the others carved away) make a remnant, not the object:
+  // each silhouette against the simplified hull's projection (a few thousand faces: cheap).
   {
     std::vector<std::string> names(n);
     for (size_t i = 0; i < n; ++i) names[i] = std::filesystem::path(views[i].name).filename().string();
@@ -106,15 +116,6 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     }
   }
   timer.lap("consistency");
-  r.components_removed = remove_small_components(mesh, o.min_component_fraction);
-  r.faces_hull = uint32_t(mesh.triangles.size());
-  r.volume_hull = enclosed_volume(mesh);
-  taubin_smooth(mesh, o.smooth);
-  report(progress, "smooth", 1);
-  timer.lap("smooth");
-  mesh = simplify(mesh, o.simplify, &r.simplify);
-  report(progress, "simplify", 1);
-  timer.lap("simplify");
   r.faces_final = uint32_t(mesh.triangles.size());
   r.volume_final = enclosed_volume(mesh);
   r.closed_manifold = is_closed_manifold(mesh);

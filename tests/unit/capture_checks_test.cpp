@@ -219,6 +219,28 @@ TEST(CaptureChecks, UnseenAreaIsPlacedByTheRingsUpAxis) {
   EXPECT_EQ(w.rfind("25% of the surface area no photo sees (3 of 12 faces; bottom 17%, top 8%, sides 0%)", 0), 0u) << w;
   EXPECT_NE(w.find("from below"), std::string::npos);
   EXPECT_TRUE(coverage_warning(c, 0.30).empty());
+
+  // Photos turned by 90 degrees (image x is up): the cameras' image-up directions cancel out; the
+  // up axis is then the normal of the ring's plane, away from where they look (down).
+  for (Camera& cam : cams) {
+    const auto R = cam.R;
+    cam.R = {R[3], R[4], R[5], -R[0], -R[1], -R[2], R[6], R[7], R[8]};
+    cam.t = {cam.t.y, -cam.t.x, cam.t.z};
+  }
+  const CoverageReport turned = unseen_coverage(m, seen, cams);
+  ASSERT_TRUE(turned.has_up);
+  EXPECT_NEAR(turned.up.z, 1, 1e-6);
+  EXPECT_NEAR(turned.bottom, 1.0 / 6, 1e-9);
+  // Cameras looking level at the object: up and down cannot be told apart.
+  for (Camera& cam : cams) {
+    const Vec3d e = camera_center(cam);
+    cam = look_at({e.x, e.y, 0}, {0, 0, 0});
+    const auto R = cam.R;
+    cam.R = {R[3], R[4], R[5], -R[0], -R[1], -R[2], R[6], R[7], R[8]};
+    cam.t = {cam.t.y, -cam.t.x, cam.t.z};
+  }
+  EXPECT_FALSE(unseen_coverage(m, seen, cams).has_up);
+  EXPECT_EQ(coverage_warning(unseen_coverage(m, seen, cams), 0.1).rfind("25% of the surface area no photo sees (3 of 12 faces)", 0), 0u);
 }
 
 }  // namespace
