@@ -45,7 +45,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--faces", o->faces, "Face budget of the simplified mesh")->check(CLI::Range(16, 10000000))->capture_default_str();
   app.add_option("--resolution", o->c.texture.resolution, "Texture width and height")->check(CLI::Range(16, 32768))->capture_default_str();
   app.add_option("--smooth", o->c.smooth.iterations, "Taubin smoothing iterations (0 = none)")->check(CLI::Range(0, 1000))->capture_default_str();
-  app.add_option("--min-views", o->c.hull.min_views, "Images a hull point must project into (0 = half the views)")
+  app.add_option("--min-views", o->c.hull.min_views, "Images a hull point must project into (0 = three quarters of the views)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--carve-dilation", o->c.carve_dilation,
                  "Grow the silhouettes by N pixels before carving (slack for calibration / segmentation errors)")

@@ -305,11 +305,13 @@ std::vector<double> hull_coverage(const Mesh& hull, const std::vector<Silhouette
       const Vec2d a = px[t[0]], b = px[t[1]], c = px[t[2]];
       const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
       if (area == 0) continue;
+      if (!std::isfinite(area)) continue;
       const double sg = area > 0 ? 1 : -1;
-      const int x0 = std::max(0, int(std::floor(std::min({a.x, b.x, c.x}) - 0.5))),
-                x1 = std::min(W - 1, int(std::ceil(std::max({a.x, b.x, c.x}) - 0.5)));
-      const int y0 = std::max(0, int(std::floor(std::min({a.y, b.y, c.y}) - 0.5))),
-                y1 = std::min(H - 1, int(std::ceil(std::max({a.y, b.y, c.y}) - 0.5)));
+      // Pixel range, clamped in floating point first (a corner near the camera plane projects far away).
+      const auto lo = [](double v, int n) { return int(std::floor(std::clamp(v - 0.5, -1.0, double(n)))); };
+      const auto hi = [](double v, int n) { return int(std::ceil(std::clamp(v - 0.5, -1.0, double(n)))); };
+      const int x0 = std::max(0, lo(std::min({a.x, b.x, c.x}), W)), x1 = std::min(W - 1, hi(std::max({a.x, b.x, c.x}), W));
+      const int y0 = std::max(0, lo(std::min({a.y, b.y, c.y}), H)), y1 = std::min(H - 1, hi(std::max({a.y, b.y, c.y}), H));
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {
           const double qx = x + 0.5, qy = y + 0.5;  // pixel centre

@@ -8,7 +8,8 @@
 #   all cameras given one rotation        -> error "parallel"
 #   the object fills the frame (close)    -> error "everything segmented"; fills_frame in the report
 #   a little closer than framed           -> warning "fills the frame" / "leaves the frame" for the views
-#   leaves the frame in 3 views (masks)   -> warning naming 000.png, 001.png, 007.png; the model written
+#   leaves the frame in 3 views (masks)   -> warning naming 000.png, 001.png, 007.png, and that the
+#                                            hull's min-views rule may cut there; the model written
 #   the same, segmented (light object on a light backdrop cut by the frame) -> error "disagree"
 #   a good ring                           -> the unseen area in the report, the bottom warning, --fill
 set -u
@@ -118,6 +119,8 @@ sys.exit(0 if ok else 1)
 PY
 expect_warning "002.png, 006.png: the object fills the frame" nearer --masks "$tmp/nearer/masks"
 expect_warning "000.png, 001.png, 007.png: the object leaves the frame" near --masks "$tmp/near/masks"
+grep -q "warning: the object leaves 3 of 8 frames: .*min-views rule (6 views; --min-views 5 keeps it)" "$tmp/err" \
+  || die "no min-views warning: $(cat "$tmp/err")"
 "$py" - "$tmp/x.json" <<'PY' || die "leaving the frame: report"
 import json, sys
 r = json.load(open(sys.argv[1]))
