@@ -77,7 +77,11 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   HullOptions ho = o.hull;
   if (ho.min_views <= 0) ho.min_views = std::max(1, (3 * int(n) + 3) / 4);
   r.min_views = std::min(ho.min_views, int(n));
-  if (const int leaving = int(views_leaving_frame(r.findings).size()); int(n) - leaving < r.min_views)
+  if (const int leaving = int(views_leaving_frame(r.findings).size()); 2 * leaving > int(n))
+    r.warnings.push_back("the silhouette touches the frame in " + std::to_string(leaving) + " of " + std::to_string(n) +
+                         " views: the frames bound the hull more than the silhouettes do (move the cameras back, or "
+                         "check that the backdrop was not taken for object)");
+  else if (int(n) - leaving < r.min_views)
     r.warnings.push_back("the object leaves " + std::to_string(leaving) + " of " + std::to_string(n) +
                          " frames: a part outside more than " + std::to_string(int(n) - r.min_views) +
                          " of them is cut by the hull's min-views rule (" + std::to_string(r.min_views) +
