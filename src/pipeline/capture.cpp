@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 
+#include "capture/checks.hpp"
 #include "core/error.hpp"
 #include "io/io.hpp"
 #include "pipeline/pipeline.hpp"
@@ -59,14 +61,41 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   report(progress, "silhouettes", 1);
   timer.lap("silhouettes");
 
+  // Input checks: clear errors before carving instead of a silent wrong model.
+  {
+    std::vector<std::string> names(n);
+    for (size_t i = 0; i < n; ++i) names[i] = std::filesystem::path(views[i].name).filename().string();  // short: one line
+    r.findings = check_capture_views(sil, names, o.checks);
+    for (const CaptureFinding& f : r.findings) {
+      if (f.level == FindingLevel::error && o.checks_fatal) throw Error("capture: " + f.message);
+      r.warnings.push_back(f.message);
+    }
+  }
+  // The hull keeps only points inside >= min_views images (default three quarters): with the
+  // object leaving more frames than that allows, a part outside all of them may be cut; say so
+  // (lowering min_views automatically grew spurious volume where the frames cut it: bench notes).
+  HullOptions ho = o.hull;
+  if (ho.min_views <= 0) ho.min_views = std::max(1, (3 * int(n) + 3) / 4);
+  r.min_views = std::min(ho.min_views, int(n));
+  if (const int leaving = int(views_leaving_frame(r.findings).size()); 2 * leaving > int(n))
+    r.warnings.push_back("the silhouette touches the frame in " + std::to_string(leaving) + " of " + std::to_string(n) +
+                         " views: the frames bound the hull more than the silhouettes do (move the cameras back, or "
+                         "check that the backdrop was not taken for object)");
+  else if (int(n) - leaving < r.min_views)
+    r.warnings.push_back("the object leaves " + std::to_string(leaving) + " of " + std::to_string(n) +
+                         " frames: a part outside more than " + std::to_string(int(n) - r.min_views) +
+                         " of them is cut by the hull's min-views rule (" + std::to_string(r.min_views) +
+                         " views; --min-views " + std::to_string(std::max(1, int(n) - leaving)) + " keeps it)");
+  timer.lap("checks");
+
   // Visual hull, then the mesh a web viewer wants: one clean closed surface, a few thousand faces.
   Mesh mesh;
   if (o.carve_dilation > 0) {
     std::vector<SilhouetteView> grown = sil;
     tbb::parallel_for(size_t(0), n, [&](size_t i) { grown[i].mask = dilate_mask(sil[i].mask, o.carve_dilation); });
-    mesh = visual_hull(grown, o.hull, &r.hull, progress);
+    mesh = visual_hull(grown, ho, &r.hull, progress);
   } else {
-    mesh = visual_hull(sil, o.hull, &r.hull, progress);
+    mesh = visual_hull(sil, ho, &r.hull, progress);
   }
   timer.lap("hull");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
@@ -78,6 +107,19 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   mesh = simplify(mesh, o.simplify, &r.simplify);
   report(progress, "simplify", 1);
   timer.lap("simplify");
+  // Silhouettes that disagree (a view the others carved away) make a remnant, not the object:
+  // each silhouette against the simplified hull's projection (a few thousand faces: cheap).
+  {
+    std::vector<std::string> names(n);
+    for (size_t i = 0; i < n; ++i) names[i] = std::filesystem::path(views[i].name).filename().string();
+    r.hull_coverage = hull_coverage(mesh, sil);
+    for (CaptureFinding& f : check_hull_coverage(r.hull_coverage, names, o.consistency)) {
+      if (f.level == FindingLevel::error && o.checks_fatal) throw Error("capture: " + f.message);
+      r.warnings.push_back(f.message);
+      r.findings.push_back(std::move(f));
+    }
+  }
+  timer.lap("consistency");
   r.faces_final = uint32_t(mesh.triangles.size());
   r.volume_final = enclosed_volume(mesh);
   r.closed_manifold = is_closed_manifold(mesh);
@@ -94,6 +136,21 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   tv.clear();
   r.coverage = r.texture.texels ? 1.0 - double(r.texture.texels_unseen) / double(r.texture.texels) : 0.0;
   timer.lap("texture");
+
+  // What no photo sees, and where (bottom / top / sides against the ring's up axis).
+  {
+    std::vector<Camera> cams(n);
+    for (size_t i = 0; i < n; ++i) cams[i] = views[i].camera;
+    r.unseen = unseen_coverage(mesh, r.texture.face_view, cams);
+    const std::string fill = o.texture.unseen_fill == UnseenFill::surface ? "with the nearest seen colour along the surface"
+                             : o.texture.unseen_fill == UnseenFill::color ? "with the fill colour"
+                                                                          : "from their neighbours in the atlas";
+    std::string w = coverage_warning(r.unseen, o.unseen_warning);
+    if (!w.empty()) r.warnings.push_back(w + "; filled " + fill);
+    // The texture stage's own count of unseen faces is folded into the line above when it fires.
+    for (const std::string& t : r.texture.warnings)
+      if (w.empty() || t.find("seen by no photo") == std::string::npos) r.warnings.push_back(t);
+  }
 
   // One material, the texture embedded as PNG.
   Texture t;
