@@ -20,6 +20,8 @@ namespace fs = std::filesystem;
 Run add_capture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string cameras, images, masks, output, report, masks_out;
+    std::string fill_holes = "auto", segment = "basic", background_images;
+    bool no_shadows = false;
     CaptureOptions c;
     int faces = 4500;
     bool json = false, half_pixel = false;
@@ -52,8 +54,21 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--texture-mask-dilation", o->c.texture_mask_dilation,
                  "Texture from photo pixels inside the silhouette grown by N pixels (-1: photos unmasked)")
       ->capture_default_str();
+  // Silhouettes (issue 13).
+  app.add_option("--fill-holes", o->fill_holes,
+                 "Enclosed background in a silhouette: auto (kept when background-coloured: a through-hole), all (filled), none (kept)")
+      ->check(CLI::IsMember({"auto", "all", "none"}))
+      ->capture_default_str();
+  app.add_option("--segment", o->segment, "Segmentation: basic (background model + threshold) or grabcut (then refined by GrabCut)")
+      ->check(CLI::IsMember({"basic", "grabcut"}))
+      ->capture_default_str();
+  app.add_option("--background-images", o->background_images,
+                 "Clean background plates: a folder with a photo of the empty scene per view (same names as the photos), or one image for all");
+  app.add_flag("--no-shadow-removal", o->no_shadows, "Keep pixels that look like a shadow on the background (darker, same chromaticity, smooth)");
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
-  app.add_option("--save-masks", o->masks_out, "Write the silhouettes used to this folder (<image stem>.png)");
+  app.add_option("--save-masks", o->masks_out,
+                 "Write the silhouettes used to this folder (<image stem>.png), and for segmented views a colour-coded picture of what was "
+                 "removed to DIR/debug/<image stem>.png");
   app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print the JSON report on stdout");
   return [o, &g]() {
@@ -63,6 +78,30 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     const ProgressCallback progress = progress_bar(g);
     std::vector<PhotoView> views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel);
     o->c.simplify.target_faces = uint32_t(o->faces);
+    o->c.silhouette.fill_holes = o->fill_holes == "all" ? HoleFill::all : o->fill_holes == "none" ? HoleFill::none : HoleFill::automatic;
+    o->c.silhouette.segmenter = o->segment == "grabcut" ? Segmenter::grabcut : Segmenter::basic;
+    o->c.silhouette.shadows = !o->no_shadows;
+    o->c.keep_silhouette_labels = !o->masks_out.empty();
+    if (!o->background_images.empty()) {
+      if (fs::is_directory(o->background_images)) {
+        for (const PhotoView& v : views) {
+          const fs::path p = fs::path(o->background_images) / fs::path(v.name).filename();
+          if (!fs::exists(p)) throw Error(o->background_images, "--background-images has no plate " + p.filename().string() + " for photo " + v.name);
+          o->c.background_plates.push_back(io::read_image(p.string()));
+        }
+      } else {
+        if (!fs::exists(o->background_images)) throw Error(o->background_images, "--background-images: no such file or folder");
+        o->c.background_plates.push_back(io::read_image(o->background_images));
+      }
+      for (size_t i = 0; i < o->c.background_plates.size(); ++i) {
+        const Image& b = o->c.background_plates[i];
+        const Camera& cam = views[o->c.background_plates.size() == 1 ? 0 : i].camera;
+        if (b.type != PixelType::u8 || b.width != cam.width || b.height != cam.height)
+          throw Error(o->background_images, "background plate " + std::to_string(i) + " is " + std::to_string(b.width) + "x" +
+                                                std::to_string(b.height) + (b.type != PixelType::u8 ? " (not 8-bit)" : "") +
+                                                ", the photos are " + std::to_string(cam.width) + "x" + std::to_string(cam.height) + " 8-bit");
+      }
+    }
     CaptureReport r;
     Mesh mesh = capture_asset(views, o->c, &r, progress);
     if (!r.simplify.simplified && r.faces_hull > uint32_t(o->faces))
@@ -81,6 +120,12 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
         const std::vector<uint8_t> png = io::encode_image(r.masks[i], ".png");
         const fs::path p = fs::path(o->masks_out) / (fs::path(views[i].name).stem().string() + ".png");
         write_file_atomic(p.string(), png.data(), png.size());
+        if (i < r.silhouette_labels.size() && !r.silhouette_labels[i].empty()) {
+          fs::create_directories(fs::path(o->masks_out) / "debug");
+          const std::vector<uint8_t> dbg = io::encode_image(silhouette_debug_image(views[i].image, r.silhouette_labels[i]), ".png");
+          const fs::path q = fs::path(o->masks_out) / "debug" / (fs::path(views[i].name).stem().string() + ".png");
+          write_file_atomic(q.string(), dbg.data(), dbg.size());
+        }
       }
     }
 
@@ -93,7 +138,21 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
       const SilhouetteReport& s = r.silhouettes[i];
       nlohmann::ordered_json e{{"image", views[i].name}, {"segmented", bool(r.segmented[i])}, {"foreground", s.foreground_fraction}};
       if (r.segmented[i]) e["threshold"] = s.threshold, e["otsu_threshold"] = s.otsu_threshold, e["components_kept"] = s.components_kept,
-                            e["background"] = s.light_background ? "light" : "dark";
+                            e["background"] = s.plate ? "plate" : s.light_background ? "light" : "dark";
+      if (r.segmented[i]) {
+        const double px = double(std::max<uint64_t>(1, s.pixels));
+        e["background_clusters"] = s.background_clusters;
+        e["holes"] = {{"kept", s.holes_kept}, {"filled", s.holes_filled}, {"kept_pixels", s.hole_pixels_kept},
+                      {"kept_fraction", double(s.hole_pixels_kept) / px}, {"filled_pixels", s.hole_pixels_filled}};
+        e["removed"] = {{"shadow_pixels", s.shadow_pixels},
+                        {"shadow_fraction", double(s.shadow_pixels) / px},
+                        {"grabcut_pixels", s.grabcut_removed},
+                        {"grabcut_fraction", double(s.grabcut_removed) / px},
+                        {"inconsistent_pixels", s.inconsistent_pixels},
+                        {"inconsistent_fraction", double(s.inconsistent_pixels) / px}};
+        e["added"] = {{"grabcut_pixels", s.grabcut_added}, {"grabcut_fraction", double(s.grabcut_added) / px}};
+        e["seconds"] = s.seconds;
+      }
       sil.push_back(e);
     }
     j["silhouettes"] = sil;

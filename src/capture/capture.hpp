@@ -42,27 +42,62 @@
 namespace texforge {
 
 // Foreground segmentation for a product on a plain background.
-//  1. a feature that is low on the background: for a dark background, luminance
-//     Y = 0.2126 R + 0.7152 G + 0.0722 B (on the stored sRGB values, 0..255); for a light one
-//     (the image border's median colour has Y > 128), the largest per-channel difference from
-//     that median colour;
-//  2. threshold: `threshold` if >= 0; else, dark background: Otsu's (the split of Y's histogram
+//  1. background model per view: the border's colours clustered by k-means
+//     (`background_clusters` centres, so a gradient sweep or cloth with folds is modelled), or a
+//     clean background plate (a photo of the empty scene, same size) when given;
+//  2. a feature that is low on the background: for a dark background (the border's median
+//     colour has Y <= 128, no plate), luminance Y = 0.2126 R + 0.7152 G + 0.0722 B (on the
+//     stored sRGB values, 0..255); else the largest per-channel difference from the nearest
+//     background centre (or from the plate's pixel);
+//  3. threshold: `threshold` if >= 0; else, dark background: Otsu's (the split of Y's histogram
 //     that maximizes the between-class variance) times `threshold_scale` (< 1: conservative,
 //     keeps dark shadows on the object, as a visual hull must never cut the object); light
-//     background: max(10, 2 x the 99th percentile of the border's feature), just above the
-//     background's own noise (white products with dark details make Otsu split the wrong modes);
-//  3. morphology: closing by a disk of `close_radius` pixels (bridges dark creases and shadow
+//     background or plate: max(10, 2 x the 99th percentile of the border's feature), just above
+//     the background's own noise (white products with dark details make Otsu split the wrong modes);
+//  4. shadows (`shadows`, backgrounds with Y >= 40 only): a foreground pixel darker than its
+//     background colour (Y ratio in [shadow_min_ratio, shadow_max_ratio]) with the same
+//     chromaticity (normalized rgb within `shadow_chroma`) and a weak luminance gradient (Sobel
+//     magnitude / 8 below `shadow_gradient`) is background;
+//  5. morphology: closing by a disk of `close_radius` pixels (bridges dark creases and shadow
 //     cracks), then opening by `open_radius` (removes specks);
-//  4. components: the largest 8-connected foreground component and every other one of at least
-//     `min_component_fraction` of its area are kept; background holes inside them are filled
-//     when `fill_holes` (a visual hull cannot use a hole a single view sees through anyway).
+//  6. components: the largest 8-connected foreground component and every other one of at least
+//     `min_component_fraction` of its area are kept;
+//  7. holes (background regions that do not reach the border): `fill_holes` all: filled; none:
+//     kept; automatic: kept when the region looks like the background (its median feature at
+//     most the border's 95th percentile x 1.5 + 4, or its pixels are mostly shadow) and is at least
+//     `hole_min_fraction` of the object's area, filled otherwise (a dark crease in the object);
+//  8. `segmenter` grabcut: cv::grabCut initialised from the mask at a reduced resolution (longest
+//     side `grabcut_size`): definite background = a border band and the pixels as background-like
+//     as the border, definite foreground = the mask eroded, probable the rest; then upsampled,
+//     the boundary band snapped to the full-resolution mask of step 5, and steps 6-7 redone.
+enum class HoleFill : uint8_t { automatic, all, none };
+enum class Segmenter : uint8_t { basic, grabcut };
+
 struct SilhouetteOptions {
   int threshold = -1;                  // 0..255 on the feature; -1 = Otsu
   double threshold_scale = 0.75;
   int close_radius = 4;
   int open_radius = 1;
   double min_component_fraction = 0.05;
-  bool fill_holes = true;
+  HoleFill fill_holes = HoleFill::automatic;
+  double hole_min_fraction = 0.002;    // automatic: smaller enclosed regions (share of the object's area) are filled
+  int background_clusters = 3;         // k-means centres of the border colours (1..8)
+  bool shadows = true;
+  double shadow_min_ratio = 0.3, shadow_max_ratio = 0.9, shadow_chroma = 0.035, shadow_gradient = 12;
+  Segmenter segmenter = Segmenter::basic;
+  int grabcut_iterations = 3;
+  int grabcut_size = 320;
+};
+
+// What each pixel of a silhouette is and why (segment_silhouette's `labels`, 1 channel 8-bit).
+enum SilhouetteLabel : uint8_t {
+  kLabelBackground = 0,
+  kLabelObject = 1,
+  kLabelHoleKept = 2,         // enclosed background kept as background (a through-hole)
+  kLabelShadow = 3,           // removed as a shadow
+  kLabelGrabcutRemoved = 4,   // in the automatic mask, removed by GrabCut
+  kLabelInconsistent = 5,     // removed: outside the hull of the other views' silhouettes
+  kLabelGrabcutAdded = 6,     // added by GrabCut (object)
 };
 
 struct SilhouetteReport {
@@ -70,12 +105,30 @@ struct SilhouetteReport {
   int otsu_threshold = -1;             // Otsu's threshold before scaling (-1 when not computed)
   uint32_t components = 0, components_kept = 0;
   double foreground_fraction = 0;
-  bool light_background = false;       // the feature was the distance from the border's colour
+  bool light_background = false;       // the feature was the distance from the background model
+  bool plate = false;                  // a background plate was used
+  uint32_t background_clusters = 0;
+  // Pixels removed / kept and why (counts of the photo's pixels; fractions = count / pixels).
+  uint64_t pixels = 0;
+  uint32_t holes_kept = 0, holes_filled = 0;  // enclosed background regions
+  uint64_t hole_pixels_kept = 0, hole_pixels_filled = 0;
+  uint64_t shadow_pixels = 0;          // removed as shadow (and not object in the end)
+  uint64_t grabcut_removed = 0, grabcut_added = 0;
+  uint64_t inconsistent_pixels = 0;    // removed by consistent_silhouettes
+  double seconds = 0;
 };
 
-// A 1-channel 8-bit mask (255 = object, 0 = background) of the photo's size. Throws
-// texforge::Error for an empty or non-8-bit photo.
-Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = {}, SilhouetteReport* report = nullptr);
+// A 1-channel 8-bit mask (255 = object, 0 = background) of the photo's size. `plate`: an optional
+// clean background photo of the same size (8-bit, 1-4 channels). `labels`: optional, receives a
+// SilhouetteLabel per pixel. Throws texforge::Error for an empty or non-8-bit photo, or a plate of
+// another size.
+Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = {}, SilhouetteReport* report = nullptr,
+                         const Image* plate = nullptr, Image* labels = nullptr);
+
+// A colour-coded picture of the labels over the dimmed photo: object its own colour, kept holes
+// blue, shadow yellow, removed by GrabCut magenta, added by GrabCut green, inconsistent red,
+// background dark grey.
+Image silhouette_debug_image(const Image& photo, const Image& labels);
 
 // The mask grown by a disk of `radius` pixels (a conservative silhouette); radius <= 0 copies it.
 Image dilate_mask(const Image& mask, int radius);

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdlib>
 #include <vector>
+#include <chrono>
 #include <cmath>
 
 #include "capture/capture.hpp"
@@ -50,48 +51,283 @@ std::array<int, 3> border_median(const Image& photo) {
   return m;
 }
 
-// Light background: the largest per-channel difference from the background colour.
-cv::Mat background_distance(const Image& photo, const std::array<int, 3>& bg) {
+using Rgb = std::array<float, 3>;
+
+Rgb pixel_rgb(const Image& im, int x, int y) {
+  const uint8_t* p = im.row<uint8_t>(y) + size_t(x) * im.channels;
+  return im.channels >= 3 ? Rgb{float(p[0]), float(p[1]), float(p[2])} : Rgb{float(p[0]), float(p[0]), float(p[0])};
+}
+
+float luma(const Rgb& p) { return 0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2]; }
+
+// The border's colours clustered by k-means (deterministic: centres start at luminance quantiles;
+// Lloyd iterations). Clusters holding under 12% of the border are dropped (an object touching
+// the border must not become background), the largest is always kept.
+std::vector<Rgb> border_clusters(const Image& photo, int k) {
+  std::vector<Rgb> px;
+  for (int x = 0; x < photo.width; ++x) px.push_back(pixel_rgb(photo, x, 0)), px.push_back(pixel_rgb(photo, x, photo.height - 1));
+  for (int y = 1; y + 1 < photo.height; ++y) px.push_back(pixel_rgb(photo, 0, y)), px.push_back(pixel_rgb(photo, photo.width - 1, y));
+  k = std::clamp(k, 1, 8);
+  std::vector<Rgb> sorted = px;
+  std::sort(sorted.begin(), sorted.end(), [](const Rgb& a, const Rgb& b) { return luma(a) < luma(b); });
+  std::vector<Rgb> c(static_cast<size_t>(k));
+  for (int i = 0; i < k; ++i) c[size_t(i)] = sorted[(sorted.size() - 1) * size_t(2 * i + 1) / size_t(2 * k)];
+  std::vector<int> label(px.size(), 0);
+  std::vector<size_t> count(size_t(k), 0);
+  for (int it = 0; it < 10; ++it) {
+    std::vector<std::array<double, 3>> sum(size_t(k), {0, 0, 0});
+    std::fill(count.begin(), count.end(), 0);
+    for (size_t i = 0; i < px.size(); ++i) {
+      int best = 0;
+      float bd = 1e30f;
+      for (int j = 0; j < k; ++j) {
+        float d = 0;
+        for (int ch = 0; ch < 3; ++ch) d += (px[i][size_t(ch)] - c[size_t(j)][size_t(ch)]) * (px[i][size_t(ch)] - c[size_t(j)][size_t(ch)]);
+        if (d < bd) bd = d, best = j;
+      }
+      label[i] = best;
+      ++count[size_t(best)];
+      for (int ch = 0; ch < 3; ++ch) sum[size_t(best)][size_t(ch)] += px[i][size_t(ch)];
+    }
+    for (int j = 0; j < k; ++j)
+      if (count[size_t(j)])
+        for (int ch = 0; ch < 3; ++ch) c[size_t(j)][size_t(ch)] = float(sum[size_t(j)][size_t(ch)] / double(count[size_t(j)]));
+  }
+  const size_t largest = size_t(std::max_element(count.begin(), count.end()) - count.begin());
+  std::vector<Rgb> kept;
+  for (size_t j = 0; j < size_t(k); ++j)
+    if (j == largest || double(count[j]) >= 0.12 * double(px.size())) kept.push_back(c[j]);
+  return kept;
+}
+
+float max_diff(const Rgb& p, const Rgb& b) {
+  return std::max({std::fabs(p[0] - b[0]), std::fabs(p[1] - b[1]), std::fabs(p[2] - b[2])});
+}
+
+// Light background / plate: the largest per-channel difference from the nearest background
+// colour (a centre, or the plate's pixel).
+cv::Mat background_distance(const Image& photo, const std::vector<Rgb>& centres, const Image* plate) {
   cv::Mat d(photo.height, photo.width, CV_8U);
-  const int c = photo.channels;
   for (int r = 0; r < photo.height; ++r) {
-    const uint8_t* src = photo.row<uint8_t>(r);
     uint8_t* dst = d.ptr<uint8_t>(r);
     for (int x = 0; x < photo.width; ++x) {
-      const uint8_t* p = src + size_t(x) * c;
-      int m = 0;
-      for (int k = 0; k < 3; ++k) m = std::max(m, std::abs(int(p[c >= 3 ? k : 0]) - bg[size_t(k)]));
-      dst[x] = uint8_t(m);
+      const Rgb p = pixel_rgb(photo, x, r);
+      float m = 1e9f;
+      if (plate) m = max_diff(p, pixel_rgb(*plate, x, r));
+      else
+        for (const Rgb& c : centres) m = std::min(m, max_diff(p, c));
+      dst[x] = uint8_t(std::clamp(std::lround(m), 0L, 255L));
     }
   }
   return d;
 }
 
+std::vector<uint8_t> border_values(const cv::Mat& y) {
+  std::vector<uint8_t> border;
+  for (int x = 0; x < y.cols; ++x) border.push_back(y.at<uint8_t>(0, x)), border.push_back(y.at<uint8_t>(y.rows - 1, x));
+  for (int row = 1; row + 1 < y.rows; ++row) border.push_back(y.at<uint8_t>(row, 0)), border.push_back(y.at<uint8_t>(row, y.cols - 1));
+  return border;
+}
+
+int percentile(std::vector<uint8_t> v, int pct) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + ptrdiff_t(v.size() * size_t(pct) / 100), v.end());
+  return v[v.size() * size_t(pct) / 100];
+}
+
 cv::Mat disk(int radius) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * radius + 1, 2 * radius + 1}); }
+
+// Shadow pixels of the foreground: darker than the background colour by a ratio in range, of
+// the same chromaticity, on a weak gradient. Returns a 255/0 mask.
+cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<Rgb>& centres, const Image* plate,
+                      const SilhouetteOptions& o) {
+  cv::Mat lum(photo.height, photo.width, CV_32F);
+  for (int r = 0; r < photo.height; ++r)
+    for (int x = 0; x < photo.width; ++x) lum.at<float>(r, x) = luma(pixel_rgb(photo, x, r));
+  cv::Mat gx, gy;
+  cv::Sobel(lum, gx, CV_32F, 1, 0, 3, 1.0 / 8, 0, cv::BORDER_REPLICATE);
+  cv::Sobel(lum, gy, CV_32F, 0, 1, 3, 1.0 / 8, 0, cv::BORDER_REPLICATE);
+  cv::Mat out = cv::Mat::zeros(photo.height, photo.width, CV_8U);
+  auto chroma = [](const Rgb& p) {
+    const float s = std::max(1.0f, p[0] + p[1] + p[2]);
+    return Rgb{p[0] / s, p[1] / s, p[2] / s};
+  };
+  std::vector<Rgb> cc;
+  for (const Rgb& c : centres) cc.push_back(chroma(c));
+  for (int r = 0; r < photo.height; ++r)
+    for (int x = 0; x < photo.width; ++x) {
+      if (!fg.at<uint8_t>(r, x)) continue;
+      const float g = std::hypot(gx.at<float>(r, x), gy.at<float>(r, x));
+      if (g >= o.shadow_gradient) continue;
+      const Rgb p = pixel_rgb(photo, x, r), pc = chroma(p);
+      const float yp = luma(p);
+      auto test = [&](const Rgb& b, const Rgb& bc) {
+        const float yb = luma(b);
+        if (yb < 40) return false;
+        const float ratio = yp / yb;
+        return ratio >= o.shadow_min_ratio && ratio <= o.shadow_max_ratio && max_diff(pc, bc) <= o.shadow_chroma;
+      };
+      bool s = false;
+      if (plate) {
+        const Rgb b = pixel_rgb(*plate, x, r);
+        s = test(b, chroma(b));
+      } else
+        for (size_t j = 0; j < centres.size() && !s; ++j) s = test(centres[j], cc[j]);
+      if (s) out.at<uint8_t>(r, x) = 255;
+    }
+  return out;
+}
+
+// Keeps the largest 8-connected component and those of comparable size.
+void keep_components(cv::Mat& fg, double min_fraction, SilhouetteReport& r) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(fg, labels, stats, centroids, 8, CV_32S);
+  r.components = uint32_t(std::max(0, n - 1));
+  r.components_kept = 0;
+  int largest = 0;
+  for (int i = 1; i < n; ++i) largest = std::max(largest, stats.at<int>(i, cv::CC_STAT_AREA));
+  std::vector<uint8_t> keep(size_t(std::max(n, 1)), 0);
+  for (int i = 1; i < n; ++i)
+    if (stats.at<int>(i, cv::CC_STAT_AREA) >= min_fraction * largest) keep[size_t(i)] = 1, ++r.components_kept;
+  for (int row = 0; row < fg.rows; ++row) {
+    const int* l = labels.ptr<int>(row);
+    uint8_t* f = fg.ptr<uint8_t>(row);
+    for (int x = 0; x < fg.cols; ++x) f[x] = keep[size_t(l[x])] ? 255 : 0;
+  }
+}
+
+// Background regions that do not reach the image border are holes in the object: filled, or
+// kept (marked 255 in `kept`) as the mode says.
+void resolve_holes(cv::Mat& fg, const cv::Mat& feature, const cv::Mat& shadow, int background_level, const SilhouetteOptions& o,
+                   SilhouetteReport& r, cv::Mat& kept) {
+  kept = cv::Mat::zeros(fg.size(), CV_8U);
+  r.holes_kept = r.holes_filled = 0;
+  r.hole_pixels_kept = r.hole_pixels_filled = 0;
+  if (o.fill_holes == HoleFill::none) return;
+  cv::Mat labels;
+  const cv::Mat bg = 255 - fg;
+  const int nb = cv::connectedComponents(bg, labels, 4, CV_32S);
+  std::vector<uint8_t> outer(size_t(nb), 0);
+  for (int x = 0; x < fg.cols; ++x) outer[size_t(labels.at<int>(0, x))] = outer[size_t(labels.at<int>(fg.rows - 1, x))] = 1;
+  for (int row = 0; row < fg.rows; ++row) outer[size_t(labels.at<int>(row, 0))] = outer[size_t(labels.at<int>(row, fg.cols - 1))] = 1;
+  // Per region: its feature histogram (shadow pixels count as background, feature 0).
+  std::vector<std::array<uint32_t, 256>> hist(static_cast<size_t>(nb));
+  std::vector<uint64_t> area(size_t(nb), 0);
+  for (auto& h : hist) h.fill(0);
+  uint64_t object = 0;
+  for (int row = 0; row < fg.rows; ++row)
+    for (int x = 0; x < fg.cols; ++x) {
+      if (fg.at<uint8_t>(row, x)) {
+        ++object;
+        continue;
+      }
+      const size_t l = size_t(labels.at<int>(row, x));
+      if (outer[l]) continue;
+      ++area[l];
+      ++hist[l][!shadow.empty() && shadow.at<uint8_t>(row, x) ? 0 : feature.at<uint8_t>(row, x)];
+    }
+  std::vector<uint8_t> fill(size_t(nb), 0);
+  for (size_t l = 1; l < size_t(nb); ++l) {
+    if (outer[l] || !area[l]) continue;
+    bool keep = false;
+    if (o.fill_holes == HoleFill::automatic && double(area[l]) >= o.hole_min_fraction * double(object)) {
+      uint64_t acc = 0;
+      int median = 255;
+      for (int v = 0; v < 256; ++v)
+        if ((acc += hist[l][size_t(v)]) * 2 >= area[l]) {
+          median = v;
+          break;
+        }
+      keep = median <= background_level;
+    }
+    fill[l] = !keep;
+    if (keep) ++r.holes_kept, r.hole_pixels_kept += area[l];
+    else ++r.holes_filled, r.hole_pixels_filled += area[l];
+  }
+  for (int row = 0; row < fg.rows; ++row) {
+    const int* l = labels.ptr<int>(row);
+    uint8_t* f = fg.ptr<uint8_t>(row);
+    uint8_t* k = kept.ptr<uint8_t>(row);
+    for (int x = 0; x < fg.cols; ++x)
+      if (!f[x] && !outer[size_t(l[x])]) (fill[size_t(l[x])] ? f[x] : k[x]) = 255;
+  }
+}
+
+// GrabCut refinement of `fg` at a reduced resolution, snapped back to `edges` (the full-resolution
+// automatic mask) in a band around the boundary.
+cv::Mat grabcut_refine(const Image& photo, const cv::Mat& fg, const cv::Mat& feature, int background_level, const cv::Mat& edges,
+                       const SilhouetteOptions& o) {
+  const int w = photo.width, h = photo.height;
+  const double s = std::min(1.0, double(std::max(16, o.grabcut_size)) / double(std::max(w, h)));
+  const int sw = std::max(1, int(std::lround(w * s))), sh = std::max(1, int(std::lround(h * s)));
+  cv::Mat bgr(h, w, CV_8UC3);
+  for (int r = 0; r < h; ++r)
+    for (int x = 0; x < w; ++x) {
+      const Rgb p = pixel_rgb(photo, x, r);
+      bgr.at<cv::Vec3b>(r, x) = cv::Vec3b(uint8_t(p[2]), uint8_t(p[1]), uint8_t(p[0]));
+    }
+  cv::Mat small, sfg, sfeat;
+  cv::resize(bgr, small, {sw, sh}, 0, 0, cv::INTER_AREA);
+  cv::resize(fg, sfg, {sw, sh}, 0, 0, cv::INTER_AREA);
+  cv::resize(feature, sfeat, {sw, sh}, 0, 0, cv::INTER_AREA);
+  cv::Mat sure_fg;
+  const int erode = std::max(1, std::max(sw, sh) / 40);
+  cv::erode(sfg >= 128, sure_fg, disk(erode));
+  cv::Mat mask(sh, sw, CV_8U);
+  const int band = std::max(1, std::max(sw, sh) / 100);
+  for (int r = 0; r < sh; ++r)
+    for (int x = 0; x < sw; ++x) {
+      uint8_t m = sfg.at<uint8_t>(r, x) >= 128 ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+      if (sure_fg.at<uint8_t>(r, x)) m = cv::GC_FGD;
+      else if (sfg.at<uint8_t>(r, x) < 128 && sfeat.at<uint8_t>(r, x) <= background_level) m = cv::GC_BGD;
+      if (r < band || x < band || r >= sh - band || x >= sw - band) m = cv::GC_BGD;
+      mask.at<uint8_t>(r, x) = m;
+    }
+  if (cv::countNonZero(mask == cv::GC_FGD) == 0 || cv::countNonZero(mask == cv::GC_BGD) == 0) return fg.clone();
+  cv::Mat bgd, fgd;
+  cv::grabCut(small, mask, cv::Rect(), bgd, fgd, std::max(1, o.grabcut_iterations), cv::GC_INIT_WITH_MASK);
+  cv::Mat sres = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD), res;
+  cv::resize(sres, res, {w, h}, 0, 0, cv::INTER_LINEAR);
+  res = res >= 128;
+  // Snap: near the boundary, the full-resolution mask decides.
+  cv::Mat grown, shrunk;
+  const int snap = int(std::ceil(1.0 / s)) + 1;
+  cv::dilate(res, grown, disk(snap));
+  cv::erode(res, shrunk, disk(snap));
+  cv::Mat bandm = grown & ~shrunk;
+  edges.copyTo(res, bandm);
+  return res;
+}
 
 }  // namespace
 
-Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, SilhouetteReport* report) {
+Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, SilhouetteReport* report, const Image* plate, Image* labels_out) {
+  const auto t0 = std::chrono::steady_clock::now();
   if (photo.empty()) throw Error("segment_silhouette: empty photo");
   if (photo.type != PixelType::u8) throw Error("segment_silhouette: the photo must be 8-bit");
+  if (plate && (plate->empty() || plate->type != PixelType::u8 || plate->width != photo.width || plate->height != photo.height))
+    throw Error("segment_silhouette: the background plate must be an 8-bit image of the photo's size (" + std::to_string(photo.width) +
+                "x" + std::to_string(photo.height) + ")");
   SilhouetteReport r;
+  r.pixels = uint64_t(photo.width) * uint64_t(photo.height);
+  r.plate = plate != nullptr;
   // Dark background: luminance. Light background (the border's median luminance is above mid
-  // grey): distance from the border's colour, so a light object on white still stands out.
-  const std::array<int, 3> bg = border_median(photo);
-  r.light_background = 0.2126 * bg[0] + 0.7152 * bg[1] + 0.0722 * bg[2] > 128;
-  const cv::Mat y = r.light_background ? background_distance(photo, bg) : luminance(photo);
+  // grey) or a plate: distance from the background model, so a light object on white still
+  // stands out.
+  const std::array<int, 3> bgm = border_median(photo);
+  const std::vector<Rgb> centres = border_clusters(photo, o.background_clusters);
+  r.background_clusters = plate ? 0 : uint32_t(centres.size());
+  r.light_background = plate || 0.2126 * bgm[0] + 0.7152 * bgm[1] + 0.0722 * bgm[2] > 128;
+  const cv::Mat y = r.light_background ? background_distance(photo, centres, plate) : luminance(photo);
+  const std::vector<uint8_t> border = border_values(y);
 
-  // 1-2. Threshold (Otsu unless given), scaled down so dark parts of the object stay in.
+  // Threshold (Otsu unless given), scaled down so dark parts of the object stay in.
   int t = o.threshold;
   if (t < 0 && r.light_background) {
     // Objects on white are often white themselves with dark details, so the feature has three
     // modes (background, object, details) and Otsu splits the wrong two: the threshold sits
     // just above the background's own spread instead (2 x the 99th percentile on the border).
-    std::vector<uint8_t> border;
-    for (int x = 0; x < y.cols; ++x) border.push_back(y.at<uint8_t>(0, x)), border.push_back(y.at<uint8_t>(y.rows - 1, x));
-    for (int row = 1; row + 1 < y.rows; ++row) border.push_back(y.at<uint8_t>(row, 0)), border.push_back(y.at<uint8_t>(row, y.cols - 1));
-    std::nth_element(border.begin(), border.begin() + border.size() * 99 / 100, border.end());
-    t = std::max(10, 2 * int(border[border.size() * 99 / 100]));
+    t = std::max(10, 2 * percentile(border, 99));
   } else if (t < 0) {
     cv::Mat unused;
     r.otsu_threshold = int(cv::threshold(y, unused, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU));
@@ -99,52 +335,80 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   }
   t = std::clamp(t, 0, 254);
   r.threshold = t;
+  const int background_level = int(std::lround(1.5 * percentile(border, 95))) + 4;
   cv::Mat fg;
   cv::threshold(y, fg, t, 255, cv::THRESH_BINARY);  // > t
 
-  // 3. Closing bridges cracks and shadowed creases; opening removes specks of noise.
-  if (o.close_radius > 0) cv::morphologyEx(fg, fg, cv::MORPH_CLOSE, disk(o.close_radius), {-1, -1}, 1, cv::BORDER_REPLICATE);
-  if (o.open_radius > 0) cv::morphologyEx(fg, fg, cv::MORPH_OPEN, disk(o.open_radius), {-1, -1}, 1, cv::BORDER_REPLICATE);
-
-  // 4. Keep the largest component and those of comparable size (a product in several parts).
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(fg, labels, stats, centroids, 8, CV_32S);
-  r.components = uint32_t(std::max(0, n - 1));
-  int largest = 0;
-  for (int i = 1; i < n; ++i) largest = std::max(largest, stats.at<int>(i, cv::CC_STAT_AREA));
-  std::vector<uint8_t> keep(size_t(std::max(n, 1)), 0);
-  for (int i = 1; i < n; ++i)
-    if (stats.at<int>(i, cv::CC_STAT_AREA) >= o.min_component_fraction * largest) keep[size_t(i)] = 1, ++r.components_kept;
-  for (int row = 0; row < fg.rows; ++row) {
-    const int* l = labels.ptr<int>(row);
-    uint8_t* f = fg.ptr<uint8_t>(row);
-    for (int x = 0; x < fg.cols; ++x) f[x] = keep[size_t(l[x])] ? 255 : 0;
+  // Shadows: darker, same chromaticity, smooth.
+  cv::Mat shadow;
+  if (o.shadows) {
+    shadow = shadow_pixels(photo, fg, centres, plate, o);
+    fg.setTo(0, shadow);
   }
 
-  // Background regions that do not reach the image border are holes in the object.
-  if (o.fill_holes) {
-    cv::Mat bg = 255 - fg;
-    const int nb = cv::connectedComponents(bg, labels, 4, CV_32S);
-    std::vector<uint8_t> outer(size_t(nb), 0);
-    for (int x = 0; x < fg.cols; ++x) outer[size_t(labels.at<int>(0, x))] = outer[size_t(labels.at<int>(fg.rows - 1, x))] = 1;
-    for (int row = 0; row < fg.rows; ++row) outer[size_t(labels.at<int>(row, 0))] = outer[size_t(labels.at<int>(row, fg.cols - 1))] = 1;
-    for (int row = 0; row < fg.rows; ++row) {
-      const int* l = labels.ptr<int>(row);
-      uint8_t* f = fg.ptr<uint8_t>(row);
-      for (int x = 0; x < fg.cols; ++x)
-        if (!f[x] && !outer[size_t(l[x])]) f[x] = 255;
-    }
+  // Closing bridges cracks and shadowed creases; opening removes specks of noise.
+  if (o.close_radius > 0) cv::morphologyEx(fg, fg, cv::MORPH_CLOSE, disk(o.close_radius), {-1, -1}, 1, cv::BORDER_REPLICATE);
+  if (o.open_radius > 0) cv::morphologyEx(fg, fg, cv::MORPH_OPEN, disk(o.open_radius), {-1, -1}, 1, cv::BORDER_REPLICATE);
+  const cv::Mat edges = fg.clone();
+
+  keep_components(fg, o.min_component_fraction, r);
+  cv::Mat kept;
+  resolve_holes(fg, y, shadow, background_level, o, r, kept);
+
+  cv::Mat before;
+  if (o.segmenter == Segmenter::grabcut && cv::countNonZero(fg) > 0) {
+    before = fg.clone();
+    fg = grabcut_refine(photo, fg, y, background_level, edges, o);
+    keep_components(fg, o.min_component_fraction, r);
+    resolve_holes(fg, y, shadow, background_level, o, r, kept);
+    r.grabcut_removed = uint64_t(cv::countNonZero(before & ~fg));
+    r.grabcut_added = uint64_t(cv::countNonZero(fg & ~before));
   }
 
   Image mask = make_image(photo.width, photo.height, 1, PixelType::u8, ColorSpace::linear);
+  Image labels = labels_out ? make_image(photo.width, photo.height, 1, PixelType::u8, ColorSpace::linear) : Image{};
   size_t on = 0;
   for (int row = 0; row < fg.rows; ++row) {
     std::copy_n(fg.ptr<uint8_t>(row), fg.cols, mask.row<uint8_t>(row));
     on += size_t(cv::countNonZero(fg.row(row)));
+    for (int x = 0; x < fg.cols; ++x) {
+      const bool f = fg.at<uint8_t>(row, x), b = !before.empty() && before.at<uint8_t>(row, x);
+      const bool sh = !shadow.empty() && shadow.at<uint8_t>(row, x);
+      if (sh && !f) ++r.shadow_pixels;
+      if (!labels_out) continue;
+      uint8_t l = kLabelBackground;
+      if (f) l = !before.empty() && !b ? kLabelGrabcutAdded : kLabelObject;
+      else if (kept.at<uint8_t>(row, x)) l = kLabelHoleKept;
+      else if (b) l = kLabelGrabcutRemoved;
+      else if (sh) l = kLabelShadow;
+      labels.row<uint8_t>(row)[x] = l;
+    }
   }
   r.foreground_fraction = double(on) / (double(fg.rows) * fg.cols);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (labels_out) *labels_out = std::move(labels);
   if (report) *report = r;
   return mask;
+}
+
+Image silhouette_debug_image(const Image& photo, const Image& labels) {
+  if (photo.empty() || labels.width != photo.width || labels.height != photo.height || labels.channels != 1)
+    throw Error("silhouette_debug_image: labels must be 1 channel of the photo's size");
+  static const uint8_t colour[7][3] = {{0, 0, 0}, {0, 0, 0}, {40, 110, 255}, {255, 220, 0}, {230, 0, 230}, {255, 30, 30}, {0, 220, 60}};
+  Image out = make_image(photo.width, photo.height, 3, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < photo.height; ++y)
+    for (int x = 0; x < photo.width; ++x) {
+      const Rgb p = pixel_rgb(photo, x, y);
+      const uint8_t l = std::min<uint8_t>(labels.row<uint8_t>(y)[x], 6);
+      uint8_t* d = out.row<uint8_t>(y) + 3 * size_t(x);
+      for (int c = 0; c < 3; ++c) {
+        float v = p[size_t(c)];
+        if (l == kLabelBackground) v = 0.25f * v + 20;
+        else if (l != kLabelObject) v = 0.35f * v + 0.65f * colour[l][c];
+        d[c] = uint8_t(std::clamp(v, 0.0f, 255.0f));
+      }
+    }
+  return out;
 }
 
 Image dilate_mask(const Image& mask, int radius) {

@@ -36,6 +36,9 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   r.silhouettes.resize(n);
   r.segmented.resize(n);
   std::vector<SilhouetteView> sil(n);
+  if (o.background_plates.size() > 1 && o.background_plates.size() != n)
+    throw Error("capture: " + std::to_string(o.background_plates.size()) + " background plates for " + std::to_string(n) + " photos");
+  if (o.keep_silhouette_labels) r.silhouette_labels.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const PhotoView& v = views[i];
     if (v.image.width != v.camera.width || v.image.height != v.camera.height)
@@ -48,7 +51,9 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   }
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     if (views[i].mask.empty()) {
-      sil[i].mask = segment_silhouette(views[i].image, o.silhouette, &r.silhouettes[i]);
+      const Image* plate = o.background_plates.empty() ? nullptr : &o.background_plates[o.background_plates.size() == 1 ? 0 : i];
+      sil[i].mask = segment_silhouette(views[i].image, o.silhouette, &r.silhouettes[i], plate,
+                                       o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr);
     } else {
       sil[i].mask = views[i].mask;
       size_t on = 0;

@@ -57,6 +57,10 @@ struct CaptureOptions {
   // Texture only from pixels inside each silhouette grown by this many pixels (the simplified,
   // smoothed surface strays a little outside the hull at the rims); < 0: photos unmasked.
   int texture_mask_dilation = 2;
+  // Silhouettes (issue 13): clean background plates for segmentation (empty: none; one: every
+  // view; else one per view), and whether CaptureReport::silhouette_labels is filled.
+  std::vector<Image> background_plates;
+  bool keep_silhouette_labels = false;
   CaptureOptions() { texture.resolution = 4096; }
 };
 
@@ -68,6 +72,7 @@ struct CaptureStage {
 struct CaptureReport {
   std::vector<SilhouetteReport> silhouettes;  // per view (thresholds of segmented views; given masks: foreground only)
   std::vector<bool> segmented;                // per view: mask computed (true) or given
+  std::vector<Image> silhouette_labels;       // per segmented view with keep_silhouette_labels: SilhouetteLabel per pixel
   HullReport hull;
   uint32_t components_removed = 0;
   uint32_t faces_hull = 0, faces_final = 0;
