@@ -67,8 +67,8 @@ namespace texforge {
 //     most the border's 95th percentile x 1.5 + 4, or its pixels are mostly shadow) and is at least
 //     `hole_min_fraction` of the object's area, filled otherwise (a dark crease in the object);
 //  8. `segmenter` grabcut: cv::grabCut initialised from the mask at a reduced resolution (longest
-//     side `grabcut_size`): definite background = a border band and the pixels as background-like
-//     as the border, definite foreground = the mask eroded, probable the rest; then upsampled,
+//     side `grabcut_size`): definite background = a border band, definite foreground = the mask
+//     eroded, probable foreground / background the rest as the mask says; then upsampled,
 //     the boundary band snapped to the full-resolution mask of step 5, and steps 6-7 redone.
 enum class HoleFill : uint8_t { automatic, all, none };
 enum class Segmenter : uint8_t { basic, grabcut };
@@ -80,10 +80,10 @@ struct SilhouetteOptions {
   int open_radius = 1;
   double min_component_fraction = 0.05;
   HoleFill fill_holes = HoleFill::automatic;
-  double hole_min_fraction = 0.002;    // automatic: smaller enclosed regions (share of the object's area) are filled
+  double hole_min_fraction = 0.005;    // automatic: smaller enclosed regions (share of the object's area) are filled
   int background_clusters = 3;         // k-means centres of the border colours (1..8)
   bool shadows = true;
-  double shadow_min_ratio = 0.3, shadow_max_ratio = 0.9, shadow_chroma = 0.035, shadow_gradient = 12;
+  double shadow_min_ratio = 0.3, shadow_max_ratio = 0.9, shadow_chroma = 0.012, shadow_gradient = 12;
   Segmenter segmenter = Segmenter::basic;
   int grabcut_iterations = 3;
   int grabcut_size = 320;

@@ -141,9 +141,29 @@ cv::Mat disk(int radius) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, {
 // the same chromaticity, on a weak gradient. Returns a 255/0 mask.
 cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<Rgb>& centres, const Image* plate,
                       const SilhouetteOptions& o) {
+  // On a 5x5 box-filtered copy: sensor noise would otherwise swamp the chromaticity test.
+  cv::Mat rgb(photo.height, photo.width, CV_32FC3), prgb;
+  for (int r = 0; r < photo.height; ++r)
+    for (int x = 0; x < photo.width; ++x) {
+      const Rgb p = pixel_rgb(photo, x, r);
+      rgb.at<cv::Vec3f>(r, x) = cv::Vec3f(p[0], p[1], p[2]);
+    }
+  cv::blur(rgb, rgb, {5, 5}, {-1, -1}, cv::BORDER_REPLICATE);
+  if (plate) {
+    prgb.create(photo.height, photo.width, CV_32FC3);
+    for (int r = 0; r < photo.height; ++r)
+      for (int x = 0; x < photo.width; ++x) {
+        const Rgb p = pixel_rgb(*plate, x, r);
+        prgb.at<cv::Vec3f>(r, x) = cv::Vec3f(p[0], p[1], p[2]);
+      }
+    cv::blur(prgb, prgb, {5, 5}, {-1, -1}, cv::BORDER_REPLICATE);
+  }
   cv::Mat lum(photo.height, photo.width, CV_32F);
   for (int r = 0; r < photo.height; ++r)
-    for (int x = 0; x < photo.width; ++x) lum.at<float>(r, x) = luma(pixel_rgb(photo, x, r));
+    for (int x = 0; x < photo.width; ++x) {
+      const cv::Vec3f& v = rgb.at<cv::Vec3f>(r, x);
+      lum.at<float>(r, x) = luma({v[0], v[1], v[2]});
+    }
   cv::Mat gx, gy;
   cv::Sobel(lum, gx, CV_32F, 1, 0, 3, 1.0 / 8, 0, cv::BORDER_REPLICATE);
   cv::Sobel(lum, gy, CV_32F, 0, 1, 3, 1.0 / 8, 0, cv::BORDER_REPLICATE);
@@ -159,22 +179,51 @@ cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<R
       if (!fg.at<uint8_t>(r, x)) continue;
       const float g = std::hypot(gx.at<float>(r, x), gy.at<float>(r, x));
       if (g >= o.shadow_gradient) continue;
-      const Rgb p = pixel_rgb(photo, x, r), pc = chroma(p);
+      const cv::Vec3f& v = rgb.at<cv::Vec3f>(r, x);
+      const Rgb p{v[0], v[1], v[2]}, pc = chroma(p);
       const float yp = luma(p);
       auto test = [&](const Rgb& b, const Rgb& bc) {
         const float yb = luma(b);
-        if (yb < 40) return false;
+        if (yb < 16) return false;
         const float ratio = yp / yb;
         return ratio >= o.shadow_min_ratio && ratio <= o.shadow_max_ratio && max_diff(pc, bc) <= o.shadow_chroma;
       };
       bool s = false;
       if (plate) {
-        const Rgb b = pixel_rgb(*plate, x, r);
+        const cv::Vec3f& q = prgb.at<cv::Vec3f>(r, x);
+        const Rgb b{q[0], q[1], q[2]};
         s = test(b, chroma(b));
       } else
         for (size_t j = 0; j < centres.size() && !s; ++j) s = test(centres[j], cc[j]);
       if (s) out.at<uint8_t>(r, x) = 255;
     }
+  // The shadow's rim along the object: the filter mixes object and shadow there (a strong
+  // gradient), so foreground pixels next to shadow pixels are tested unfiltered, without the
+  // gradient test, grown 3 pixels deep.
+  for (int pass = 0; pass < 3; ++pass) {
+    cv::Mat ring;
+    cv::dilate(out, ring, cv::Mat::ones(3, 3, CV_8U));
+    ring &= fg & ~out;
+    cv::Mat next = out.clone();
+    for (int r = 0; r < photo.height; ++r)
+      for (int x = 0; x < photo.width; ++x) {
+        if (!ring.at<uint8_t>(r, x)) continue;
+        const Rgb p = pixel_rgb(photo, x, r), pc = chroma(p);
+        const float yp = luma(p);
+        auto test = [&](const Rgb& b) {
+          const float yb = luma(b);
+          return yb >= 16 && yp >= o.shadow_min_ratio * yb && yp <= o.shadow_max_ratio * yb && max_diff(pc, chroma(b)) <= 2 * o.shadow_chroma;
+        };
+        bool s = false;
+        if (plate) {
+          const cv::Vec3f& q = prgb.at<cv::Vec3f>(r, x);
+          s = test({q[0], q[1], q[2]});
+        } else
+          for (size_t j = 0; j < centres.size() && !s; ++j) s = test(centres[j]);
+        if (s) next.at<uint8_t>(r, x) = 255;
+      }
+    out = next;
+  }
   return out;
 }
 
@@ -255,7 +304,7 @@ void resolve_holes(cv::Mat& fg, const cv::Mat& feature, const cv::Mat& shadow, i
 
 // GrabCut refinement of `fg` at a reduced resolution, snapped back to `edges` (the full-resolution
 // automatic mask) in a band around the boundary.
-cv::Mat grabcut_refine(const Image& photo, const cv::Mat& fg, const cv::Mat& feature, int background_level, const cv::Mat& edges,
+cv::Mat grabcut_refine(const Image& photo, const cv::Mat& fg, const cv::Mat& edges,
                        const SilhouetteOptions& o) {
   const int w = photo.width, h = photo.height;
   const double s = std::min(1.0, double(std::max(16, o.grabcut_size)) / double(std::max(w, h)));
@@ -266,10 +315,9 @@ cv::Mat grabcut_refine(const Image& photo, const cv::Mat& fg, const cv::Mat& fea
       const Rgb p = pixel_rgb(photo, x, r);
       bgr.at<cv::Vec3b>(r, x) = cv::Vec3b(uint8_t(p[2]), uint8_t(p[1]), uint8_t(p[0]));
     }
-  cv::Mat small, sfg, sfeat;
+  cv::Mat small, sfg;
   cv::resize(bgr, small, {sw, sh}, 0, 0, cv::INTER_AREA);
   cv::resize(fg, sfg, {sw, sh}, 0, 0, cv::INTER_AREA);
-  cv::resize(feature, sfeat, {sw, sh}, 0, 0, cv::INTER_AREA);
   cv::Mat sure_fg;
   const int erode = std::max(1, std::max(sw, sh) / 40);
   cv::erode(sfg >= 128, sure_fg, disk(erode));
@@ -279,12 +327,12 @@ cv::Mat grabcut_refine(const Image& photo, const cv::Mat& fg, const cv::Mat& fea
     for (int x = 0; x < sw; ++x) {
       uint8_t m = sfg.at<uint8_t>(r, x) >= 128 ? cv::GC_PR_FGD : cv::GC_PR_BGD;
       if (sure_fg.at<uint8_t>(r, x)) m = cv::GC_FGD;
-      else if (sfg.at<uint8_t>(r, x) < 128 && sfeat.at<uint8_t>(r, x) <= background_level) m = cv::GC_BGD;
       if (r < band || x < band || r >= sh - band || x >= sw - band) m = cv::GC_BGD;
       mask.at<uint8_t>(r, x) = m;
     }
   if (cv::countNonZero(mask == cv::GC_FGD) == 0 || cv::countNonZero(mask == cv::GC_BGD) == 0) return fg.clone();
   cv::Mat bgd, fgd;
+  cv::theRNG().state = 0x1337;  // grabCut's k-means starts from the (thread-local) RNG: deterministic
   cv::grabCut(small, mask, cv::Rect(), bgd, fgd, std::max(1, o.grabcut_iterations), cv::GC_INIT_WITH_MASK);
   cv::Mat sres = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD), res;
   cv::resize(sres, res, {w, h}, 0, 0, cv::INTER_LINEAR);
@@ -317,7 +365,10 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   const std::array<int, 3> bgm = border_median(photo);
   const std::vector<Rgb> centres = border_clusters(photo, o.background_clusters);
   r.background_clusters = plate ? 0 : uint32_t(centres.size());
-  r.light_background = plate || 0.2126 * bgm[0] + 0.7152 * bgm[1] + 0.0722 * bgm[2] > 128;
+  // A dark backdrop that is not black everywhere (lit cloth, a grey floor under a black wall) is
+  // modelled by its colours too: luminance would make the lit part object.
+  const bool lit_centre = std::any_of(centres.begin(), centres.end(), [](const Rgb& c) { return luma(c) >= 40; });
+  r.light_background = plate || lit_centre || 0.2126 * bgm[0] + 0.7152 * bgm[1] + 0.0722 * bgm[2] > 128;
   const cv::Mat y = r.light_background ? background_distance(photo, centres, plate) : luminance(photo);
   const std::vector<uint8_t> border = border_values(y);
 
@@ -331,17 +382,28 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   } else if (t < 0) {
     cv::Mat unused;
     r.otsu_threshold = int(cv::threshold(y, unused, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU));
+    // Every split inside an empty stretch of the histogram scores the same and OpenCV returns its
+    // lowest end: take the stretch's middle (a clean backdrop's noise ends well below the object).
+    std::array<uint32_t, 256> hist{};
+    for (int row = 0; row < y.rows; ++row)
+      for (int x = 0; x < y.cols; ++x) ++hist[y.at<uint8_t>(row, x)];
+    int next = r.otsu_threshold + 1;
+    while (next < 256 && !hist[size_t(next)]) ++next;
+    if (next < 256 && next > r.otsu_threshold + 1) r.otsu_threshold = (r.otsu_threshold + next) / 2;
     t = int(std::lround(r.otsu_threshold * o.threshold_scale));
   }
   t = std::clamp(t, 0, 254);
   r.threshold = t;
+  // As background-like as the border: a hole with this median feature shows the background.
   const int background_level = int(std::lround(1.5 * percentile(border, 95))) + 4;
   cv::Mat fg;
   cv::threshold(y, fg, t, 255, cv::THRESH_BINARY);  // > t
 
   // Shadows: darker, same chromaticity, smooth.
   cv::Mat shadow;
-  if (o.shadows) {
+  // (Not on a black background: nothing there is darker with the same chromaticity.)
+  const bool lit_background = plate || std::any_of(centres.begin(), centres.end(), [](const Rgb& c) { return luma(c) >= 16; });
+  if (o.shadows && lit_background) {
     shadow = shadow_pixels(photo, fg, centres, plate, o);
     fg.setTo(0, shadow);
   }
@@ -358,7 +420,7 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   cv::Mat before;
   if (o.segmenter == Segmenter::grabcut && cv::countNonZero(fg) > 0) {
     before = fg.clone();
-    fg = grabcut_refine(photo, fg, y, background_level, edges, o);
+    fg = grabcut_refine(photo, fg, edges, o);
     keep_components(fg, o.min_component_fraction, r);
     resolve_holes(fg, y, shadow, background_level, o, r, kept);
     r.grabcut_removed = uint64_t(cv::countNonZero(before & ~fg));
