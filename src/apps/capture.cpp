@@ -147,9 +147,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
         e["removed"] = {{"shadow_pixels", s.shadow_pixels},
                         {"shadow_fraction", double(s.shadow_pixels) / px},
                         {"grabcut_pixels", s.grabcut_removed},
-                        {"grabcut_fraction", double(s.grabcut_removed) / px},
-                        {"inconsistent_pixels", s.inconsistent_pixels},
-                        {"inconsistent_fraction", double(s.inconsistent_pixels) / px}};
+                        {"grabcut_fraction", double(s.grabcut_removed) / px}};
         e["added"] = {{"grabcut_pixels", s.grabcut_added}, {"grabcut_fraction", double(s.grabcut_added) / px}};
         e["seconds"] = s.seconds;
       }

@@ -57,7 +57,10 @@ namespace texforge {
 //  4. shadows (`shadows`, backgrounds with Y >= 40 only): a foreground pixel darker than its
 //     background colour (Y ratio in [shadow_min_ratio, shadow_max_ratio]) with the same
 //     chromaticity (normalized rgb within `shadow_chroma`) and a weak luminance gradient (Sobel
-//     magnitude / 8 below `shadow_gradient`) is background;
+//     magnitude / 8 below `shadow_gradient`, on a 5x5 box-filtered copy), grown 3 pixels along
+//     the object's rim; a connected region of such pixels is background only when it fades into
+//     the background (mean relative luminance step to the background pixels next to it at most
+//     `shadow_edge`: a grey part of the object ends at a step);
 //  5. morphology: closing by a disk of `close_radius` pixels (bridges dark creases and shadow
 //     cracks), then opening by `open_radius` (removes specks);
 //  6. components: the largest 8-connected foreground component and every other one of at least
@@ -84,6 +87,7 @@ struct SilhouetteOptions {
   int background_clusters = 3;         // k-means centres of the border colours (1..8)
   bool shadows = true;
   double shadow_min_ratio = 0.3, shadow_max_ratio = 0.9, shadow_chroma = 0.012, shadow_gradient = 12;
+  double shadow_edge = 0.15;           // a shadow region's largest mean relative step to the background next to it
   Segmenter segmenter = Segmenter::basic;
   int grabcut_iterations = 3;
   int grabcut_size = 320;
@@ -96,7 +100,7 @@ enum SilhouetteLabel : uint8_t {
   kLabelHoleKept = 2,         // enclosed background kept as background (a through-hole)
   kLabelShadow = 3,           // removed as a shadow
   kLabelGrabcutRemoved = 4,   // in the automatic mask, removed by GrabCut
-  kLabelInconsistent = 5,     // removed: outside the hull of the other views' silhouettes
+  kLabelReserved = 5,         // (not produced yet: multi-view consistency, issue 13 item 4)
   kLabelGrabcutAdded = 6,     // added by GrabCut (object)
 };
 
@@ -114,7 +118,6 @@ struct SilhouetteReport {
   uint64_t hole_pixels_kept = 0, hole_pixels_filled = 0;
   uint64_t shadow_pixels = 0;          // removed as shadow (and not object in the end)
   uint64_t grabcut_removed = 0, grabcut_added = 0;
-  uint64_t inconsistent_pixels = 0;    // removed by consistent_silhouettes
   double seconds = 0;
 };
 
@@ -126,8 +129,7 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = 
                          const Image* plate = nullptr, Image* labels = nullptr);
 
 // A colour-coded picture of the labels over the dimmed photo: object its own colour, kept holes
-// blue, shadow yellow, removed by GrabCut magenta, added by GrabCut green, inconsistent red,
-// background dark grey.
+// blue, shadow yellow, removed by GrabCut magenta, added by GrabCut green, background dark grey.
 Image silhouette_debug_image(const Image& photo, const Image& labels);
 
 // The mask grown by a disk of `radius` pixels (a conservative silhouette); radius <= 0 copies it.

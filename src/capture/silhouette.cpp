@@ -224,6 +224,33 @@ cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<R
       }
     out = next;
   }
+  // A shadow fades into the floor; a grey part of the object (a hoof, a dark handle) ends at a
+  // step. Per connected region of shadow pixels: the mean relative luminance step to the
+  // background pixels next to it (4-neighbours outside the foreground); regions with a step above
+  // `shadow_edge`, or that touch no background, stay object.
+  cv::Mat comp;
+  const int nc = cv::connectedComponents(out, comp, 8, CV_32S);
+  std::vector<double> step(size_t(nc), 0);
+  std::vector<uint32_t> contacts(size_t(nc), 0);
+  const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+  for (int r = 0; r < photo.height; ++r)
+    for (int x = 0; x < photo.width; ++x) {
+      const int c = comp.at<int>(r, x);
+      if (!c) continue;
+      const float yp = luma(pixel_rgb(photo, x, r));
+      for (int k = 0; k < 4; ++k) {
+        const int xx = x + dx[k], yy = r + dy[k];
+        if (xx < 0 || yy < 0 || xx >= photo.width || yy >= photo.height || fg.at<uint8_t>(yy, xx)) continue;
+        const float yb = std::max(1.0f, luma(pixel_rgb(photo, xx, yy)));
+        step[size_t(c)] += std::max(0.0f, (yb - yp) / yb);
+        ++contacts[size_t(c)];
+      }
+    }
+  std::vector<uint8_t> keep(size_t(nc), 0);
+  for (int c = 1; c < nc; ++c) keep[size_t(c)] = contacts[size_t(c)] && step[size_t(c)] / contacts[size_t(c)] <= o.shadow_edge;
+  for (int r = 0; r < photo.height; ++r)
+    for (int x = 0; x < photo.width; ++x)
+      if (!keep[size_t(comp.at<int>(r, x))]) out.at<uint8_t>(r, x) = 0;
   return out;
 }
 
