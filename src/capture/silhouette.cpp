@@ -116,7 +116,7 @@ cv::Mat background_distance(const Image& photo, const std::vector<Rgb>& centres,
       if (plate) m = max_diff(p, pixel_rgb(*plate, x, r));
       else
         for (const Rgb& c : centres) m = std::min(m, max_diff(p, c));
-      dst[x] = uint8_t(std::clamp(std::lround(m), 0L, 255L));
+      dst[x] = uint8_t(std::min(m, 255.0f) + 0.5f);
     }
   }
   return d;
@@ -139,8 +139,8 @@ cv::Mat disk(int radius) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, {
 
 // Shadow pixels of the foreground: darker than the background colour by a ratio in range, of
 // the same chromaticity, on a weak gradient. Returns a 255/0 mask.
-cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<Rgb>& centres, const Image* plate,
-                      const SilhouetteOptions& o) {
+cv::Mat shadow_pixels_in(const Image& photo, const cv::Mat& fg, const std::vector<Rgb>& centres, const Image* plate,
+                         const SilhouetteOptions& o) {
   // On a 5x5 box-filtered copy: sensor noise would otherwise swamp the chromaticity test.
   cv::Mat rgb(photo.height, photo.width, CV_32FC3), prgb;
   for (int r = 0; r < photo.height; ++r)
@@ -251,6 +251,30 @@ cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<R
   for (int r = 0; r < photo.height; ++r)
     for (int x = 0; x < photo.width; ++x)
       if (!keep[size_t(comp.at<int>(r, x))]) out.at<uint8_t>(r, x) = 0;
+  return out;
+}
+
+Image crop(const Image& im, const cv::Rect& r) {
+  Image out = make_image(r.width, r.height, im.channels, im.type, im.color_space);
+  const size_t px = size_t(im.channels) * bytes_per_channel(im.type);
+  for (int y = 0; y < r.height; ++y) std::copy_n(im.row<uint8_t>(r.y + y) + px * size_t(r.x), px * size_t(r.width), out.row<uint8_t>(y));
+  return out;
+}
+
+// shadow_pixels_in on the foreground's bounding box (+ 8 pixels): shadows are foreground.
+cv::Mat shadow_pixels(const Image& photo, const cv::Mat& fg, const std::vector<Rgb>& centres, const Image* plate,
+                      const SilhouetteOptions& options) {
+  // A plate is the exact background: the faint outer penumbra (darkened by under 10%) is above
+  // its low threshold, so the ratio test reaches up to 0.97 there.
+  SilhouetteOptions o = options;
+  if (plate) o.shadow_max_ratio = std::max(o.shadow_max_ratio, 0.97);
+  cv::Mat out = cv::Mat::zeros(fg.size(), CV_8U);
+  const cv::Rect box = cv::boundingRect(fg);
+  if (box.empty()) return out;
+  const cv::Rect r = cv::Rect(box.x - 8, box.y - 8, box.width + 16, box.height + 16) & cv::Rect(0, 0, fg.cols, fg.rows);
+  const Image pc = crop(photo, r);
+  const Image qc = plate ? crop(*plate, r) : Image{};
+  shadow_pixels_in(pc, fg(r).clone(), centres, plate ? &qc : nullptr, o).copyTo(out(r));
   return out;
 }
 
@@ -460,13 +484,17 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   for (int row = 0; row < fg.rows; ++row) {
     std::copy_n(fg.ptr<uint8_t>(row), fg.cols, mask.row<uint8_t>(row));
     on += size_t(cv::countNonZero(fg.row(row)));
+    const uint8_t* fr = fg.ptr<uint8_t>(row);
+    const uint8_t* br = before.empty() ? nullptr : before.ptr<uint8_t>(row);
+    const uint8_t* sr = shadow.empty() ? nullptr : shadow.ptr<uint8_t>(row);
+    if (!sr && !labels_out) continue;
     for (int x = 0; x < fg.cols; ++x) {
-      const bool f = fg.at<uint8_t>(row, x), b = !before.empty() && before.at<uint8_t>(row, x);
-      const bool sh = !shadow.empty() && shadow.at<uint8_t>(row, x);
+      const bool f = fr[x], b = br && br[x];
+      const bool sh = sr && sr[x];
       if (sh && !f) ++r.shadow_pixels;
       if (!labels_out) continue;
       uint8_t l = kLabelBackground;
-      if (f) l = !before.empty() && !b ? kLabelGrabcutAdded : kLabelObject;
+      if (f) l = br && !b ? kLabelGrabcutAdded : kLabelObject;
       else if (kept.at<uint8_t>(row, x)) l = kLabelHoleKept;
       else if (b) l = kLabelGrabcutRemoved;
       else if (sh) l = kLabelShadow;
