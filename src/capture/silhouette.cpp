@@ -108,15 +108,23 @@ float max_diff(const Rgb& p, const Rgb& b) {
 // colour (a centre, or the plate's pixel).
 cv::Mat background_distance(const Image& photo, const std::vector<Rgb>& centres, const Image* plate) {
   cv::Mat d(photo.height, photo.width, CV_8U);
+  const int c = photo.channels, pc = plate ? plate->channels : 0;
+  std::vector<std::array<int, 3>> ci;
+  for (const Rgb& k : centres) ci.push_back({int(std::lround(k[0])), int(std::lround(k[1])), int(std::lround(k[2]))});
   for (int r = 0; r < photo.height; ++r) {
+    const uint8_t* src = photo.row<uint8_t>(r);
+    const uint8_t* pl = plate ? plate->row<uint8_t>(r) : nullptr;
     uint8_t* dst = d.ptr<uint8_t>(r);
     for (int x = 0; x < photo.width; ++x) {
-      const Rgb p = pixel_rgb(photo, x, r);
-      float m = 1e9f;
-      if (plate) m = max_diff(p, pixel_rgb(*plate, x, r));
-      else
-        for (const Rgb& c : centres) m = std::min(m, max_diff(p, c));
-      dst[x] = uint8_t(std::min(m, 255.0f) + 0.5f);
+      const uint8_t* p = src + size_t(x) * c;
+      const int p0 = p[0], p1 = p[c >= 3 ? 1 : 0], p2 = p[c >= 3 ? 2 : 0];
+      int m = 255;
+      if (pl) {
+        const uint8_t* q = pl + size_t(x) * pc;
+        m = std::max({std::abs(p0 - q[0]), std::abs(p1 - q[pc >= 3 ? 1 : 0]), std::abs(p2 - q[pc >= 3 ? 2 : 0])});
+      } else
+        for (const auto& k : ci) m = std::min(m, std::max({std::abs(p0 - k[0]), std::abs(p1 - k[1]), std::abs(p2 - k[2])}));
+      dst[x] = uint8_t(std::min(m, 255));
     }
   }
   return d;
@@ -142,28 +150,25 @@ cv::Mat disk(int radius) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, {
 cv::Mat shadow_pixels_in(const Image& photo, const cv::Mat& fg, const std::vector<Rgb>& centres, const Image* plate,
                          const SilhouetteOptions& o) {
   // On a 5x5 box-filtered copy: sensor noise would otherwise swamp the chromaticity test.
-  cv::Mat rgb(photo.height, photo.width, CV_32FC3), prgb;
-  for (int r = 0; r < photo.height; ++r)
-    for (int x = 0; x < photo.width; ++x) {
-      const Rgb p = pixel_rgb(photo, x, r);
-      rgb.at<cv::Vec3f>(r, x) = cv::Vec3f(p[0], p[1], p[2]);
+  auto to_rgb32 = [](const Image& im) {
+    const cv::Mat m(im.height, im.width, CV_8UC(im.channels), const_cast<uint8_t*>(im.data.data()), im.row_bytes());
+    cv::Mat rgb8, f;
+    if (im.channels == 3) rgb8 = m;
+    else if (im.channels == 4) cv::cvtColor(m, rgb8, cv::COLOR_RGBA2RGB);
+    else if (im.channels == 1) cv::cvtColor(m, rgb8, cv::COLOR_GRAY2RGB);
+    else {
+      std::vector<cv::Mat> ch;
+      cv::split(m, ch);
+      cv::merge(std::vector<cv::Mat>{ch[0], ch[0], ch[0]}, rgb8);
     }
-  cv::blur(rgb, rgb, {5, 5}, {-1, -1}, cv::BORDER_REPLICATE);
-  if (plate) {
-    prgb.create(photo.height, photo.width, CV_32FC3);
-    for (int r = 0; r < photo.height; ++r)
-      for (int x = 0; x < photo.width; ++x) {
-        const Rgb p = pixel_rgb(*plate, x, r);
-        prgb.at<cv::Vec3f>(r, x) = cv::Vec3f(p[0], p[1], p[2]);
-      }
-    cv::blur(prgb, prgb, {5, 5}, {-1, -1}, cv::BORDER_REPLICATE);
-  }
-  cv::Mat lum(photo.height, photo.width, CV_32F);
-  for (int r = 0; r < photo.height; ++r)
-    for (int x = 0; x < photo.width; ++x) {
-      const cv::Vec3f& v = rgb.at<cv::Vec3f>(r, x);
-      lum.at<float>(r, x) = luma({v[0], v[1], v[2]});
-    }
+    rgb8.convertTo(f, CV_32FC3);
+    cv::blur(f, f, {5, 5}, {-1, -1}, cv::BORDER_REPLICATE);
+    return f;
+  };
+  const cv::Mat rgb = to_rgb32(photo);
+  const cv::Mat prgb = plate ? to_rgb32(*plate) : cv::Mat();
+  cv::Mat lum;
+  cv::transform(rgb, lum, cv::Matx13f(0.2126f, 0.7152f, 0.0722f));
   cv::Mat gx, gy;
   cv::Sobel(lum, gx, CV_32F, 1, 0, 3, 1.0 / 8, 0, cv::BORDER_REPLICATE);
   cv::Sobel(lum, gy, CV_32F, 0, 1, 3, 1.0 / 8, 0, cv::BORDER_REPLICATE);
@@ -487,12 +492,10 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
     const uint8_t* fr = fg.ptr<uint8_t>(row);
     const uint8_t* br = before.empty() ? nullptr : before.ptr<uint8_t>(row);
     const uint8_t* sr = shadow.empty() ? nullptr : shadow.ptr<uint8_t>(row);
-    if (!sr && !labels_out) continue;
+    if (!labels_out) continue;
     for (int x = 0; x < fg.cols; ++x) {
       const bool f = fr[x], b = br && br[x];
       const bool sh = sr && sr[x];
-      if (sh && !f) ++r.shadow_pixels;
-      if (!labels_out) continue;
       uint8_t l = kLabelBackground;
       if (f) l = br && !b ? kLabelGrabcutAdded : kLabelObject;
       else if (kept.at<uint8_t>(row, x)) l = kLabelHoleKept;
@@ -501,6 +504,7 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
       labels.row<uint8_t>(row)[x] = l;
     }
   }
+  if (!shadow.empty()) r.shadow_pixels = uint64_t(cv::countNonZero(shadow & ~fg));
   r.foreground_fraction = double(on) / (double(fg.rows) * fg.cols);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (labels_out) *labels_out = std::move(labels);
