@@ -67,6 +67,10 @@ struct CaptureOptions {
   bool checks_fatal = true;
   double unseen_warning = 0.10;
   CaptureOptions() { texture.resolution = 4096, texture.unseen_fill = UnseenFill::surface; }
+  // Silhouettes (issue 13): clean background plates for segmentation (empty: none; one: every
+  // view; else one per view), and whether CaptureReport::silhouette_labels is filled.
+  std::vector<Image> background_plates;
+  bool keep_silhouette_labels = false;
 };
 
 struct CaptureStage {
@@ -77,6 +81,7 @@ struct CaptureStage {
 struct CaptureReport {
   std::vector<SilhouetteReport> silhouettes;  // per view (thresholds of segmented views; given masks: foreground only)
   std::vector<bool> segmented;                // per view: mask computed (true) or given
+  std::vector<Image> silhouette_labels;       // per segmented view with keep_silhouette_labels: SilhouetteLabel per pixel
   HullReport hull;
   uint32_t components_removed = 0;
   uint32_t faces_hull = 0, faces_final = 0;
