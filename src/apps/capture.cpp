@@ -20,6 +20,7 @@ namespace fs = std::filesystem;
 Run add_capture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string cameras, images, masks, output, report, masks_out;
+    std::string refine = "quality";
     CaptureOptions c;
     int faces = 4500;
     bool json = false, half_pixel = false;
@@ -52,6 +53,11 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--texture-mask-dilation", o->c.texture_mask_dilation,
                  "Texture from photo pixels inside the silhouette grown by N pixels (-1: photos unmasked)")
       ->capture_default_str();
+  // Photo-consistency refinement of the hull (carve.cpp).
+  app.add_option("--refine", o->refine,
+                 "Carve concavities the silhouettes cannot see by photo-consistency: none (the visual hull), fast, quality")
+      ->check(CLI::IsMember({"none", "fast", "quality"}))
+      ->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   app.add_option("--save-masks", o->masks_out, "Write the silhouettes used to this folder (<image stem>.png)");
   app.add_option("--report", o->report, "Write a JSON report to this file");
@@ -63,6 +69,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     const ProgressCallback progress = progress_bar(g);
     std::vector<PhotoView> views = load_photo_views(o->cameras, o->images, o->masks, o->half_pixel);
     o->c.simplify.target_faces = uint32_t(o->faces);
+    o->c.carve = carve_preset(o->refine);
     CaptureReport r;
     Mesh mesh = capture_asset(views, o->c, &r, progress);
     if (!r.simplify.simplified && r.faces_hull > uint32_t(o->faces))
@@ -107,6 +114,20 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                  {"faces", h.faces},
                  {"volume", h.volume},
                  {"components_removed", r.components_removed}};
+    const CarveReport& cv = r.carve;
+    j["refine"] = {{"mode", o->refine},
+                   {"iterations", cv.iterations},
+                   {"converged", cv.converged},
+                   {"carved", cv.carved},
+                   {"inside_before", cv.inside_before},
+                   {"inside_after", cv.inside_after},
+                   {"volume_before", cv.volume_before},
+                   {"volume_after", cv.volume_after},
+                   {"kept_topology", cv.kept_topology},
+                   {"unseen", cv.unseen},
+                   {"surface_voxels", cv.surface_voxels},
+                   {"noise", cv.noise},
+                   {"seconds", cv.seconds}};
     j["faces"] = {{"hull", r.faces_hull}, {"target", o->faces}, {"final", r.faces_final}};
     j["volume"] = {{"hull", r.volume_hull}, {"final", r.volume_final}};
     j["simplify"] = {{"simplified", r.simplify.simplified}, {"attempts", r.simplify.attempts}, {"error", r.simplify.error}};

@@ -111,6 +111,71 @@ struct HullReport {
 Mesh visual_hull(const std::vector<SilhouetteView>& views, const HullOptions& options = {}, HullReport* report = nullptr,
                  const ProgressCallback& progress = {});
 
+// Photo-consistency refinement of the visual hull (space carving with visibility: Kutulakos &
+// Seitz 2000, "A theory of shape by space carving"; Seitz & Dyer 1999, voxel colouring). The
+// silhouettes cannot see concavities (a bowl's inside, the notch of a box): the hull fills them.
+// Starting from the hull's inside grid points (hull_grid, the same grid as visual_hull), repeat:
+//  1. the surface voxels (inside points with an outside 6-neighbour) and their outward normals
+//     (the mean direction to the outside points within 2 voxels);
+//  2. per view a z-buffer of the surface voxels, each splatted as a disk of 0.75 x its projected
+//     spacing: a voxel is seen by a view when it is within one voxel of that view's nearest
+//     depth, faces the camera (cos > min_cos) and its colour window (2w+1 pixels square, w the
+//     voxel's projected half spacing, clamped to [window, max_window]) lies inside the image and
+//     the view's silhouette;
+//  3. per voxel the window mean colours of the views that see it, each divided by its view's
+//     exposure gain (per channel: the median, over the first pass's voxels, of the view's colour
+//     over the voxel's median colour); the spread is the rank-`robust_fraction` distance of those
+//     colours to their per-channel median (so a minority of views, a specular highlight, cannot
+//     carve), the threshold noise_factor x the views' image noise (Immerkaer's Laplacian-difference
+//     estimator, robust: from the median, inside the silhouette; at least 1) + texture_factor x the median of the
+//     windows' colour standard deviations (a voxel on a textured surface sees a slightly shifted
+//     window in every view);
+//  4. voxels seen by >= min_views views whose spread exceeds the threshold are carved, the most
+//     inconsistent first, each only if it is a simple point of the Kuhn (Freudenthal)
+//     triangulation the surface is meshed on: its inside and its outside neighbours (14) are
+//     each non-empty and connected in its link. So carving never changes the topology (no
+//     tunnel through a thin wall, no piece cut off; a hole the silhouettes did not show stays
+//     closed);
+// until no voxel is carved or after max_iterations. The surface is then meshed by the hull's
+// marching tetrahedra (closed two-manifold by construction), vertices bisected onto the
+// silhouette boundary where it is the hull's and placed at the grid edge's middle where carved.
+// Colours only tell surfaces apart where they are textured: a uniform concavity stays filled.
+struct CarveOptions {
+  int max_iterations = 48;      // 0 = no refinement (the visual hull)
+  int window = 1;               // smallest half size of the colour window, pixels
+  int max_window = 3;           // largest
+  double noise_factor = 3;      // threshold, in units of the image noise (sRGB 0..255) ...
+  double texture_factor = 0.4;  // ... plus this share of the windows' median colour deviation
+  double robust_fraction = 0.75;
+  int min_views = 2;            // voxels seen by fewer views are never carved
+  double min_cos = 0.2;         // a view sees a voxel only when cos(normal, direction to it) > this
+};
+
+struct CarveReport {
+  int iterations = 0;           // passes that carved something (+ the last one that did not)
+  bool converged = false;       // stopped because nothing was inconsistent any more
+  uint64_t inside_before = 0, inside_after = 0;  // inside grid points
+  uint64_t carved = 0;          // grid points carved
+  uint64_t kept_topology = 0;   // inconsistent voxels left because carving them would change the topology (last pass)
+  uint64_t unseen = 0;          // surface voxels seen by < min_views views (last pass)
+  uint64_t surface_voxels = 0;  // of the last pass
+  double volume_before = 0, volume_after = 0;  // inside points x voxel^3 (world units cubed)
+  double noise = 0;             // mean image noise (sRGB 0..255)
+  double seconds = 0;
+};
+
+// The photo-consistent refinement of the visual hull: a closed, two-manifold, outward-oriented
+// mesh (hull_report as visual_hull's, for the refined surface). photos[i] is the 8-bit sRGB RGB
+// or RGBA photo of views[i] (its camera's size). Throws texforge::Error as visual_hull does, and
+// when the photos do not match the views.
+Mesh refine_hull(const std::vector<SilhouetteView>& views, const std::vector<const Image*>& photos, const HullOptions& hull = {},
+                 const CarveOptions& carve = {}, HullReport* hull_report = nullptr, CarveReport* carve_report = nullptr,
+                 const ProgressCallback& progress = {});
+
+// Presets of `--refine`: "none" (max_iterations 0), "fast", "quality". Throws texforge::Error
+// naming the option for any other name.
+CarveOptions carve_preset(const std::string& name);
+
 // Enclosed volume of a closed, consistently oriented mesh (divergence theorem; positive when the
 // triangles are counter-clockwise seen from outside).
 double enclosed_volume(const Mesh& mesh);

@@ -9,12 +9,17 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include "capture/capture.hpp"
+#include "capture/grid.hpp"
 #include "core/error.hpp"
 
 namespace texforge {
+
+using capture_impl::kInside;
+using capture_impl::LabelGrid;
 
 namespace {
 
@@ -161,16 +166,7 @@ Vec3d convergence_point(const std::vector<SilhouetteView>& views) {
   return x;
 }
 
-struct Grid {
-  Vec3d origin{};
-  double voxel = 1;
-  int n[3] = {0, 0, 0};  // cells; points are (n+1) per axis
-  size_t px() const { return size_t(n[0]) + 1; }
-  size_t py() const { return size_t(n[1]) + 1; }
-  size_t pz() const { return size_t(n[2]) + 1; }
-  size_t index(size_t i, size_t j, size_t k) const { return i + px() * (j + py() * k); }
-  Vec3d point(double i, double j, double k) const { return origin + Vec3d{i, j, k} * voxel; }
-};
+using Grid = LabelGrid;
 
 // Bounding box of the hull: a coarse cell classification over a generous box around the
 // cameras' convergence point; the cells not carved bound the hull.
@@ -255,8 +251,9 @@ double enclosed_volume(const Mesh& m) {
   return v / 6;
 }
 
-Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o, HullReport* out,
-                 const ProgressCallback& progress) {
+namespace capture_impl {
+
+HullGrid hull_grid(const std::vector<SilhouetteView>& sviews, const HullOptions& o, HullReport& r, const ProgressCallback& progress) {
   if (sviews.empty()) throw Error("visual hull: no views");
   for (size_t i = 0; i < sviews.size(); ++i) {
     const SilhouetteView& s = sviews[i];
@@ -267,10 +264,12 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
                   std::to_string(s.mask.height) + " but its camera is " + std::to_string(s.camera.width) + "x" +
                   std::to_string(s.camera.height));
   }
-  HullReport r;
   const auto t0 = Clock::now();
-  std::vector<View> views(sviews.size());
-  tbb::parallel_for(size_t(0), sviews.size(), [&](size_t i) { views[i] = make_view(sviews[i]); });
+  // The views own copies of the cameras and masks, so the point test outlives the caller's views.
+  auto owned = std::make_shared<std::vector<SilhouetteView>>(sviews);
+  auto views_ptr = std::make_shared<std::vector<View>>(sviews.size());
+  std::vector<View>& views = *views_ptr;
+  tbb::parallel_for(size_t(0), sviews.size(), [&](size_t i) { views[i] = make_view((*owned)[i]); });
   const int min_views = o.min_views > 0 ? std::min(o.min_views, int(views.size())) : std::max(1, (3 * int(views.size()) + 3) / 4);
 
   // 1. The grid's box and spacing.
@@ -279,7 +278,8 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
   const Vec3d ext = hi - lo;
   const double longest = std::max({ext.x, ext.y, ext.z});
   double voxel = o.voxel > 0 ? o.voxel : o.accuracy > 0 ? o.accuracy : longest / std::max(8, o.resolution);
-  Grid g;
+  HullGrid h;
+  Grid& g = h.grid;
   g.voxel = voxel;
   g.origin = lo - Vec3d{2 * voxel, 2 * voxel, 2 * voxel};
   double points = 1;
@@ -297,7 +297,8 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
   report(progress, "carve", 0);
 
   // 2. Label the grid points, blocks of 16 cells in parallel.
-  std::vector<uint8_t> label(g.px() * g.py() * g.pz(), 0);
+  g.label.assign(g.px() * g.py() * g.pz(), 0);
+  std::vector<uint8_t>& label = g.label;
   Labeller lab{g, views, min_views, label};
   constexpr int B = 16;
   const int nb[3] = {(g.n[0] + B) / B, (g.n[1] + B) / B, (g.n[2] + B) / B};
@@ -315,12 +316,19 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
         if (i == 0 || j == 0 || k == 0 || i + 1 == g.px() || j + 1 == g.py() || k + 1 == g.pz()) label[g.index(i, j, k)] = 0;
   r.octree_cells = lab.cells;
   r.exact_points = lab.exact;
+  r.inside_points = 0;
   for (uint8_t l : label) r.inside_points += l;
   if (r.inside_points == 0) throw Error("visual hull: every grid point is carved (try a smaller --voxel)");
   report(progress, "carve", 1);
   r.seconds_carve = seconds_since(t0);
-  const auto t1 = Clock::now();
+  h.min_views = min_views;
+  h.inside = [views_ptr, owned, min_views](const Vec3d& p) { return point_inside(*views_ptr, min_views, p); };
+  return h;
+}
 
+Mesh grid_surface(const LabelGrid& g, const PointTest& inside, int refine_steps) {
+  const std::vector<uint8_t>& label = g.label;
+  auto in_at = [&](size_t v) -> uint8_t { return label[v] == kInside; };
   // 3a. Grid edges whose ends disagree, in (k, j, i, direction) order: sorted edge ids.
   auto edge_end = [&](size_t i, size_t j, size_t k, int dir, size_t& i2, size_t& j2, size_t& k2) {
     i2 = i + (dir & 1), j2 = j + ((dir >> 1) & 1), k2 = k + ((dir >> 2) & 1);
@@ -330,10 +338,10 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
   tbb::parallel_for(size_t(0), g.pz(), [&](size_t k) {
     for (size_t j = 0; j < g.py(); ++j)
       for (size_t i = 0; i < g.px(); ++i) {
-        const uint8_t a = label[g.index(i, j, k)];
+        const uint8_t a = in_at(g.index(i, j, k));
         for (int dir = 1; dir < 8; ++dir) {
           size_t i2, j2, k2;
-          if (edge_end(i, j, k, dir, i2, j2, k2) && label[g.index(i2, j2, k2)] != a)
+          if (edge_end(i, j, k, dir, i2, j2, k2) && in_at(g.index(i2, j2, k2)) != a)
             slab_edges[k].push_back(uint64_t(g.index(i, j, k)) * 7 + uint64_t(dir - 1));
         }
       }
@@ -344,22 +352,21 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
   // 3b. Each surface vertex: bisection between the edge's inside and outside ends.
   Mesh mesh;
   mesh.positions.resize(edges.size());
-  const int steps = std::max(0, o.refine_steps);
+  const int steps = inside ? std::max(0, refine_steps) : 0;
   tbb::parallel_for(size_t(0), edges.size(), [&](size_t e) {
     const size_t v = size_t(edges[e] / 7);
     const int dir = int(edges[e] % 7) + 1;
     const size_t i = v % g.px(), j = (v / g.px()) % g.py(), k = v / (g.px() * g.py());
     Vec3d a = g.point(double(i), double(j), double(k));
     Vec3d b = a + Vec3d{double(dir & 1), double((dir >> 1) & 1), double((dir >> 2) & 1)} * g.voxel;
-    if (!label[v]) std::swap(a, b);  // a inside, b outside
+    if (!in_at(v)) std::swap(a, b);  // a inside, b outside
     for (int s = 0; s < steps; ++s) {
       const Vec3d m = (a + b) * 0.5;
-      (point_inside(views, min_views, m) ? a : b) = m;
+      (inside(m) ? a : b) = m;
     }
     const Vec3d m = (a + b) * 0.5;
     mesh.positions[e] = {float(m.x), float(m.y), float(m.z)};
   });
-  report(progress, "surface", 0.5);
 
   // 3c. Marching tetrahedra, cells in (k, j, i) slabs in parallel, concatenated in order.
   std::vector<std::vector<Tri>> slab_tris(size_t(g.n[2]));
@@ -372,7 +379,7 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
         int count = 0;
         for (int q = 0; q < 8; ++q) {
           corner[q] = g.index(size_t(i + (q & 1)), size_t(j + ((q >> 1) & 1)), size_t(k + ((q >> 2) & 1)));
-          in[q] = label[corner[q]];
+          in[q] = in_at(corner[q]);
           count += in[q];
         }
         if (count == 0 || count == 8) continue;
@@ -411,6 +418,17 @@ Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o
       }
   });
   for (auto& s : slab_tris) mesh.triangles.insert(mesh.triangles.end(), s.begin(), s.end()), std::vector<Tri>().swap(s);
+  return mesh;
+}
+
+}  // namespace capture_impl
+
+Mesh visual_hull(const std::vector<SilhouetteView>& sviews, const HullOptions& o, HullReport* out,
+                 const ProgressCallback& progress) {
+  HullReport r;
+  const capture_impl::HullGrid h = capture_impl::hull_grid(sviews, o, r, progress);
+  const auto t1 = Clock::now();
+  Mesh mesh = capture_impl::grid_surface(h.grid, h.inside, o.refine_steps);
   report(progress, "surface", 1);
   r.seconds_surface = seconds_since(t1);
   r.vertices = uint32_t(mesh.positions.size());

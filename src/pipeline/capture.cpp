@@ -61,13 +61,20 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
 
   // Visual hull, then the mesh a web viewer wants: one clean closed surface, a few thousand faces.
   Mesh mesh;
+  std::vector<SilhouetteView> grown;
   if (o.carve_dilation > 0) {
-    std::vector<SilhouetteView> grown = sil;
+    grown = sil;
     tbb::parallel_for(size_t(0), n, [&](size_t i) { grown[i].mask = dilate_mask(sil[i].mask, o.carve_dilation); });
-    mesh = visual_hull(grown, o.hull, &r.hull, progress);
-  } else {
-    mesh = visual_hull(sil, o.hull, &r.hull, progress);
   }
+  const std::vector<SilhouetteView>& hull_views = o.carve_dilation > 0 ? grown : sil;
+  if (o.carve.max_iterations > 0) {  // the hull refined by photo-consistency (carve.cpp)
+    std::vector<const Image*> photos(n);
+    for (size_t i = 0; i < n; ++i) photos[i] = &views[i].image;
+    mesh = refine_hull(hull_views, photos, o.hull, o.carve, &r.hull, &r.carve, progress);
+  } else {
+    mesh = visual_hull(hull_views, o.hull, &r.hull, progress);
+  }
+  std::vector<SilhouetteView>().swap(grown);
   timer.lap("hull");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
   r.faces_hull = uint32_t(mesh.triangles.size());

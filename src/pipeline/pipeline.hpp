@@ -48,6 +48,9 @@ namespace texforge {
 struct CaptureOptions {
   SilhouetteOptions silhouette;        // used for views without a mask
   HullOptions hull;
+  // Photo-consistency refinement of the hull (refine_hull, capture.hpp); max_iterations 0 = the
+  // plain visual hull. --refine none|fast|quality: carve_preset.
+  CarveOptions carve = carve_preset("quality");
   int carve_dilation = 0;              // silhouettes grown by this many pixels before carving (calibration slack)
   double min_component_fraction = 0.01;  // hull components smaller than this share of the largest are dropped
   SmoothOptions smooth;
@@ -69,6 +72,7 @@ struct CaptureReport {
   std::vector<SilhouetteReport> silhouettes;  // per view (thresholds of segmented views; given masks: foreground only)
   std::vector<bool> segmented;                // per view: mask computed (true) or given
   HullReport hull;
+  CarveReport carve;                          // all zero when the refinement is off
   uint32_t components_removed = 0;
   uint32_t faces_hull = 0, faces_final = 0;
   double volume_hull = 0, volume_final = 0;  // enclosed volumes (world units cubed)
