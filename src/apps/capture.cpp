@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 Run add_capture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string cameras, images, masks, output, report, masks_out;
-    std::string refine = "quality";
+    std::string refine = "none";
     CaptureOptions c;
     int faces = 4500;
     bool json = false, half_pixel = false;
@@ -125,6 +125,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                    {"volume_after", cv.volume_after},
                    {"kept_topology", cv.kept_topology},
                    {"unseen", cv.unseen},
+                   {"rim", cv.rim},
                    {"surface_voxels", cv.surface_voxels},
                    {"noise", cv.noise},
                    {"seconds", cv.seconds}};

@@ -124,12 +124,16 @@ Mesh visual_hull(const std::vector<SilhouetteView>& views, const HullOptions& op
 //     the view's silhouette;
 //  3. per voxel the window mean colours of the views that see it, each divided by its view's
 //     exposure gain (per channel: the median, over the first pass's voxels, of the view's colour
-//     over the voxel's median colour); the spread is the rank-`robust_fraction` distance of those
-//     colours to their per-channel median (so a minority of views, a specular highlight, cannot
-//     carve), the threshold noise_factor x the views' image noise (Immerkaer's Laplacian-difference
-//     estimator, robust: from the median, inside the silhouette; at least 1) + texture_factor x the median of the
-//     windows' colour standard deviations (a voxel on a textured surface sees a slightly shifted
-//     window in every view);
+//     over the voxel's median colour); each view's distance to their per-channel median colour is
+//     divided by the difference that view tolerates: noise_factor x its image noise (Immerkaer's
+//     Laplacian-difference estimator, from the median inside the silhouette; at least 1) +
+//     texture_factor x the window's colour gradient x the projected voxel x (0.5 + tan of the
+//     view angle) (a grid point up to half a voxel off the true surface sees a point slid along
+//     it by that much); the voxel's inconsistency is the rank-`robust_fraction` ratio (so a
+//     minority of views, a specular highlight, cannot carve);
+//     a voxel that a view sees within max(1.5 pixels, its projected spacing) of the silhouette's
+//     border, where the solid along the ray is under 3 voxels thick (the farthest splat's depth
+//     minus the nearest), is a rim voxel: it makes that silhouette and is never carved;
 //  4. voxels seen by >= min_views views whose spread exceeds the threshold are carved, the most
 //     inconsistent first, each only if it is a simple point of the Kuhn (Freudenthal)
 //     triangulation the surface is meshed on: its inside and its outside neighbours (14) are
@@ -144,8 +148,8 @@ struct CarveOptions {
   int max_iterations = 48;      // 0 = no refinement (the visual hull)
   int window = 1;               // smallest half size of the colour window, pixels
   int max_window = 3;           // largest
-  double noise_factor = 3;      // threshold, in units of the image noise (sRGB 0..255) ...
-  double texture_factor = 0.4;  // ... plus this share of the windows' median colour deviation
+  double noise_factor = 3;      // tolerance, in units of the image noise (sRGB 0..255) ...
+  double texture_factor = 0.4;  // ... plus this x gradient x projected voxel x (0.5 + tan angle)
   double robust_fraction = 0.75;
   int min_views = 2;            // voxels seen by fewer views are never carved
   double min_cos = 0.2;         // a view sees a voxel only when cos(normal, direction to it) > this
@@ -158,6 +162,7 @@ struct CarveReport {
   uint64_t carved = 0;          // grid points carved
   uint64_t kept_topology = 0;   // inconsistent voxels left because carving them would change the topology (last pass)
   uint64_t unseen = 0;          // surface voxels seen by < min_views views (last pass)
+  uint64_t rim = 0;             // surface voxels kept as a silhouette's rim (last pass)
   uint64_t surface_voxels = 0;  // of the last pass
   double volume_before = 0, volume_after = 0;  // inside points x voxel^3 (world units cubed)
   double noise = 0;             // mean image noise (sRGB 0..255)

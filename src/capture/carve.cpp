@@ -36,6 +36,7 @@ struct ColorView {
   double noise = 1;         // image noise, sRGB 0..255
   std::array<double, 3> gain{1, 1, 1};
   std::vector<float> zbuf;  // nearest surface-voxel depth per pixel
+  std::vector<float> zback; // farthest
 
   // Pixel position and camera depth of a world point; false behind the camera.
   bool project(const Vec3d& p, double& u, double& v, double& z) const {
@@ -208,24 +209,34 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
   bool gains_done = false;
 
   // The colours of the views that see surface voxel s (visibility from the current z-buffers).
+  // The colours of the views that see surface voxel s (visibility from the current z-buffers).
+  // Returns false for a rim voxel: one that some view sees within a voxel of its silhouette's
+  // border (it makes that silhouette, which the carving must keep).
   auto samples_of = [&](size_t s, std::vector<Sample>& out) {
     out.clear();
     const size_t v = size_t(surface[s]);
     const size_t i = v % g.px(), j = (v / g.px()) % g.py(), k = v / (g.px() * g.py());
     const Vec3d p = g.point(double(i), double(j), double(k));
+    bool rim = false;
     for (size_t vi = 0; vi < views.size(); ++vi) {
       const ColorView& cv = views[vi];
-      const Vec3d to_cam = cv.centre - p;
-      const double dist = length(to_cam);
-      if (!(dot(normal[s], to_cam) > co.min_cos * dist)) continue;
       double u, w, z;
       if (!cv.project(p, u, w, z)) continue;
       const Image& im = *cv.photo;
       const int x = int(std::floor(u)), y = int(std::floor(w));
-      const int r = std::clamp(int(std::lround(0.5 * g.voxel * cv.focal / z)), wmin, wmax);
-      if (x - r < 0 || y - r < 0 || x + r >= im.width || y + r >= im.height) continue;
+      if (x < 0 || y < 0 || x >= im.width || y >= im.height) continue;
       if (cv.zbuf[size_t(y) * size_t(im.width) + size_t(x)] < float(z - 2 * g.voxel)) continue;  // occluded (2 voxels: the staircase of a slanted surface)
-      if (!(cv.dist_in.at<float>(y, x) > r + 1.0f)) continue;  // the window leaves the silhouette
+      const double spacing = g.voxel * cv.focal / z;  // projected voxel, pixels
+      const float inner = cv.dist_in.at<float>(y, x);
+      // Near the border, and the solid is thin along the ray: carving it would shrink the silhouette.
+      const size_t at = size_t(y) * size_t(im.width) + size_t(x);
+      if (inner <= std::max(1.5, spacing) && cv.zback[at] - cv.zbuf[at] < float(3 * g.voxel)) rim = true;
+      const Vec3d to_cam = cv.centre - p;
+      const double dist = length(to_cam);
+      if (!(dot(normal[s], to_cam) > co.min_cos * dist)) continue;
+      const int r = std::clamp(int(std::lround(0.5 * spacing)), wmin, wmax);
+      if (x - r < 0 || y - r < 0 || x + r >= im.width || y + r >= im.height) continue;
+      if (!(inner > r + 1.0f)) continue;  // the window leaves the silhouette
       double sum[3] = {0, 0, 0}, left[3] = {0, 0, 0}, right[3] = {0, 0, 0}, top[3] = {0, 0, 0}, bottom[3] = {0, 0, 0};
       const int ch = im.channels;
       for (int yy = y - r; yy <= y + r; ++yy) {
@@ -256,6 +267,7 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
       smp.tol = float(co.noise_factor * cv.noise + co.texture_factor * std::sqrt(g2) * (g.voxel * cv.focal / z) * (0.5 + tan_a));
       out.push_back(smp);
     }
+    return !rim;
   };
   auto median3 = [](const std::vector<Sample>& ss, float m[3]) {
     std::vector<float> t(ss.size());
@@ -311,6 +323,7 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
       ColorView& cv = views[vi];
       const int W = cv.photo->width, H = cv.photo->height;
       cv.zbuf.assign(size_t(W) * size_t(H), std::numeric_limits<float>::infinity());
+      cv.zback.assign(size_t(W) * size_t(H), -std::numeric_limits<float>::infinity());
       for (size_t s = 0; s < ns; ++s) {
         const size_t v = size_t(surface[s]);
         const Vec3d p = g.point(double(v % g.px()), double((v / g.px()) % g.py()), double(v / (g.px() * g.py())));
@@ -326,6 +339,8 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
             if (du * du + dv * dv > r * r) continue;
             float& d = cv.zbuf[size_t(y) * size_t(W) + size_t(x)];
             d = std::min(d, zf);
+            float& b = cv.zback[size_t(y) * size_t(W) + size_t(x)];
+            b = std::max(b, zf);
           }
       }
     });
@@ -337,8 +352,7 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
       std::vector<std::vector<std::pair<uint16_t, std::array<float, 3>>>> found(ns);
       tbb::parallel_for(size_t(0), ns, [&](size_t s) {
         thread_local std::vector<Sample> ss;
-        samples_of(s, ss);
-        if (ss.size() < 2) return;
+        if (!samples_of(s, ss) || ss.size() < 2) return;
         float m[3];
         median3(ss, m);
         if (m[0] < 8 || m[1] < 8 || m[2] < 8) return;
@@ -359,12 +373,17 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
 
     // 3. The consistency test.
     ratio.assign(ns, 0.f);
+    std::vector<uint8_t> rims(ns, 0);
     seen.assign(ns, 0);
     tbb::parallel_for(size_t(0), ns, [&](size_t s) {
       thread_local std::vector<Sample> ss;
       thread_local std::vector<float> d;
-      samples_of(s, ss);
+      const bool carvable = samples_of(s, ss);
       seen[s] = uint16_t(ss.size());
+      if (!carvable) {
+        rims[s] = 1;
+        return;
+      }
       if (int(ss.size()) < min_views) return;
       float m[3];
       median3(ss, m);
@@ -381,8 +400,10 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
     // 4. Carve the inconsistent simple points, the most inconsistent first.
     std::vector<uint32_t> cand;
     cr.unseen = 0;
+    cr.rim = 0;
     for (size_t s = 0; s < ns; ++s) {
-      if (seen[s] < min_views) ++cr.unseen;
+      if (rims[s]) ++cr.rim;
+      else if (seen[s] < min_views) ++cr.unseen;
       else if (ratio[s] > 1) cand.push_back(uint32_t(s));
     }
     std::stable_sort(cand.begin(), cand.end(), [&](uint32_t a, uint32_t b) { return ratio[a] > ratio[b]; });
