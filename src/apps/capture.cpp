@@ -123,6 +123,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                    {"inside_after", cv.inside_after},
                    {"volume_before", cv.volume_before},
                    {"volume_after", cv.volume_after},
+                   {"filled", cv.filled},
                    {"kept_topology", cv.kept_topology},
                    {"unseen", cv.unseen},
                    {"rim", cv.rim},

@@ -159,7 +159,8 @@ struct CarveReport {
   int iterations = 0;           // passes that carved something (+ the last one that did not)
   bool converged = false;       // stopped because nothing was inconsistent any more
   uint64_t inside_before = 0, inside_after = 0;  // inside grid points
-  uint64_t carved = 0;          // grid points carved
+  uint64_t carved = 0;          // grid points carved (net of those filled back)
+  uint64_t filled = 0;          // carved points filled back (one-voxel pits and cracks)
   uint64_t kept_topology = 0;   // inconsistent voxels left because carving them would change the topology (last pass)
   uint64_t unseen = 0;          // surface voxels seen by < min_views views (last pass)
   uint64_t rim = 0;             // surface voxels kept as a silhouette's rim (last pass)

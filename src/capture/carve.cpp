@@ -422,6 +422,16 @@ Mesh refine_hull(const std::vector<SilhouetteView>& sviews, const std::vector<co
       break;
     }
   }
+  // Fill back one-voxel pits and cracks (carved points with >= 4 of their 6 neighbours inside,
+  // when that keeps the topology): the carved surface stays as thick as the grid can mesh.
+  if (cr.carved > 0)
+    for (int pass = 0; pass < 2; ++pass)
+      for (size_t v = 0; v < g.label.size(); ++v) {
+        if (g.label[v] != kCarved) continue;
+        int in = 0;
+        for (ptrdiff_t d : six) in += g.label[size_t(ptrdiff_t(v) + d)] == kInside;
+        if (in >= 4 && simple_point(g, v, link)) g.label[v] = kInside, --cr.carved, ++cr.filled;
+      }
   cr.iterations = it;
   cr.inside_after = cr.inside_before - cr.carved;
   cr.volume_after = double(cr.inside_after) * cell_volume;
