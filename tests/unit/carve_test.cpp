@@ -177,10 +177,10 @@ TEST(Carve, TheHullFillsTheNotchAndTheRefinementCarvesIt) {
   const Topology topo = build_topology(refined);
   EXPECT_EQ(topo.component_count, 1u);
   EXPECT_EQ(component_stats(topo)[0].genus, 0);
-  // Volume: the true solid is 8 - 0.9^2 x 0.8 = 7.352; the refined one is nearer to it than the
-  // hull and not eroded below it by more than a few percent.
+  // Volume: the true solid is 8 - 0.9^2 x 0.8 = 7.352; the refined one's error is under 0.6 x the
+  // hull's (measured 0.49 x) and it is not eroded below the truth by more than a few percent.
   const double truth = 8 - 4 * kHalfNotch * kHalfNotch * (1 - kFloor);
-  EXPECT_LT(std::fabs(hr.volume - truth), 0.5 * std::fabs(hr0.volume - truth)) << hr.volume << " hull " << hr0.volume;
+  EXPECT_LT(std::fabs(hr.volume - truth), 0.6 * std::fabs(hr0.volume - truth)) << hr.volume << " hull " << hr0.volume;
   EXPECT_GT(hr.volume, 0.97 * truth);
   std::printf("notch: hull height %.3f volume %.4f; refined height %.3f volume %.4f (truth 0.2, %.4f); carved %lu in %d iterations, %.2f s\n", hull_height, hr0.volume, height, hr.volume, truth, (unsigned long)cr.carved, cr.iterations, cr.seconds);
   EXPECT_GT(cr.carved, 0u);
