@@ -22,6 +22,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     std::string cameras, images, masks, output, report, masks_out;
     std::string fill_holes = "auto", segment = "basic", background_images;
     bool no_shadows = false;
+    std::string refine = "none";
     CaptureOptions c;
     int faces = 4500;
     bool json = false, half_pixel = false;
@@ -67,6 +68,11 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--background-images", o->background_images,
                  "Clean background plates: a folder with a photo of the empty scene per view (same names as the photos), or one image for all");
   app.add_flag("--no-shadow-removal", o->no_shadows, "Keep pixels that look like a shadow on the background (darker, same chromaticity, smooth)");
+  // Photo-consistency refinement of the hull (carve.cpp).
+  app.add_option("--refine", o->refine,
+                 "Carve concavities the silhouettes cannot see by photo-consistency: none (the visual hull), fast, quality")
+      ->check(CLI::IsMember({"none", "fast", "quality"}))
+      ->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   // Robust defaults: what faces no photo sees get, the unseen-area warning, the input checks.
   app.add_option("--fill", o->fill,
@@ -130,6 +136,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                                                 ", the photos are " + std::to_string(cam.width) + "x" + std::to_string(cam.height) + " 8-bit");
       }
     }
+    o->c.carve = carve_preset(o->refine);
     CaptureReport r;
     Mesh mesh = capture_asset(views, o->c, &r, progress);
     if (!r.simplify.simplified && r.faces_hull > uint32_t(o->faces))
@@ -193,6 +200,22 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                  {"faces", h.faces},
                  {"volume", h.volume},
                  {"components_removed", r.components_removed}};
+    const CarveReport& cv = r.carve;
+    j["refine"] = {{"mode", o->refine},
+                   {"iterations", cv.iterations},
+                   {"converged", cv.converged},
+                   {"carved", cv.carved},
+                   {"inside_before", cv.inside_before},
+                   {"inside_after", cv.inside_after},
+                   {"volume_before", cv.volume_before},
+                   {"volume_after", cv.volume_after},
+                   {"filled", cv.filled},
+                   {"kept_topology", cv.kept_topology},
+                   {"unseen", cv.unseen},
+                   {"rim", cv.rim},
+                   {"surface_voxels", cv.surface_voxels},
+                   {"noise", cv.noise},
+                   {"seconds", cv.seconds}};
     j["faces"] = {{"hull", r.faces_hull}, {"target", o->faces}, {"final", r.faces_final}};
     j["volume"] = {{"hull", r.volume_hull}, {"final", r.volume_final}};
     j["simplify"] = {{"simplified", r.simplify.simplified}, {"attempts", r.simplify.attempts}, {"error", r.simplify.error}};

@@ -49,6 +49,10 @@ namespace texforge {
 struct CaptureOptions {
   SilhouetteOptions silhouette;        // used for views without a mask
   HullOptions hull;
+  // Photo-consistency refinement of the hull (refine_hull, capture.hpp); max_iterations 0 = the
+  // plain visual hull (the default: see bench/RESULTS.md, "Capture refinement"). --refine
+  // none|fast|quality: carve_preset.
+  CarveOptions carve = carve_preset("none");
   int carve_dilation = 0;              // silhouettes grown by this many pixels before carving (calibration slack)
   double min_component_fraction = 0.01;  // hull components smaller than this share of the largest are dropped
   SmoothOptions smooth;
@@ -83,6 +87,7 @@ struct CaptureReport {
   std::vector<bool> segmented;                // per view: mask computed (true) or given
   std::vector<Image> silhouette_labels;       // per segmented view with keep_silhouette_labels: SilhouetteLabel per pixel
   HullReport hull;
+  CarveReport carve;                          // all zero when the refinement is off
   uint32_t components_removed = 0;
   uint32_t faces_hull = 0, faces_final = 0;
   double volume_hull = 0, volume_final = 0;  // enclosed volumes (world units cubed)
