@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Reference silhouettes of the Middlebury dinoSparseRing for bench/capture_real.sh, made without
+texforge: a hysteresis threshold on luminance (seeds above 0.19, the Middlebury recipe's
+threshold; grown into connected pixels above LOW = 0.12: the dark stand behind the dino reaches
+0.08-0.10, the plaster's shadows mostly stay above 0.12), connected components under 400 pixels
+dropped (bright specks on the stand), enclosed holes filled when under 150 pixels, or under 4000
+pixels and not black (10th percentile of their luminance > 0.03: a shadowed crevice of the
+plaster, not the black backdrop seen through a gap), then per-view edits from bench/data/dino_mask_edits.json
+(polygons to add or erase, drawn by looking at the overlays, see below).
+
+  capture_dino.py OUT_DIR [--photos DIR] [--sheet OUT.png]
+
+OUT_DIR gets scene.json (cameras = the shared dinoSR_par.txt), masks/<stem>.png (255 = object),
+README.md and overlay.png (every photo, its mask outline in red) to check the masks by eye.
+"""
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+from scipy import ndimage
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(HERE, '..', 'tests', 'e2e'))
+from png_read import read_png  # noqa: E402
+from pngio import write_png  # noqa: E402
+
+HIGH, LOW, MIN_COMPONENT, MAX_HOLE, MAX_SHADOW_HOLE, SHADOW_P10 = 0.19, 0.12, 400, 150, 4000, 0.03
+
+
+def polygon_mask(shape, pts):
+    """Pixels whose centres (x + 0.5, y + 0.5) lie inside the polygon pts [[x, y], ...]."""
+    h, w = shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    px, py = xs + 0.5, ys + 0.5
+    inside = np.zeros(shape, bool)
+    n = len(pts)
+    for i in range(n):
+        x0, y0 = pts[i]
+        x1, y1 = pts[(i + 1) % n]
+        if y0 == y1:
+            continue
+        cross = ((y0 > py) != (y1 > py)) & (px < x0 + (py - y0) * (x1 - x0) / (y1 - y0))
+        inside ^= cross
+    return inside
+
+
+def segment(rgb):
+    lum = (rgb[..., :3].astype(np.float64) @ np.array([0.2126, 0.7152, 0.0722])) / 255.0
+    weak = lum > LOW
+    lab, n = ndimage.label(weak)
+    strong_labels = np.unique(lab[(lum > HIGH) & (lab > 0)])
+    keep = np.zeros(n + 1, bool)
+    keep[strong_labels] = True
+    sizes = ndimage.sum(np.ones_like(lab), lab, index=np.arange(n + 1))
+    keep &= sizes >= MIN_COMPONENT
+    keep[0] = False
+    m = keep[lab]
+    holes, nh = ndimage.label(~m)
+    hs = ndimage.sum(np.ones_like(holes), holes, index=np.arange(nh + 1))
+    border = np.unique(np.concatenate([holes[0], holes[-1], holes[:, 0], holes[:, -1]]))
+    p10 = ndimage.labeled_comprehension(lum, holes, np.arange(nh + 1), lambda v: np.percentile(v, 10), float, 0.0)
+    small = (hs < MAX_HOLE) | ((hs < MAX_SHADOW_HOLE) & (p10 > SHADOW_P10))
+    small[border] = False
+    small[0] = False
+    return m | small[holes]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('out')
+    ap.add_argument('--photos', default=None)
+    ap.add_argument('--edits', default=os.path.join(HERE, 'data', 'dino_mask_edits.json'))
+    a = ap.parse_args()
+    photos = a.photos
+    if not photos:
+        for c in (os.path.join(HERE, '..', '..', 'shared', 'data'), '/work/shared/data'):
+            if os.path.isdir(os.path.join(c, 'middlebury', 'dinoSparseRing')):
+                photos = os.path.join(c, 'middlebury', 'dinoSparseRing')
+                break
+    if not photos or not os.path.isdir(photos):
+        sys.exit('capture_dino.py: dinoSparseRing not found (--photos DIR)')
+    photos = os.path.abspath(photos)
+    par = os.path.join(photos, 'dinoSR_par.txt')
+    names = [l.split()[0] for l in open(par).read().splitlines()[1:] if l.strip()]
+    edits = json.load(open(a.edits)) if os.path.exists(a.edits) else {}
+    os.makedirs(os.path.join(a.out, 'masks'), exist_ok=True)
+    cells = []
+    for name in names:
+        stem = os.path.splitext(name)[0]
+        rgb = read_png(os.path.join(photos, name))[..., :3]
+        m = segment(rgb)
+        for e in edits.get(stem, []):
+            poly = polygon_mask(m.shape, e['polygon'])
+            m = (m | poly) if e['op'] == 'add' else (m & ~poly)
+        h, w = m.shape
+        write_png(os.path.join(a.out, 'masks', stem + '.png'), w, h, 1, (m * 255).astype(np.uint8).tobytes())
+        edge = m & ~ndimage.binary_erosion(m)
+        view = (255 * (rgb / 255.0) ** 0.5).astype(np.uint8)  # brightened: the dark stand shows
+        view[edge] = (255, 0, 0)
+        cells.append(view)
+    rows = [np.concatenate(cells[i:i + 4], 1) for i in range(0, len(cells), 4)]
+    sheet = np.concatenate(rows, 0)[::2, ::2]
+    write_png(os.path.join(a.out, 'overlay.png'), sheet.shape[1], sheet.shape[0], 3, np.ascontiguousarray(sheet).tobytes())
+    with open(os.path.join(a.out, 'scene.json'), 'w') as fh:
+        json.dump({'scene': 'dino_sparse_ring', 'cameras': par, 'images': photos, 'rig': 'orbit (Stanford gantry)',
+                   'note': 'Middlebury dinoSparseRing, 16 real photos; reference masks by bench/capture_dino.py',
+                   'mask_method': {'high': HIGH, 'low': LOW, 'min_component': MIN_COMPONENT, 'max_hole': MAX_HOLE,
+                                   'max_shadow_hole': MAX_SHADOW_HOLE, 'shadow_p10': SHADOW_P10,
+                                   'edits': a.edits if edits else None}}, fh, indent=1)
+    with open(os.path.join(a.out, 'README.md'), 'w') as fh:
+        fh.write(f"""# dino_sparse_ring
+
+The Middlebury dinoSparseRing (16 real photos, 640x480, calibrated; {photos}: see its README.md for the
+source and terms) with reference silhouettes made by texforge's bench/capture_dino.py, independently of
+texforge's segmentation: hysteresis threshold on luminance (seeds > {HIGH}, grown over pixels > {LOW}),
+components < {MIN_COMPONENT} px dropped, holes < {MAX_HOLE} px (or < {MAX_SHADOW_HOLE} px and not black) filled, then the per-view polygon edits of
+bench/data/dino_mask_edits.json. `overlay.png` shows every photo (brightened) with its mask outline in red.
+""")
+    print(f'capture_dino.py: {len(names)} masks in {a.out}/masks, overlay {a.out}/overlay.png')
+
+
+if __name__ == '__main__':
+    main()
