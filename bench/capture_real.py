@@ -12,7 +12,7 @@
   capture_real.py table RESULT.json... [--markdown OUT] [--json OUT]
       one markdown table (and one JSON) of several scores
 
-Surface distance: 200,000 area-weighted points on the result against 400,000 on truth.obj
+Surface distance: 200,000 area-weighted points on the result against 400,000 on truth.obj (--samples)
 (result -> truth: nearest truth point), and truth_surface.xyz (points on the truth's exterior,
 made by bench/capture_scenes.py; interior surfaces of multi-part meshes left out) against the
 result's points (truth -> result); both directions pooled for the mean and the 95th percentile.
@@ -77,13 +77,13 @@ def sample(V, F, n, rng):
     return a[f] + (b[f] - a[f]) * u[:, None] + (c[f] - a[f]) * v[:, None]
 
 
-def surface_distance(model, truth, exterior):
+def surface_distance(model, truth, exterior, n=400000):
     rng = np.random.default_rng(13)
     TV, TF = read_obj(truth)
     MV, MF = read_obj(model)
     diag = float(np.linalg.norm(TV.max(0) - TV.min(0)))
-    tp = sample(TV, TF, 400000, rng)
-    mp = sample(MV, MF, 200000, rng)
+    tp = sample(TV, TF, n, rng)
+    mp = sample(MV, MF, n // 2, rng)
     ext = np.loadtxt(exterior) if exterior and os.path.exists(exterior) else sample(TV, TF, 20000, rng)
     d_mt = cKDTree(tp).query(mp)[0] / diag * 100
     d_tm = cKDTree(mp).query(ext)[0] / diag * 100
@@ -121,7 +121,7 @@ def score(a):
     if os.path.exists(truth):
         out['truth_genus'] = meta.get('truth_genus')
         out['holes_kept'] = out['truth_genus'] is not None and out['genus'] >= out['truth_genus']
-        out['distance'] = surface_distance(a.model, truth, os.path.join(a.scene, 'truth_surface.xyz'))
+        out['distance'] = surface_distance(a.model, truth, os.path.join(a.scene, 'truth_surface.xyz'), a.samples)
     return out
 
 
@@ -150,6 +150,7 @@ def main():
     for k in ('--scene', '--renders', '--names', '--model', '--info', '--report'):
         p.add_argument(k, required=True)
     p.add_argument('--wall', type=float, required=True)
+    p.add_argument('--samples', type=int, default=400000, help='points on truth.obj (half as many on the model)')
     p.add_argument('--json')
     p = sub.add_parser('table')
     p.add_argument('results', nargs='+')

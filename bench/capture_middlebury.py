@@ -1,17 +1,19 @@
 #!/usr/bin/env python3
-"""Reference silhouettes of the Middlebury dinoSparseRing for bench/capture_real.sh, made without
-texforge: a hysteresis threshold on luminance (seeds above 0.19, the Middlebury recipe's
-threshold; grown into connected pixels above LOW = 0.12: the dark stand behind the dino reaches
-0.08-0.10, the plaster's shadows mostly stay above 0.12), connected components under 400 pixels
-dropped (bright specks on the stand), enclosed holes filled when under 150 pixels, or under 4000
-pixels and not black (10th percentile of their luminance > 0.03: a shadowed crevice of the
-plaster, not the black backdrop seen through a gap), then per-view edits from bench/data/dino_mask_edits.json
-(polygons to add or erase, drawn by looking at the overlays, see below).
+"""Reference silhouettes of the Middlebury sparse rings (dinoSparseRing, templeSparseRing: white
+plaster on black, 16 calibrated photos) for bench/capture_real.sh, made without texforge: a
+hysteresis threshold on luminance (seeds above 0.19, the Middlebury recipe's threshold; grown into
+connected pixels above LOW = 0.12: the dark stand behind the dino reaches 0.08-0.10, the plaster's
+shadows mostly stay above 0.12), connected components under 400 pixels dropped (bright specks on
+the stand), enclosed holes filled when under 150 pixels, or under 4000 pixels and not black (10th
+percentile of their luminance > 0.03: a shadowed crevice of the plaster, not the black backdrop
+seen through a gap), then optional per-view polygon edits (--edits JSON: {"<stem>": [{"op":
+"add"|"erase", "polygon": [[x, y], ...]}]}; none are used so far: the overlays looked right).
 
-  capture_dino.py OUT_DIR [--photos DIR] [--sheet OUT.png]
+  capture_middlebury.py OUT_DIR --photos DIR [--edits JSON]
 
-OUT_DIR gets scene.json (cameras = the shared dinoSR_par.txt), masks/<stem>.png (255 = object),
-README.md and overlay.png (every photo, its mask outline in red) to check the masks by eye.
+DIR holds the ring's photos and its *_par.txt. OUT_DIR gets scene.json (cameras = that par.txt),
+masks/<stem>.png (255 = object), README.md and overlay.png (every photo, brightened, its mask
+outline in red) to check the masks by eye.
 """
 import argparse
 import json
@@ -71,21 +73,17 @@ def segment(rgb):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('out')
-    ap.add_argument('--photos', default=None)
-    ap.add_argument('--edits', default=os.path.join(HERE, 'data', 'dino_mask_edits.json'))
+    ap.add_argument('--photos', required=True)
+    ap.add_argument('--edits')
     a = ap.parse_args()
-    photos = a.photos
-    if not photos:
-        for c in (os.path.join(HERE, '..', '..', 'shared', 'data'), '/work/shared/data'):
-            if os.path.isdir(os.path.join(c, 'middlebury', 'dinoSparseRing')):
-                photos = os.path.join(c, 'middlebury', 'dinoSparseRing')
-                break
-    if not photos or not os.path.isdir(photos):
-        sys.exit('capture_dino.py: dinoSparseRing not found (--photos DIR)')
-    photos = os.path.abspath(photos)
-    par = os.path.join(photos, 'dinoSR_par.txt')
+    photos = os.path.abspath(a.photos)
+    pars = sorted(f for f in os.listdir(photos) if f.endswith('_par.txt')) if os.path.isdir(photos) else []
+    if not pars:
+        sys.exit(f'capture_middlebury.py: {a.photos}: no *_par.txt there')
+    par = os.path.join(photos, pars[0])
+    scene = os.path.basename(os.path.normpath(a.out))
     names = [l.split()[0] for l in open(par).read().splitlines()[1:] if l.strip()]
-    edits = json.load(open(a.edits)) if os.path.exists(a.edits) else {}
+    edits = json.load(open(a.edits)) if a.edits else {}
     os.makedirs(os.path.join(a.out, 'masks'), exist_ok=True)
     cells = []
     for name in names:
@@ -105,21 +103,23 @@ def main():
     sheet = np.concatenate(rows, 0)[::2, ::2]
     write_png(os.path.join(a.out, 'overlay.png'), sheet.shape[1], sheet.shape[0], 3, np.ascontiguousarray(sheet).tobytes())
     with open(os.path.join(a.out, 'scene.json'), 'w') as fh:
-        json.dump({'scene': 'dino_sparse_ring', 'cameras': par, 'images': photos, 'rig': 'orbit (Stanford gantry)',
-                   'note': 'Middlebury dinoSparseRing, 16 real photos; reference masks by bench/capture_dino.py',
+        json.dump({'scene': scene, 'cameras': par, 'images': photos, 'rig': 'orbit (Stanford gantry)',
+                   'note': f'Middlebury {pars[0][:-8]} ring, real photos; reference masks by bench/capture_middlebury.py',
                    'mask_method': {'high': HIGH, 'low': LOW, 'min_component': MIN_COMPONENT, 'max_hole': MAX_HOLE,
                                    'max_shadow_hole': MAX_SHADOW_HOLE, 'shadow_p10': SHADOW_P10,
                                    'edits': a.edits if edits else None}}, fh, indent=1)
     with open(os.path.join(a.out, 'README.md'), 'w') as fh:
-        fh.write(f"""# dino_sparse_ring
+        fh.write(f"""# {scene}
 
-The Middlebury dinoSparseRing (16 real photos, 640x480, calibrated; {photos}: see its README.md for the
-source and terms) with reference silhouettes made by texforge's bench/capture_dino.py, independently of
+A Middlebury multi-view ring ({len(names)} real photos, calibrated, {photos}; source: Middlebury MVS,
+https://vision.middlebury.edu/mview/data/ (Seitz, Curless, Diebel, Scharstein, Szeliski, CVPR 2006), via
+github.com/maximm8/VisualHull; no licence stated, the dataset README says its silhouette recipe is free to
+use) with reference silhouettes made by texforge's bench/capture_middlebury.py, independently of
 texforge's segmentation: hysteresis threshold on luminance (seeds > {HIGH}, grown over pixels > {LOW}),
 components < {MIN_COMPONENT} px dropped, holes < {MAX_HOLE} px (or < {MAX_SHADOW_HOLE} px and not black) filled, then the per-view polygon edits of
-bench/data/dino_mask_edits.json. `overlay.png` shows every photo (brightened) with its mask outline in red.
+--edits (none). `overlay.png` shows every photo (brightened) with its mask outline in red.
 """)
-    print(f'capture_dino.py: {len(names)} masks in {a.out}/masks, overlay {a.out}/overlay.png')
+    print(f'capture_middlebury.py: {len(names)} masks in {a.out}/masks, overlay {a.out}/overlay.png')
 
 
 if __name__ == '__main__':
