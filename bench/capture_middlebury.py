@@ -6,10 +6,13 @@ connected pixels above LOW = 0.12: the dark stand behind the dino reaches 0.08-0
 shadows mostly stay above 0.12), connected components under 400 pixels dropped (bright specks on
 the stand), enclosed holes filled when under 150 pixels, or under 4000 pixels and not black (10th
 percentile of their luminance > 0.03: a shadowed crevice of the plaster, not the black backdrop
-seen through a gap), then optional per-view polygon edits (--edits JSON: {"<stem>": [{"op":
+seen through a gap). The temple stands on a grey cloth as bright as its shadows: there
+--max-blue-red 0.64 --close 5 also call bluish-grey pixels backdrop (the plaster is cream: B/R
+~0.5, the cloth ~0.69) and close the notches this cuts (radius 5, only over pixels above 0.08,
+so the black gaps between the columns stay open). Then optional per-view polygon edits (--edits JSON: {"<stem>": [{"op":
 "add"|"erase", "polygon": [[x, y], ...]}]}; none are used so far: the overlays looked right).
 
-  capture_middlebury.py OUT_DIR --photos DIR [--edits JSON]
+  capture_middlebury.py OUT_DIR --photos DIR [--low 0.12] [--max-blue-red R --close N] [--edits JSON]
 
 DIR holds the ring's photos and its *_par.txt. OUT_DIR gets scene.json (cameras = that par.txt),
 masks/<stem>.png (255 = object), README.md and overlay.png (every photo, brightened, its mask
@@ -49,9 +52,17 @@ def polygon_mask(shape, pts):
     return inside
 
 
-def segment(rgb):
-    lum = (rgb[..., :3].astype(np.float64) @ np.array([0.2126, 0.7152, 0.0722])) / 255.0
-    weak = lum > LOW
+def disk(r):
+    return np.add.outer(np.arange(-r, r + 1) ** 2, np.arange(-r, r + 1) ** 2) <= r * r
+
+
+def segment(rgb, low=LOW, max_blue_red=None, close=0):
+    f = rgb[..., :3].astype(np.float64)
+    lum = (f @ np.array([0.2126, 0.7152, 0.0722])) / 255.0
+    lum_all = lum
+    if max_blue_red:  # a warm object on a neutral backdrop: bluish-grey pixels are backdrop
+        lum = np.where((f[..., 2] + 4) / (f[..., 0] + 4) < max_blue_red, lum, 0.0)
+    weak = lum > low
     lab, n = ndimage.label(weak)
     strong_labels = np.unique(lab[(lum > HIGH) & (lab > 0)])
     keep = np.zeros(n + 1, bool)
@@ -67,7 +78,11 @@ def segment(rgb):
     small = (hs < MAX_HOLE) | ((hs < MAX_SHADOW_HOLE) & (p10 > SHADOW_P10))
     small[border] = False
     small[0] = False
-    return m | small[holes]
+    m = m | small[holes]
+    if close:  # close the notches the colour gate cuts into shadowed parts; not into black gaps
+        m = (ndimage.binary_closing(m, disk(close)) & (lum_all > 0.08)) | m
+        m = ndimage.binary_opening(m, disk(1))
+    return m
 
 
 def main():
@@ -75,6 +90,9 @@ def main():
     ap.add_argument('out')
     ap.add_argument('--photos', required=True)
     ap.add_argument('--edits')
+    ap.add_argument('--low', type=float, default=LOW, help='grow threshold')
+    ap.add_argument('--max-blue-red', type=float, help='pixels with (B+4)/(R+4) >= this are backdrop (temple: 0.64)')
+    ap.add_argument('--close', type=int, default=0, help='closing radius after the colour gate (temple: 5)')
     a = ap.parse_args()
     photos = os.path.abspath(a.photos)
     pars = sorted(f for f in os.listdir(photos) if f.endswith('_par.txt')) if os.path.isdir(photos) else []
@@ -89,7 +107,7 @@ def main():
     for name in names:
         stem = os.path.splitext(name)[0]
         rgb = read_png(os.path.join(photos, name))[..., :3]
-        m = segment(rgb)
+        m = segment(rgb, a.low, a.max_blue_red, a.close)
         for e in edits.get(stem, []):
             poly = polygon_mask(m.shape, e['polygon'])
             m = (m | poly) if e['op'] == 'add' else (m & ~poly)
@@ -105,7 +123,7 @@ def main():
     with open(os.path.join(a.out, 'scene.json'), 'w') as fh:
         json.dump({'scene': scene, 'cameras': par, 'images': photos, 'rig': 'orbit (Stanford gantry)',
                    'note': f'Middlebury {pars[0][:-8]} ring, real photos; reference masks by bench/capture_middlebury.py',
-                   'mask_method': {'high': HIGH, 'low': LOW, 'min_component': MIN_COMPONENT, 'max_hole': MAX_HOLE,
+                   'mask_method': {'high': HIGH, 'low': a.low, 'max_blue_red': a.max_blue_red, 'close': a.close, 'min_component': MIN_COMPONENT, 'max_hole': MAX_HOLE,
                                    'max_shadow_hole': MAX_SHADOW_HOLE, 'shadow_p10': SHADOW_P10,
                                    'edits': a.edits if edits else None}}, fh, indent=1)
     with open(os.path.join(a.out, 'README.md'), 'w') as fh:
@@ -115,7 +133,7 @@ A Middlebury multi-view ring ({len(names)} real photos, calibrated, {photos}; so
 https://vision.middlebury.edu/mview/data/ (Seitz, Curless, Diebel, Scharstein, Szeliski, CVPR 2006), via
 github.com/maximm8/VisualHull; no licence stated, the dataset README says its silhouette recipe is free to
 use) with reference silhouettes made by texforge's bench/capture_middlebury.py, independently of
-texforge's segmentation: hysteresis threshold on luminance (seeds > {HIGH}, grown over pixels > {LOW}),
+texforge's segmentation: hysteresis threshold on luminance (seeds > {HIGH}, grown over pixels > {a.low}; colour gate B/R < {a.max_blue_red}, closing {a.close}),
 components < {MIN_COMPONENT} px dropped, holes < {MAX_HOLE} px (or < {MAX_SHADOW_HOLE} px and not black) filled, then the per-view polygon edits of
 --edits (none). `overlay.png` shows every photo (brightened) with its mask outline in red.
 """)

@@ -12,7 +12,7 @@
   capture_real.py table RESULT.json... [--markdown OUT] [--json OUT]
       one markdown table (and one JSON) of several scores
 
-Surface distance: 200,000 area-weighted points on the result against 400,000 on truth.obj (--samples)
+Surface distance: 100,000 area-weighted points on the result against 200,000 on truth.obj (--samples)
 (result -> truth: nearest truth point), and truth_surface.xyz (points on the truth's exterior,
 made by bench/capture_scenes.py; interior surfaces of multi-part meshes left out) against the
 result's points (truth -> result); both directions pooled for the mean and the 95th percentile.
@@ -77,7 +77,7 @@ def sample(V, F, n, rng):
     return a[f] + (b[f] - a[f]) * u[:, None] + (c[f] - a[f]) * v[:, None]
 
 
-def surface_distance(model, truth, exterior, n=400000):
+def surface_distance(model, truth, exterior, n=200000):
     rng = np.random.default_rng(13)
     TV, TF = read_obj(truth)
     MV, MF = read_obj(model)
@@ -150,7 +150,7 @@ def main():
     for k in ('--scene', '--renders', '--names', '--model', '--info', '--report'):
         p.add_argument(k, required=True)
     p.add_argument('--wall', type=float, required=True)
-    p.add_argument('--samples', type=int, default=400000, help='points on truth.obj (half as many on the model)')
+    p.add_argument('--samples', type=int, default=200000, help='points on truth.obj (half as many on the model)')
     p.add_argument('--json')
     p = sub.add_parser('table')
     p.add_argument('results', nargs='+')
