@@ -2,7 +2,7 @@
 through-holes and concavities on realistic backdrops, for the capture benchmark (issue 13).
 
   blender -b --factory-startup --python bench/capture_scenes.py -- SCENE OUT_DIR
-          [--views 16] [--size 640x480] [--samples 24] [--threads 2] [--no-plates] [--only K]
+          [--views 16] [--size 640x480] [--samples 16] [--threads 2] [--plates auto|all|none] [--only K]
 
 SCENE is one of SCENES below (--list prints them). OUT_DIR receives:
   cameras.json   texforge's JSON cameras (texforge-cameras-1: x_cam = R X + t, OpenCV axes, centre
@@ -10,7 +10,8 @@ SCENE is one of SCENES below (--list prints them). OUT_DIR receives:
   images/NNN.png the photos (RGB 8-bit)
   masks/NNN.png  reference silhouettes (255 = object), from a second render of the object alone
                  (backdrop hidden, transparent film, alpha >= 0.5): independent of texforge
-  background/NNN.png  clean plates: the same view without the object (no object, no shadow)
+  background/NNN.png  clean plates: the same view without the object (no object, no shadow);
+                 by default only for turntable rigs (one render per elevation: the camera stays)
   truth.obj      the true mesh in the cameras' frame (y up, sits on y = 0)
   truth_surface.xyz   points sampled on truth.obj's exterior (a point counts when a ray from it
                  in one of 26 directions escapes the mesh): what a capture can see; interior
@@ -23,6 +24,8 @@ and 'turntable' (camera, lights and backdrop fixed, the object turns: product ph
 sweep; the backdrop then looks the same in every view of one elevation). Views: half on a low
 ring (elevation 15 deg), half on a high ring (40 deg), the high ring offset by half a step.
 Blender's world is z up; files are written in y up (x, z, -y), as texforge's own frames are.
+Debian's Blender has no OpenImageDenoise: no denoising, so few samples look like sensor noise.
+Measured on the shared 2 cores (load 5-15): 10-16 min per scene at 16 samples, 9-12 min at 8.
 """
 import argparse
 import json
@@ -607,7 +610,7 @@ def main():
 Made by texforge's bench/capture_scenes.sh (bench/capture_scenes.py in Blender {bpy.app.version_string}, Cycles
 on the CPU, {a.samples} samples, {W}x{H}); regenerate with `bench/capture_scenes.sh {a.scene}`. The teapot mesh is
 the Utah teapot (Martin Newell, 1975; ../shared/data/meshes/teapot); the bowl, the chair and the backdrops are
-made by the script. Everything rendered here is free to use.
+made by the script (the teapot's terms: its README there, no licence stated by its source).
 
 - `cameras.json`: {len(cams)} cameras, texforge-cameras-1 (x_cam = R X + t, OpenCV axes, pixel centres at +0.5),
   in the object's frame, y up, the object standing on y = 0. Rig: {spec['rig']}

@@ -5,7 +5,7 @@
 #   bench/capture_scenes.sh [SCENE...]     (default: all; `blender ... -- --list` names them)
 #   env CAPBENCH (default /work/capbench if it exists, else /tmp/capbench), BLENDER_ARGS
 #   (extra options of capture_scenes.py, e.g. "--samples 8"), TEXFORGE (default build/texforge)
-# Needs Debian's blender (3.4): apt-get install -y blender. A scene takes ~4-8 min on 2 busy cores.
+# Needs Debian's blender (3.4): apt-get install -y blender. A scene took 9-16 min on 2 busy cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tf="${TEXFORGE:-build/texforge}"
