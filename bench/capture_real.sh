@@ -25,6 +25,7 @@ fi
 [ ${#scenes[@]} -gt 0 ] || { echo "capture_real.sh: no scenes in $cb (bench/capture_scenes.sh makes them)" >&2; exit 1; }
 mkdir -p "$out"
 results=()
+refused=()
 for s in "${scenes[@]}"; do
   d="$cb/$s"
   r="$out/$s"
@@ -36,7 +37,14 @@ d = sys.argv[1]; m = json.load(open(os.path.join(d, 'scene.json')))
 print(os.path.join(d, m.get('cameras', 'cameras.json')), os.path.join(d, m.get('images', 'images')))" "$d")
   start=$(date +%s.%N)
   # shellcheck disable=SC2086
-  "$tf" capture --cameras "$cams" --images "$images" -o "$r/model.glb" --report "$r/report.json" -q $args
+  if ! "$tf" capture --cameras "$cams" --images "$images" -o "$r/model.glb" --report "$r/report.json" -q $args 2>"$r/stderr.txt"; then
+    # A refusal (capture's input checks) is a result too: the row says so, the other scenes go on.
+    cat "$r/stderr.txt" >&2
+    echo "| $s | refused: $(head -c 160 "$r/stderr.txt" | tr '\n|' '  ') |"
+    refused+=("$s")
+    continue
+  fi
+  cat "$r/stderr.txt" >&2
   end=$(date +%s.%N)
   wall=$(echo "$end - $start" | bc)
   "$tf" convert "$r/model.glb" -o "$r/model.obj" -q
@@ -58,4 +66,5 @@ else:
   results+=("$r/score.json")
 done
 echo
-$py bench/capture_real.py table "${results[@]}" --markdown "$out/table.md" --json "$out/table.json"
+[ ${#results[@]} -gt 0 ] && $py bench/capture_real.py table "${results[@]}" --markdown "$out/table.md" --json "$out/table.json"
+[ ${#refused[@]} -eq 0 ] || echo "refused by capture's checks: ${refused[*]}"
