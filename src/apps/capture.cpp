@@ -69,7 +69,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
                  "Clean background plates: a folder with a photo of the empty scene per view (same names as the photos), or one image for all");
   app.add_flag("--no-shadow-removal", o->no_shadows, "Keep pixels that look like a shadow on the background (darker, same chromaticity, smooth)");
   // Photo-consistency refinement of the hull (carve.cpp).
-  app.add_option("--refine", o->refine,
+  app.add_option("--carve", o->refine,
                  "Carve concavities the silhouettes cannot see by photo-consistency: none (the visual hull), fast, quality")
       ->check(CLI::IsMember({"none", "fast", "quality"}))
       ->capture_default_str();

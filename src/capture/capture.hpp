@@ -233,7 +233,7 @@ Mesh refine_hull(const std::vector<SilhouetteView>& views, const std::vector<con
                  const CarveOptions& carve = {}, HullReport* hull_report = nullptr, CarveReport* carve_report = nullptr,
                  const ProgressCallback& progress = {});
 
-// Presets of `--refine`: "none" (max_iterations 0), "fast", "quality". Throws texforge::Error
+// Presets of capture `--carve`: "none" (max_iterations 0), "fast", "quality". Throws texforge::Error
 // naming the option for any other name.
 CarveOptions carve_preset(const std::string& name);
 

@@ -150,7 +150,7 @@ CarveOptions carve_preset(const std::string& name) {
     o.max_iterations = 16;
     o.max_window = 2;
   } else if (name != "quality") {
-    throw Error("--refine: '" + name + "' is not one of none, fast, quality");
+    throw Error("--carve: '" + name + "' is not one of none, fast, quality");
   }
   return o;
 }

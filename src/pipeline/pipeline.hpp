@@ -50,7 +50,7 @@ struct CaptureOptions {
   SilhouetteOptions silhouette;        // used for views without a mask
   HullOptions hull;
   // Photo-consistency refinement of the hull (refine_hull, capture.hpp); max_iterations 0 = the
-  // plain visual hull (the default: see bench/RESULTS.md, "Capture refinement"). --refine
+  // plain visual hull (the default: see bench/RESULTS.md, "Capture refinement"). --carve
   // none|fast|quality: carve_preset.
   CarveOptions carve = carve_preset("none");
   int carve_dilation = 0;              // silhouettes grown by this many pixels before carving (calibration slack)

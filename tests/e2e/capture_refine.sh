@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# texforge capture --refine (photo-consistency carving of the hull, capture/carve.cpp) end to end on
+# texforge capture --carve (photo-consistency carving of the hull, capture/carve.cpp) end to end on
 # 12 turntable frames of the bundled data/spot at small sizes: the refined model is a closed
 # two-manifold GLB, the report's "refine" block is filled in (and no larger than the hull),
-# --refine none reports nothing carved, and an unknown mode is a usage error (exit 2, no output).
+# --carve none reports nothing carved, and an unknown mode is a usage error (exit 2, no output).
 set -u
 : "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
 tmp=$(mktemp -d)
@@ -15,7 +15,7 @@ py=/usr/bin/python3
 "$TEXFORGE" render "$TEXFORGE_SOURCE_DIR/data/spot/spot.obj" --turntable 12 --frames "$tmp/f" --size 256x256 -q \
   || { echo "FAIL: render --frames"; exit 1; }
 small=(--cameras "$tmp/f/cameras.json" --images "$tmp/f/images" --masks "$tmp/f/masks" --grid 48 --faces 800 --resolution 128 -q)
-"$TEXFORGE" capture "${small[@]}" --refine fast -o "$tmp/fast.glb" --report "$tmp/fast.json" || die "capture --refine fast"
+"$TEXFORGE" capture "${small[@]}" --carve fast -o "$tmp/fast.glb" --report "$tmp/fast.json" || die "capture --carve fast"
 "$TEXFORGE" capture "${small[@]}" -o "$tmp/none.glb" --report "$tmp/none.json" || die "capture (default: no refinement)"
 "$py" - "$tmp/fast.json" "$tmp/none.json" <<'PY' || fail=1
 import json, sys
@@ -28,9 +28,9 @@ ok = f["closed_manifold"] and rf["mode"] == "fast" and rf["iterations"] >= 1 and
 if not ok: print("FAIL: refine report", json.dumps(rf), json.dumps(rn), f["hull"]["volume"], n["hull"]["volume"])
 sys.exit(0 if ok else 1)
 PY
-"$TEXFORGE" capture "${small[@]}" --refine best -o "$tmp/x.glb" 2>"$tmp/err"
-[ $? = 2 ] || die "--refine best: want exit 2"
-grep -q -- "--refine" "$tmp/err" || die "--refine best: message '$(head -1 "$tmp/err")'"
-[ ! -e "$tmp/x.glb" ] || die "--refine best left its output"
-"$TEXFORGE" capture --help | grep -q -- "--refine" || die "capture --help lacks --refine"
+"$TEXFORGE" capture "${small[@]}" --carve best -o "$tmp/x.glb" 2>"$tmp/err"
+[ $? = 2 ] || die "--carve best: want exit 2"
+grep -q -- "--carve" "$tmp/err" || die "--carve best: message '$(head -1 "$tmp/err")'"
+[ ! -e "$tmp/x.glb" ] || die "--carve best left its output"
+"$TEXFORGE" capture --help | grep -q -- "--carve" || die "capture --help lacks --carve"
 exit $fail

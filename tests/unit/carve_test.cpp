@@ -226,7 +226,7 @@ TEST(Carve, BadInputIsAnError) {
   std::vector<const Image*> p = s.photo_ptrs();
   p[3] = &grey;
   EXPECT_NE(test::error_of([&] { refine_hull(s.views, p); }).find("view 3: the photo must be 8-bit RGB"), std::string::npos);
-  EXPECT_NE(test::error_of([] { carve_preset("best"); }).find("--refine: 'best'"), std::string::npos);
+  EXPECT_NE(test::error_of([] { carve_preset("best"); }).find("--carve: 'best'"), std::string::npos);
 }
 
 }  // namespace
