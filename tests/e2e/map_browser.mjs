@@ -278,8 +278,16 @@ try {
 
   // ---- edit: drag a photo marker, delete a pair ----
   {
+    // The layout may still move (the Save message, the Download link): drag where the marker is
+    // once two frames agree.
     const mk = page.locator('#photo-marks .mk').nth(2);
-    const box = await mk.boundingBox();
+    let box = await mk.boundingBox();
+    for (let k = 0; k < 20; k++) {
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const b = await mk.boundingBox();
+      if (b && box && b.x === box.x && b.y === box.y) break;
+      box = b;
+    }
     const p0 = (await state(page, 'pairs'))[2].pixel;
     await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
     await page.mouse.down();

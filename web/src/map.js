@@ -281,7 +281,12 @@ function pickPhoto(clientX, clientY) {
 }
 
 // ---- markers (numbered, draggable) ----
-function marker(container, i, onDrag) {
+// A drag lives here, not on its marker element: placeMarkers() rebuilds the markers whenever the
+// layout or the view changes (a resize, a status line, the texture arriving), and a drag must
+// survive that.
+let drag = null;  // { pair, side: 'mesh' | 'photo', pointer }
+
+function marker(container, i, side) {
   const el = document.createElement('div');
   el.className = 'mk' + (i === m.selected ? ' sel' : '');
   el.textContent = String(i + 1);
@@ -290,20 +295,37 @@ function marker(container, i, onDrag) {
     e.preventDefault();
     e.stopPropagation();
     m.selected = i;
-    el.setPointerCapture(e.pointerId);
-    const move = (ev) => onDrag(ev.clientX, ev.clientY, el);
-    const up = () => {
-      el.removeEventListener('pointermove', move);
-      el.removeEventListener('pointerup', up);
-      el.removeEventListener('pointercancel', up);
-      changed();
-    };
-    el.addEventListener('pointermove', move);
-    el.addEventListener('pointerup', up);
-    el.addEventListener('pointercancel', up);
+    drag = { pair: i, side, pointer: e.pointerId };
   });
   container.appendChild(el);
   return el;
+}
+
+function dragTo(clientX, clientY) {
+  const p = m.pairs[drag.pair];
+  if (!p) return;
+  if (drag.side === 'mesh') {
+    const id = vertexAt(clientX, clientY);
+    if (id === null) return;
+    p.vertex = id;
+  } else {
+    p.pixel = clampPixel(pixelFromClient(clientX, clientY));
+  }
+  p.error = null;
+  placeMarkers();
+}
+
+function setupDrag() {
+  window.addEventListener('pointermove', (e) => {
+    if (drag && e.pointerId === drag.pointer) dragTo(e.clientX, e.clientY);
+  });
+  const end = (e) => {
+    if (!drag || e.pointerId !== drag.pointer) return;
+    drag = null;
+    changed();
+  };
+  window.addEventListener('pointerup', end);
+  window.addEventListener('pointercancel', end);
 }
 
 function placeMarkers() {
@@ -311,32 +333,18 @@ function placeMarkers() {
   meshMarks.replaceChildren();
   photoMarks.replaceChildren();
   const paneRect = $('mesh-pane').getBoundingClientRect();
+  const wr = $('photo-wrap').getBoundingClientRect();
   m.pairs.forEach((p, i) => {
     if (p.vertex !== null && rawMesh) {
       const c = vertexClient(p.vertex);
-      const el = marker(meshMarks, i, (x, y, e) => {
-        const id = vertexAt(x, y);
-        if (id === null) return;
-        p.vertex = id;
-        p.error = null;
-        const q = vertexClient(id);
-        e.style.left = q.x - paneRect.left + 'px';
-        e.style.top = q.y - paneRect.top + 'px';
-      });
+      const el = marker(meshMarks, i, 'mesh');
       el.style.left = c.x - paneRect.left + 'px';
       el.style.top = c.y - paneRect.top + 'px';
       el.hidden = !c.inFront;
     }
     if (p.pixel && m.photo) {
-      const wr = $('photo-wrap').getBoundingClientRect();
       const c = pixelClient(p.pixel[0], p.pixel[1]);
-      const el = marker(photoMarks, i, (x, y, e) => {
-        p.pixel = clampPixel(pixelFromClient(x, y));
-        p.error = null;
-        const q = pixelClient(p.pixel[0], p.pixel[1]);
-        e.style.left = q.x - wr.left + 'px';
-        e.style.top = q.y - wr.top + 'px';
-      });
+      const el = marker(photoMarks, i, 'photo');
       el.style.left = c.x - wr.left + 'px';
       el.style.top = c.y - wr.top + 'px';
     }
@@ -558,6 +566,7 @@ function setupUi(start) {
   $('map-run').addEventListener('click', runMap);
   $('map-save').addEventListener('click', runSave);
   $('pair-delete').addEventListener('click', deleteSelected);
+  setupDrag();
   $('show-texture').addEventListener('change', applyTextureToggle);
   for (const b of document.querySelectorAll('#nav button')) {
     b.addEventListener('click', () => nav(b.dataset.nav, b.dataset.axis, Number(b.dataset.sign)));
