@@ -10,7 +10,9 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
+#include <optional>
 #include <filesystem>
 
 #include "apps/commands.hpp"
@@ -18,6 +20,7 @@
 #include "core/file.hpp"
 #include "io/cameras.hpp"
 #include "io/io.hpp"
+#include "render/render.hpp"
 #include "web/http.hpp"
 #include "web/site.hpp"
 
@@ -55,6 +58,43 @@ std::string model_glb(const std::string& path) {
   }
 }
 
+// ---- embed: the poster, rendered in-process by texforge render's rasterizer from the element's
+// initial camera (camera-orbit; the same orbit convention and fitting distance as embed.js), so
+// that the swap from poster to 3D does not jump. Unlit base colour (shaded when untextured).
+std::string embed_poster_png(const std::string& model, const web::EmbedOptions& e, const Vec3f& background) {
+  io::ReadReport rr;
+  const Mesh mesh = io::read_mesh(model, &rr);
+  if (mesh.triangles.empty()) throw Error(model, "mesh has no triangles: no poster to render");
+  const std::vector<Image> textures = load_textures(mesh, model);
+  const Camera cam = orbit_camera(bounds(mesh), e.azimuth, e.elevation, e.distance, e.poster_width, e.poster_height, 40);
+  RenderOptions ro;
+  ro.samples = 16;
+  ro.background = background;
+  const Image rgba = render(mesh, cam, textures, ro);
+  Image rgb = make_image(rgba.width, rgba.height, 3, PixelType::u8, ColorSpace::srgb);
+  for (size_t i = 0, n = size_t(rgba.width) * rgba.height; i < n; ++i)
+    for (int c = 0; c < 3; ++c) rgb.data[i * 3 + size_t(c)] = rgba.data[i * 4 + size_t(c)];
+  const std::vector<uint8_t> png = io::encode_image(rgb, ".png");
+  return std::string(png.begin(), png.end());
+}
+
+// "A,B[,C]" / "WxH" -> numbers; nullopt unless min..max finite numbers.
+std::optional<std::vector<double>> embed_numbers(const std::string& s, size_t min, size_t max, char sep) {
+  std::vector<double> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t end = std::min(s.find(sep, start), s.size());
+    const std::string part = s.substr(start, end - start);
+    char* stop = nullptr;
+    const double v = std::strtod(part.c_str(), &stop);
+    if (part.empty() || stop != part.c_str() + part.size() || !std::isfinite(v)) return std::nullopt;
+    out.push_back(v);
+    start = end + 1;
+  }
+  if (out.size() < min || out.size() > max) return std::nullopt;
+  return out;
+}
+
 }  // namespace
 
 // Opens the URL in the user's browser when there is a desktop to show it on (xdg-open without
@@ -81,6 +121,9 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
     int port = 0;
     bool no_browser = false, half_pixel = false;
     web::SiteOptions site;
+    // embed
+    bool embed = false, auto_rotate = false;
+    std::string alt, embed_view = "30,20,1.1", embed_size = "800x600", embed_background = "255,255,255";
   };
   auto o = std::make_shared<Opts>();
   app.add_option("MODEL", o->model, "Model to show (.glb as it is; other mesh formats are converted to GLB)")->required();
@@ -94,7 +137,31 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--snap-degrees", o->site.snap_degrees, "Presentation mode snaps to a photo within this angle")
       ->check(CLI::Range(0.0, 90.0))->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
+  // ---- embed ----
+  auto* embed = app.add_flag("--embed", o->embed,
+                             "With --export: an embeddable viewer (texforge-embed.js, model.glb, poster.png, snippet.html, "
+                             "a demo index.html; opens from file:// too) instead of the full page");
+  app.add_option("--alt", o->alt, "With --embed: text alternative of the model (default: the model's file name)")->needs(embed);
+  app.add_option("--embed-view", o->embed_view, "With --embed: initial camera AZ,EL[,DIST] (texforge render --view's convention)")
+      ->needs(embed)->check(CLI::Validator([](std::string& v) -> std::string {
+        const auto n = embed_numbers(v, 2, 3, ',');
+        return n && (n->size() == 2 || (*n)[2] > 0) ? "" : "must be AZ,EL or AZ,EL,DIST with DIST > 0 (got '" + v + "')";
+      }, "AZ,EL[,DIST]"))->capture_default_str();
+  app.add_option("--embed-size", o->embed_size, "With --embed: poster size WxH (the element's aspect ratio)")
+      ->needs(embed)->check(CLI::Validator([](std::string& v) -> std::string {
+        const auto n = embed_numbers(v, 2, 2, 'x');
+        const bool ok = n && std::all_of(n->begin(), n->end(), [](double d) { return d >= 16 && d <= 4096 && d == std::floor(d); });
+        return ok ? "" : "must be WxH with integers 16-4096 (got '" + v + "')";
+      }, "WxH"))->capture_default_str();
+  app.add_option("--embed-background", o->embed_background, "With --embed: background R,G,B (0-255)")
+      ->needs(embed)->check(CLI::Validator([](std::string& v) -> std::string {
+        const auto n = embed_numbers(v, 3, 3, ',');
+        const bool ok = n && std::all_of(n->begin(), n->end(), [](double d) { return d >= 0 && d <= 255 && d == std::floor(d); });
+        return ok ? "" : "must be R,G,B with integers 0-255 (got '" + v + "')";
+      }, "R,G,B"))->capture_default_str();
+  app.add_flag("--auto-rotate", o->auto_rotate, "With --embed: the model turns slowly until touched")->needs(embed);
   return [o, &g]() {
+    if (o->embed && o->export_dir.empty()) throw Error("--embed needs --export DIR (the folder to write)");
     io::CameraSet cams;
     if (!o->cameras.empty()) {
       io::CameraReadOptions co;
@@ -102,6 +169,26 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
       cams = io::read_cameras(o->cameras, o->images, co);
       for (const std::string& w : cams.warnings) print_warning(w);
       if (cams.views.empty()) throw Error(o->cameras, "no cameras");
+    }
+    if (o->embed) {  // ---- embed ----
+      web::EmbedOptions e;
+      const auto v = *embed_numbers(o->embed_view, 2, 3, ',');
+      const auto wh = *embed_numbers(o->embed_size, 2, 2, 'x');
+      const auto rgb = *embed_numbers(o->embed_background, 3, 3, ',');
+      e.azimuth = v[0], e.elevation = v[1], e.distance = v.size() == 3 ? v[2] : 1.1;
+      e.poster_width = int(wh[0]), e.poster_height = int(wh[1]);
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "#%02x%02x%02x", int(rgb[0]), int(rgb[1]), int(rgb[2]));
+      e.background = hex;
+      e.auto_rotate = o->auto_rotate;
+      e.alt = o->alt.empty() ? fs::path(o->model).stem().string() : o->alt;
+      std::string glb = model_glb(o->model);
+      e.poster_png = embed_poster_png(o->model, e, {float(rgb[0] / 255), float(rgb[1] / 255), float(rgb[2] / 255)});
+      web::export_site(web::embed_site(web::embedded_viewer_page(), std::move(glb), cams, o->site, e), o->export_dir);
+      if (!g.quiet)
+        std::fprintf(stderr, "wrote %s: index.html (demo), snippet.html, texforge-embed.js, model.glb, poster.png%s (+ .js copies for file://)\n",
+                     o->export_dir.c_str(), cams.views.empty() ? "" : ", views.json, photos/");
+      return 0;
     }
     const web::Site site = web::viewer_site(web::embedded_viewer_page(), model_glb(o->model), cams, o->site);
 

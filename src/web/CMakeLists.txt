@@ -15,8 +15,15 @@ add_custom_command(OUTPUT ${TEXFORGE_WEB_BUNDLE}
   DEPENDS ${web_scripts} ${PROJECT_SOURCE_DIR}/cmake/bundle_web.sh ${PROJECT_SOURCE_DIR}/package-lock.json
   COMMENT "Bundling the viewer (esbuild)"
   VERBATIM)
+# embed: a second bundle, <texforge-model> (web/src/embed.js), for `texforge view --export DIR --embed`.
+set(TEXFORGE_EMBED_BUNDLE ${CMAKE_CURRENT_BINARY_DIR}/texforge-embed.js)
+add_custom_command(OUTPUT ${TEXFORGE_EMBED_BUNDLE}
+  COMMAND bash ${PROJECT_SOURCE_DIR}/cmake/bundle_web.sh ${TEXFORGE_ESBUILD} ${PROJECT_SOURCE_DIR}/web/src/embed.js ${TEXFORGE_EMBED_BUNDLE}
+  DEPENDS ${web_scripts} ${PROJECT_SOURCE_DIR}/cmake/bundle_web.sh ${PROJECT_SOURCE_DIR}/package-lock.json
+  COMMENT "Bundling the embeddable viewer (esbuild)"
+  VERBATIM)
 configure_file(viewer_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp @ONLY)
-add_library(texforge_web_page STATIC ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp ${TEXFORGE_WEB_BUNDLE})
+add_library(texforge_web_page STATIC ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp ${TEXFORGE_WEB_BUNDLE} ${TEXFORGE_EMBED_BUNDLE})
 target_link_libraries(texforge_web_page PUBLIC texforge_web)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp PROPERTIES
-  OBJECT_DEPENDS "${TEXFORGE_WEB_BUNDLE};${TEXFORGE_WEB_INDEX}")
+  OBJECT_DEPENDS "${TEXFORGE_WEB_BUNDLE};${TEXFORGE_WEB_INDEX};${TEXFORGE_EMBED_BUNDLE}")

@@ -13,6 +13,7 @@
 #include <cctype>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <list>
 #include <memory>
@@ -63,6 +64,8 @@ int hex_value(char c) {
 const char* reason(int status) {
   switch (status) {
     case 200: return "OK";
+    case 206: return "Partial Content";
+    case 304: return "Not Modified";
     case 400: return "Bad Request";
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
@@ -70,6 +73,7 @@ const char* reason(int status) {
     case 411: return "Length Required";
     case 413: return "Content Too Large";
     case 422: return "Unprocessable Content";
+    case 416: return "Range Not Satisfiable";
     case 431: return "Request Header Fields Too Large";
     case 500: return "Internal Server Error";
     case 503: return "Service Unavailable";
@@ -286,7 +290,92 @@ HttpResponse respond(const Site& site, const HttpRequest& request) {
       return error_response(404);  // the file went away since the server started
     }
   }
+  // Conditional and range requests (see http.hpp).
+  const std::string etag = entity_tag(r.body);
+  r.headers = {{"ETag", etag}, {"Accept-Ranges", "bytes"}};
+  if (const std::string* inm = request.header("if-none-match"); inm && etag_matches(*inm, etag)) {
+    r.status = 304;
+    r.body.clear();
+    return r;
+  }
+  const std::string* range = request.header("range");
+  if (const std::string* if_range = request.header("if-range"); range && if_range && *if_range != etag) range = nullptr;
+  if (range) {
+    ByteRange br;
+    const size_t size = r.body.size();
+    const RangeStatus rs = parse_byte_range(*range, size, br);
+    if (rs == RangeStatus::unsatisfiable) {
+      HttpResponse e = error_response(416);
+      e.headers = {{"Content-Range", "bytes */" + std::to_string(size)}, {"Accept-Ranges", "bytes"}};
+      return e;
+    }
+    if (rs == RangeStatus::ok) {
+      r.status = 206;
+      r.body = r.body.substr(br.first, br.last - br.first + 1);
+      r.headers.emplace_back("Content-Range", "bytes " + std::to_string(br.first) + "-" + std::to_string(br.last) + "/" +
+                                                  std::to_string(size));
+    }
+  }
   return r;
+}
+
+std::string entity_tag(std::string_view bytes) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "\"%016llx-%zx\"", static_cast<unsigned long long>(h), bytes.size());
+  return buf;
+}
+
+bool etag_matches(std::string_view list, std::string_view etag) {
+  const auto opaque = [](std::string_view t) {
+    t = trim(t);
+    if (t.size() >= 2 && t[0] == 'W' && t[1] == '/') t.remove_prefix(2);
+    return t;
+  };
+  while (!list.empty()) {
+    const size_t comma = list.find(',');
+    const std::string_view item = trim(list.substr(0, comma));
+    if (item == "*" || (!item.empty() && opaque(item) == opaque(etag))) return true;
+    if (comma == std::string_view::npos) break;
+    list.remove_prefix(comma + 1);
+  }
+  return false;
+}
+
+RangeStatus parse_byte_range(std::string_view header, size_t size, ByteRange& out) {
+  std::string_view v = trim(header);
+  if (v.size() < 6 || lower(v.substr(0, 6)) != "bytes=") return RangeStatus::none;
+  v = trim(v.substr(6));
+  if (v.find(',') != std::string_view::npos) return RangeStatus::none;  // several ranges: the whole file
+  const size_t dash = v.find('-');
+  if (dash == std::string_view::npos) return RangeStatus::none;
+  const auto number = [](std::string_view s, size_t& n) {
+    if (s.empty() || s.size() > 18) return false;
+    n = 0;
+    for (char c : s) {
+      if (c < '0' || c > '9') return false;
+      n = n * 10 + size_t(c - '0');
+    }
+    return true;
+  };
+  const std::string_view a = trim(v.substr(0, dash)), b = trim(v.substr(dash + 1));
+  size_t first = 0, last = 0;
+  if (a.empty()) {  // suffix: the last N bytes
+    if (!number(b, last)) return RangeStatus::none;
+    if (last == 0 || size == 0) return RangeStatus::unsatisfiable;
+    out = {size - std::min(last, size), size - 1};
+    return RangeStatus::ok;
+  }
+  if (!number(a, first)) return RangeStatus::none;
+  if (b.empty()) {
+    last = size == 0 ? 0 : size - 1;
+  } else {
+    if (!number(b, last) || last < first) return RangeStatus::none;
+  }
+  if (first >= size) return RangeStatus::unsatisfiable;
+  out = {first, std::min(last, size - 1)};
+  return RangeStatus::ok;
 }
 
 HttpResponse respond(const Site& site, const Api& api, const HttpRequest& request, std::string_view body) {
@@ -305,8 +394,11 @@ HttpResponse respond(const Site& site, const Api& api, const HttpRequest& reques
 
 std::string response_head(const HttpResponse& r, size_t content_length, bool keep_alive) {
   std::string h = "HTTP/1.1 " + std::to_string(r.status) + " " + reason(r.status) + "\r\n";
-  h += "Content-Type: " + r.content_type + "\r\n";
-  h += "Content-Length: " + std::to_string(content_length) + "\r\n";
+  if (r.status != 304) {  // a 304 has no body; its length would be the 200's
+    h += "Content-Type: " + r.content_type + "\r\n";
+    h += "Content-Length: " + std::to_string(content_length) + "\r\n";
+  }
+  for (const auto& [name, value] : r.headers) h += name + ": " + value + "\r\n";
   h += "Cache-Control: no-cache\r\n";
   h += "X-Content-Type-Options: nosniff\r\n";
   if (r.status == 405) h += "Allow: GET, HEAD\r\n";

@@ -86,7 +86,26 @@ struct HttpResponse {
   int status = 200;
   std::string content_type;
   std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;  // extra headers (ETag, Content-Range, ...)
 };
+
+// ---- conditional and range requests (the site's files; the Api answers for itself) ----
+// Every site response carries a strong ETag (a hash of the bytes and their length) and
+// "Accept-Ranges: bytes". If-None-Match naming it (or "*") -> 304 without a body. A single
+// "Range: bytes=A-B" / "A-" / "-N" -> 206 with that slice and Content-Range; a range that starts
+// at or past the end (or "-0") -> 416 with "Content-Range: bytes */SIZE"; a malformed or
+// multi-range header is ignored (200, the whole file, as RFC 9110 allows); If-Range with another
+// validator -> the whole file.
+std::string entity_tag(std::string_view bytes);  // "\"<16 hex>-<size hex>\"", quotes included
+
+struct ByteRange {
+  size_t first = 0, last = 0;  // inclusive
+};
+enum class RangeStatus { none, ok, unsatisfiable };
+RangeStatus parse_byte_range(std::string_view header, size_t size, ByteRange& out);
+
+// True when an If-None-Match value ("a", W/"a", "*", comma-separated) matches `etag` (weak comparison).
+bool etag_matches(std::string_view if_none_match, std::string_view etag);
 
 // What the server answers to one parsed request (HEAD: the same headers, the body is not sent).
 HttpResponse respond(const Site& site, const HttpRequest& request);

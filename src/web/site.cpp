@@ -137,3 +137,110 @@ void export_site(const Site& site, const std::string& dir) {
 }
 
 }  // namespace texforge::web
+
+// ---- embed (see site.hpp) ----
+
+namespace texforge::web {
+
+namespace {
+
+std::string html_escape(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string base64(std::string_view bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const uint32_t v = uint32_t(uint8_t(bytes[i])) << 16 | uint32_t(uint8_t(bytes[i + 1])) << 8 | uint8_t(bytes[i + 2]);
+    out += table[v >> 18], out += table[(v >> 12) & 63], out += table[(v >> 6) & 63], out += table[v & 63];
+  }
+  if (i + 1 == bytes.size()) {
+    const uint32_t v = uint32_t(uint8_t(bytes[i])) << 16;
+    out += table[v >> 18], out += table[(v >> 12) & 63], out += "==";
+  } else if (i + 2 == bytes.size()) {
+    const uint32_t v = uint32_t(uint8_t(bytes[i])) << 16 | uint32_t(uint8_t(bytes[i + 1])) << 8;
+    out += table[v >> 18], out += table[(v >> 12) & 63], out += table[(v >> 6) & 63], out += '=';
+  }
+  return out;
+}
+
+std::string data_script(std::string_view bytes) {
+  return "texforgeData(document.currentScript.src,\"" + base64(bytes) + "\");\n";
+}
+
+std::string embed_snippet(const EmbedOptions& o, bool presentation) {
+  const std::string alt = html_escape(o.alt);
+  std::string s = "<texforge-model src=\"model.glb\" poster=\"poster.png\" alt=\"" + alt + "\"\n" +
+                  "                camera-orbit=\"" + number(o.azimuth) + " " + number(o.elevation) + " " + number(o.distance) +
+                  "\" background=\"" + html_escape(o.background) + "\"";
+  if (o.auto_rotate) s += " auto-rotate";
+  if (presentation) s += " presentation=\"views.json\"";
+  s += "\n                style=\"aspect-ratio: " + std::to_string(o.poster_width) + " / " + std::to_string(o.poster_height) + "\">\n";
+  s += "  <img slot=\"poster\" src=\"poster.png\" alt=\"" + alt + "\" width=\"" + std::to_string(o.poster_width) +
+       "\" height=\"" + std::to_string(o.poster_height) + "\" style=\"width: 100%; height: auto; display: block\">\n";
+  s += "</texforge-model>\n<script src=\"texforge-embed.js\" defer></script>\n";
+  return s;
+}
+
+Site embed_site(const ViewerPage& page, std::string model_glb, const io::CameraSet& cameras, const SiteOptions& options,
+                const EmbedOptions& embed) {
+  if (embed.poster_png.empty()) throw Error("embed: no poster image");
+  if (page.embed_js.empty()) throw Error("embed: this texforge was built without the embed bundle (texforge-embed.js)");
+  Site site = viewer_site(page, std::move(model_glb), cameras, options);
+  site.erase("/viewer.js");
+  site["/texforge-embed.js"] = {content_type_for("js"), std::string(page.embed_js), ""};
+  site["/model.glb.js"] = {content_type_for("js"), data_script(site["/model.glb"].bytes), ""};
+  site["/views.json.js"] = {content_type_for("js"), data_script(site["/views.json"].bytes), ""};
+  site["/poster.png"] = {content_type_for("png"), embed.poster_png, ""};
+  const std::string snippet = embed_snippet(embed, !cameras.views.empty());
+  site["/snippet.html"] = {content_type_for("html"), snippet, ""};
+  std::string index =
+      "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+      "<title>" + html_escape(embed.alt) + " - texforge embed demo</title>\n<link rel=\"icon\" href=\"data:,\">\n"
+      "<style>\n"
+      "  body { margin: 0; font: 15px/1.5 system-ui, sans-serif; color: #222; background: #fafafa; }\n"
+      "  main { max-width: 960px; margin: 0 auto; padding: 24px; display: grid; grid-template-columns: minmax(0, 3fr) minmax(0, 2fr); gap: 24px; }\n"
+      "  @media (max-width: 700px) { main { grid-template-columns: 1fr; } }\n"
+      "  texforge-model { border-radius: 8px; box-shadow: 0 1px 6px rgba(0,0,0,0.15); }\n"
+      "  texforge-model:not(:defined) { display: block; overflow: hidden; }\n"
+      "  pre { background: #fff; border: 1px solid #ddd; padding: 8px; overflow: auto; font-size: 12px; }\n"
+      "  .note { color: #666; font-size: 13px; }\n"
+      "</style>\n</head>\n<body>\n<main>\n<div>\n" +
+      snippet +
+      "</div>\n<div>\n<h1>" + html_escape(embed.alt) + "</h1>\n"
+      "<p>Drag to turn it, scroll or pinch to zoom; with the keyboard: Tab to the model, arrows turn it, + and - zoom, "
+      "Home goes back.</p>\n"
+      "<p class=\"note\">This page was written by <code>texforge view --export DIR --embed</code>. To put the model on "
+      "your own page, copy texforge-embed.js, model.glb, model.glb.js, poster.png" +
+      std::string(cameras.views.empty() ? "" : ", views.json, views.json.js, photos/") +
+      " next to it and paste:</p>\n<pre>" + html_escape(snippet) + "</pre>\n"
+      "<p class=\"note\">Opened from a file (file://), browsers refuse to let the page read model.glb; the element then "
+      "loads model.glb.js, the same bytes as a script.</p>\n</div>\n</main>\n</body>\n</html>\n";
+  site["/index.html"] = {content_type_for("html"), std::move(index), ""};
+  return site;
+}
+
+}  // namespace texforge::web

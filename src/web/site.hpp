@@ -37,6 +37,7 @@ ThreeCamera three_camera(const Camera& camera);
 // The page files: index.html and the esbuild bundle, embedded in the binary (web/assets).
 struct ViewerPage {
   std::string_view index_html, viewer_js;
+  std::string_view embed_js;  // <texforge-model> (web/src/embed.js): the embed export's one script
 };
 ViewerPage embedded_viewer_page();
 
@@ -58,5 +59,33 @@ Site viewer_site(const ViewerPage& page, std::string model_glb, const io::Camera
 // to DIR.tmp first and renamed into place, so `dir` is either the old or the complete new export.
 // Refuses a non-empty `dir` that is not a previous export (no views.json + index.html in it).
 void export_site(const Site& site, const std::string& dir);
+
+// ---- embed: `texforge view MODEL --export DIR --embed` ----
+// A folder a shop copies next to its pages: texforge-embed.js (the <texforge-model> element with
+// three.js), model.glb, poster.png, views.json (+ photos/ with cameras: presentation mode),
+// snippet.html (the markup to paste) and index.html (a demo page with the snippet in it). Every
+// file a page must fetch (model.glb, views.json) also comes as FILE.js, a classic script with the
+// bytes in base64, which the element loads instead when the page is opened from file://.
+struct EmbedOptions {
+  std::string poster_png;        // the poster's PNG bytes (apps render it with texforge render)
+  int poster_width = 800, poster_height = 600;
+  std::string alt = "3D model";  // the element's text alternative
+  double azimuth = 30, elevation = 20, distance = 1.1;  // camera-orbit (texforge render --view's convention)
+  std::string background = "#ffffff";  // CSS colour
+  bool auto_rotate = false;
+};
+
+// The snippet: <texforge-model ...> with a slotted poster <img> (shown before the script runs)
+// and the <script> tag. `presentation`: whether to name views.json (there are photos).
+std::string embed_snippet(const EmbedOptions& options, bool presentation);
+
+// "texforgeData(document.currentScript.src,\"BASE64\");": what embed.js loads from file://.
+std::string data_script(std::string_view bytes);
+
+std::string base64(std::string_view bytes);
+
+// The embed site (paths as viewer_site's); throws like viewer_site, or for an empty poster.
+Site embed_site(const ViewerPage& page, std::string model_glb, const io::CameraSet& cameras, const SiteOptions& options,
+                const EmbedOptions& embed);
 
 }  // namespace texforge::web

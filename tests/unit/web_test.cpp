@@ -248,3 +248,96 @@ TEST(WebSite, ViewsJsonAndExport) {
   EXPECT_TRUE(fs::is_regular_file(other / "precious.txt"));
   fs::remove_all(dir);
 }
+
+// ---- Range requests and ETag / If-None-Match (embed: the viewer's files on a slow connection) ----
+
+namespace {
+
+HttpResponse get_with(const Site& site, const std::string& target, std::vector<std::pair<std::string, std::string>> headers) {
+  HttpRequest r;
+  r.method = "GET", r.target = target, r.version = "HTTP/1.1", r.headers = std::move(headers);
+  return respond(site, r);
+}
+
+std::string header_of(const HttpResponse& r, const std::string& name) {
+  for (const auto& [k, v] : r.headers)
+    if (k == name) return v;
+  return "";
+}
+
+}  // namespace
+
+TEST(WebHttp, ParseByteRange) {
+  ByteRange b;
+  EXPECT_EQ(parse_byte_range("bytes=0-4", 10, b), RangeStatus::ok);
+  EXPECT_EQ(b.first, 0u); EXPECT_EQ(b.last, 4u);
+  EXPECT_EQ(parse_byte_range("bytes=3-", 10, b), RangeStatus::ok);
+  EXPECT_EQ(b.first, 3u); EXPECT_EQ(b.last, 9u);
+  EXPECT_EQ(parse_byte_range("bytes=-4", 10, b), RangeStatus::ok);
+  EXPECT_EQ(b.first, 6u); EXPECT_EQ(b.last, 9u);
+  EXPECT_EQ(parse_byte_range("bytes=-40", 10, b), RangeStatus::ok);  // longer suffix: the whole file
+  EXPECT_EQ(b.first, 0u); EXPECT_EQ(b.last, 9u);
+  EXPECT_EQ(parse_byte_range("bytes=5-100", 10, b), RangeStatus::ok);  // clipped to the end
+  EXPECT_EQ(b.first, 5u); EXPECT_EQ(b.last, 9u);
+  EXPECT_EQ(parse_byte_range("bytes=10-", 10, b), RangeStatus::unsatisfiable);
+  EXPECT_EQ(parse_byte_range("bytes=20-30", 10, b), RangeStatus::unsatisfiable);
+  EXPECT_EQ(parse_byte_range("bytes=-0", 10, b), RangeStatus::unsatisfiable);
+  EXPECT_EQ(parse_byte_range("bytes=0-", 0, b), RangeStatus::unsatisfiable);
+  for (const char* bad : {"", "bytes", "bytes=", "bytes=-", "items=0-4", "bytes=4-2", "bytes=a-3", "bytes=0-4,6-8",
+                          "bytes=1-2-3", "bytes=99999999999999999999-"})
+    EXPECT_EQ(parse_byte_range(bad, 10, b), RangeStatus::none) << bad;
+}
+
+TEST(WebHttp, EtagMatches) {
+  const std::string tag = entity_tag("hello");
+  EXPECT_EQ(tag.front(), '"');
+  EXPECT_EQ(tag.back(), '"');
+  EXPECT_NE(tag, entity_tag("hellp"));
+  EXPECT_EQ(tag, entity_tag("hello"));
+  EXPECT_TRUE(etag_matches(tag, tag));
+  EXPECT_TRUE(etag_matches("W/" + tag, tag));
+  EXPECT_TRUE(etag_matches("\"x\", " + tag, tag));
+  EXPECT_TRUE(etag_matches("*", tag));
+  EXPECT_FALSE(etag_matches("\"x\"", tag));
+  EXPECT_FALSE(etag_matches("", tag));
+}
+
+TEST(WebHttp, RespondRangesAndConditionals) {
+  Site site;
+  site["/model.glb"] = {"model/gltf-binary", "0123456789", ""};
+  const HttpResponse full = get_with(site, "/model.glb", {});
+  EXPECT_EQ(full.status, 200);
+  const std::string tag = header_of(full, "ETag");
+  EXPECT_EQ(tag, entity_tag("0123456789"));
+  EXPECT_EQ(header_of(full, "Accept-Ranges"), "bytes");
+  EXPECT_NE(response_head(full, full.body.size(), true).find("ETag: " + tag + "\r\n"), std::string::npos);
+
+  const HttpResponse part = get_with(site, "/model.glb", {{"range", "bytes=2-5"}});
+  EXPECT_EQ(part.status, 206);
+  EXPECT_EQ(part.body, "2345");
+  EXPECT_EQ(header_of(part, "Content-Range"), "bytes 2-5/10");
+  const std::string head = response_head(part, part.body.size(), true);
+  EXPECT_EQ(head.rfind("HTTP/1.1 206 Partial Content\r\n", 0), 0u);
+  EXPECT_NE(head.find("Content-Length: 4\r\n"), std::string::npos);
+
+  EXPECT_EQ(get_with(site, "/model.glb", {{"range", "bytes=-3"}}).body, "789");
+  const HttpResponse bad = get_with(site, "/model.glb", {{"range", "bytes=10-"}});
+  EXPECT_EQ(bad.status, 416);
+  EXPECT_EQ(header_of(bad, "Content-Range"), "bytes */10");
+  EXPECT_EQ(get_with(site, "/model.glb", {{"range", "bytes=0-1,4-5"}}).status, 200);  // several: the whole file
+  EXPECT_EQ(get_with(site, "/model.glb", {{"range", "lines=1-2"}}).body, "0123456789");
+
+  // If-Range: the slice only while the validator still matches.
+  EXPECT_EQ(get_with(site, "/model.glb", {{"range", "bytes=0-1"}, {"if-range", tag}}).status, 206);
+  EXPECT_EQ(get_with(site, "/model.glb", {{"range", "bytes=0-1"}, {"if-range", "\"old\""}}).status, 200);
+
+  const HttpResponse same = get_with(site, "/model.glb", {{"if-none-match", tag}});
+  EXPECT_EQ(same.status, 304);
+  EXPECT_TRUE(same.body.empty());
+  EXPECT_EQ(header_of(same, "ETag"), tag);
+  const std::string head304 = response_head(same, 0, true);
+  EXPECT_EQ(head304.rfind("HTTP/1.1 304 Not Modified\r\n", 0), 0u);
+  EXPECT_EQ(head304.find("Content-Length"), std::string::npos);
+  EXPECT_EQ(get_with(site, "/model.glb", {{"if-none-match", "\"other\""}}).status, 200);
+  EXPECT_EQ(get_with(site, "/missing.glb", {{"range", "bytes=0-1"}}).status, 404);
+}
