@@ -17,7 +17,9 @@ import { decodePNG, rgbAt } from './png.mjs';
 const [dir, out] = process.argv.slice(2);
 fs.mkdirSync(out, { recursive: true });
 let failures = 0;
+const T0 = Date.now();
 const check = (ok, what) => {
+  what = `[${((Date.now() - T0) / 1000).toFixed(1)}s] ${what}`;
   console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
   if (!ok) failures++;
 };
@@ -61,9 +63,10 @@ function watch(page, tag) {
 }
 const shotOf = async (page) => decodePNG(await page.locator('texforge-model').screenshot());
 const el = (page, expr) => page.evaluate(`document.querySelector('texforge-model').${expr}`);
-async function frames(page, more = 3) {
+// A key press renders a few frames (the element draws only while something moves).
+async function frames(page, more = 1) {
   const f = await el(page, 'frames');
-  await page.waitForFunction((n) => document.querySelector('texforge-model').frames > n, f + more, { timeout: 10000 }).catch(() => {});
+  await page.waitForFunction((n) => document.querySelector('texforge-model').frames > n, f + more, { timeout: 3000 }).catch(() => {});
 }
 
 try {
@@ -172,8 +175,9 @@ try {
     const m = document.querySelector('texforge-model');
     return m && (m.frames > 0 || m.state === 'error');
   }, null, { timeout: 20000 });
-  await fpage.waitForTimeout(500);
-  check(await el(fpage, 'state') === 'ready', `file:// demo page loads the model (${await el(fpage, 'error') || 'no error'})`);
+  const ftimes = await fpage.evaluate(() => ({ nav: performance.now() }));
+  await fpage.waitForTimeout(400);
+  check(await el(fpage, 'state') === 'ready', `file:// demo page loads the model (${await el(fpage, 'error') || 'no error'}; ${ftimes.nav.toFixed(0)} ms)`);
   const fshot = await shotOf(fpage);
   fs.writeFileSync(path.join(out, 'embed_4_file.png'), await fpage.screenshot());
   check(objectFraction(fshot) > 0.05, `file://: the model is drawn (${(100 * objectFraction(fshot)).toFixed(1)}% object pixels)`);

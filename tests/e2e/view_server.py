@@ -96,6 +96,23 @@ check(status(r) == 200 and body(r) == b"", "HEAD -> headers only")
 r = raw(b"GET /index.html HTTP/1.1\r\n\r\nGET /views.json HTTP/1.1\r\nConnection: close\r\n\r\n", until_close=True)
 check(r.count(b"HTTP/1.1 200 OK") == 2, "two pipelined requests on one connection -> two responses")
 
+# ---- Range requests and ETag / If-None-Match (embed) ----
+glb = open(model, "rb").read()
+r = get(b"/model.glb", b"Range: bytes=4-11\r\n")
+check(status(r) == 206 and body(r) == glb[4:12] and (b"Content-Range: bytes 4-11/%d" % len(glb)) in r,
+      "Range: bytes=4-11 -> 206, those 8 bytes, Content-Range")
+r = get(b"/model.glb", b"Range: bytes=-16\r\n")
+check(status(r) == 206 and body(r) == glb[-16:], "Range: bytes=-16 -> the last 16 bytes")
+r = get(b"/model.glb", b"Range: bytes=%d-\r\n" % len(glb))
+check(status(r) == 416 and (b"Content-Range: bytes */%d" % len(glb)) in r, "a range past the end -> 416, bytes */SIZE")
+etag = re.search(rb"ETag: (\"[^\"]+\")", get(b"/model.glb"))
+check(etag is not None, "GET /model.glb has an ETag")
+if etag:
+    r = raw(b"GET /model.glb HTTP/1.1\r\nHost: x\r\nIf-None-Match: " + etag.group(1) + b"\r\n\r\n"
+            b"GET /views.json HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", until_close=True)
+    check(r.startswith(b"HTTP/1.1 304 Not Modified") and b"HTTP/1.1 200 OK" in r and r.rstrip().endswith(b"}"),
+          "If-None-Match with it -> 304 without a body, and the connection goes on (then views.json)")
+
 # Nothing else: traversal in every spelling, absolute paths, files beside the photos.
 secret = os.path.abspath(photo0)
 for path in [b"/../../../../etc/passwd", b"/%2e%2e/%2e%2e/%2e%2e/etc/passwd", b"/%2E%2E%2F%2E%2E%2Fetc%2Fpasswd",

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `texforge view`: --help, the HTTP server against raw sockets (view_server.py: only its own
-# files, traversal -> 404, malformed requests survived, 127.0.0.1, SIGINT; `texforge map`'s
+# files, traversal -> 404, Range (206/416) and ETag (304), malformed requests survived, 127.0.0.1, SIGINT; `texforge map`'s
 # bounded API bodies), --port conflicts, and
 # --export's static folder (contents, replace, refusal to overwrite a foreign folder).
 set -u

@@ -397,6 +397,7 @@ class TexforgeModel extends HTMLElement {
     } else if (e.key === 'Home' || e.key === 'r' || e.key === 'R') {
       this._interactionStart();
       this._home();
+      this._extraFrames = 3;
       this._kick();
       e.preventDefault();
       return;
@@ -482,6 +483,7 @@ class TexforgeModel extends HTMLElement {
       this._checkRest(now);
       if (this._settling) moving = true;
     }
+    if (this._extraFrames > 0) { this._extraFrames--; moving = true; }
     this._renderer.render(this._scene, this._camera);
     this._frames++;
     if (this._firstFrame) {
