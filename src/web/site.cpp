@@ -226,7 +226,7 @@ Site embed_site(const ViewerPage& page, std::string model_glb, const io::CameraS
       "  @media (max-width: 700px) { main { grid-template-columns: 1fr; } }\n"
       "  texforge-model { border-radius: 8px; box-shadow: 0 1px 6px rgba(0,0,0,0.15); }\n"
       "  texforge-model:not(:defined) { display: block; overflow: hidden; }\n"
-      "  pre { background: #fff; border: 1px solid #ddd; padding: 8px; overflow: auto; font-size: 12px; }\n"
+      "  pre { background: #fff; border: 1px solid #ddd; padding: 8px; white-space: pre-wrap; overflow-wrap: anywhere; font-size: 12px; }\n"
       "  .note { color: #666; font-size: 13px; }\n"
       "</style>\n</head>\n<body>\n<main>\n<div>\n" +
       snippet +
