@@ -75,11 +75,12 @@ for (const site of sites) {
     await cdp.send('Network.setCacheDisabled', { cacheDisabled: true });
     await cdp.send('Network.emulateNetworkConditions', {
       offline: false, latency, downloadThroughput: (mbit * 1e6) / 8, uploadThroughput: (mbit * 1e6) / 8 });
-    let got = 0;
-    cdp.on('Network.loadingFinished', (e) => { got += e.encodedDataLength; });
     await page.goto(url);
     await page.waitForFunction(() => window.__ttfp && 'ready' in window.__ttfp, null, { timeout: 120000 });
     const t = await page.evaluate(() => window.__ttfp);
+    // Bytes fetched until 3D ready: the resources that had finished by then (same origin: transferSize is known).
+    const got = await page.evaluate((ready) => performance.getEntriesByType('navigation').concat(performance.getEntriesByType('resource'))
+      .filter((e) => e.responseEnd <= ready).reduce((s, e) => s + (e.transferSize || e.encodedBodySize || 0), 0), t.ready);
     first.push(t.first), ready.push(t.ready), bytes.push(got);
     await context.close();
   }

@@ -341,3 +341,42 @@ TEST(WebHttp, RespondRangesAndConditionals) {
   EXPECT_EQ(get_with(site, "/model.glb", {{"if-none-match", "\"other\""}}).status, 200);
   EXPECT_EQ(get_with(site, "/missing.glb", {{"range", "bytes=0-1"}}).status, 404);
 }
+
+// ---- embed: the export's data scripts and snippet ----
+
+TEST(WebEmbed, Base64AndDataScript) {
+  EXPECT_EQ(base64(""), "");
+  EXPECT_EQ(base64("f"), "Zg==");
+  EXPECT_EQ(base64("fo"), "Zm8=");
+  EXPECT_EQ(base64("foo"), "Zm9v");
+  EXPECT_EQ(base64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(base64(std::string("\0\xff\x10", 3)), "AP8Q");
+  EXPECT_EQ(data_script("glTF"), "texforgeData(document.currentScript.src,\"Z2xURg==\");\n");
+}
+
+TEST(WebEmbed, SnippetEscapesAndNamesItsOptions) {
+  EmbedOptions e;
+  e.alt = "a \"cow\" <b>&";
+  e.azimuth = 210, e.elevation = 15, e.distance = 1.05, e.auto_rotate = true, e.poster_width = 640, e.poster_height = 480;
+  const std::string s = embed_snippet(e, true);
+  EXPECT_NE(s.find("alt=\"a &quot;cow&quot; &lt;b&gt;&amp;\""), std::string::npos) << s;
+  EXPECT_EQ(s.find("<b>"), std::string::npos);
+  EXPECT_NE(s.find("camera-orbit=\"210 15 1.05\""), std::string::npos) << s;
+  EXPECT_NE(s.find(" auto-rotate"), std::string::npos);
+  EXPECT_NE(s.find("presentation=\"views.json\""), std::string::npos);
+  EXPECT_NE(s.find("aspect-ratio: 640 / 480"), std::string::npos);
+  EXPECT_NE(s.find("<script src=\"texforge-embed.js\" defer></script>"), std::string::npos);
+  EXPECT_EQ(embed_snippet(EmbedOptions{}, false).find("presentation="), std::string::npos);
+
+  ViewerPage page{"<html></html>", "viewer", "embed"};
+  e.poster_png = "png";
+  const Site site = embed_site(page, "glTF0000", {}, {}, e);
+  for (const char* f : {"/index.html", "/snippet.html", "/texforge-embed.js", "/model.glb", "/model.glb.js", "/poster.png",
+                        "/views.json", "/views.json.js"})
+    EXPECT_EQ(site.count(f), 1u) << f;
+  EXPECT_EQ(site.count("/viewer.js"), 0u);
+  EXPECT_EQ(site.at("/model.glb.js").bytes, data_script("glTF0000"));
+  EXPECT_NE(site.at("/index.html").bytes.find(embed_snippet(e, false)), std::string::npos);
+  e.poster_png.clear();
+  EXPECT_THROW(embed_site(page, "glTF0000", {}, {}, e), Error);
+}
