@@ -54,7 +54,8 @@ const probe = () => {
 };
 
 const median = (a) => { const s = [...a].sort((x, y) => x - y); return s[Math.floor(s.length / 2)]; };
-const browser = await chromium.launch({
+// A fresh browser per run (nothing cached, and one crash does not end the bench).
+const launch = () => chromium.launch({
   executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
   headless: true,
   args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
@@ -67,6 +68,7 @@ for (const site of sites) {
   const url = `http://127.0.0.1:${server.address().port}/`;
   const first = [], ready = [], bytes = [];
   for (let r = 0; r < runs; r++) {
+    const browser = await launch();
     const context = await browser.newContext({ viewport: { width: 1000, height: 700 }, deviceScaleFactor: 1 });
     const page = await context.newPage();
     await page.addInitScript(probe);
@@ -82,10 +84,9 @@ for (const site of sites) {
     const got = await page.evaluate((ready) => performance.getEntriesByType('navigation').concat(performance.getEntriesByType('resource'))
       .filter((e) => e.responseEnd <= ready).reduce((s, e) => s + (e.transferSize || e.encodedBodySize || 0), 0), t.ready);
     first.push(t.first), ready.push(t.ready), bytes.push(got);
-    await context.close();
+    await browser.close();
   }
   const files = fs.readdirSync(site.dir).filter((f) => !f.endsWith('.js') || f === 'viewer.js' || f === 'texforge-embed.js').join(' ');
   console.log(`| ${site.name} | ${files} | ${median(first).toFixed(0)} | ${median(ready).toFixed(0)} | ${median(bytes)} |`);
   server.close();
 }
-await browser.close();

@@ -143,6 +143,7 @@ class TexforgeModel extends HTMLElement {
     this._error = '';
     this._visible = false;
     this._snapped = -1;
+    this.addEventListener('keydown', (e) => this._key(e));
   }
 
   get state() { return this._state; }
@@ -183,8 +184,7 @@ class TexforgeModel extends HTMLElement {
       }
     }, { rootMargin: '200px' });
     this._io.observe(this);
-    if ((this.getAttribute('loading') || 'lazy') === 'eager') this._load();
-    this.addEventListener('keydown', (e) => this._key(e));
+    if ((this.getAttribute('loading') || 'lazy') === 'eager' && this._state === 'idle') this._load();
   }
 
   disconnectedCallback() {
@@ -250,7 +250,13 @@ class TexforgeModel extends HTMLElement {
       this._fail(e && e.message ? e.message : String(e));
       return;
     }
-    this._setup(gltf.scene, views);
+    try {
+      this._setup(gltf.scene, views);
+    } catch (e) {  // no WebGL (old or locked-down browsers): the poster stays, with the reason
+      this._renderer = null;
+      this._controls = null;
+      this._fail('cannot show the 3D model here: ' + (e && e.message ? e.message : e));
+    }
   }
 
   _setup(model, views) {
