@@ -8,7 +8,8 @@
 //                  (window.__viewer) its first rendered frame (it draws nothing before the model
 //                  arrived); for an --embed page (<texforge-model>) the poster <img> painted;
 //   3D ready:      the first 3D frame (both);
-// and the bytes the page fetched until then.
+// the bytes the page fetched until then, and from resource timing when the files the first picture
+// needs had arrived and when model.glb had (network alone: a busy CPU moves these less).
 import fs from 'node:fs';
 import http from 'node:http';
 import path from 'node:path';
@@ -61,12 +62,12 @@ const launch = () => chromium.launch({
   args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
 });
 console.log(`throttled: ${mbit} Mbit/s down, ${latency} ms latency; ${runs} runs, median`);
-console.log('| page | files | first picture (ms) | 3D ready (ms) | bytes until 3D ready |');
-console.log('|---|---|---:|---:|---:|');
+console.log('| page | files | first picture (ms) | 3D ready (ms) | bytes until 3D ready | network: first-picture files in (ms) | network: model.glb in (ms) |');
+console.log('|---|---|---:|---:|---:|---:|---:|');
 for (const site of sites) {
   const server = await serve(site.dir);
   const url = `http://127.0.0.1:${server.address().port}/`;
-  const first = [], ready = [], bytes = [];
+  const first = [], ready = [], bytes = [], netFirst = [], netModel = [];
   for (let r = 0; r < runs; r++) {
     const browser = await launch();
     const context = await browser.newContext({ viewport: { width: 1000, height: 700 }, deviceScaleFactor: 1 });
@@ -83,10 +84,20 @@ for (const site of sites) {
     // Bytes fetched until 3D ready: the resources that had finished by then (same origin: transferSize is known).
     const got = await page.evaluate((ready) => performance.getEntriesByType('navigation').concat(performance.getEntriesByType('resource'))
       .filter((e) => e.responseEnd <= ready).reduce((s, e) => s + (e.transferSize || e.encodedBodySize || 0), 0), t.ready);
+    // Network only (less sensitive to a busy CPU): when the files the first picture needs had
+    // arrived (the page, plus viewer.js + model.glb for view --export's page, poster.png for
+    // --embed), and when model.glb had.
+    const net = await page.evaluate(() => {
+      const end = (re) => Math.max(0, ...performance.getEntriesByType('resource').filter((e) => re.test(e.name)).map((e) => e.responseEnd));
+      const nav = performance.getEntriesByType('navigation')[0].responseEnd;
+      const embed = !!document.querySelector('texforge-model');
+      return { first: Math.max(nav, embed ? end(/poster\.png$/) : Math.max(end(/viewer\.js$/), end(/model\.glb$/))), model: end(/model\.glb$/) };
+    });
+    netFirst.push(net.first), netModel.push(net.model);
     first.push(t.first), ready.push(t.ready), bytes.push(got);
     await browser.close();
   }
   const files = fs.readdirSync(site.dir).filter((f) => !f.endsWith('.js') || f === 'viewer.js' || f === 'texforge-embed.js').join(' ');
-  console.log(`| ${site.name} | ${files} | ${median(first).toFixed(0)} | ${median(ready).toFixed(0)} | ${median(bytes)} |`);
+  console.log(`| ${site.name} | ${files} | ${median(first).toFixed(0)} | ${median(ready).toFixed(0)} | ${median(bytes)} | ${median(netFirst).toFixed(0)} | ${median(netModel).toFixed(0)} |`);
   server.close();
 }
