@@ -163,7 +163,20 @@ try {
     const photoShown = await page.evaluate(() =>
       parseFloat(getComputedStyle(document.querySelector('texforge-model').shadowRoot.getElementById('photo')).opacity));
     check(await el(page, 'snappedView') === 1 && photoShown > 0.9, `presentation: snapTo(1) shows photo 1 (opacity ${photoShown})`);
-    fs.writeFileSync(path.join(out, 'embed_3_photo.png'), await page.locator('texforge-model').screenshot());
+    const buf = await page.locator('texforge-model').screenshot();
+    fs.writeFileSync(path.join(out, 'embed_3_photo.png'), buf);
+    // The screenshot is the photo, fitted whole (object-fit: contain; here the same aspect).
+    const shotImg = decodePNG(buf), photo = decodePNG(fs.readFileSync(path.join(dir, 'photos', '001.png')));
+    const sc = Math.min(shotImg.width / photo.width, shotImg.height / photo.height);
+    const ox = (shotImg.width - photo.width * sc) / 2, oy = (shotImg.height - photo.height * sc) / 2;
+    let sum = 0, n = 0;
+    for (let py = 3; py < photo.height - 3; py += 3)
+      for (let px = 3; px < photo.width - 3; px += 3) {
+        const a = rgbAt(shotImg, Math.round(ox + (px + 0.5) * sc - 0.5), Math.round(oy + (py + 0.5) * sc - 0.5)), b = rgbAt(photo, px, py);
+        sum += (Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2])) / 3;
+        n++;
+      }
+    check(sum / n < 6, `... the element shows photos/001.png (mean difference ${(sum / n).toFixed(1)} / 255)`);
   }
   await page.close();
 
