@@ -7,7 +7,7 @@
 // poster shows first (screenshot = poster.png) with the progress bar; the model replaces it
 // (object pixels, close to the poster rendered from the same camera); alt text and role; Tab
 // focuses it with a visible focus ring; arrows and + change the view; presentation mode shows a
-// photo; no console errors. From file://: the demo page shows the model; without model.glb.js
+// photo; auto-rotate turns it; no console errors. From file://: the demo page shows the model; without model.glb.js
 // it says why in the page.
 import fs from 'node:fs';
 import path from 'node:path';
@@ -194,6 +194,13 @@ try {
   const fshot = await shotOf(fpage);
   fs.writeFileSync(path.join(out, 'embed_4_file.png'), await fpage.screenshot());
   check(objectFraction(fshot) > 0.05, `file://: the model is drawn (${(100 * objectFraction(fshot)).toFixed(1)}% object pixels)`);
+  // auto-rotate (set here: the export has none) turns the model until it is touched.
+  const a0 = await el(fpage, 'cameraOrbit');
+  await fpage.evaluate(() => document.querySelector('texforge-model').setAttribute('auto-rotate', '90'));
+  await fpage.waitForTimeout(700);
+  const a1 = await el(fpage, 'cameraOrbit');
+  const turn = Math.abs(((a1.az - a0.az + 540) % 360) - 180);
+  check(turn > 12, `auto-rotate (90 deg/s) turns the model in 0.7 s (azimuth ${a0.az.toFixed(1)} -> ${a1.az.toFixed(1)})`);
   await fpage.close();
 
   // Without model.glb.js, from file:// the element says why in the page (no console error: a warning).

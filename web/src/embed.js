@@ -330,7 +330,7 @@ class TexforgeModel extends HTMLElement {
     const a = this.getAttribute('auto-rotate');
     const on = a !== null && a !== 'false' && !this._touched;
     this._controls.autoRotate = on;
-    // OrbitControls: autoRotateSpeed 2 = 30 s per turn at 60 fps (12 deg/s).
+    // OrbitControls.update(dt): autoRotateSpeed 2 = 30 s per turn (12 deg/s).
     this._controls.autoRotateSpeed = on ? (Number(a) > 0 ? Number(a) : 20) / 6 : 0;
     this._kick();
   }
@@ -481,10 +481,14 @@ class TexforgeModel extends HTMLElement {
 
   _frame(now) {
     this._raf = 0;
+    const last = this._lastFrame;
+    this._lastFrame = now;
     let moving = false;
     if (this._snap) moving = this._stepSnap(now);
     else if (this._snapped < 0) {
-      moving = this._controls.update() || this._controls.autoRotate;
+      // Auto-rotation by time, not frames (a slow machine turns as fast, in bigger steps).
+      const dt = last ? Math.min(0.25, (now - last) / 1000) : 1 / 60;
+      moving = this._controls.update(this._controls.autoRotate ? dt : null) || this._controls.autoRotate;
       this._updateProjection();
       this._checkRest(now);
       if (this._settling) moving = true;
@@ -500,6 +504,7 @@ class TexforgeModel extends HTMLElement {
       moving = true;  // one more frame: damping settles
     }
     if (moving || this._snap) this._kick();
+    else this._lastFrame = 0;  // idle: the next frame starts a new time step
   }
 }
 
