@@ -49,7 +49,14 @@ window.texforgeData = (url, payload) => {
   if (p) { pendingData.delete(url); p.resolve(payload); }
 };
 
+const dataLoads = new Map();  // absolute script URL -> its promise (several elements may show one model)
 function loadDataScript(url) {
+  const abs = new URL(url, document.baseURI).href;
+  if (!dataLoads.has(abs)) dataLoads.set(abs, loadDataScriptOnce(abs));
+  return dataLoads.get(abs);
+}
+
+function loadDataScriptOnce(url) {
   return new Promise((resolve, reject) => {
     const s = document.createElement('script');
     s.src = url;
