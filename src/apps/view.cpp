@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -55,6 +56,27 @@ std::string model_glb(const std::string& path) {
   }
 }
 
+// look (issue 14): --start-view is AZ,EL (two finite numbers, |EL| <= 90) or the name of a photo.
+void check_start_view(const std::string& text, const io::CameraSet& cams) {
+  if (text.empty()) return;
+  const size_t comma = text.find(',');
+  if (comma != std::string::npos) {
+    const std::string a = text.substr(0, comma), e = text.substr(comma + 1);
+    char *end_a = nullptr, *end_e = nullptr;
+    const double az = std::strtod(a.c_str(), &end_a), el = std::strtod(e.c_str(), &end_e);
+    if (!a.empty() && !e.empty() && *end_a == 0 && *end_e == 0) {
+      if (!std::isfinite(az) || !std::isfinite(el) || std::abs(el) > 90)
+        throw Error("--start-view " + text, "AZ,EL: elevation must lie in [-90, 90] degrees");
+      return;
+    }
+  }
+  const auto base = [](const std::string& n) { return fs::path(n).replace_extension().string(); };
+  for (const io::CameraView& v : cams.views)
+    if (v.name == text || base(v.name) == base(text)) return;
+  throw Error("--start-view " + text, cams.views.empty() ? "not AZ,EL (and there are no --photos to name)"
+                                                         : "neither AZ,EL nor the name of a photo of --photos");
+}
+
 }  // namespace
 
 // Opens the URL in the user's browser when there is a desktop to show it on (xdg-open without
@@ -94,6 +116,12 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--snap-degrees", o->site.snap_degrees, "Presentation mode snaps to a photo within this angle")
       ->check(CLI::Range(0.0, 90.0))->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
+  // look (issue 14): customer mode and the first view.
+  app.add_option("--ui", o->site.ui, "full: with the developer panel; minimal: customer mode (the model and photos only)")
+      ->check(CLI::IsMember({"full", "minimal"}))->capture_default_str();
+  app.add_option("--start-view", o->site.start_view,
+                 "First view: AZ,EL (degrees around the orbit up axis from the first photo, else from +Z; degrees up) "
+                 "or the name of a photo of --photos");
   return [o, &g]() {
     io::CameraSet cams;
     if (!o->cameras.empty()) {
@@ -103,6 +131,7 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
       for (const std::string& w : cams.warnings) print_warning(w);
       if (cams.views.empty()) throw Error(o->cameras, "no cameras");
     }
+    check_start_view(o->site.start_view, cams);
     const web::Site site = web::viewer_site(web::embedded_viewer_page(), model_glb(o->model), cams, o->site);
 
     if (!o->export_dir.empty()) {

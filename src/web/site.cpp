@@ -50,6 +50,9 @@ std::string views_json(const std::vector<io::CameraView>& views, const std::vect
   nlohmann::ordered_json j;
   j["model"] = "model.glb";
   j["snap_degrees"] = options.snap_degrees;
+  // look (issue 14): viewer options.
+  j["ui"] = options.ui;
+  if (!options.start_view.empty()) j["start_view"] = options.start_view;
   // Orbit up: the mean camera up (-y) axis, which for a turntable ring is the turntable's axis.
   Vec3d up{0, 0, 0};
   for (const io::CameraView& v : views) up = up + Vec3d{-v.camera.R[3], -v.camera.R[4], -v.camera.R[5]};
@@ -69,6 +72,8 @@ std::string views_json(const std::vector<io::CameraView>& views, const std::vect
     v["position"] = {t.position.x, t.position.y, t.position.z};
     v["quaternion"] = {t.quaternion[0], t.quaternion[1], t.quaternion[2], t.quaternion[3]};
     v["fov"] = t.fov_degrees, v["aspect"] = t.aspect;
+    // look (issue 14): the page undistorts the photo into this pinhole camera's image.
+    if (c.k1 != 0 || c.k2 != 0 || c.p1 != 0 || c.p2 != 0 || c.k3 != 0) v["dist"] = {c.k1, c.k2, c.p1, c.p2, c.k3};
     j["views"].push_back(std::move(v));
   }
   return j.dump(1) + "\n";

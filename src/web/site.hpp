@@ -9,7 +9,9 @@
 //                  "fx", "fy", "cx", "cy",      // pixels, top-left pixel centre at (0.5, 0.5)
 //                  "position": [x,y,z],         // camera centre, world (= model) coordinates
 //                  "quaternion": [x,y,z,w],     // three.js camera orientation (looks down -Z, +Y up)
-//                  "fov": deg, "aspect": a } ] }  // vertical fov and fx/fy-corrected aspect
+//                  "fov": deg, "aspect": a,     // vertical fov and fx/fy-corrected aspect
+//                  "dist": [k1,k2,p1,p2,k3] } ],  // only for a camera with lens distortion
+//     "ui": "full" | "minimal", "start_view": "AZ,EL" | photo name }  // (start_view only when set)
 // The GLB's coordinates are the mesh's (texforge writes glTF positions untransformed), so cameras
 // that texture or photograph the mesh line up with the model without any further transform.
 #pragma once
@@ -42,6 +44,10 @@ ViewerPage embedded_viewer_page();
 
 struct SiteOptions {
   double snap_degrees = 8;  // presentation mode snaps when the view rests this close to a photo
+  // look (issue 14): views.json "ui" (full: the developer panel; minimal: customer mode, no panel)
+  // and "start_view" ("AZ,EL" in degrees or a photo's name; written only when set).
+  std::string ui = "full";
+  std::string start_view;
 };
 
 // views.json for these cameras; photo_urls[i] is the site path (without the leading "/") of view i.

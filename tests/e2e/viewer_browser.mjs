@@ -16,7 +16,10 @@ import { chromium } from 'playwright-core';
 import { decodePNG, rgbAt } from './png.mjs';
 
 const [texforge, model, photos, out, baked, weathered] = process.argv.slice(2);
-const W = 800, H = 600, BG = [232, 232, 232];
+const W = 800, H = 600;
+// The 3D view's background: the viewer's grey, or the photos' backdrop colour in presentation mode
+// (one background for photos and 3D); openPage reads it from the page.
+let BG = [232, 232, 232];
 let failures = 0;
 const check = (ok, what) => {
   console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
@@ -179,6 +182,7 @@ async function openPage(url) {
   await page.goto(url);
   await page.waitForFunction(() => window.__viewer && (window.__viewer.ready || window.__viewer.state === 'error'), null, { timeout: 60000 });
   check(await viewer(page, 'state') !== 'error', `page loads (${await viewer(page, 'error') || 'no error'})`);
+  BG = await viewer(page, 'background');
   await settle(page);
   return page;
 }

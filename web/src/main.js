@@ -14,6 +14,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import {
   viewPose, nearestView, viewpointAngle, photoProjection, blendProjection, smoothstep, smoothNormalsByPosition,
+  hasDistortion, undistortPixels, borderColour, parseStartView,
 } from './presentation.js';
 import { startMap } from './map.js';
 
@@ -24,19 +25,25 @@ const photoEl = $('photo');
 const statusEl = $('status');
 const BACKGROUND = 0xe8e8e8;
 const SNAP_MS = 450;          // camera animation onto a photographed viewpoint
-const REST_FRAMES = 4;        // frames without motion that count as "at rest"
+const REST_MS = 150;          // milliseconds without input or camera motion that count as "at rest"
 const REST_EPSILON = 1e-5;    // radians per frame (and relative distance) below which it is still
 
 const v = {
   state: 'loading', snappedView: -1, mode: 'textured', wireframe: false, normalMap: true,
   lighting: 'studio', presentation: params.get('present') !== '0', ready: false,
   views: [], snapDegrees: 8, rests: 0, lastRest: null, maps: {}, error: '',
+  // look (issue 14): photoTextured (photos served, or an unlit material), ui 'full' | 'minimal',
+  // background [r,g,b] of the 3D view (the photos' own when they have a uniform one).
+  photoTextured: false, ui: params.get('ui') || 'full', background: [232, 232, 232], startView: null,
 };
 
 // ---- renderer, scene, camera, controls ----
 const renderer = new THREE.WebGLRenderer({ canvas, antialias: true });
 renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
 renderer.outputColorSpace = THREE.SRGBColorSpace;
+// ?tonemap=neutral|aces|agx: a tone-mapping curve (measured against the unlit default, bench/RESULTS.md).
+renderer.toneMapping = { neutral: THREE.NeutralToneMapping, aces: THREE.ACESFilmicToneMapping, agx: THREE.AgXToneMapping }[
+  params.get('tonemap')] || THREE.NoToneMapping;
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(BACKGROUND);
 const camera = new THREE.PerspectiveCamera(40, 1, 0.01, 100);
@@ -64,14 +71,30 @@ function fail(message) {
 const meshes = [];  // { mesh, original, derived: {mode: material} }
 const grey = new THREE.MeshStandardMaterial({ color: 0xb8b8b8, roughness: 0.65, metalness: 0 });
 
+// The 'photo' lighting ("As photographed") draws the base colour unlit: a photo texture already
+// holds the photo's shading, and any light on top of it shades it twice (measured in
+// bench/RESULTS.md, "Viewer look": PSNR at each photographed camera).
+function unlitFrom(o) {
+  return new THREE.MeshBasicMaterial({
+    map: o.map || null, color: o.color ? o.color.clone() : 0xffffff, side: o.side, transparent: o.transparent,
+    opacity: o.opacity, alphaTest: o.alphaTest, vertexColors: o.vertexColors,
+  });
+}
+
 function derivedMaterial(entry, mode) {
   const o = entry.original;
-  const key = mode + (v.normalMap ? '+n' : '');
+  const unlit = mode === 'textured' && v.lighting === 'photo';
+  const key = mode + (v.normalMap ? '+n' : '') + (unlit ? '+u' : '');
   if (entry.derived[key]) return entry.derived[key];
   let m;
-  if (mode === 'textured') {
+  if (unlit) {
+    m = o.isMeshBasicMaterial ? o.clone() : unlitFrom(o);
+  } else if (mode === 'textured') {
     m = o.clone();
     if (!v.normalMap) m.normalMap = null;
+    // three.js's GLTFLoader turns on flat shading for a primitive without NORMAL; the viewer
+    // computes smooth normals for those (main), so no derived material keeps it.
+    m.flatShading = false;
   } else if (mode === 'shaded') {
     m = grey.clone();
     m.side = o.side;
@@ -80,6 +103,8 @@ function derivedMaterial(entry, mode) {
     const map = mode === 'texture' ? o.map : mode === 'occlusion' ? o.aoMap : o.normalMap;
     m = new THREE.MeshBasicMaterial({ map: map || null, color: map ? 0xffffff : 0x808080, side: o.side });
   }
+  m.flatShading = false;
+  m.needsUpdate = true;
   entry.derived[key] = m;
   return m;
 }
@@ -103,7 +128,9 @@ function applyLighting(name) {
   lights = [];
   scene.environment = null;
   const add = (l, parent = scene) => { parent.add(l); lights.push(l); return l; };
-  if (name === 'studio') {
+  if (name !== 'studio' && name !== 'daylight' && name !== 'dramatic' && name !== 'flat') name = 'photo';
+  // photo: the textured mode is unlit (derivedMaterial); the other modes are lit as in Studio.
+  if (name === 'studio' || name === 'photo') {
     if (!roomEnv) {
       const pmrem = new THREE.PMREMGenerator(renderer);
       roomEnv = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
@@ -122,6 +149,7 @@ function applyLighting(name) {
   }
   v.lighting = name;
   document.body.dataset.lighting = name;
+  if (meshes.length) applyMaterials();
 }
 
 // ---- camera framing ----
@@ -137,9 +165,24 @@ function restoreOrbitProjection() {
   camera.updateProjectionMatrix();
 }
 
+// Unit direction from the model to the eye at azimuth az (degrees around the orbit up axis, 0 at
+// the first photo or else glTF's front +Z, the same as __viewer.azimuth) and elevation el.
+function orbitDirection(az, el) {
+  const up = camera.up.clone().normalize();
+  const ref = (poses.length ? poses[0].position.clone().sub(sphere.center) : new THREE.Vector3(0, 0, 1)).projectOnPlane(up);
+  if (ref.lengthSq() < 1e-12) ref.set(1, 0, 0).projectOnPlane(up);
+  ref.normalize();
+  const side = new THREE.Vector3().crossVectors(up, ref);
+  const a = THREE.MathUtils.degToRad(az), e = THREE.MathUtils.degToRad(el);
+  return ref.multiplyScalar(Math.cos(a) * Math.cos(e)).addScaledVector(side, Math.sin(a) * Math.cos(e)).addScaledVector(up, Math.sin(e));
+}
+
 function homeView() {
   let dir;
-  if (poses.length) {
+  const start = parseStartView(params.get('view') || v.startView, v.views);
+  if (start && start.orbit) {
+    dir = orbitDirection(start.orbit[0], start.orbit[1]);
+  } else if (poses.length) {
     dir = new THREE.Vector3().subVectors(poses[0].position, sphere.center).normalize();
   } else {  // glTF front (+Z), 30 deg to the right, 20 deg up
     dir = new THREE.Vector3(Math.sin(Math.PI / 6) * Math.cos(Math.PI / 9), Math.sin(Math.PI / 9),
@@ -173,7 +216,7 @@ function reset() {
 
 // ---- presentation mode ----
 let snap = null;          // the running camera animation onto a photo
-let restCount = 0, rotated = false, interactionStartEye = null;
+let lastMotion = 0, rotated = false, interactionStartEye = null;  // lastMotion: performance.now() of the last input or motion
 let interactionStartPos = null, resumeView = -1;  // a click on a photo (no motion) keeps the photo
 const lastEye = new THREE.Vector3(), lastQuat = new THREE.Quaternion();
 
@@ -197,13 +240,76 @@ function startSnap(index, animate = true) {
     pose, view, photoReady: false,
   };
   setState('snapping');
-  const src = new URL(view.photo, location.href).href;
-  if (photoEl.src !== src) photoEl.src = src;
   const s = snap;
-  photoEl.decode().then(() => { s.photoReady = true; }, () => {
+  photoUrl(index).then((src) => {
+    if (snap !== s) return undefined;
+    if (photoEl.src !== src) photoEl.src = src;
+    return photoEl.decode().then(() => { s.photoReady = true; });
+  }).catch(() => {
     console.warn('photo could not be loaded: ' + view.photo);
     s.photoReady = 'failed';
   });
+}
+
+// ---- look (issue 14): the photo as the page shows it ----
+// A photo with lens distortion (views.json "dist") is undistorted once into the pinhole image of
+// its camera (same fx fy cx cy and size), the image the 3D view draws; others are shown as they are.
+const photoUrls = new Map();  // view index -> Promise<url>
+function loadImage(url) {
+  return new Promise((resolve, reject) => {
+    const img = new Image();
+    img.onload = () => resolve(img);
+    img.onerror = () => reject(new Error('cannot load ' + url));
+    img.src = url;
+  });
+}
+function imagePixels(img, w, h) {
+  const c = document.createElement('canvas');
+  c.width = w; c.height = h;
+  const g = c.getContext('2d', { willReadFrequently: true });
+  g.drawImage(img, 0, 0, w, h);
+  return g.getImageData(0, 0, w, h);
+}
+function photoUrl(index) {
+  if (photoUrls.has(index)) return photoUrls.get(index);
+  const view = v.views[index];
+  const url = new URL(view.photo, location.href).href;
+  const p = !hasDistortion(view) ? Promise.resolve(url) : loadImage(url).then((img) => {
+    const w = view.width, h = view.height;
+    const src = imagePixels(img, w, h);
+    const out = new ImageData(w, h);
+    undistortPixels(src.data, out.data, w, h, view);
+    // Where the lens saw nothing: the 3D view's background (one background for photos and 3D).
+    for (let o = 0; o < out.data.length; o += 4)
+      if (out.data[o + 3] === 0) { out.data[o] = v.background[0]; out.data[o + 1] = v.background[1]; out.data[o + 2] = v.background[2]; out.data[o + 3] = 255; }
+    const c = document.createElement('canvas');
+    c.width = w; c.height = h;
+    c.getContext('2d').putImageData(out, 0, 0);
+    return new Promise((resolve) => c.toBlob((b) => resolve(URL.createObjectURL(b)), 'image/png'));
+  });
+  photoUrls.set(index, p);
+  return p;
+}
+
+// One background for photos and 3D: when the first photo has a uniform border (a studio or
+// turntable backdrop), the 3D view takes its colour, so the view does not flip at each snap.
+async function matchPhotoBackground() {
+  if (!v.views.length || params.get('background')) return;
+  try {
+    const view = v.views[0];
+    const img = await loadImage(new URL(view.photo, location.href).href);
+    const w = Math.min(256, view.width), h = Math.max(1, Math.round((w * view.height) / view.width));
+    const c = borderColour(imagePixels(img, w, h).data, w, h);
+    if (c) setBackground(c);
+  } catch (e) {
+    console.warn('background from the photos: ' + e.message);
+  }
+}
+function setBackground(rgb) {
+  v.background = rgb;
+  scene.background = new THREE.Color().setStyle(`rgb(${rgb[0]},${rgb[1]},${rgb[2]})`);
+  document.body.style.background = `rgb(${rgb[0]},${rgb[1]},${rgb[2]})`;
+  document.body.dataset.background = rgb.join(',');
 }
 
 function stepSnap(now) {
@@ -220,7 +326,7 @@ function stepSnap(now) {
   const toCenter = new THREE.Vector3().subVectors(sphere.center, s.pose.position);
   controls.target.copy(s.pose.position).addScaledVector(s.pose.forward, Math.max(toCenter.dot(s.pose.forward), sphere.radius));
   photoEl.classList.add('shown');
-  statusEl.textContent = `photo ${s.index + 1}/${v.views.length}: ${s.view.name}`;
+  if (v.ui !== 'minimal') statusEl.textContent = `photo ${s.index + 1}/${v.views.length}: ${s.view.name}`;
   snap = null;
   setState('photo');
   prefetchNeighbours(s.index);
@@ -234,7 +340,8 @@ function prefetchNeighbours(index) {
   for (const k of [(index + 1) % n, (index + n - 1) % n]) {
     if (prefetched.has(k)) continue;
     prefetched.add(k);
-    new Image().src = new URL(v.views[k].photo, location.href).href;
+    if (hasDistortion(v.views[k])) photoUrl(k).catch(() => {});
+    else new Image().src = new URL(v.views[k].photo, location.href).href;
   }
 }
 
@@ -258,8 +365,9 @@ function checkRest() {
     camera.position.distanceTo(lastEye) / Math.max(1e-9, camera.position.distanceTo(controls.target));
   lastEye.copy(camera.position);
   lastQuat.copy(camera.quaternion);
-  restCount = moved < REST_EPSILON ? restCount + 1 : 0;
-  if (restCount < REST_FRAMES) return;
+  const now = performance.now();
+  if (moved >= REST_EPSILON) lastMotion = now;
+  if (now - lastMotion < REST_MS) return;
   const near = nearestView(controls.target, camera.position, poses);
   v.rests += 1;
   v.lastRest = { nearest: near.index, degrees: near.degrees, rotated };
@@ -289,6 +397,8 @@ async function loadViews(j) {
     v.views = Array.isArray(j.views) ? j.views : [];
     if (typeof j.snap_degrees === 'number') v.snapDegrees = j.snap_degrees;
     if (Array.isArray(j.up)) camera.up.fromArray(j.up).normalize();
+    if (!params.get('ui') && (j.ui === 'minimal' || j.ui === 'full')) v.ui = j.ui;
+    if (typeof j.start_view === 'string') v.startView = j.start_view;
   } catch (e) {
     console.warn('views.json: ' + e);
   }
@@ -306,10 +416,17 @@ function loadModel() {
 
 function setupUi() {
   const mode = $('mode');
+  // The panel offers only what the model has (look, issue 14): no map views, normal-map toggle,
+  // "As photographed" light or presentation switch without the map or photos behind them.
   for (const opt of mode.options) {
     const need = { texture: 'map', occlusion: 'aoMap', normals: 'normalMap' }[opt.value];
-    if (need && !v.maps[need]) opt.disabled = true;
+    if (need && !v.maps[need]) { opt.disabled = true; opt.hidden = true; }
   }
+  $('normalmap').closest('label').hidden = !v.maps.normalMap;
+  $('presentation').closest('label').hidden = !v.views.length;
+  for (const opt of $('lighting').options) if (opt.value === 'photo' && !v.maps.map && !v.photoTextured) opt.hidden = true;
+  $('panel').hidden = v.ui === 'minimal';
+  document.body.dataset.ui = v.ui;
   mode.addEventListener('change', () => { v.mode = mode.value; applyMaterials(); });
   $('wireframe').addEventListener('change', (e) => { v.wireframe = e.target.checked; applyMaterials(); });
   const nm = $('normalmap');
@@ -367,8 +484,11 @@ async function main(viewsJson) {
     if (!o.geometry.attributes.normal) smoothNormalsByPosition(o.geometry);
     const original = o.material;
     for (const k of ['map', 'aoMap', 'normalMap']) if (original[k]) v.maps[k] = true;
+    if (original.isMeshBasicMaterial) v.photoTextured = true;  // KHR_materials_unlit
     meshes.push({ mesh: o, original, derived: {} });
   });
+  // Photo-textured: the server serves the photos the texture came from, or the GLB says unlit.
+  if (v.views.length && v.maps.map) v.photoTextured = true;
   new THREE.Box3().setFromObject(model).getBoundingSphere(sphere);
   if (!(sphere.radius > 0)) sphere.radius = 1;
 
@@ -392,18 +512,21 @@ async function main(viewsJson) {
     if (eye.angleTo(interactionStartEye) > 1e-3) rotated = true;
   });
   controls.addEventListener('end', () => {
-    restCount = 0;
+    lastMotion = performance.now();
     lastEye.copy(camera.position);
     lastQuat.copy(camera.quaternion);
     setState('settling');
   });
 
   home = homeView();
-  applyLighting(params.get('lighting') || 'studio');
+  applyLighting(params.get('lighting') || (v.photoTextured ? 'photo' : 'studio'));
   applyMaterials();
   setupUi();
+  await matchPhotoBackground();
   goHome();
-  if (v.presentation && v.views.length && params.get('start') !== '3d') startSnap(0, false);
+  const start = parseStartView(params.get('view') || v.startView, v.views);
+  const startPhoto = start && start.photo >= 0 ? start.photo : start ? -1 : 0;
+  if (v.presentation && v.views.length && params.get('start') !== '3d' && startPhoto >= 0) startSnap(startPhoto, false);
   v.ready = true;
   document.body.dataset.ready = '1';
   window.addEventListener('resize', resize);
@@ -427,6 +550,11 @@ window.__viewer = {
   get maps() { return { ...v.maps }; },
   get frames() { return v.frames || 0; },
   get error() { return v.error; },
+  get photoTextured() { return v.photoTextured; },
+  get flatShaded() { return meshes.some((e) => e.mesh.material.flatShading); },
+  get ui() { return v.ui; },
+  get background() { return v.background.slice(); },
+  get camera() { return { position: camera.position.toArray(), target: controls ? controls.target.toArray() : null }; },
   get photoOpacity() { return parseFloat(getComputedStyle(photoEl).opacity); },
   viewAngles,
   // Degrees around the orbit up axis (for tests that drag to a chosen viewpoint).

@@ -97,3 +97,68 @@ export function smoothNormalsByPosition(geometry) {
   }
   geometry.setAttribute('normal', new THREE.BufferAttribute(normals, 3));
 }
+
+// ---- look (issue 14): lens distortion, the photos' background, the start view ----
+
+// views.json "dist": [k1, k2, p1, p2, k3] (OpenCV's Brown-Conrady model on normalized
+// coordinates, as core/camera.hpp); absent or all zero: a pinhole photo.
+export function hasDistortion(view) {
+  return Array.isArray(view.dist) && view.dist.some((k) => k !== 0);
+}
+
+// Normalized undistorted (x, y) -> distorted, exactly as texforge's distort() / OpenCV.
+export function distortNormalized(dist, x, y) {
+  const [k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0] = dist;
+  const r2 = x * x + y * y, radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  return [x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x), y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y];
+}
+
+// The pinhole image of the photo's camera (same fx fy cx cy, w x h) from the distorted photo:
+// each output pixel samples the photo where the lens put it (bilinear). RGBA arrays; pixels the
+// photo does not cover are transparent.
+export function undistortPixels(src, dst, w, h, view) {
+  const { fx, fy, cx, cy } = view;
+  for (let y = 0; y < h; y++)
+    for (let x = 0; x < w; x++) {
+      const [xd, yd] = distortNormalized(view.dist, (x + 0.5 - cx) / fx, (y + 0.5 - cy) / fy);
+      const u = xd * fx + cx - 0.5, t = yd * fy + cy - 0.5;  // source pixel (centres at integers)
+      const o = (y * w + x) * 4;
+      if (!(u >= -0.5 && t >= -0.5 && u <= w - 0.5 && t <= h - 0.5)) { dst[o + 3] = 0; continue; }
+      const x0 = Math.min(Math.max(Math.floor(u), 0), w - 1), y0 = Math.min(Math.max(Math.floor(t), 0), h - 1);
+      const x1 = Math.min(x0 + 1, w - 1), y1 = Math.min(y0 + 1, h - 1);
+      const a = Math.min(Math.max(u - x0, 0), 1), b = Math.min(Math.max(t - y0, 0), 1);
+      for (let c = 0; c < 4; c++) {
+        const p00 = src[(y0 * w + x0) * 4 + c], p10 = src[(y0 * w + x1) * 4 + c];
+        const p01 = src[(y1 * w + x0) * 4 + c], p11 = src[(y1 * w + x1) * 4 + c];
+        dst[o + c] = (p00 * (1 - a) + p10 * a) * (1 - b) + (p01 * (1 - a) + p11 * a) * b;
+      }
+    }
+}
+
+// The photo's backdrop colour [r, g, b]: the per-channel median of its border pixels when at
+// least 90% of them lie within 8 levels of it (a uniform backdrop), else null.
+export function borderColour(rgba, w, h) {
+  const px = [];
+  const at = (x, y) => { const o = (y * w + x) * 4; px.push([rgba[o], rgba[o + 1], rgba[o + 2]]); };
+  for (let x = 0; x < w; x++) { at(x, 0); at(x, h - 1); }
+  for (let y = 1; y < h - 1; y++) { at(0, y); at(w - 1, y); }
+  if (!px.length) return null;
+  const median = [0, 1, 2].map((c) => px.map((p) => p[c]).sort((a, b) => a - b)[px.length >> 1]);
+  const near = px.filter((p) => Math.max(...p.map((q, c) => Math.abs(q - median[c]))) <= 8).length;
+  return near >= 0.9 * px.length ? median : null;
+}
+
+// --start-view / ?view=: "AZ,EL" (degrees) -> { orbit: [az, el], photo: -1 }; a photo's name
+// (with or without its extension) or index -> { photo: i }; empty -> null; unknown -> null + warning.
+export function parseStartView(text, views) {
+  if (!text) return null;
+  const m = String(text).match(/^\s*(-?[\d.]+)\s*,\s*(-?[\d.]+)\s*$/);
+  if (m) return { orbit: [parseFloat(m[1]), parseFloat(m[2])], photo: -1 };
+  const base = (n) => String(n).replace(/\.[^.]*$/, '');
+  let i = views.findIndex((w) => w.name === text);
+  if (i < 0) i = views.findIndex((w) => base(w.name) === base(text));
+  if (i < 0 && /^\d+$/.test(text) && +text < views.length) i = +text;
+  if (i >= 0) return { photo: i };
+  console.warn(`start view '${text}': neither AZ,EL nor the name of a photo`);
+  return null;
+}
