@@ -310,6 +310,9 @@ try {
     check(maps.map && maps.aoMap && maps.normalMap, `baked model has base colour, occlusion and normal maps (${Object.keys(maps)})`);
     const b0 = await shot(p3, '8_baked');
     check(objectFraction(b0) > 0.03, 'baked model visible');
+    check(await viewer(p3, 'lighting') === 'studio', 'a model without photos opens with the Studio light');
+    // (look, issue 14) The baked normal map must show under the default light, textured.
+    await checkToggles(p3, b0, [['normal map off (default light, textured)', () => p3.uncheck('#normalmap'), () => p3.check('#normalmap')]]);
     // The normal map shows best on the untextured model under a single side light.
     await p3.selectOption('#mode', 'shaded');
     await p3.selectOption('#lighting', 'dramatic');

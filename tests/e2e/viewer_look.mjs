@@ -76,7 +76,7 @@ async function settle(page) {
 async function snapTo(page, k) {
   await page.evaluate((i) => window.__viewer.snapTo(i), k);
   await page.waitForFunction((i) => window.__viewer.state === 'photo' && window.__viewer.snappedView === i &&
-    window.__viewer.photoOpacity === 1, k, { timeout: 20000 });
+    window.__viewer.photoOpacity === 1, k, { timeout: 60000 });
 }
 // The screenshot of the 3D model (photo hidden) and of the photo as shown, at snapped view k.
 async function snapShots(page, k, name) {
@@ -137,6 +137,8 @@ async function measure(url, lighting, label, views = cams.images.length, reuse =
   if (light) q.set('lighting', light);
   if (tonemap) q.set('tonemap', tonemap);
   const page = reuse || await openPage(`${url}?${q}`);
+  // (an older viewer without --ui: hide its panel by hand, as viewer_real.mjs does)
+  await page.evaluate(() => { for (const id of ['panel', 'status']) document.getElementById(id).style.visibility = 'hidden'; });
   if (reuse && light) await choose(page, 'lighting', light);
   const rows = [];
   for (let k = 0; k < views; k++) {

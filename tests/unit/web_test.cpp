@@ -248,3 +248,23 @@ TEST(WebSite, ViewsJsonAndExport) {
   EXPECT_TRUE(fs::is_regular_file(other / "precious.txt"));
   fs::remove_all(dir);
 }
+
+// look (issue 14): views.json carries the viewer options and, only for cameras with lens
+// distortion, the OpenCV coefficients the page undistorts the photo with.
+TEST(WebSite, ViewsJsonLookOptionsAndDistortion) {
+  io::CameraSet cams;
+  cams.views.push_back({"plain", "", look_at({4, 0, 1}, {0, 0, 0})});
+  cams.views.push_back({"lens", "", look_at({0, 4, 1}, {0, 0, 0})});
+  cams.views[1].camera.k1 = -0.3, cams.views[1].camera.p2 = 0.01;
+  SiteOptions o;
+  nlohmann::json j = nlohmann::json::parse(views_json(cams.views, {"photos/000.png", "photos/001.png"}, o));
+  EXPECT_EQ(j["ui"], "full");
+  EXPECT_FALSE(j.contains("start_view"));
+  EXPECT_FALSE(j["views"][0].contains("dist"));
+  ASSERT_TRUE(j["views"][1].contains("dist"));
+  EXPECT_EQ(j["views"][1]["dist"], nlohmann::json({-0.3, 0.0, 0.0, 0.01, 0.0}));
+  o.ui = "minimal", o.start_view = "lens";
+  j = nlohmann::json::parse(views_json(cams.views, {"photos/000.png", "photos/001.png"}, o));
+  EXPECT_EQ(j["ui"], "minimal");
+  EXPECT_EQ(j["start_view"], "lens");
+}
