@@ -31,6 +31,8 @@ try {
   await page.goto(url + '?lighting=flat');
   await page.waitForFunction(() => window.__viewer.ready, null, { timeout: 60000 });
   await page.selectOption('#mode', 'texture');
+  // The 3D view's background: the photos' backdrop colour when uniform (one background), else grey.
+  const bg = await page.evaluate(() => window.__viewer.background || [232, 232, 232]);
   await page.evaluate(() => { for (const id of ['panel', 'status']) document.getElementById(id).style.visibility = 'hidden'; });
   const photoDir = path.dirname(cameras);
   const ious = [];
@@ -48,7 +50,7 @@ try {
     for (let y = 0; y < H; y++)
       for (let x = 0; x < W; x++) {
         const c = rgbAt(img, x, y), p = rgbAt(photo, x, y);
-        const a = Math.abs(c[0] - 232) + Math.abs(c[1] - 232) + Math.abs(c[2] - 232) > 12;
+        const a = Math.abs(c[0] - bg[0]) + Math.abs(c[1] - bg[1]) + Math.abs(c[2] - bg[2]) > 12;
         const b = (p[0] + p[1] + p[2]) / 3 > threshold;
         if (a && b) inter++;
         if (a || b) uni++;
