@@ -312,7 +312,15 @@ try {
     check(objectFraction(b0) > 0.03, 'baked model visible');
     check(await viewer(p3, 'lighting') === 'studio', 'a model without photos opens with the Studio light');
     // (look, issue 14) The baked normal map must show under the default light, textured.
-    await checkToggles(p3, b0, [['normal map off (default light, textured)', () => p3.uncheck('#normalmap'), () => p3.check('#normalmap')]]);
+    // Share of the object's pixels that change by more than 24 (sum of RGB) when it is switched off
+    // (this bake's map holds fine detail only: main's Studio light gave ~0.5%, the new one ~1.6%).
+    await p3.uncheck('#normalmap');
+    await settle(p3);
+    const b1 = await shot(p3, '8_baked_no_normal_map');
+    await p3.check('#normalmap');
+    await settle(p3);
+    const nmShare = changedFraction(b0, b1) / objectFraction(b0);
+    check(nmShare > 0.01, `the baked normal map shows under the default light, textured (${(100 * nmShare).toFixed(1)}% of the object's pixels change)`);
     // The normal map shows best on the untextured model under a single side light.
     await p3.selectOption('#mode', 'shaded');
     await p3.selectOption('#lighting', 'dramatic');

@@ -123,10 +123,14 @@ function applyMaterials() {
 // ---- lighting presets ----
 let lights = [];
 let roomEnv = null;
+const keyTarget = new THREE.Object3D();
+keyTarget.position.set(0, 0, -1);
+camera.add(keyTarget);
 function applyLighting(name) {
   for (const l of lights) l.parent.remove(l);
   lights = [];
   scene.environment = null;
+  scene.environmentIntensity = 1;
   const add = (l, parent = scene) => { parent.add(l); lights.push(l); return l; };
   if (name !== 'studio' && name !== 'daylight' && name !== 'dramatic' && name !== 'flat') name = 'photo';
   // photo: the textured mode is unlit (derivedMaterial); the other modes are lit as in Studio.
@@ -137,7 +141,13 @@ function applyLighting(name) {
       pmrem.dispose();
     }
     scene.environment = roomEnv;
-    add(new THREE.DirectionalLight(0xffffff, 0.6), camera).position.set(1, 1, 1);
+    // A key light from the upper right, fixed to the camera (its target too, so the direction
+    // does not depend on where the model sits): strong enough that a normal map shows (look,
+    // issue 14: the e2e test toggles a baked one under this default light), over a dimmer room.
+    scene.environmentIntensity = 0.45;
+    const key = add(new THREE.DirectionalLight(0xffffff, 1.6), camera);
+    key.position.set(2, 1.2, -0.3);
+    key.target = keyTarget;
   } else if (name === 'daylight') {
     add(new THREE.HemisphereLight(0xdde8ff, 0x5a4a3a, 1.6));
     add(new THREE.DirectionalLight(0xfff2dd, 2.2), camera).position.set(-1, 2, 1.5);
@@ -366,6 +376,7 @@ function checkRest() {
   lastEye.copy(camera.position);
   lastQuat.copy(camera.quaternion);
   const now = performance.now();
+  // By time, not frames: the camera must stay still (OrbitControls' damping has run out) for REST_MS.
   if (moved >= REST_EPSILON) lastMotion = now;
   if (now - lastMotion < REST_MS) return;
   const near = nearestView(controls.target, camera.position, poses);
