@@ -313,7 +313,7 @@ try {
     check(await viewer(p3, 'lighting') === 'studio', 'a model without photos opens with the Studio light');
     // (look, issue 14) The baked normal map must show under the default light, textured.
     // Share of the object's pixels that change by more than 24 (sum of RGB) when it is switched off
-    // (this bake's map holds fine detail only: main's Studio light gave ~0.5%, the new one ~1.6%).
+    // (this bake's map holds fine detail only; 2.1% with the new Studio light).
     await p3.uncheck('#normalmap');
     await settle(p3);
     const b1 = await shot(p3, '8_baked_no_normal_map');
