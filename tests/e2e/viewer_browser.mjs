@@ -16,7 +16,10 @@ import { chromium } from 'playwright-core';
 import { decodePNG, rgbAt } from './png.mjs';
 
 const [texforge, model, photos, out, baked, weathered] = process.argv.slice(2);
-const W = 800, H = 600, BG = [232, 232, 232];
+const W = 800, H = 600;
+// The 3D view's background: the viewer's grey, or the photos' backdrop colour in presentation mode
+// (one background for photos and 3D); openPage reads it from the page.
+let BG = [232, 232, 232];
 let failures = 0;
 const check = (ok, what) => {
   console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
@@ -179,6 +182,7 @@ async function openPage(url) {
   await page.goto(url);
   await page.waitForFunction(() => window.__viewer && (window.__viewer.ready || window.__viewer.state === 'error'), null, { timeout: 60000 });
   check(await viewer(page, 'state') !== 'error', `page loads (${await viewer(page, 'error') || 'no error'})`);
+  BG = await viewer(page, 'background');
   await settle(page);
   return page;
 }
@@ -306,6 +310,17 @@ try {
     check(maps.map && maps.aoMap && maps.normalMap, `baked model has base colour, occlusion and normal maps (${Object.keys(maps)})`);
     const b0 = await shot(p3, '8_baked');
     check(objectFraction(b0) > 0.03, 'baked model visible');
+    check(await viewer(p3, 'lighting') === 'studio', 'a model without photos opens with the Studio light');
+    // (look, issue 14) The baked normal map must show under the default light, textured.
+    // Share of the object's pixels that change by more than 24 (sum of RGB) when it is switched off
+    // (this bake's map holds fine detail only; 2.1% with the new Studio light).
+    await p3.uncheck('#normalmap');
+    await settle(p3);
+    const b1 = await shot(p3, '8_baked_no_normal_map');
+    await p3.check('#normalmap');
+    await settle(p3);
+    const nmShare = changedFraction(b0, b1) / objectFraction(b0);
+    check(nmShare > 0.01, `the baked normal map shows under the default light, textured (${(100 * nmShare).toFixed(1)}% of the object's pixels change)`);
     // The normal map shows best on the untextured model under a single side light.
     await p3.selectOption('#mode', 'shaded');
     await p3.selectOption('#lighting', 'dramatic');
