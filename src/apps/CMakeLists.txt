@@ -1,5 +1,5 @@
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(texforge ${app_sources})
-target_link_libraries(texforge PRIVATE texforge_io texforge_topology texforge_unwrap texforge_bake texforge_fuse texforge_photo texforge_render texforge_pipeline texforge_prepare texforge_weather texforge_edit texforge_web texforge_web_page CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+target_link_libraries(texforge PRIVATE texforge_io texforge_optimize texforge_topology texforge_unwrap texforge_bake texforge_fuse texforge_photo texforge_render texforge_pipeline texforge_prepare texforge_weather texforge_edit texforge_web texforge_web_page CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_definitions(texforge PRIVATE TEXFORGE_VERSION="${PROJECT_VERSION}")
 set_target_properties(texforge PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

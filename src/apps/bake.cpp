@@ -80,6 +80,7 @@ std::vector<BakeMap> parse_maps(const std::string& list) {
 
 Run add_bake(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string high, low, output, cage, maps = "normal", format = "auto", convention = "opengl";
     std::string coverage, report;
     int resolution = 1024;
@@ -88,6 +89,7 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   std::string map_names;
   for (std::string_view n : bake_map_names()) map_names += (map_names.empty() ? "" : ",") + std::string(n);
   app.add_option("--high", o->high, "High-poly source mesh")->required();
@@ -205,7 +207,7 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
       // OBJ has no tangents; viewers recompute MikkTSpace ones, which is what the map was baked with.
       if (*out_format == io::MeshFormat::obj) low.tangent = {};
       io::WriteReport wr;
-      io::write_mesh(low, o->output, {}, &wr);
+      write_output_mesh(low, o->output, {}, &wr, o->web);
       for (const std::string& w : wr.warnings) print_warning(w);
     }
     if (!o->coverage.empty()) {

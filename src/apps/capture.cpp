@@ -19,6 +19,7 @@ namespace fs = std::filesystem;
 
 Run add_capture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string cameras, images, masks, output, report, masks_out;
     std::string fill_holes = "auto", segment = "basic", background_images;
     bool no_shadows = false;
@@ -30,6 +31,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     bool no_checks = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   app.add_option("--cameras", o->cameras,
                  "Cameras: COLMAP model folder, Middlebury par.txt, Bundler .out, folder of MVE .cam, OpenMVS .mvs or JSON")
       ->required();
@@ -147,7 +149,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
 
     io::WriteReport wr;
     if (const fs::path parent = fs::path(o->output).parent_path(); !parent.empty()) fs::create_directories(parent);
-    io::write_mesh(mesh, o->output, {}, &wr);
+    write_output_mesh(mesh, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!o->masks_out.empty()) {
       fs::create_directories(o->masks_out);

@@ -9,6 +9,7 @@
 #include "core/image.hpp"
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
+#include "io/io.hpp"
 #include "unwrap/unwrap.hpp"
 
 #include <nlohmann/json_fwd.hpp>
@@ -41,6 +42,7 @@ Run add_repair(CLI::App& app, const GlobalOptions& g);
 Run add_morph(CLI::App& app, const GlobalOptions& g);
 Run add_weather(CLI::App& app, const GlobalOptions& g);
 Run add_edit(CLI::App& app, const GlobalOptions& g);
+Run add_optimize(CLI::App& app, const GlobalOptions& g);
 
 // The JSON form of a distortion report (texforge stats --json, texforge unwrap --report).
 nlohmann::ordered_json distortion_json(const std::string& path, const Mesh& mesh, const DistortionReport& report);
@@ -59,6 +61,13 @@ Vec3f parse_direction(const std::string& text, const std::string& option);
 // and that material goes untextured). Used by bake and render.
 std::vector<Image> load_textures(const Mesh& mesh, const std::string& name);
 void print_error(const std::string& message);
+
+// --web (issue 14; apps/optimize.cpp): the one hook every command that writes a GLB shares.
+// add_web_flag registers the flag; write_output_mesh is io::write_mesh, or with web the GLB through
+// texforge optimize's web preset (the output must end in .glb).
+void add_web_flag(CLI::App& app, bool& web);
+void write_output_mesh(const Mesh& mesh, const std::string& path, const io::WriteOptions& options, io::WriteReport* report,
+                       bool web);
 
 // Opens `url` in the user's browser when there is a desktop (xdg-open), without waiting; says on
 // stderr what to open otherwise. `command` names the subcommand in that message.

@@ -11,10 +11,12 @@ namespace texforge::cli {
 
 Run add_convert(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string input, output;
     bool ascii = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   app.add_option("INPUT", o->input, "Input mesh (.obj .ply .off .stl .wrl .gltf .glb)")->required();
   app.add_option("-o,--output", o->output, "Output mesh; the format follows the extension")->required();
   app.add_flag("--ascii", o->ascii, "Write PLY/STL as text instead of binary");
@@ -31,7 +33,7 @@ Run add_convert(CLI::App& app, const GlobalOptions& g) {
     wo.binary = !o->ascii;
     io::WriteReport wr;
     report(progress, "write", 0.0);
-    io::write_mesh(mesh, o->output, wo, &wr);
+    write_output_mesh(mesh, o->output, wo, &wr, o->web);
     report(progress, "write", 1.0);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!g.quiet)

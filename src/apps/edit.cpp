@@ -55,6 +55,7 @@ Vec2d parse_offset(const std::string& text) {
 
 Run add_edit(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string model, output, segment, image, mode = "replace", fit = "tile", space = "surface", offset = "0,0";
     std::string layout, report;
     double scale = 0, rotate = 0;
@@ -62,6 +63,7 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   app.add_option("MODEL", o->model, "Textured mesh with UVs and segments (.glb .gltf .obj)")->required();
   app.add_option("-o,--output", o->output, "Output mesh with the edited texture (.glb .gltf .obj)")->required();
   app.add_option("--segment", o->segment, "Segment to paint: its name or index (texforge info lists them)")->required();
@@ -162,7 +164,7 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
     mesh.textures[size_t(ti)] = std::move(t);
     mesh.face_chart.clear();
     io::WriteReport wr;
-    io::write_mesh(mesh, o->output, {}, &wr);
+    write_output_mesh(mesh, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) if (!g.quiet) print_warning(w);
     if (!o->layout.empty()) io::write_image(draw_uv_layout(mesh, o->layout_size), o->layout);
 

@@ -84,11 +84,13 @@ void print_summary(const std::string& output, const RepairReport& r) {
 
 Run add_repair(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string input, output, report;
     RepairOptions r;
     bool json = false, no_orient = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   app.add_option("INPUT", o->input, "Input mesh (.obj .ply .off .stl .wrl .gltf .glb)")->required();
   app.add_option("-o,--output", o->output, "Repaired mesh; the format follows the extension")->required();
   app.add_option("--report", o->report, "Write a JSON report to this file");
@@ -132,7 +134,7 @@ Run add_repair(CLI::App& app, const GlobalOptions& g) {
     io::WriteReport wr;
     if (const std::filesystem::path parent = std::filesystem::path(o->output).parent_path(); !parent.empty())
       std::filesystem::create_directories(parent);
-    io::write_mesh(out, o->output, {}, &wr);
+    write_output_mesh(out, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) print_warning(w);
     const nlohmann::ordered_json j = repair_json(o->input, o->output, r);
     if (!o->report.empty()) {

@@ -36,6 +36,7 @@ constexpr float kSinglePhotoMinCos = 0.2f;
 
 Run add_texture(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string mesh, cameras, images, masks, output, report, selection = "mrf";
     std::string image, landmarks, landmark_model = "auto", save_camera;
     PhotoTextureOptions p;
@@ -47,6 +48,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
     float min_cos = -1.f;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   app.add_option("MESH", o->mesh, "Mesh to texture (.obj .ply .off .stl .wrl .gltf .glb)")->required();
   auto* cams = app.add_option("--cameras", o->cameras,
                               "Cameras: COLMAP model folder, Middlebury par.txt, Bundler .out, folder of MVE .cam, OpenMVS .mvs or JSON");
@@ -195,7 +197,7 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       t.data.clear();
     }
     io::WriteReport wr;
-    io::write_mesh(mesh, o->output, {}, &wr);
+    write_output_mesh(mesh, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!o->save_camera.empty()) {
       io::CameraSet set;

@@ -79,6 +79,7 @@ void read_face_labels(const std::string& path, Mesh& m) {
 
 Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string input, output, method = "lscm", charts = "auto", report, layout;
     std::string checker, labels;
     UnwrapOptions u;
@@ -86,6 +87,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     bool json = false, layout_opaque = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   std::string methods;
   for (std::string_view n : flatten_method_names()) methods += (methods.empty() ? "" : ", ") + std::string(n);
   app.add_option("INPUT", o->input, "Input mesh (.obj .ply .off .stl .wrl .gltf .glb)")->required();
@@ -173,7 +175,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
     // The charts are implicit in the UV seams; no output format stores the ids.
     mesh.face_chart.clear();
     io::WriteReport wr;
-    io::write_mesh(mesh, o->output, {}, &wr);
+    write_output_mesh(mesh, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!o->layout.empty()) {
       LayoutOptions lo;

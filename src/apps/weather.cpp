@@ -176,12 +176,14 @@ Run add_sample(CLI::App& app, const GlobalOptions& g) {
 
 Run add_apply(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
     std::string mesh, sample, output, degree = "radial", maps, report;
     WeatherAssetOptions w;
     double scale = 0;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
+  add_web_flag(app, o->web);
   app.add_option("mesh", o->mesh, "The mesh to weather (any format texforge reads)")->required();
   app.add_option("--sample", o->sample, "A sample folder from `texforge weather sample`")->required();
   app.add_option("-o,--output", o->output, "The weathered asset (.glb recommended; .gltf, .obj with .mtl)")->required();
@@ -252,7 +254,7 @@ Run add_apply(CLI::App& app, const GlobalOptions& g) {
       if (!r.maps.height.empty()) files.emplace_back((dir / "height.png").string(), io::encode_image(r.maps.height, ".png"));
     }
     io::WriteReport wr;
-    io::write_mesh(r.mesh, o->output, {}, &wr);
+    write_output_mesh(r.mesh, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) print_warning(w);
     if (!o->maps.empty()) fs::create_directories(o->maps);  // after the mesh: a failed write leaves no folder
     write_all(files);

@@ -163,4 +163,15 @@ void write_image(const Image& img, const std::string& path) {
   write_file_atomic(path, bytes.data(), bytes.size());
 }
 
+// --- JPEG at a quality (texforge optimize, issue 14) ---
+std::vector<uint8_t> encode_jpeg(const Image& img, int quality) {
+  if (img.empty() || img.type != PixelType::u8 || img.channels < 1 || img.channels > 4 ||
+      img.data.size() != img.row_bytes() * size_t(img.height)) {
+    throw Error("JPEG encoding needs a non-empty 8-bit image");
+  }
+  if (quality < 1 || quality > 100) throw Error("JPEG quality " + std::to_string(quality) + " is outside 1..100");
+  return detail::encode_jpeg(img, quality);
+}
+// --- end optimize block ---
+
 }  // namespace texforge::io

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <ostream>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "core/file.hpp"
@@ -103,5 +104,17 @@ void write_mesh(const Mesh& mesh, const std::string& path, const WriteOptions& o
   });
   r.files_written.insert(r.files_written.begin(), path);
 }
+
+// --- In-memory GLB (texforge optimize, issue 14) ---
+std::vector<uint8_t> glb_bytes(const Mesh& mesh, WriteReport* report) {
+  const std::string name = "in-memory.glb";
+  validate(mesh, name);
+  WriteReport local;
+  std::ostringstream out(std::ios::binary);
+  detail::write_gltf(mesh, name, out, true, WriteOptions{}, report ? *report : local);
+  const std::string s = std::move(out).str();
+  return std::vector<uint8_t>(s.begin(), s.end());
+}
+// --- end optimize block ---
 
 }  // namespace texforge::io

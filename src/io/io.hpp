@@ -66,4 +66,11 @@ Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name);
 void write_image(const Image& image, const std::string& path);
 std::vector<uint8_t> encode_image(const Image& image, const std::string& extension);
 
+// --- In-memory GLB and JPEG quality (texforge optimize, issue 14) ---
+// The GLB write_mesh would write for `mesh`, as bytes (no file is touched; warnings to `report`).
+std::vector<uint8_t> glb_bytes(const Mesh& mesh, WriteReport* report = nullptr);
+// JPEG at a quality in [1, 100] (encode_image's "jpg" uses 95); u8 images only, alpha dropped.
+std::vector<uint8_t> encode_jpeg(const Image& image, int quality);
+// --- end optimize block ---
+
 }  // namespace texforge::io

@@ -10,6 +10,7 @@
 //   state: loading | orbit | settling | snapping | photo | error
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';  // texforge optimize / --web GLBs
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import {
@@ -299,7 +300,7 @@ async function loadViews(j) {
 
 function loadModel() {
   return new Promise((resolve, reject) => {
-    new GLTFLoader().load('model.glb', (gltf) => resolve(gltf.scene), undefined,
+    new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).load('model.glb', (gltf) => resolve(gltf.scene), undefined,
       (e) => reject(new Error('model.glb: ' + (e && e.message ? e.message : e))));
   });
 }
