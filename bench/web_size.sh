@@ -35,8 +35,8 @@ inputs+=("product:$out/in/product.glb")
 if [ -f "$shared/meshes/bunny/bunny.off" ]; then
   if [ ! -f "$out/in/bunny_baked.glb" ]; then
     "$tf" unwrap "$shared/meshes/bunny/bunny.off" -o "$out/in/bunny_low.obj" -q
-    "$tf" bake --high "$shared/meshes/bunny/bunny.off" --low "$out/in/bunny_low.obj" --maps normal,ao --resolution 2048 \
-      --ao-rays 16 -o "$out/in/bunny_baked.glb" -q
+    "$tf" bake --high "$shared/meshes/bunny/bunny.off" --low "$out/in/bunny_low.obj" --maps normal,ao --resolution 1024 \
+      --ao-rays 8 -o "$out/in/bunny_baked.glb" -q
   fi
   inputs+=("bunny_baked:$out/in/bunny_baked.glb")
 fi
@@ -60,12 +60,12 @@ for entry in "${inputs[@]}"; do
   declare -A cmd=(
     [texforge_web]="$tf optimize $ref -o $out/glb/${name}_texforge_web.glb -q --report $out/glb/${name}_texforge_web.json"
     [gltfpack_cc]="$gltfpack -i $ref -o $out/glb/${name}_gltfpack_cc.glb -cc"
-    [gltfpack_cc_tw]="$gltfpack -i $ref -o $out/glb/${name}_gltfpack_cc_tw.glb -cc -tw"
     [gltf_transform]="$gltft optimize $ref $out/glb/${name}_gltf_transform.glb --compress meshopt"
     [gltf_transform_webp]="$gltft optimize $ref $out/glb/${name}_gltf_transform_webp.glb --compress meshopt --texture-compress webp"
   )
   files=()
-  for tool in texforge_web gltfpack_cc gltfpack_cc_tw gltf_transform gltf_transform_webp; do
+  # gltfpack -tw (WebP) is not in the npm build ("node.js builds do not support WebP"): not run.
+  for tool in texforge_web gltfpack_cc gltf_transform gltf_transform_webp; do
     f="$out/glb/${name}_${tool}.glb"
     rm -f "$f"
     if ! ${cmd[$tool]} >"$out/glb/${name}_${tool}.log" 2>&1; then echo "note: $tool failed on $name: $(tail -1 "$out/glb/${name}_${tool}.log")"; continue; fi

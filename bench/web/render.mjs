@@ -10,6 +10,7 @@ const { chromium } = require('playwright-core');
 const [bundle, dir, ref, ...others] = process.argv.slice(2);
 const server = http.createServer((req, res) => {
   const u = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+  if (u === '/favicon.ico') { res.statusCode = 204; res.end(); return; }
   if (u === '/') { res.setHeader('Content-Type', 'text/html'); res.end('<!doctype html><body style="margin:0"><script src="/bundle.js"></script></body>'); return; }
   const f = u === '/bundle.js' ? bundle : path.join(dir, path.basename(u));
   fs.readFile(f, (err, data) => {

@@ -37,6 +37,8 @@ nlohmann::ordered_json report_json(const std::string& in, const std::string& out
   j["preset"] = preset;
   j["texture_format"] = optimize::texture_format_name(o.texture_format);
   j["texture_quality"] = o.texture_quality;
+  j["normal_quality"] = o.normal_quality;
+  j["screen_pixels"] = o.screen_pixels;
   j["position_bits"] = o.position_bits;
   j["meshopt"] = o.meshopt;
   j["bytes_before"] = r.bytes_before;
@@ -118,18 +120,19 @@ void write_output_mesh(const Mesh& mesh, const std::string& path, const io::Writ
 Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string input, output, preset = "web", report, texture_format;
-    int texture_quality = -1, max_texture_size = -1, screen_pixels = -1, position_bits = -1, normal_bits = -1;
+    int texture_quality = -1, normal_quality = -1, max_texture_size = -1, screen_pixels = -1, position_bits = -1, normal_bits = -1;
     bool no_meshopt = false, no_quantize = false, no_reorder = false, webp_fallback = false, json = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("INPUT", o->input, "Input mesh (.glb .gltf keep everything they hold; .obj .ply .off .stl .wrl are read first)")->required();
   app.add_option("-o,--output", o->output, "Output GLB")->required();
   app.add_option("--preset", o->preset,
-                 "web: 14-bit positions, meshopt, WebP textures at quality 85 sized for a 2048-px view; "
+                 "web: 14-bit positions, meshopt, WebP textures at quality 80 (normal maps 90) sized for a 1024-px view; "
                  "archive: 16-bit positions, meshopt, textures kept")
       ->capture_default_str();
   app.add_option("--texture-format", o->texture_format, "webp (EXT_texture_webp), jpeg, png or keep (normal maps stay lossless)");
   app.add_option("--texture-quality", o->texture_quality, "Lossy texture quality, 1..100");
+  app.add_option("--normal-quality", o->normal_quality, "Normal maps as WebP at this quality (0 = lossless; JPEG/PNG output: PNG)");
   app.add_option("--max-texture-size", o->max_texture_size, "Halve textures until their longest side is at most this (0 = no limit)");
   app.add_option("--screen-pixels", o->screen_pixels,
                  "Texel density rule: the model's diagonal shown across this many pixels; textures are halved while they still "
@@ -147,6 +150,7 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
     optimize::OptimizeOptions opt = optimize::preset_options(optimize::parse_preset(o->preset));
     if (!o->texture_format.empty()) opt.texture_format = optimize::parse_texture_format(o->texture_format);
     if (o->texture_quality != -1) opt.texture_quality = o->texture_quality;
+    if (o->normal_quality != -1) opt.normal_quality = o->normal_quality;
     if (o->max_texture_size != -1) opt.max_texture_size = o->max_texture_size;
     if (o->screen_pixels != -1) {
       if (o->screen_pixels < 0) throw Error("--screen-pixels must be >= 0");

@@ -28,6 +28,7 @@ OptimizeOptions preset_options(Preset p) {
     o.normal_bits = 8;
     o.texture_format = TextureFormat::keep;
     o.texture_quality = 95;
+    o.normal_quality = 0;
     o.screen_pixels = 0;
   }
   return o;
@@ -800,7 +801,8 @@ class Optimizer {
         std::vector<uint8_t> enc;
         std::string enc_mime;
         if (fmt == TextureFormat::webp) {
-          enc = encode_webp(*img, o_.texture_quality, lossless_role);
+          const bool lossless = lossless_role && o_.normal_quality == 0;
+          enc = encode_webp(*img, lossless_role && !lossless ? o_.normal_quality : o_.texture_quality, lossless);
           enc_mime = "image/webp";
         } else if (fmt == TextureFormat::jpeg && !lossless_role && role[i] != Role::color_alpha) {
           enc = io::encode_jpeg(*img, o_.texture_quality);
@@ -1007,6 +1009,7 @@ std::vector<uint8_t> optimize_gltf(std::span<const uint8_t> bytes, bool binary, 
   if (o.position_bits < 1 || o.position_bits > 16) throw Error("--position-bits must be in 1..16");
   if (o.normal_bits < 2 || o.normal_bits > 8) throw Error("--normal-bits must be in 2..8");
   if (o.texture_quality < 1 || o.texture_quality > 100) throw Error("--texture-quality must be in 1..100");
+  if (o.normal_quality < 0 || o.normal_quality > 100) throw Error("--normal-quality must be in 0..100 (0 = lossless)");
   if (o.max_texture_size < 0) throw Error("--max-texture-size must be >= 0");
   detail::Document d = detail::load_document(bytes, binary, name, dir);
   OptimizeReport local;

@@ -9,7 +9,7 @@
 //             when they leave [0,1], colours uint16 normalized), EXT_meshopt_compression
 //   textures: decoded, halved while the texel density the mesh needs still holds (never
 //             upscaled), re-encoded as WebP (EXT_texture_webp), JPEG or PNG at a quality; normal
-//             maps lossless (WebP lossless or PNG); an image that would grow unchanged in size is
+//             maps at a higher WebP quality (or lossless, or PNG); an image that would grow unchanged in size is
 //             kept as it was.
 // WebP fallback rule: by default WebP only, with EXT_texture_webp in extensionsRequired (every
 // current browser and three.js decode it); webp_fallback = true keeps a JPEG/PNG image as the
@@ -35,13 +35,15 @@ struct OptimizeOptions {
   int position_bits = 14;   // 1..16, per mesh on its bounding box's longest side
   int normal_bits = 8;      // 1..8 (int8 storage)
   TextureFormat texture_format = TextureFormat::webp;
-  int texture_quality = 85;  // 1..100, colour textures (lossy)
+  int texture_quality = 80;  // 1..100, colour and data textures (lossy)
+  // Normal maps: lossy WebP at this quality (0 = lossless WebP); JPEG/PNG output keeps them PNG.
+  int normal_quality = 90;
   bool webp_fallback = false;
   int max_texture_size = 0;  // 0 = no limit; else the longest side at most this (halvings)
   // Texel density rule: the model's bounding-box diagonal shown across this many pixels; a texture
   // is halved while its mean density (sqrt(texels x UV area / surface area)) still gives at least
   // one texel per pixel. 0 = no density resizing.
-  int screen_pixels = 2048;
+  int screen_pixels = 1024;
 };
 
 OptimizeOptions preset_options(Preset preset);

@@ -28,23 +28,35 @@ std::vector<uint8_t> encode_webp(const Image& img, int quality, bool lossless) {
       if (alpha) d[3] = s[img.channels - 1];
     }
   }
-  uint8_t* out = nullptr;
-  const int stride = img.width * out_ch;
-  const float q = float(std::clamp(quality, 1, 100));
-  size_t n = 0;
+  // The advanced API: method 6 (slowest, smallest) at the same quality.
+  WebPConfig config;
+  if (!WebPConfigPreset(&config, WEBP_PRESET_DEFAULT, float(std::clamp(quality, 1, 100)))) throw Error("libwebp version mismatch");
+  config.method = 6;
   if (lossless) {
-    n = alpha ? WebPEncodeLosslessRGBA(px.data(), img.width, img.height, stride, &out)
-              : WebPEncodeLosslessRGB(px.data(), img.width, img.height, stride, &out);
-  } else {
-    n = alpha ? WebPEncodeRGBA(px.data(), img.width, img.height, stride, q, &out)
-              : WebPEncodeRGB(px.data(), img.width, img.height, stride, q, &out);
+    config.lossless = 1;
+    config.quality = 90;  // effort, for lossless
   }
-  if (n == 0 || !out) {
-    WebPFree(out);
+  WebPPicture pic;
+  if (!WebPPictureInit(&pic)) throw Error("libwebp version mismatch");
+  pic.width = img.width;
+  pic.height = img.height;
+  pic.use_argb = lossless ? 1 : 0;
+  const int stride = img.width * out_ch;
+  const int ok = alpha ? WebPPictureImportRGBA(&pic, px.data(), stride) : WebPPictureImportRGB(&pic, px.data(), stride);
+  WebPMemoryWriter writer;
+  WebPMemoryWriterInit(&writer);
+  pic.writer = WebPMemoryWrite;
+  pic.custom_ptr = &writer;
+  const bool encoded = ok && WebPEncode(&config, &pic);
+  WebPPictureFree(&pic);
+  if (!encoded) {
+    WebPMemoryWriterClear(&writer);
     throw Error("libwebp could not encode a " + std::to_string(img.width) + "x" + std::to_string(img.height) + " image");
   }
+  uint8_t* out = writer.mem;
+  const size_t n = writer.size;
   std::vector<uint8_t> bytes(out, out + n);
-  WebPFree(out);
+  WebPMemoryWriterClear(&writer);
   return bytes;
 }
 
