@@ -127,7 +127,7 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   app.add_option("INPUT", o->input, "Input mesh (.glb .gltf keep everything they hold; .obj .ply .off .stl .wrl are read first)")->required();
   app.add_option("-o,--output", o->output, "Output GLB")->required();
   app.add_option("--preset", o->preset,
-                 "web: 14-bit positions, meshopt, WebP textures at quality 80 (normal maps 90) sized for a 1024-px view; "
+                 "web: 14-bit positions, meshopt, WebP textures at quality 80 (normal maps 90) sized for a 2048-px view, at most 2048; "
                  "archive: 16-bit positions, meshopt, textures kept")
       ->capture_default_str();
   app.add_option("--texture-format", o->texture_format, "webp (EXT_texture_webp), jpeg, png or keep (normal maps stay lossless)");

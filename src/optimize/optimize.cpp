@@ -30,6 +30,7 @@ OptimizeOptions preset_options(Preset p) {
     o.texture_quality = 95;
     o.normal_quality = 0;
     o.screen_pixels = 0;
+    o.max_texture_size = 0;
   }
   return o;
 }

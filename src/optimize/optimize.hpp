@@ -39,11 +39,11 @@ struct OptimizeOptions {
   // Normal maps: lossy WebP at this quality (0 = lossless WebP); JPEG/PNG output keeps them PNG.
   int normal_quality = 90;
   bool webp_fallback = false;
-  int max_texture_size = 0;  // 0 = no limit; else the longest side at most this (halvings)
+  int max_texture_size = 2048;  // 0 = no limit; else the longest side at most this (halvings)
   // Texel density rule: the model's bounding-box diagonal shown across this many pixels; a texture
   // is halved while its mean density (sqrt(texels x UV area / surface area)) still gives at least
   // one texel per pixel. 0 = no density resizing.
-  int screen_pixels = 1024;
+  int screen_pixels = 2048;
 };
 
 OptimizeOptions preset_options(Preset preset);

@@ -21,7 +21,7 @@ one_line_error() {
 
 check 0 "--version" -- "$TEXFORGE" --version && grep -q '^texforge [0-9]' "$tmp/out" || { echo "FAIL: version text"; fail=1; }
 check 0 "--help" -- "$TEXFORGE" --help
-for cmd in info convert repair unwrap stats bake fuse morph texture render capture view edit weather "weather sample" "weather apply"; do
+for cmd in info convert repair unwrap stats optimize bake fuse morph texture render capture view edit weather "weather sample" "weather apply"; do
   check 0 "$cmd --help" -- "$TEXFORGE" $cmd --help && grep -q "Usage" "$tmp/out" || { echo "FAIL: $cmd help text"; fail=1; }
 done
 check 2 "weather without a verb" -- "$TEXFORGE" weather
