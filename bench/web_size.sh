@@ -99,7 +99,9 @@ print("| asset | reference | tool | size | % of ref | PSNR mean / min (dB) | val
 print("|---|---:|---|---:|---:|---|---|")
 for name, row in r.items():
     for tool, t in row["tools"].items():
-        p = "n/a" if t["psnr_mean"] is None else "%.2f / %.2f" % (t["psnr_mean"], t["psnr_min"])
+        if t["psnr_mean"] is not None: p = "%.2f / %.2f" % (t["psnr_mean"], t["psnr_min"])
+        elif t["psnr_min"] is not None: p = "inf / %.2f (views pixel-identical)" % t["psnr_min"]
+        else: p = "n/a (%s)" % t["error"]
         print("| %s | %.1f kB | %s | %.1f kB | %.1f%% | %s | %s |" % (name, row["reference_bytes"] / 1e3, tool, t["bytes"] / 1e3,
               100.0 * t["bytes"] / row["reference_bytes"], p, t["validator"]))
 PY
