@@ -123,7 +123,7 @@ Run add_info(CLI::App& app, const GlobalOptions&) {
     const Mesh mesh = io::read_mesh(o->input, &report);
     const nlohmann::ordered_json j = describe(o->input, mesh, report);
     if (o->json) {
-      std::printf("%s\n", j.dump(2).c_str());
+      std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());  // paths may not be UTF-8
     } else {
       for (const std::string& w : report.warnings) print_warning(w);
       print_text(j);

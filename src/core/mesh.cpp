@@ -77,7 +77,8 @@ void validate(const Mesh& m, const std::string& source) {
   }
   const auto nt = static_cast<int32_t>(m.textures.size());
   for (const Material& mat : m.materials) {
-    for (int32_t t : {mat.base_color_texture, mat.normal_texture, mat.bump_texture, mat.occlusion_texture}) {
+    for (int32_t t : {mat.base_color_texture, mat.normal_texture, mat.bump_texture, mat.occlusion_texture,
+                      mat.metallic_roughness_texture, mat.emissive_texture}) {
       if (t < -1 || t >= nt) {
         throw Error(source, "material '" + mat.name + "' refers to a missing texture");
       }

@@ -177,6 +177,100 @@ void compute_normals(Mesh& mesh) {
   mesh.normal.index = mesh.triangles;
 }
 
+CornerAttribute<Vec3f> crease_normals(const Mesh& mesh, double crease_degrees) {
+  const size_t nf = mesh.triangles.size();
+  CornerAttribute<Vec3f> out;
+  if (nf == 0) return out;
+  const std::vector<uint32_t> pid = position_ids(mesh.positions);
+  std::vector<Vec3d> face_normal(nf, Vec3d{0, 0, 0});
+  std::vector<uint8_t> valid(nf, 0);
+  std::vector<std::array<double, 3>> angle(nf, {0, 0, 0});
+  for (size_t f = 0; f < nf; ++f) {
+    const Tri& t = mesh.triangles[f];
+    const Vec3d p[3] = {to_double(mesh.positions[t[0]]), to_double(mesh.positions[t[1]]), to_double(mesh.positions[t[2]])};
+    const Vec3d c = cross(p[1] - p[0], p[2] - p[0]);
+    const double len = length(c);
+    if (!(len > 0) || !std::isfinite(len)) continue;
+    face_normal[f] = c * (1.0 / len);
+    valid[f] = 1;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
+      angle[f][size_t(k)] = std::atan2(length(cross(a, b)), dot(a, b));
+    }
+  }
+  // Union-find over corners (3f + k).
+  std::vector<uint32_t> parent(3 * nf);
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = uint32_t(i);
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto join = [&](uint32_t a, uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  // Edges by welded endpoint ids, sorted so faces sharing an edge are adjacent.
+  struct Edge {
+    uint64_t key;
+    uint32_t face;
+    uint8_t k;  // the edge runs from corner k to corner k+1
+  };
+  std::vector<Edge> edges;
+  edges.reserve(3 * nf);
+  for (size_t f = 0; f < nf; ++f) {
+    if (!valid[f]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = pid[mesh.triangles[f][k]], b = pid[mesh.triangles[f][(k + 1) % 3]];
+      if (a == b) continue;
+      edges.push_back({uint64_t(std::min(a, b)) << 32 | std::max(a, b), uint32_t(f), uint8_t(k)});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.key < y.key || (x.key == y.key && x.face < y.face); });
+  const double cos_crease = std::cos(crease_degrees * std::numbers::pi / 180.0);
+  auto corner_of = [&](uint32_t f, uint32_t position_id) -> uint32_t {
+    for (uint32_t k = 0; k < 3; ++k)
+      if (pid[mesh.triangles[f][k]] == position_id) return 3 * f + k;
+    return kNone;
+  };
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    const uint32_t a = uint32_t(edges[i].key >> 32), b = uint32_t(edges[i].key);
+    for (size_t x = i; x < j && j - i <= 8; ++x)
+      for (size_t y = x + 1; y < j; ++y) {
+        const uint32_t f = edges[x].face, g = edges[y].face;
+        if (f == g || dot(face_normal[f], face_normal[g]) < cos_crease) continue;
+        join(corner_of(f, a), corner_of(g, a));
+        join(corner_of(f, b), corner_of(g, b));
+      }
+    i = j;
+  }
+  // Sum per group root, then one value per group.
+  std::vector<Vec3d> sum(3 * nf, Vec3d{0, 0, 0});
+  for (size_t c = 0; c < 3 * nf; ++c)
+    if (valid[c / 3]) {
+      const uint32_t r = find(uint32_t(c));
+      sum[r] = sum[r] + face_normal[c / 3] * angle[c / 3][c % 3];
+    }
+  Vec3d fallback{0, 0, 1};
+  for (size_t f = 0; f < nf; ++f)
+    if (valid[f]) { fallback = face_normal[f]; break; }
+  std::vector<uint32_t> value_of(3 * nf, kNone);
+  out.index.resize(nf);
+  for (size_t c = 0; c < 3 * nf; ++c) {
+    const size_t f = c / 3;
+    const uint32_t r = valid[f] ? find(uint32_t(c)) : uint32_t(c);
+    if (value_of[r] == kNone) {
+      const double len = length(sum[r]);
+      const Vec3d n = valid[f] ? (len > 1e-12 && std::isfinite(len) ? sum[r] * (1.0 / len) : face_normal[f]) : fallback;
+      value_of[r] = uint32_t(out.values.size());
+      out.values.push_back({float(n.x), float(n.y), float(n.z)});
+    }
+    out.index[f][c % 3] = value_of[r];
+  }
+  return out;
+}
+
 void compute_tangents(Mesh& mesh) {
   const size_t nf = mesh.triangles.size();
   if (mesh.uv.empty()) throw Error("compute_tangents: the mesh has no uv coordinates");

@@ -17,6 +17,16 @@ namespace texforge {
 // Writes mesh.normal with one value per position and `index == mesh.triangles`.
 void compute_normals(Mesh& mesh);
 
+// Smooth normals split at creases, as a corner attribute (the mesh is not changed): corners of
+// faces around one position value (positions are welded by value, so duplicated vertices still
+// smooth) share a normal when the faces are joined, around that position, by a chain of shared
+// edges whose dihedral angle (between the face normals) is at most `crease_degrees`. Each shared
+// normal is the angle-weighted sum of its faces' unit normals (as compute_normals). A fan that
+// sums to zero, or a degenerate face's corner, gets its own face normal (or the first valid one
+// around it, else (0,0,1)). UV seams do not split (writers that de-index corners split there).
+// Edges used by more than two faces join only the faces that meet the angle test pairwise.
+CornerAttribute<Vec3f> crease_normals(const Mesh& mesh, double crease_degrees = 60.0);
+
 // MikkTSpace tangents into mesh.tangent: xyz a unit tangent, w = +1 or -1 so that the bitangent
 // is B = w * cross(N, T). Requires mesh.uv and mesh.normal (throws texforge::Error otherwise);
 // the mesh must otherwise satisfy validate().

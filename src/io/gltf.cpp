@@ -21,8 +21,14 @@
 // (position, uv, normal, tangent) index. Textures are embedded (GLB: buffer views; .gltf: data URIs
 // unless WriteOptions::embed_textures is false, then a .bin and external image files are used).
 // Textures that are not PNG or JPEG (the only glTF core image types) are re-encoded as PNG.
-// Materials are written with metallicFactor 0 and roughnessFactor 1 (glTF's default of a fully
-// metallic surface would make every OBJ-sourced asset look like chrome).
+// Materials keep glTF's metallic-roughness model both ways (factors, metallicRoughness/emissive/
+// normal/occlusion textures, alphaMode/alphaCutoff, doubleSided, samplers, KHR_texture_transform,
+// KHR_materials_emissive_strength, KHR_materials_unlit); a Material's defaults (metallic 0,
+// roughness 1: an OBJ-sourced asset must not look like chrome) are written as they are. Images
+// used by several textures or materials are embedded once. A mesh without normals gets smooth
+// normals split at creases (core/tangents.hpp crease_normals), so viewers do not flat-shade it.
+// Reading warns once about what the Mesh cannot hold (animations, skins, morph targets,
+// cameras, lights, unsupported extensions) and refuses required extensions it cannot honour.
 //
 // Safety (tinygltf trusts its input more than texforge does): the GLB container, JSON nesting
 // depth, every accessor/buffer-view range, sparse indices, vertex indices, node cycles and shared
@@ -38,6 +44,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <tuple>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -46,6 +53,7 @@
 #include "core/error.hpp"
 #include "core/file.hpp"
 #include "core/image.hpp"
+#include "core/tangents.hpp"
 #include "io/formats.hpp"
 #include "io/text.hpp"
 #include "io/weld.hpp"
@@ -318,6 +326,75 @@ void check_glb(std::string_view b, const Source& src) {
   if (chunk == 0) throw Error::at_byte(src.name, 12, "GLB file has no JSON chunk");
 }
 
+// The top-level "extensionsRequired" array, found by a scan of the JSON text (no full parse);
+// empty when absent or not an array of strings (tinygltf then reports what is wrong).
+std::vector<std::string> required_extensions(std::string_view j) {
+  std::vector<std::string> out;
+  const size_t key = j.find("\"extensionsRequired\"");
+  if (key == std::string_view::npos) return out;
+  size_t i = key + 20;
+  while (i < j.size() && (std::isspace(static_cast<unsigned char>(j[i])) || j[i] == ':')) ++i;
+  if (i >= j.size() || j[i] != '[') return out;
+  size_t e = i + 1;
+  for (bool in_string = false; e < j.size(); ++e) {
+    if (in_string) {
+      if (j[e] == '\\') ++e;
+      else if (j[e] == '"') in_string = false;
+    } else if (j[e] == '"') {
+      in_string = true;
+    } else if (j[e] == ']') {
+      break;
+    }
+  }
+  if (e >= j.size()) return out;
+  const nlohmann::json a = nlohmann::json::parse(j.substr(i, e - i + 1), nullptr, false);
+  if (!a.is_array()) return out;
+  for (const auto& v : a)
+    if (v.is_string()) out.push_back(v.get<std::string>());
+  return out;
+}
+
+void check_required_extension(const std::string& ext, const Source& src) {
+  static const char* const kSupported[] = {"KHR_mesh_quantization", "KHR_materials_emissive_strength", "KHR_texture_transform",
+                                           "KHR_materials_unlit"};
+  for (const char* s : kSupported)
+    if (ext == s) return;
+  std::string why;
+  if (ext == "KHR_draco_mesh_compression") why = " (Draco-compressed geometry cannot be decoded by this build)";
+  if (ext == "EXT_meshopt_compression") why = " (meshopt-compressed geometry cannot be decoded by this build)";
+  throw Error(src.name, "required extension " + printable(ext, 80) + " is not supported" + why);
+}
+
+// One warning per kind of content texforge's Mesh cannot hold, with its count.
+void warn_dropped(const tinygltf::Model& model, const Source& src, ReadReport& report) {
+  size_t targets = 0;
+  for (const auto& mesh : model.meshes)
+    for (const auto& p : mesh.primitives) targets += p.targets.size();
+  std::string dropped;
+  auto add = [&](size_t n, const char* one, const char* many) {
+    if (n == 0) return;
+    dropped += (dropped.empty() ? "" : ", ") + std::to_string(n) + " " + (n == 1 ? one : many);
+  };
+  add(model.animations.size(), "animation", "animations");
+  add(model.skins.size(), "skin", "skins");
+  add(targets, "morph target", "morph targets");
+  add(model.cameras.size(), "camera", "cameras");
+  add(model.lights.size(), "light", "lights");
+  if (!dropped.empty()) report.warnings.push_back(src.name + ": dropped on read (texforge keeps static geometry and materials): " + dropped);
+  static const char* const kKept[] = {"KHR_mesh_quantization", "KHR_materials_emissive_strength", "KHR_texture_transform",
+                                      "KHR_materials_unlit", "KHR_lights_punctual"};  // lights: counted above
+  std::string ignored;
+  size_t n = 0;
+  for (const std::string& ext : model.extensionsUsed) {
+    bool kept = false;
+    for (const char* k : kKept) kept |= ext == k;
+    if (kept) continue;
+    ++n;
+    ignored += (ignored.empty() ? "" : ", ") + printable(ext, 80);
+  }
+  if (n) report.warnings.push_back(src.name + ": " + std::to_string(n) + " unsupported extension" + (n == 1 ? "" : "s") + " ignored: " + ignored);
+}
+
 struct Mat4 {
   std::array<double, 16> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // column-major
   double& at(int r, int c) { return m[size_t(c * 4 + r)]; }
@@ -415,7 +492,19 @@ class AccessorReader {
     if (index < 0 || size_t(index) >= model_.accessors.size()) {
       throw Error(src_.name, std::string(what) + " accessor " + std::to_string(index) + " does not exist");
     }
-    return model_.accessors[size_t(index)];
+    const tinygltf::Accessor& a = model_.accessors[size_t(index)];
+    if (a.count == 0) throw fail(index, "count is 0 (glTF requires at least 1)");
+    switch (a.componentType) {
+      case TINYGLTF_COMPONENT_TYPE_BYTE: case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: case TINYGLTF_COMPONENT_TYPE_SHORT:
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: case TINYGLTF_COMPONENT_TYPE_FLOAT:
+        break;
+      default:
+        throw fail(index, "componentType " + std::to_string(a.componentType) + " is not a glTF component type (5120-5123, 5125, 5126)");
+    }
+    if (a.bufferView < 0 && !a.sparse.isSparse && std::string_view(what) == "POSITION") {
+      throw fail(index, "POSITION has no buffer view (nor sparse values): every vertex would be at the origin");
+    }
+    return a;
   }
 
   int component_size(int index, int type) const {
@@ -601,28 +690,79 @@ class Reader {
 
   void read_materials() {
     for (size_t i = 0; i < model_.textures.size(); ++i) mesh_.textures.push_back(read_texture(int(i)));
-    auto tex = [&](int index) -> int32_t {
+    const size_t base = mesh_.textures.size();
+    std::vector<int> clone_of;  // texforge texture base + k is glTF texture clone_of[k] under a transform
+    bool other_uv_set = false;
+    auto tex = [&](int index, int tex_coord, const tinygltf::ExtensionMap& ext) -> int32_t {
       if (index < 0) return -1;
-      if (size_t(index) >= mesh_.textures.size()) {
+      if (size_t(index) >= base) {
         warn("material refers to missing texture " + std::to_string(index));
         return -1;
       }
-      return index;
+      if (tex_coord != 0) other_uv_set = true;
+      TextureTransform tt;
+      if (const auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
+        const tinygltf::Value& v = it->second;
+        auto num = [&](const tinygltf::Value& x, float fallback) { return x.IsNumber() ? float(x.GetNumberAsDouble()) : fallback; };
+        if (const auto& o = v.Get("offset"); o.IsArray() && o.ArrayLen() == 2) tt.offset = {num(o.Get(0), 0.f), num(o.Get(1), 0.f)};
+        if (const auto& sc = v.Get("scale"); sc.IsArray() && sc.ArrayLen() == 2) tt.scale = {num(sc.Get(0), 1.f), num(sc.Get(1), 1.f)};
+        tt.rotation = num(v.Get("rotation"), 0.f);
+        if (const auto& tc = v.Get("texCoord"); tc.IsInt()) tt.tex_coord = tc.Get<int>();
+        if (tt.tex_coord > 0) other_uv_set = true;
+      }
+      if (tt.is_identity()) return index;
+      for (size_t k = 0; k < clone_of.size(); ++k)
+        if (clone_of[k] == index && mesh_.textures[base + k].transform == tt) return int32_t(base + k);
+      Texture t = mesh_.textures[size_t(index)];
+      t.transform = tt;
+      mesh_.textures.push_back(std::move(t));
+      clone_of.push_back(index);
+      return int32_t(mesh_.textures.size() - 1);
     };
     for (const tinygltf::Material& gm : model_.materials) {
       Material m;
       m.name = gm.name;
-      const auto& f = gm.pbrMetallicRoughness.baseColorFactor;
+      const auto& pbr = gm.pbrMetallicRoughness;
+      const auto& f = pbr.baseColorFactor;
       if (f.size() == 4) m.base_color = {float(f[0]), float(f[1]), float(f[2]), float(f[3])};
-      m.base_color_texture = tex(gm.pbrMetallicRoughness.baseColorTexture.index);
-      m.normal_texture = tex(gm.normalTexture.index);
-      m.occlusion_texture = tex(gm.occlusionTexture.index);
+      m.base_color_texture = tex(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord, pbr.baseColorTexture.extensions);
+      m.metallic = float(pbr.metallicFactor);
+      m.roughness = float(pbr.roughnessFactor);
+      m.metallic_roughness_texture =
+          tex(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord, pbr.metallicRoughnessTexture.extensions);
+      m.normal_texture = tex(gm.normalTexture.index, gm.normalTexture.texCoord, gm.normalTexture.extensions);
+      m.normal_scale = float(gm.normalTexture.scale);
+      m.occlusion_texture = tex(gm.occlusionTexture.index, gm.occlusionTexture.texCoord, gm.occlusionTexture.extensions);
+      m.occlusion_strength = float(gm.occlusionTexture.strength);
+      m.emissive_texture = tex(gm.emissiveTexture.index, gm.emissiveTexture.texCoord, gm.emissiveTexture.extensions);
+      if (gm.emissiveFactor.size() == 3) m.emissive = {float(gm.emissiveFactor[0]), float(gm.emissiveFactor[1]), float(gm.emissiveFactor[2])};
+      if (gm.alphaMode == "MASK") m.alpha_mode = AlphaMode::mask;
+      else if (gm.alphaMode == "BLEND") m.alpha_mode = AlphaMode::blend;
+      else if (gm.alphaMode != "OPAQUE") warn("material '" + printable(gm.name) + "': unknown alphaMode '" + printable(gm.alphaMode) + "' read as OPAQUE");
+      m.alpha_cutoff = float(gm.alphaCutoff);
+      m.double_sided = gm.doubleSided;
+      for (const auto& [name, value] : gm.extensions) {
+        if (name == "KHR_materials_emissive_strength") {
+          if (const auto& es = value.Get("emissiveStrength"); es.IsNumber()) m.emissive_strength = float(es.GetNumberAsDouble());
+        } else if (name == "KHR_materials_unlit") {
+          m.unlit = true;
+        }  // others: reported once per file from extensionsUsed (warn_dropped)
+      }
       mesh_.materials.push_back(std::move(m));
     }
+    if (other_uv_set) warn("some textures use a texture coordinate set other than TEXCOORD_0; texforge reads TEXCOORD_0 only");
   }
 
   Texture read_texture(int index) {
     Texture t;
+    const int sampler = model_.textures[size_t(index)].sampler;
+    if (sampler >= 0 && size_t(sampler) < model_.samplers.size()) {
+      const tinygltf::Sampler& gs = model_.samplers[size_t(sampler)];
+      t.sampler.mag_filter = std::max(gs.magFilter, 0);
+      t.sampler.min_filter = std::max(gs.minFilter, 0);
+      t.sampler.wrap_s = gs.wrapS;
+      t.sampler.wrap_t = gs.wrapT;
+    }
     const int source = model_.textures[size_t(index)].source;
     if (source < 0 || size_t(source) >= model_.images.size()) {
       warn("texture " + std::to_string(index) + " has no image");
@@ -974,6 +1114,14 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
     check_json_depth(bytes, 0, src);
   }
 
+  // Required extensions first: tinygltf would fail on what they change (a Draco primitive's
+  // accessors have no buffer view) with a message that does not name them.
+  {
+    std::string_view json_text = bytes;
+    if (binary) json_text = bytes.substr(20, le32(bytes.data() + 12));  // chunk 0, checked by check_glb
+    for (const std::string& ext : required_extensions(json_text)) check_required_extension(ext, src);
+  }
+
   FsPolicy policy;
   policy.allowed = !src.dir.empty();
   std::string rewritten;
@@ -1002,14 +1150,8 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
   if (model.asset.version.rfind("2.", 0) != 0) {
     throw Error(src.name, "unsupported glTF version '" + printable(model.asset.version) + "' (expected 2.0)");
   }
-  for (const std::string& ext : model.extensionsRequired) {
-    if (ext != "KHR_mesh_quantization" && ext != "KHR_materials_emissive_strength" && ext != "KHR_texture_transform") {
-      throw Error(src.name, "required extension " + printable(ext) + " is not supported");
-    }
-  }
-  for (const std::string& ext : model.extensionsUsed) {
-    if (ext == "KHR_texture_transform") report.warnings.push_back(src.name + ": KHR_texture_transform is ignored; uvs are read untransformed");
-  }
+  for (const std::string& ext : model.extensionsRequired) check_required_extension(ext, src);
+  warn_dropped(model, src, report);
   (void)warn;  // tinygltf's warnings are about images it could not load: we report our own
   return Reader(model, src, report, bytes.size()).run();
 }
@@ -1023,6 +1165,7 @@ using nlohmann::json;
 
 
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+constexpr double kCreaseDegrees = 60.0;  // dihedral angle above which computed normals split
 
 // The binary buffer being assembled, with 4-byte alignment of every view.
 struct BinBuilder {
@@ -1067,6 +1210,12 @@ std::string sniff_mime(const std::vector<uint8_t>& d) {
   return {};
 }
 
+uint64_t fnv1a(const std::vector<uint8_t>& d) {
+  uint64_t h = 1469598103934665603ull;
+  for (uint8_t b : d) h = (h ^ b) * 1099511628211ull;
+  return h;
+}
+
 Vec3f unit(Vec3f v, bool& fixed) {
   const float l2 = v.x * v.x + v.y * v.y + v.z * v.z;
   if (std::abs(l2 - 1.f) <= 1e-4f) return v;
@@ -1091,7 +1240,10 @@ bool has_coincident_vertices(const Mesh& m) {
 }  // namespace
 
 void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool binary, const WriteOptions& o, WriteReport& r) {
-  const bool has_uv = !m.uv.empty(), has_n = !m.normal.empty(), has_t = !m.tangent.empty(), has_c = !m.colors.empty();
+  // Without normals three.js (and others) flat-shade: write smooth ones, split at creases.
+  const CornerAttribute<Vec3f> computed_normals = m.normal.empty() ? crease_normals(m, kCreaseDegrees) : CornerAttribute<Vec3f>{};
+  const CornerAttribute<Vec3f>& normals = m.normal.empty() ? computed_normals : m.normal;
+  const bool has_uv = !m.uv.empty(), has_n = !normals.empty(), has_t = !m.tangent.empty(), has_c = !m.colors.empty();
   const bool external = !binary && !o.embed_textures;
 
   // 1. De-index corners into unique glTF vertices.
@@ -1100,7 +1252,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
   std::vector<uint32_t> corner_vertex(m.triangles.size() * 3);
   for (size_t f = 0; f < m.triangles.size(); ++f)
     for (int c = 0; c < 3; ++c) {
-      const CornerKey k{{m.triangles[f][c], has_uv ? m.uv.index[f][c] : kNone, has_n ? m.normal.index[f][c] : kNone,
+      const CornerKey k{{m.triangles[f][c], has_uv ? m.uv.index[f][c] : kNone, has_n ? normals.index[f][c] : kNone,
                          has_t ? m.tangent.index[f][c] : kNone}};
       bool added;
       corner_vertex[f * 3 + size_t(c)] = unique.insert(k, added);
@@ -1148,7 +1300,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     bool fixed = false;
     if (has_n) {
       for (size_t v = 0; v < nv; ++v) {
-        const Vec3f n = unit(m.normal.values[vertices[v].i[2]], fixed);
+        const Vec3f n = unit(normals.values[vertices[v].i[2]], fixed);
         buf[v * 3] = n.x; buf[v * 3 + 1] = n.y; buf[v * 3 + 2] = n.z;
       }
       attributes["NORMAL"] = add_accessor(bin.add(buf.data(), nv * 12, 34962), 5126, nv, "VEC3");
@@ -1222,13 +1374,19 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     return "texforge-blob:" + std::to_string(blobs.size() - 1);
   };
 
-  // 4. Textures (only those materials use), then materials.
-  json images = json::array(), textures = json::array(), materials = json::array();
+  // 4. Textures (only those materials use), then materials. An image is embedded once however
+  // many textures use it (same file on disk, or the same bytes); a glTF texture is an (image,
+  // sampler) pair, also written once; KHR_texture_transform goes on each texture reference.
+  json images = json::array(), textures = json::array(), samplers = json::array(), materials = json::array();
   std::vector<int> texture_slot(m.textures.size(), -2);  // -2 not yet tried, -1 unavailable
-  auto texture = [&](int32_t t) -> int {
-    if (t < 0 || size_t(t) >= m.textures.size()) return -1;
-    if (texture_slot[size_t(t)] != -2) return texture_slot[size_t(t)];
+  std::map<std::string, int> image_by_path;
+  std::multimap<uint64_t, std::pair<int, std::shared_ptr<const std::vector<uint8_t>>>> image_by_hash;  // bytes hash -> image
+  std::map<std::pair<int, int>, int> gltf_texture;  // (image, sampler or -1) -> texture
+  std::vector<Sampler> sampler_values;
+  auto image = [&](int32_t t) -> int {
     const Texture& tex = m.textures[size_t(t)];
+    if (tex.data.empty() && !tex.path.empty())
+      if (auto it = image_by_path.find(tex.path); it != image_by_path.end()) return it->second;
     std::vector<uint8_t> bytes = tex.data;
     const std::string name = tex.path.empty() ? tex.uri : tex.path;
     if (bytes.empty() && !tex.path.empty()) {
@@ -1237,13 +1395,20 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
         bytes.assign(file.begin(), file.end());
       } catch (const Error&) {
         r.warnings.push_back(path + ": texture file " + tex.path + " not found; texture dropped");
-        return texture_slot[size_t(t)] = -1;
+        return image_by_path[tex.path] = -1;
       }
     }
     if (bytes.empty()) {
       r.warnings.push_back(path + ": texture " + std::to_string(t) + " has no image data; dropped");
-      return texture_slot[size_t(t)] = -1;
+      return -1;
     }
+    const uint64_t h = fnv1a(bytes);
+    for (auto [it, end] = image_by_hash.equal_range(h); it != end; ++it)
+      if (*it->second.second == bytes) {
+        if (tex.data.empty() && !tex.path.empty()) image_by_path[tex.path] = it->second.first;
+        return it->second.first;
+      }
+    auto original = std::make_shared<const std::vector<uint8_t>>(bytes);
     std::string mime = sniff_mime(bytes);
     if (mime.empty()) {  // glTF core holds PNG and JPEG only: re-encode anything else as PNG
       try {
@@ -1251,34 +1416,114 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
         mime = "image/png";
       } catch (const Error& e) {
         r.warnings.push_back(path + ": texture " + printable(name) + " is not PNG or JPEG and cannot be converted; dropped");
-        return texture_slot[size_t(t)] = -1;
+        if (tex.data.empty() && !tex.path.empty()) image_by_path[tex.path] = -1;
+        return -1;
       }
     }
-    json image;
+    json im;
+    const int index = int(images.size());
     if (binary) {
-      image = {{"bufferView", bin.add(bytes.data(), bytes.size(), 0)}, {"mimeType", mime}};
+      im = {{"bufferView", bin.add(bytes.data(), bytes.size(), 0)}, {"mimeType", mime}};
     } else if (external) {
-      const std::string file = fs::path(path).stem().string() + "_tex" + std::to_string(t) + (mime == "image/png" ? ".png" : ".jpg");
+      const std::string file = fs::path(path).stem().string() + "_tex" + std::to_string(index) + (mime == "image/png" ? ".png" : ".jpg");
       const std::string full = (fs::path(path).parent_path() / file).string();
       write_file_atomic(full, bytes.data(), bytes.size());
       r.files_written.push_back(full);
-      image = {{"uri", file}};
+      im = {{"uri", file}};
     } else {
-      image = {{"uri", blob("data:" + mime + ";base64,", bytes)}};
+      im = {{"uri", blob("data:" + mime + ";base64,", bytes)}};
     }
-    images.push_back(image);
-    textures.push_back({{"source", images.size() - 1}});
-    return texture_slot[size_t(t)] = int(textures.size() - 1);
+    images.push_back(im);
+    image_by_hash.emplace(h, std::make_pair(index, original));
+    if (tex.data.empty() && !tex.path.empty()) image_by_path[tex.path] = index;
+    return index;
   };
+  auto texture = [&](int32_t t) -> int {
+    if (t < 0 || size_t(t) >= m.textures.size()) return -1;
+    if (texture_slot[size_t(t)] != -2) return texture_slot[size_t(t)];
+    const int im = image(t);
+    if (im < 0) return texture_slot[size_t(t)] = -1;
+    const Sampler& sm = m.textures[size_t(t)].sampler;
+    int sampler = -1;
+    if (!sm.is_default()) {
+      sampler = int(std::find(sampler_values.begin(), sampler_values.end(), sm) - sampler_values.begin());
+      if (size_t(sampler) == sampler_values.size()) {
+        sampler_values.push_back(sm);
+        json js = {{"wrapS", sm.wrap_s}, {"wrapT", sm.wrap_t}};
+        if (sm.mag_filter) js["magFilter"] = sm.mag_filter;
+        if (sm.min_filter) js["minFilter"] = sm.min_filter;
+        samplers.push_back(js);
+      }
+    }
+    auto [it, added] = gltf_texture.try_emplace({im, sampler}, int(textures.size()));
+    if (added) {
+      json jt = {{"source", im}};
+      if (sampler >= 0) jt["sampler"] = sampler;
+      textures.push_back(jt);
+    }
+    return texture_slot[size_t(t)] = it->second;
+  };
+  std::set<std::string> extensions_used;
+  // A textureInfo (with KHR_texture_transform when the texture has one), or null.
+  auto texture_info = [&](int32_t t) -> json {
+    const int index = texture(t);
+    if (index < 0) return nullptr;
+    json info = {{"index", index}};
+    const TextureTransform& tt = m.textures[size_t(t)].transform;
+    if (!tt.is_identity()) {
+      json e = json::object();
+      if (tt.offset.x != 0.f || tt.offset.y != 0.f) e["offset"] = {tt.offset.x, tt.offset.y};
+      if (tt.rotation != 0.f) e["rotation"] = tt.rotation;
+      if (tt.scale.x != 1.f || tt.scale.y != 1.f) e["scale"] = {tt.scale.x, tt.scale.y};
+      if (tt.tex_coord >= 0) e["texCoord"] = tt.tex_coord;
+      info["extensions"] = {{"KHR_texture_transform", e}};
+      extensions_used.insert("KHR_texture_transform");
+    }
+    return info;
+  };
+  auto clamp01 = [](float x) { return std::isfinite(x) ? std::clamp(x, 0.f, 1.f) : 0.f; };
   bool bump_dropped = false;
   for (const Material& mat : m.materials) {
-    json pbr = {{"baseColorFactor", {mat.base_color.x, mat.base_color.y, mat.base_color.z, mat.base_color.w}},
-                {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}};
+    json pbr = {{"baseColorFactor", {clamp01(mat.base_color.x), clamp01(mat.base_color.y), clamp01(mat.base_color.z), clamp01(mat.base_color.w)}},
+                {"metallicFactor", clamp01(mat.metallic)}, {"roughnessFactor", clamp01(mat.roughness)}};
     json jm = json::object();
     if (!mat.name.empty()) jm["name"] = mat.name;
-    if (int t = texture(mat.base_color_texture); t >= 0) pbr["baseColorTexture"] = {{"index", t}};
-    if (int t = texture(mat.normal_texture); t >= 0) jm["normalTexture"] = {{"index", t}};
-    if (int t = texture(mat.occlusion_texture); t >= 0) jm["occlusionTexture"] = {{"index", t}};
+    if (json t = texture_info(mat.base_color_texture); !t.is_null()) pbr["baseColorTexture"] = t;
+    if (json t = texture_info(mat.metallic_roughness_texture); !t.is_null()) pbr["metallicRoughnessTexture"] = t;
+    if (json t = texture_info(mat.normal_texture); !t.is_null()) {
+      if (mat.normal_scale != 1.f && std::isfinite(mat.normal_scale)) t["scale"] = mat.normal_scale;
+      jm["normalTexture"] = t;
+    }
+    if (json t = texture_info(mat.occlusion_texture); !t.is_null()) {
+      if (mat.occlusion_strength != 1.f) t["strength"] = clamp01(mat.occlusion_strength);
+      jm["occlusionTexture"] = t;
+    }
+    if (json t = texture_info(mat.emissive_texture); !t.is_null()) jm["emissiveTexture"] = t;
+    // emissiveFactor holds at most 1 per channel; more goes into the strength.
+    Vec3f e{std::max(0.f, mat.emissive.x), std::max(0.f, mat.emissive.y), std::max(0.f, mat.emissive.z)};
+    float strength = std::isfinite(mat.emissive_strength) ? std::max(0.f, mat.emissive_strength) : 1.f;
+    if (const float peak = std::max({e.x, e.y, e.z}); peak > 1.f && std::isfinite(peak)) {
+      e = {e.x / peak, e.y / peak, e.z / peak};
+      strength *= peak;
+    }
+    if (!(std::isfinite(e.x) && std::isfinite(e.y) && std::isfinite(e.z))) e = {0.f, 0.f, 0.f};
+    const bool emits = e.x > 0.f || e.y > 0.f || e.z > 0.f;
+    if (emits) jm["emissiveFactor"] = {e.x, e.y, e.z};
+    if (emits && strength != 1.f) {
+      jm["extensions"]["KHR_materials_emissive_strength"] = {{"emissiveStrength", strength}};
+      extensions_used.insert("KHR_materials_emissive_strength");
+    }
+    if (mat.alpha_mode == AlphaMode::mask) {
+      jm["alphaMode"] = "MASK";
+      if (mat.alpha_cutoff != 0.5f) jm["alphaCutoff"] = std::isfinite(mat.alpha_cutoff) ? std::max(0.f, mat.alpha_cutoff) : 0.5f;
+    } else if (mat.alpha_mode == AlphaMode::blend) {
+      jm["alphaMode"] = "BLEND";
+    }
+    if (mat.double_sided) jm["doubleSided"] = true;
+    if (mat.unlit) {
+      jm["extensions"]["KHR_materials_unlit"] = json::object();
+      extensions_used.insert("KHR_materials_unlit");
+    }
     if (mat.bump_texture >= 0) bump_dropped = true;
     jm["pbrMetallicRoughness"] = pbr;
     materials.push_back(jm);
@@ -1301,6 +1546,8 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     doc["textures"] = textures;
     doc["images"] = images;
   }
+  if (!samplers.empty()) doc["samplers"] = samplers;
+  if (!extensions_used.empty()) doc["extensionsUsed"] = json(std::vector<std::string>(extensions_used.begin(), extensions_used.end()));
   while (bin.data.size() % 4) bin.data.push_back(0);
   if (!bin.data.empty()) {
     doc["bufferViews"] = bin.views;
@@ -1317,7 +1564,8 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
     doc["buffers"] = json::array({buffer});  // not {buffer}: compilers disagree whether that is a copy or an array
   }
 
-  std::string text = doc.dump(binary ? -1 : 1);
+  // Names reach here as UTF-8 (readers convert Latin-1); anything still invalid is replaced, not thrown.
+  std::string text = doc.dump(binary ? -1 : 1, ' ', false, json::error_handler_t::replace);
   if (!binary) {
     // Splice the data URIs in at the placeholders (nlohmann would escape-scan megabytes of base64).
     std::vector<std::pair<size_t, size_t>> marks;  // position in text, blob index (JSON keys are sorted)

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/file.hpp"
 #include "io/formats.hpp"
+#include "io/text.hpp"
 
 namespace texforge::io {
 
@@ -73,6 +74,17 @@ Mesh read_mesh(std::string_view bytes, MeshFormat format, const Source& src, Rea
     case MeshFormat::gltf: m = detail::read_gltf(bytes, false, src, r); break;
     case MeshFormat::glb: m = detail::read_gltf(bytes, true, src, r); break;
   }
+  // Names as UTF-8 (Latin-1 converted), so JSON writers never meet invalid bytes.
+  bool converted = false;
+  auto utf8 = [&](std::string& s) {
+    if (detail::is_utf8(s)) return;
+    s = detail::to_utf8(s);
+    converted = true;
+  };
+  for (Material& mat : m.materials) utf8(mat.name);
+  for (Segment& seg : m.segments) utf8(seg.name);
+  for (Texture& t : m.textures) utf8(t.uri);
+  if (converted) r.warnings.push_back(src.name + ": names that are not UTF-8 were read as Latin-1 and converted to UTF-8");
   validate(m, src.name);
   return m;
 }

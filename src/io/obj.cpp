@@ -14,6 +14,7 @@
 #include <array>
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -266,6 +267,20 @@ std::string resolve_file(const fs::path& dir, std::string_view name, bool* found
   return p.string();
 }
 
+// "-clamp on" among a texture statement's options.
+bool clamp_option(std::string_view rest) {
+  for (std::string_view tok = take_token(rest); !tok.empty() && tok[0] == '-'; tok = take_token(rest)) {
+    if (tok == "-clamp") return take_token(rest) == "on";
+  }
+  return false;
+}
+
+// MTL statements kept (with the PBR extension most exporters write): Kd, d/Tr, map_Kd, map_d,
+// norm/map_Kn, map_Bump/bump, map_ao, Pr/map_Pr, Pm/map_Pm, Ke/map_Ke; "-clamp on" becomes a
+// clamping sampler. d < 1 or a map_d makes the material alphaMode BLEND (glTF takes alpha from the
+// base colour texture: a map_d naming another file is not kept). glTF packs roughness (G) and
+// metallic (B) into one texture: map_Pr and map_Pm naming one file become it; a lone map_Pr
+// (greyscale) becomes it too (metallic then comes from Pm times that grey, so Pm 0 stays 0).
 void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable& table, ReadReport& report) {
   const fs::path dir = fs::path(mtl_path).parent_path();
   LineCursor cur(text);
@@ -283,16 +298,24 @@ void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable
     bool found = false;
     std::string resolved = resolve_file(dir, file, &found);
     if (!found) report.warnings.push_back(mtl_path + ": texture file '" + printable(file, 200) + "' not found (" + resolved + ")");
-    auto [it, inserted] = table.texture_by_path.try_emplace(resolved, int32_t(table.m.textures.size()));
+    const bool clamp = clamp_option(rest);
+    auto [it, inserted] = table.texture_by_path.try_emplace(resolved + (clamp ? "\n-clamp" : ""), int32_t(table.m.textures.size()));
     if (inserted) {
       Texture t;
       t.path = std::move(resolved);
       t.uri = std::string(file);
       t.mime_type = image_mime_type(t.uri);
+      if (clamp) t.sampler.wrap_s = t.sampler.wrap_t = 33071;  // CLAMP_TO_EDGE
       table.m.textures.push_back(std::move(t));
     }
     return it->second;
   };
+  struct Pending {  // resolved once the material's statements are all read (any order)
+    int32_t map_d = -1, map_pr = -1, map_pm = -1;
+    bool ke = false;
+    uint64_t line_d = 0, line_pm = 0;
+  };
+  std::map<int32_t, Pending> pending;
   while (cur.next(line)) {
     std::string_view rest = line;
     const std::string_view key = take_token(rest);
@@ -305,6 +328,13 @@ void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable
     }
     if (current < 0) continue;  // statements before the first newmtl have nothing to describe
     Material& mat = table.m.materials[size_t(current)];
+    Pending& pend = pending[current];
+    auto one_float = [&](float& out) {
+      const char* q = rest.data();
+      if (parse_floats(q, rest.data() + rest.size(), &out, 1) == 1 && std::isfinite(out)) return true;
+      warn("bad '" + std::string(key) + "' line");
+      return false;
+    };
     if (key == "Kd") {
       float c[3];
       const char* q = rest.data();
@@ -312,13 +342,44 @@ void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable
       if (n == 3) mat.base_color = {c[0], c[1], c[2], mat.base_color.w};
       else if (n == 1) mat.base_color = {c[0], c[0], c[0], mat.base_color.w};
       else warn("bad 'Kd' line (expected r g b)");
+    } else if (key == "Ke") {
+      float c[3];
+      const char* q = rest.data();
+      const int n = parse_floats(q, rest.data() + rest.size(), c, 3);
+      if (n == 1) c[1] = c[2] = c[0];
+      if ((n == 3 || n == 1) && std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])) {
+        const float peak = std::max({c[0], c[1], c[2], 0.f});
+        const float scale = peak > 1.f ? peak : 1.f;  // glTF: factor <= 1, the rest is strength
+        mat.emissive = {std::max(c[0], 0.f) / scale, std::max(c[1], 0.f) / scale, std::max(c[2], 0.f) / scale};
+        mat.emissive_strength = scale;
+        pend.ke = true;
+      } else {
+        warn("bad 'Ke' line (expected r g b)");
+      }
     } else if (key == "d" || key == "Tr") {
       float a;
-      const char* q = rest.data();
-      if (parse_floats(q, rest.data() + rest.size(), &a, 1) == 1) mat.base_color.w = key == "d" ? a : 1.f - a;
-      else warn("bad '" + std::string(key) + "' line");
+      if (one_float(a)) {
+        mat.base_color.w = std::clamp(key == "d" ? a : 1.f - a, 0.f, 1.f);
+        mat.alpha_mode = mat.base_color.w < 1.f ? AlphaMode::blend : AlphaMode::opaque;
+      }
+    } else if (key == "Pr") {
+      float v;
+      if (one_float(v)) mat.roughness = std::clamp(v, 0.f, 1.f);
+    } else if (key == "Pm") {
+      float v;
+      if (one_float(v)) mat.metallic = std::clamp(v, 0.f, 1.f);
     } else if (iequals(key, "map_Kd")) {
       mat.base_color_texture = texture(rest);
+    } else if (iequals(key, "map_d")) {
+      pend.map_d = texture(rest);
+      pend.line_d = cur.line_number();
+    } else if (iequals(key, "map_Pr")) {
+      pend.map_pr = texture(rest);
+    } else if (iequals(key, "map_Pm")) {
+      pend.map_pm = texture(rest);
+      pend.line_pm = cur.line_number();
+    } else if (iequals(key, "map_Ke")) {
+      mat.emissive_texture = texture(rest);
     } else if (iequals(key, "norm") || iequals(key, "map_Kn")) {
       mat.normal_texture = texture(rest);
     } else if (iequals(key, "map_Bump") || iequals(key, "bump")) {
@@ -332,6 +393,28 @@ void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable
       mat.occlusion_texture = texture(rest);
     }
     // Ka, Ks, Ns, illum, Ni, map_Ks, ... are not part of texforge's material model.
+  }
+  auto same_file = [&](int32_t a, int32_t b) {
+    return a >= 0 && b >= 0 && table.m.textures[size_t(a)].path == table.m.textures[size_t(b)].path;
+  };
+  for (const auto& [index, p] : pending) {
+    Material& mat = table.m.materials[size_t(index)];
+    if (p.map_d >= 0) {
+      mat.alpha_mode = AlphaMode::blend;
+      if (!same_file(p.map_d, mat.base_color_texture)) {
+        report.warnings.push_back(mtl_path + ":" + std::to_string(p.line_d) + ": map_d '" + printable(table.m.textures[size_t(p.map_d)].uri, 200) +
+                                  "' is not the map_Kd image; not kept (alpha comes from the base colour texture)");
+      }
+    }
+    if (p.map_pr >= 0) {
+      mat.metallic_roughness_texture = p.map_pr;
+      if (p.map_pm >= 0 && !same_file(p.map_pr, p.map_pm)) {
+        report.warnings.push_back(mtl_path + ":" + std::to_string(p.line_pm) + ": map_Pm is not the map_Pr image; not kept (glTF packs both in one texture)");
+      }
+    } else if (p.map_pm >= 0) {
+      report.warnings.push_back(mtl_path + ":" + std::to_string(p.line_pm) + ": map_Pm without map_Pr; not kept (glTF packs both in one texture)");
+    }
+    if (mat.emissive_texture >= 0 && !p.ke) mat.emissive = {1.f, 1.f, 1.f};  // map_Ke alone: the map as it is
   }
 }
 
@@ -812,8 +895,10 @@ std::string extension_for(const Texture& t) {
   return "png";
 }
 
-// Where the MTL points for each texture: a file beside the OBJ (embedded data, or a copy when no
-// relative path reaches the source) or a path relative to the OBJ's folder.
+// Where the MTL points for each texture: a file beside the OBJ. Embedded images are written as
+// <stem>_texN.ext; a file on disk already in the output folder (or below it) is referred to as it
+// is; any other file is copied beside the OBJ under its own name, or <stem>_texN.ext when a
+// different file of that name is already there. Textures holding the same image share a file.
 class TextureRefs {
  public:
   TextureRefs(const Mesh& m, const fs::path& out_dir, const std::string& stem, const std::string& path, WriteReport& r)
@@ -823,20 +908,36 @@ class TextureRefs {
     std::string& ref = refs_[size_t(t)];
     if (!ref.empty()) return ref;
     const Texture& tex = m_.textures[size_t(t)];
+    if (!tex.transform.is_identity() && !warned_transform_) {
+      r_.warnings.push_back(path_ + ": MTL cannot store texture transforms (KHR_texture_transform); dropped");
+      warned_transform_ = true;
+    }
     std::error_code ec;
     if (!tex.data.empty()) {
+      for (size_t i = 0; i < size_t(t); ++i)
+        if (!refs_[i].empty() && m_.textures[i].data == tex.data) return ref = refs_[i];
       ref = stem_ + "_tex" + std::to_string(t) + "." + extension_for(tex);
       write_companion(ref, tex.data.data(), tex.data.size());
     } else if (!tex.path.empty() && fs::is_regular_file(tex.path, ec)) {
-      const fs::path abs_out = fs::absolute(out_dir_, ec);
-      const fs::path rel = fs::relative(fs::absolute(tex.path, ec), abs_out, ec);
-      if (!ec && !rel.empty()) {
+      if (auto it = by_path_.find(tex.path); it != by_path_.end()) return ref = it->second;
+      const fs::path abs_out = fs::absolute(out_dir_, ec).lexically_normal();
+      const fs::path rel = fs::absolute(tex.path, ec).lexically_normal().lexically_relative(abs_out);
+      if (!rel.empty() && *rel.begin() != "..") {
         ref = rel.generic_string();
       } else {
         const std::vector<char> bytes = read_file(tex.path);
         ref = fs::path(tex.path).filename().string();
-        write_companion(ref, bytes.data(), bytes.size());
+        const fs::path there = out_dir_ / ref;
+        bool same = false;
+        if (fs::exists(there, ec)) {
+          std::vector<char> old;
+          try { old = read_file(there.string()); } catch (const Error&) {}
+          same = old == bytes;
+          if (!same) ref = stem_ + "_tex" + std::to_string(t) + "." + extension_for(tex);
+        }
+        if (!same) write_companion(ref, bytes.data(), bytes.size());
       }
+      by_path_[tex.path] = ref;
     } else {
       ref = !tex.uri.empty() ? tex.uri : tex.path;
       if (ref.empty()) ref = stem_ + "_tex" + std::to_string(t) + ".png";
@@ -856,36 +957,59 @@ class TextureRefs {
   std::string stem_, path_;
   WriteReport& r_;
   std::vector<std::string> refs_;
+  std::map<std::string, std::string> by_path_;
+  bool warned_transform_ = false;
 };
+
+std::string mtl_float(float v) {
+  char buf[40];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
 
 void write_mtl(const Mesh& m, const std::string& mtl_path, TextureRefs& refs, WriteReport& r) {
   std::string text = "# texforge material library\n";
-  char buf[160];
-  auto map = [&](const char* key, int32_t t) {
+  auto map = [&](const char* key, int32_t t, const char* options = "") {
     if (t < 0 || size_t(t) >= m.textures.size()) return;
     text += key;
     text += ' ';
+    text += options;
+    const Sampler& s = m.textures[size_t(t)].sampler;
+    if (s.wrap_s == 33071 && s.wrap_t == 33071) text += "-clamp on ";
     text += one_line(refs.get(t), "texture.png");
     text += '\n';
   };
+  bool dropped_unlit = false, dropped_sided = false, dropped_mask = false;
   for (const Material& mat : m.materials) {
     text += "\nnewmtl " + one_line(mat.name, "material") + "\n";
     const Vec4f c = mat.base_color;
-    char* p = buf;
-    p = std::to_chars(p, buf + 40, c.x).ptr;
-    *p++ = ' ';
-    p = std::to_chars(p, buf + 80, c.y).ptr;
-    *p++ = ' ';
-    p = std::to_chars(p, buf + 120, c.z).ptr;
-    text += "Kd " + std::string(buf, p) + "\n";
-    if (c.w != 1.f) {
-      p = std::to_chars(buf, buf + 40, c.w).ptr;
-      text += "d " + std::string(buf, p) + "\n";
+    text += "Kd " + mtl_float(c.x) + " " + mtl_float(c.y) + " " + mtl_float(c.z) + "\n";
+    if (c.w != 1.f || mat.alpha_mode == AlphaMode::blend) text += "d " + mtl_float(c.w) + "\n";
+    if (mat.metallic != 0.f || mat.roughness != 1.f || mat.metallic_roughness_texture >= 0) {
+      text += "Pr " + mtl_float(mat.roughness) + "\nPm " + mtl_float(mat.metallic) + "\n";
+    }
+    const Vec3f e = mat.emissive;
+    if (e.x != 0.f || e.y != 0.f || e.z != 0.f) {
+      const float k = mat.emissive_strength;
+      text += "Ke " + mtl_float(e.x * k) + " " + mtl_float(e.y * k) + " " + mtl_float(e.z * k) + "\n";
     }
     map("map_Kd", mat.base_color_texture);
+    if (mat.alpha_mode == AlphaMode::blend) map("map_d", mat.base_color_texture);
     map("norm", mat.normal_texture);
     map("map_Bump", mat.bump_texture);
     map("map_ao", mat.occlusion_texture);
+    map("map_Pr", mat.metallic_roughness_texture, "-imfchan g ");
+    map("map_Pm", mat.metallic_roughness_texture, "-imfchan b ");
+    map("map_Ke", mat.emissive_texture);
+    dropped_unlit |= mat.unlit;
+    dropped_sided |= mat.double_sided;
+    dropped_mask |= mat.alpha_mode == AlphaMode::mask;
+  }
+  if (dropped_unlit || dropped_sided || dropped_mask) {
+    std::string what;
+    if (dropped_unlit) what += "unlit";
+    if (dropped_sided) what += std::string(what.empty() ? "" : ", ") + "doubleSided";
+    if (dropped_mask) what += std::string(what.empty() ? "" : ", ") + "alphaMode MASK";
+    r.warnings.push_back(mtl_path + ": MTL cannot store " + what + "; dropped");
   }
   write_file_atomic(mtl_path, text.data(), text.size());
   r.files_written.push_back(mtl_path);

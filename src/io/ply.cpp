@@ -116,6 +116,9 @@ Header parse_header(std::string_view bytes, const Source& src, ReadReport& repor
 
   Header h;
   bool have_format = false, ended = false;
+  size_t unknown_lines = 0;
+  uint64_t first_unknown_line = 0;
+  std::string first_unknown;
   while (cur.next(line)) {
     std::string_view rest = line;
     const std::string_view key = take_token(rest);
@@ -178,7 +181,17 @@ Header parse_header(std::string_view bytes, const Source& src, ReadReport& repor
       h.elements.back().props.push_back(std::move(p));
       continue;
     }
-    throw fail("unknown header keyword '" + printable(key) + "'");
+    // Not a PLY keyword (Blender 2.4x wrote "Created by Blender ..."): skipped, as other readers do.
+    if (unknown_lines >= 100) throw fail("header has no end_header line (100 lines that are not PLY header keywords)");
+    if (unknown_lines++ == 0) {
+      first_unknown_line = cur.line_number();
+      first_unknown = printable(line, 60);
+    }
+  }
+  if (unknown_lines) {
+    report.warnings.push_back(src.name + ":" + std::to_string(first_unknown_line) + ": header line '" + first_unknown +
+                              "' is not a PLY keyword; skipped" +
+                              (unknown_lines > 1 ? " (and " + std::to_string(unknown_lines - 1) + " more such lines)" : std::string()));
   }
   if (!ended) throw fail("header has no end_header line");
   if (!have_format) throw fail("header has no format line");

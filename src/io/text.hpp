@@ -143,4 +143,10 @@ inline bool next_nonblank_line(LineCursor& cur, std::string_view& line) {
 // non-ASCII bytes written as \xNN, "..." appended when cut.
 std::string printable(std::string_view s, size_t max = 32);
 
+// `s` as valid UTF-8: unchanged when it already is, else read as Latin-1 (ISO 8859-1, each byte one
+// code point) and encoded as UTF-8. Names in OBJ/MTL/PLY/VRML files carry no encoding; old
+// exporters wrote Latin-1, and every JSON writer (info --json, glTF, the viewer) needs UTF-8.
+bool is_utf8(std::string_view s);
+std::string to_utf8(std::string_view s);
+
 }  // namespace texforge::io::detail

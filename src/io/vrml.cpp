@@ -1179,6 +1179,7 @@ int32_t Parser::material_for(int32_t app) {
   if (!a.def.empty()) m.name = std::string(a.def);
   if (mat >= 0 && nodes_[size_t(mat)].kind == Kind::material) {
     m.base_color = materials_[size_t(nodes_[size_t(mat)].aux)].color;
+    if (m.base_color.w < 1.f) m.alpha_mode = AlphaMode::blend;  // transparency > 0
     if (m.name.empty()) m.name = std::string(nodes_[size_t(mat)].def);
   }
   if (tex >= 0 && nodes_[size_t(tex)].kind == Kind::texture) {

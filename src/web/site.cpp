@@ -71,7 +71,7 @@ std::string views_json(const std::vector<io::CameraView>& views, const std::vect
     v["fov"] = t.fov_degrees, v["aspect"] = t.aspect;
     j["views"].push_back(std::move(v));
   }
-  return j.dump(1) + "\n";
+  return j.dump(1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";  // names may not be UTF-8
 }
 
 Site viewer_site(const ViewerPage& page, std::string model_glb, const io::CameraSet& cameras, const SiteOptions& options) {

@@ -362,7 +362,8 @@ TEST(Obj, WriterHandlesTexturesOnDiskEmbeddedAndMissing) {
   const Material& mat = back.materials[0];
   ASSERT_GE(mat.base_color_texture, 0);
   ASSERT_GE(mat.normal_texture, 0);
-  EXPECT_TRUE(fs::equivalent(back.textures[size_t(mat.base_color_texture)].path, src_dir / "albedo.png"));
+  // A texture from another folder is copied beside the OBJ (the output stands on its own).
+  EXPECT_TRUE(fs::equivalent(back.textures[size_t(mat.base_color_texture)].path, out_dir / "albedo.png"));
   EXPECT_EQ(back.textures[size_t(mat.normal_texture)].uri, "out_tex1.png");
   const std::vector<char> bytes = read_file((out_dir / "out_tex1.png").string());
   EXPECT_EQ(bytes.size(), 4u);
