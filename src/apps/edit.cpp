@@ -152,6 +152,8 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
     Texture t;
     t.uri = out.stem().string() + "_texture.png";
     t.mime_type = "image/png";
+    t.sampler = mesh.textures[size_t(ti)].sampler;  // same texture space: keep how it is sampled
+    t.transform = mesh.textures[size_t(ti)].transform;
     if (*fmt == io::MeshFormat::obj) {
       const fs::path png_path = (out.parent_path().empty() ? fs::path(".") : out.parent_path()) / t.uri;
       write_file_atomic(png_path.string(), png.data(), png.size());

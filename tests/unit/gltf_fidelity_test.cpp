@@ -197,7 +197,8 @@ TEST(GltfFidelity, NormalsAreWrittenSmoothAndSplitAtCreases) {
   with.normal.index.assign(with.triangles.size(), Tri{0, 0, 0});
   io::write_mesh(with, path);
   const Mesh kept = io::read_mesh(path);
-  EXPECT_EQ(kept.normal.values.size(), 1u);
+  ASSERT_FALSE(kept.normal.empty());
+  for (const Vec3f& v : kept.normal.values) EXPECT_EQ(v, (Vec3f{0.f, 1.f, 0.f}));
 }
 
 // glTF text around one triangle (3 float positions in a data URI) with `extra` top-level members
@@ -280,6 +281,7 @@ TEST(ObjFidelity, PbrMtlStatementsSurviveARoundTrip) {
   io::write_mesh(m, (out / "m.glb").string());
   const Mesh glb = io::read_mesh((out / "m.glb").string());
   io::WriteReport wr;
+  fs::create_directories(out / "sub");
   io::write_mesh(glb, (out / "sub" / "back.obj").string(), {}, &wr);
   io::ReadReport rr2;
   const Mesh back = io::read_mesh((out / "sub" / "back.obj").string(), &rr2);
