@@ -298,15 +298,18 @@ void parse_mtl(std::string_view text, const std::string& mtl_path, MaterialTable
     bool found = false;
     std::string resolved = resolve_file(dir, file, &found);
     if (!found) report.warnings.push_back(mtl_path + ": texture file '" + printable(file, 200) + "' not found (" + resolved + ")");
-    const bool clamp = clamp_option(rest);
-    auto [it, inserted] = table.texture_by_path.try_emplace(resolved + (clamp ? "\n-clamp" : ""), int32_t(table.m.textures.size()));
+    // One texture per file (a file used with and without -clamp is clamped: MTL has no better answer).
+    auto [it, inserted] = table.texture_by_path.try_emplace(resolved, int32_t(table.m.textures.size()));
     if (inserted) {
       Texture t;
       t.path = std::move(resolved);
       t.uri = std::string(file);
       t.mime_type = image_mime_type(t.uri);
-      if (clamp) t.sampler.wrap_s = t.sampler.wrap_t = 33071;  // CLAMP_TO_EDGE
       table.m.textures.push_back(std::move(t));
+    }
+    if (clamp_option(rest)) {
+      Sampler& s = table.m.textures[size_t(it->second)].sampler;
+      s.wrap_s = s.wrap_t = 33071;  // CLAMP_TO_EDGE
     }
     return it->second;
   };
