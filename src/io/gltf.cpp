@@ -449,6 +449,9 @@ class AccessorReader {
     if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) throw fail(index, std::string(what) + " cannot be unsigned int");
     std::vector<float> out;
     Span s = span(a, index, size_t(csize) * size_t(components));
+    if (a.bufferView < 0 && !a.sparse.isSparse && std::string_view(what) == "POSITION") {
+      throw fail(index, "POSITION has no buffer view (nor sparse values): every vertex would be at the origin");
+    }
     out.resize(a.count * size_t(components), 0.f);
     if (s.base) {
       for (size_t i = 0; i < a.count; ++i) decode(s.base + i * s.stride, a.componentType, a.normalized, components, &out[i * size_t(components)]);
@@ -500,9 +503,6 @@ class AccessorReader {
         break;
       default:
         throw fail(index, "componentType " + std::to_string(a.componentType) + " is not a glTF component type (5120-5123, 5125, 5126)");
-    }
-    if (a.bufferView < 0 && !a.sparse.isSparse && std::string_view(what) == "POSITION") {
-      throw fail(index, "POSITION has no buffer view (nor sparse values): every vertex would be at the origin");
     }
     return a;
   }
