@@ -1072,12 +1072,35 @@ class Reader {
       attr.index = corner_;
     };
     corner(mesh_.uv, uv_, any_uv_, missing_uv_, "TEXCOORD_0");
+    weld_uvs();
     corner(mesh_.normal, normal_, any_normal_, missing_normal_, "NORMAL");
     corner(mesh_.tangent, tangent_, any_tangent_, missing_tangent_, "TANGENT");
     if (any_color_) mesh_.colors = std::move(colors_);
     if (mesh_.triangles.empty()) {
       mesh_.face_segment.clear();
     }
+  }
+
+  // glTF vertices split where any attribute differs (a normal crease): corners that share a
+  // texforge position and a bit-equal uv share one uv value, so uv charts follow the uvs only.
+  void weld_uvs() {
+    if (mesh_.uv.empty()) return;
+    KeyIndex<WordKey<3>, WordKeyHash> ids;
+    ids.reserve(mesh_.uv.values.size());
+    for (size_t f = 0; f < mesh_.triangles.size(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const Vec2f t = mesh_.uv.values[mesh_.uv.index[f][c]];
+        bool added;
+        mesh_.uv.index[f][c] = ids.insert(WordKey<3>{{mesh_.triangles[f][c], float_bits(t.x), float_bits(t.y)}}, added);
+      }
+    std::vector<Vec2f> values(ids.keys.size());
+    for (size_t i = 0; i < values.size(); ++i) {
+      float x, y;
+      std::memcpy(&x, &ids.keys[i].i[1], 4);
+      std::memcpy(&y, &ids.keys[i].i[2], 4);
+      values[i] = {x, y};
+    }
+    mesh_.uv.values = std::move(values);
   }
 
   const tinygltf::Model& model_;

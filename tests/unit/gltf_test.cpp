@@ -319,7 +319,7 @@ TEST(Gltf, BoxTexturedVariantsAgree) {
   for (const Mesh* m : {&a, &b, &c}) {
     EXPECT_EQ(m->triangles.size(), 12u);
     EXPECT_EQ(m->positions.size(), 8u);    // 24 glTF vertices welded to the cube's 8 corners
-    EXPECT_EQ(m->uv.values.size(), 24u);   // per glTF vertex
+    EXPECT_EQ(m->uv.values.size(), 21u);   // 24 glTF vertices; corners with equal position and uv share one
     EXPECT_EQ(m->normal.values.size(), 24u);
     ASSERT_EQ(m->materials.size(), 1u);
     EXPECT_EQ(m->materials[0].base_color_texture, 0);
