@@ -76,7 +76,7 @@ std::string views_json(const std::vector<io::CameraView>& views, const std::vect
     if (c.k1 != 0 || c.k2 != 0 || c.p1 != 0 || c.p2 != 0 || c.k3 != 0) v["dist"] = {c.k1, c.k2, c.p1, c.p2, c.k3};
     j["views"].push_back(std::move(v));
   }
-  return j.dump(1) + "\n";
+  return j.dump(1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";  // names may not be UTF-8
 }
 
 Site viewer_site(const ViewerPage& page, std::string model_glb, const io::CameraSet& cameras, const SiteOptions& options) {
