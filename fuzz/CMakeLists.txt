@@ -1,5 +1,5 @@
 # libFuzzer targets, one per mesh reader, one per camera file parser, one for image decoding,
-# landmarks, per-vertex value files and HTTP requests. Built only with
+# landmarks, per-vertex value files, HTTP requests and texforge optimize's GLB transform. Built only with
 # -DTEXFORGE_FUZZ=ON and clang; the top-level CMakeLists already compiles all code with
 # -fsanitize=fuzzer-no-link,address,undefined. Run them through scripts/fuzz.
 set(TEXFORGE_FUZZ_FORMATS obj ply off stl vrml gltf glb)
@@ -40,5 +40,10 @@ add_executable(fuzz_http fuzz_http.cpp)
 target_link_libraries(fuzz_http PRIVATE texforge_web)
 target_link_options(fuzz_http PRIVATE -fsanitize=fuzzer)
 list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_http)
+
+add_executable(fuzz_optimize fuzz_optimize.cpp)
+target_link_libraries(fuzz_optimize PRIVATE texforge_optimize)
+target_link_options(fuzz_optimize PRIVATE -fsanitize=fuzzer)
+list(APPEND TEXFORGE_FUZZ_TARGETS fuzz_optimize)
 
 add_custom_target(fuzz_all DEPENDS ${TEXFORGE_FUZZ_TARGETS})
