@@ -220,10 +220,9 @@ Accessor accessor_layout(const Document& d, size_t a) {
   if (cs == 0 || r.components == 0) throw Error(d.name, where + " has an invalid componentType or type");
   if (r.components > 4) throw Error(d.name, where + " is a matrix");
   r.element_size = cs * size_t(r.components);
-  const json& bv = d.j["bufferViews"][r.view];
-  r.stride = bv.value("byteStride", size_t(0));
+  const std::span<const uint8_t> bytes = view_bytes(d, r.view);  // checks that the view exists
+  r.stride = d.j.at("bufferViews").at(r.view).value("byteStride", size_t(0));
   if (r.stride == 0) r.stride = r.element_size;
-  const std::span<const uint8_t> bytes = view_bytes(d, r.view);
   if (r.count > 0 && (r.offset > bytes.size() || (r.count - 1) > (bytes.size() - r.offset) / r.stride ||
                       (r.count - 1) * r.stride + r.element_size > bytes.size() - r.offset))
     throw Error(d.name, where + " runs past the end of its bufferView");

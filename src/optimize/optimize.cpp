@@ -1005,8 +1005,8 @@ class Optimizer {
 
 }  // namespace
 
-std::vector<uint8_t> optimize_gltf(std::span<const uint8_t> bytes, bool binary, const std::string& name, const std::string& dir,
-                                   const OptimizeOptions& o, OptimizeReport* report) {
+static std::vector<uint8_t> optimize_gltf_impl(std::span<const uint8_t> bytes, bool binary, const std::string& name, const std::string& dir,
+                                               const OptimizeOptions& o, OptimizeReport* report) {
   if (o.position_bits < 1 || o.position_bits > 16) throw Error("--position-bits must be in 1..16");
   if (o.normal_bits < 2 || o.normal_bits > 8) throw Error("--normal-bits must be in 2..8");
   if (o.texture_quality < 1 || o.texture_quality > 100) throw Error("--texture-quality must be in 1..100");
@@ -1022,6 +1022,17 @@ std::vector<uint8_t> optimize_gltf(std::span<const uint8_t> bytes, bool binary, 
   std::vector<uint8_t> out = opt.run();
   r.bytes_before = bytes.size();
   return out;
+}
+
+// A glTF whose JSON has the wrong types where the transform reads it (a string for a number, an
+// object for an array) is malformed input: one line naming the file, never a library exception.
+std::vector<uint8_t> optimize_gltf(std::span<const uint8_t> bytes, bool binary, const std::string& name, const std::string& dir,
+                                   const OptimizeOptions& o, OptimizeReport* report) {
+  try {
+    return optimize_gltf_impl(bytes, binary, name, dir, o, report);
+  } catch (const json::exception& e) {
+    throw Error(name, std::string("malformed glTF JSON: ") + e.what());
+  }
 }
 
 }  // namespace texforge::optimize
