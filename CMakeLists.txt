@@ -13,6 +13,11 @@ option(TEXFORGE_TESTS "Build the GoogleTest suite" ON)
 option(TEXFORGE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(TEXFORGE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(TEXFORGE_BENCH "Build benchmarks against peer libraries (bench/)" OFF)
+# The Python module (python/) links the static modules into a shared object, so they are built
+# position-independent; the sanitizer and fuzz trees, which build no module, are not.
+if(NOT TEXFORGE_SANITIZE AND NOT TEXFORGE_FUZZ)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -27,6 +27,10 @@ struct GlobalOptions {
 
 using Run = std::function<int()>;
 
+// The whole command line (argv[0] is the program name): parses, runs the subcommand, and returns
+// the exit code (0 ok, 1 error, 2 usage). Errors and warnings go to stderr. apps/cli.cpp.
+int run_cli(int argc, const char* const* argv);
+
 Run add_info(CLI::App& app, const GlobalOptions& g);
 Run add_convert(CLI::App& app, const GlobalOptions& g);
 Run add_unwrap(CLI::App& app, const GlobalOptions& g);
