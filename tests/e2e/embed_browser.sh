@@ -3,20 +3,7 @@
 # headless Chromium (tests/e2e/embed_browser.mjs: lazy loading, poster first, progress bar, the
 # model, keyboard, presentation mode, file://). Spot (5.8k triangles) with 4 stand-in photos.
 # Skips (77) without node, playwright-core (npm ci) or /usr/bin/chromium, except under CI.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
-chromium="${CHROMIUM:-/usr/bin/chromium}"
-missing=""
-command -v node >/dev/null || missing="node"
-[ -d "$src/node_modules/playwright-core" ] || missing="$missing playwright-core (npm ci)"
-[ -x "$chromium" ] || missing="$missing $chromium (apt-get install chromium)"
-if [ -n "$missing" ]; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: missing$missing"; exit 1; fi
-  echo "SKIP: missing $missing"; exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/browser.sh"
 fail=0
 ok() { echo "ok   $*"; }
 bad() { echo "FAIL $*"; fail=1; }

@@ -6,23 +6,9 @@
 # message, and Save writes a GLB the Khronos validator accepts plus a landmarks JSON that
 # `texforge texture --image --landmarks` accepts.
 # Skips (77) without node, playwright-core (npm ci) or /usr/bin/chromium, except under CI.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
-chromium="${CHROMIUM:-/usr/bin/chromium}"
-missing=""
-command -v node >/dev/null || missing="node"
-[ -d "$src/node_modules/playwright-core" ] || missing="$missing playwright-core (npm ci)"
-[ -d "$src/node_modules/gltf-validator" ] || missing="$missing gltf-validator (npm ci)"
-[ -x "$chromium" ] || missing="$missing $chromium (apt-get install chromium)"
-if [ -n "$missing" ]; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: missing$missing"; exit 1; fi
-  echo "SKIP: missing $missing"; exit 77
-fi
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/browser.sh" gltf-validator
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
 fail=0
 "$TEXFORGE" map --help >"$tmp/help" 2>&1 && grep -q -- "--projection" "$tmp/help" && grep -q -- "--no-browser" "$tmp/help" &&
   echo "ok   map --help" || { echo "FAIL map --help: $(cat "$tmp/help")"; fail=1; }

@@ -3,20 +3,7 @@
 # turntable of photographed views: renderings by `texforge render` (with masks, so the 3D/photo
 # alignment is checked too) when it exists, stand-in pictures (viewer_photos.mjs) otherwise.
 # Skips (77) without node, playwright-core (npm ci) or /usr/bin/chromium, except under CI.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
-chromium="${CHROMIUM:-/usr/bin/chromium}"
-missing=""
-command -v node >/dev/null || missing="node"
-[ -d "$src/node_modules/playwright-core" ] || missing="$missing playwright-core (npm ci)"
-[ -x "$chromium" ] || missing="$missing $chromium (apt-get install chromium)"
-if [ -n "$missing" ]; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: missing$missing"; exit 1; fi
-  echo "SKIP: missing $missing"; exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/browser.sh"
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert spot"; exit 1; }
 if "$TEXFORGE" render --help 2>/dev/null | grep -q -- --turntable; then
   "$TEXFORGE" render "$tmp/spot.glb" --turntable 8 --frames "$tmp/photos" --size 480x360 -q ||

@@ -4,21 +4,8 @@
 # PSNR at each photographed camera before/after, one background, --ui/--start-view, the panel, and
 # presentation mode under strong radial lens distortion (silhouette IoU >= 0.99).
 # Skips (77) without node, playwright-core (npm ci) or /usr/bin/chromium, except under CI.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
-chromium="${CHROMIUM:-/usr/bin/chromium}"
-missing=""
-command -v node >/dev/null || missing="node"
-[ -d "$src/node_modules/playwright-core" ] || missing="$missing playwright-core (npm ci)"
-[ -x "$chromium" ] || missing="$missing $chromium (apt-get install chromium)"
-if [ -n "$missing" ]; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: missing$missing"; exit 1; fi
-  echo "SKIP: missing $missing"; exit 77
-fi
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/browser.sh"
 "$TEXFORGE" render --help 2>/dev/null | grep -q -- --frames || { echo "SKIP: texforge render --frames not built"; exit 77; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert spot"; exit 1; }
 "$TEXFORGE" render "$tmp/spot.glb" --turntable 4 --elevation 15 --size 320x240 --background 0,0,0 --frames "$tmp/tt" -q &&
   "$TEXFORGE" render "$tmp/spot.glb" --turntable 3 --elevation 15 --view 0,15,0.8 --fov 60 --size 400x300 --background 0,0,0 \
