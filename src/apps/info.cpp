@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <tbb/parallel_invoke.h>
 
 #include "apps/commands.hpp"
 #include "io/io.hpp"
@@ -13,9 +14,15 @@ namespace texforge::cli {
 namespace {
 
 nlohmann::ordered_json describe(const std::string& path, const Mesh& m, const io::ReadReport& report) {
-  const Topology topo = build_topology(m);
-  const std::vector<ComponentStats> comps = component_stats(topo);
-  const FaceDefects defects = face_defects(m);
+  Topology topo;
+  std::vector<ComponentStats> comps;
+  FaceDefects defects;
+  tbb::parallel_invoke(
+      [&] {
+        topo = build_topology(m);
+        comps = component_stats(topo);
+      },
+      [&] { defects = face_defects(m); });
 
   nlohmann::ordered_json j;
   j["vertices"] = m.positions.size();

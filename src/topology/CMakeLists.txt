@@ -1,1 +1,1 @@
-texforge_module(topology DEPENDS core)
+texforge_module(topology DEPENDS core PRIVATE_LIBS TBB::tbb)

@@ -1,7 +1,12 @@
 #include "topology/topology.hpp"
 
+#include "core/error.hpp"
+
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <numeric>
+#include <utility>
 #include <unordered_map>
 
 namespace texforge {
@@ -25,31 +30,51 @@ inline uint32_t next_in_face(uint32_t h) { return h - h % 3 + (h + 1) % 3; }
 inline uint32_t prev_in_face(uint32_t h) { return h - h % 3 + (h + 2) % 3; }
 
 void build_edges(Topology& t, const std::vector<Tri>& tris) {
-  // Sort half-edges by their undirected key: linear memory, no hash map, deterministic ids.
+  // Half-edges grouped by their undirected key (a, b), a < b, in (a, b, half-edge) order:
+  // deterministic ids without a hash map. A counting sort by a (buckets are vertex one-rings,
+  // a few entries each) then a sort of each small bucket by (b, h) packed in one uint64: linear
+  // and cache-friendly, where one indirect comparison sort of all 3F half-edges was ~5x slower.
   const size_t nh = tris.size() * 3;
-  std::vector<uint64_t> keys(nh);
+  if (nh >= (size_t(1) << 31)) throw Error("mesh", "more than 715 million triangles: too many for the topology report");
+  auto ends = [&](size_t h) {
+    const uint32_t u = tris[h / 3][h % 3], v = tris[h / 3][(h + 1) % 3];
+    return std::pair{std::min(u, v), std::max(u, v)};
+  };
+  std::vector<uint32_t> start(size_t(t.vertex_count) + 1, 0);
   for (size_t h = 0; h < nh; ++h) {
-    const uint32_t a = tris[h / 3][h % 3], b = tris[h / 3][(h + 1) % 3];
-    keys[h] = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+    const auto [a, b] = ends(h);
+    if (a != b) ++start[a + 1];  // a half-edge between equal vertices (degenerate face) is no edge
   }
-  std::vector<uint32_t> order(nh);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return keys[x] < keys[y] || (keys[x] == keys[y] && x < y); });
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<uint64_t> bucket(start.back());  // (b << 32) | (h << 1) | direction, grouped by a
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (size_t h = 0; h < nh; ++h) {
+      const auto [a, b] = ends(h);
+      // the half-edge's direction (a -> b or b -> a) in the lowest bit: a manifold edge's two
+      // half-edges must run opposite ways, known here without reading the faces again
+      if (a != b) bucket[fill[a]++] = (uint64_t(b) << 32) | (uint64_t(h) << 1) | (tris[h / 3][h % 3] != a);
+    }
+  }
 
   t.corner_edge.assign(nh, kNone);
   t.opposite.assign(nh, kNone);
-  for (size_t i = 0; i < nh;) {
-    size_t j = i;
-    while (j < nh && keys[order[j]] == keys[order[i]]) ++j;
-    const uint32_t a = uint32_t(keys[order[i]] >> 32), b = uint32_t(keys[order[i]]);
-    if (a != b) {  // a half-edge between equal vertices (degenerate face) is no edge
+  t.edges.reserve(bucket.size() / 2 + 1);
+  t.edge_faces.reserve(bucket.size() / 2 + 1);
+  for (uint32_t a = 0; a < t.vertex_count; ++a) {
+    const auto first = bucket.begin() + start[a], last = bucket.begin() + start[a + 1];
+    std::sort(first, last);
+    for (auto i = first; i != last;) {
+      const uint32_t b = uint32_t(*i >> 32);
+      auto j = i;
+      while (j != last && uint32_t(*j >> 32) == b) ++j;
       const uint32_t e = uint32_t(t.edges.size());
       t.edges.push_back({a, b});
       t.edge_faces.push_back(uint32_t(j - i));
-      for (size_t k = i; k < j; ++k) t.corner_edge[order[k]] = e;
+      for (auto k = i; k != j; ++k) t.corner_edge[uint32_t(*k) >> 1] = e;
       if (j - i == 2) {
-        const uint32_t h0 = order[i], h1 = order[i + 1];
-        if (tris[h0 / 3][h0 % 3] != tris[h1 / 3][h1 % 3]) {
+        const uint32_t h0 = uint32_t(*i) >> 1, h1 = uint32_t(*(i + 1)) >> 1;
+        if ((*i & 1) != (*(i + 1) & 1)) {
           t.opposite[h0] = h1;
           t.opposite[h1] = h0;
         } else {
@@ -58,8 +83,8 @@ void build_edges(Topology& t, const std::vector<Tri>& tris) {
       } else if (j - i > 2) {
         t.nonmanifold_edges.push_back(e);
       }
+      i = j;
     }
-    i = j;
   }
 }
 
@@ -98,28 +123,31 @@ void build_components(Topology& t, const std::vector<Tri>& tris) {
 
 void build_nonmanifold_vertices(Topology& t, const std::vector<Tri>& tris) {
   // A vertex is manifold when its faces form one fan: connected through manifold edges at v.
-  std::vector<uint32_t> local;
-  for (uint32_t v = 0; v < t.vertex_count; ++v) {
-    const uint32_t b = t.vertex_face_offsets[v], e = t.vertex_face_offsets[v + 1];
-    if (e - b <= 1) continue;
-    DisjointSets fans(e - b);
-    for (uint32_t i = b; i < e; ++i) {
-      const uint32_t f = t.vertex_faces[i];
-      for (int c = 0; c < 3; ++c) {
-        const uint32_t h = 3 * f + c;
-        const uint32_t o = t.opposite[h];
-        if (o == kNone) continue;
-        const Tri& tri = tris[f];
-        if (tri[c] != v && tri[(c + 1) % 3] != v) continue;  // edge not incident to v
-        const uint32_t g = o / 3;
-        const auto it = std::lower_bound(t.vertex_faces.begin() + b, t.vertex_faces.begin() + e, g);
-        if (it != t.vertex_faces.begin() + e && *it == g) fans.unite(i - b, uint32_t(it - t.vertex_faces.begin()) - b);
-      }
-    }
-    uint32_t roots = 0;
-    for (uint32_t i = 0; i < e - b; ++i) roots += fans.find(i) == i;
-    if (roots > 1) t.nonmanifold_vertices.push_back(v);
+  // One union-find over all corners (corner 3f+c is face f at vertex tris[f][c]), walked in
+  // half-edge order: a manifold edge joins the corners of its two faces at each of its ends, and
+  // the corners of one face at the same vertex (a degenerate face) are one. Each vertex then has
+  // as many fans as distinct roots among its corners.
+  const uint32_t nh = uint32_t(tris.size() * 3);
+  DisjointSets corners(nh);
+  for (uint32_t h = 0; h < nh; ++h) {
+    const uint32_t f = h / 3;
+    const Tri& tri = tris[f];
+    const uint32_t c = h % 3, c1 = (c + 1) % 3;
+    if (tri[c] == tri[c1]) corners.unite(h, 3 * f + c1);
+    const uint32_t o = t.opposite[h];
+    if (o == kNone || o < h) continue;
+    // h runs tail -> head in f, o runs head -> tail in g: tail is o's end corner, head its start.
+    corners.unite(h, next_in_face(o));
+    corners.unite(next_in_face(h), o);
   }
+  std::vector<uint8_t> fans(t.vertex_count, 0);
+  for (uint32_t h = 0; h < nh; ++h)
+    if (corners.find(h) == h) {
+      uint8_t& n = fans[tris[h / 3][h % 3]];
+      if (n < 2) ++n;
+    }
+  for (uint32_t v = 0; v < t.vertex_count; ++v)
+    if (fans[v] > 1) t.nonmanifold_vertices.push_back(v);
 }
 
 void build_boundary_loops(Topology& t, const std::vector<Tri>& tris) {
@@ -129,7 +157,9 @@ void build_boundary_loops(Topology& t, const std::vector<Tri>& tris) {
   // (exact for manifold vertices); where the fan is broken (non-manifold or misoriented), any
   // unused boundary edge at that vertex continues the loop.
   const size_t nh = tris.size() * 3;
-  auto is_boundary = [&](uint32_t h) { return t.corner_edge[h] != kNone && t.edge_faces[t.corner_edge[h]] == 1; };
+  auto is_boundary = [&](uint32_t h) {  // opposite first: it is read in order, edge_faces is not
+    return t.opposite[h] == kNone && t.corner_edge[h] != kNone && t.edge_faces[t.corner_edge[h]] == 1;
+  };
   auto tail = [&](uint32_t h) { return tris[h / 3][h % 3]; };
   auto head = [&](uint32_t h) { return tris[h / 3][(h % 3 + 1) % 3]; };
   std::unordered_multimap<uint32_t, uint32_t> at_vertex;  // vertex -> boundary half-edges touching it
@@ -177,11 +207,13 @@ Topology build_topology(const std::vector<Tri>& tris, uint32_t vertex_count) {
   Topology t;
   t.vertex_count = vertex_count;
   t.face_count = uint32_t(tris.size());
-  build_edges(t, tris);
-  build_vertex_faces(t, tris);
-  build_components(t, tris);
-  build_nonmanifold_vertices(t, tris);
-  build_boundary_loops(t, tris);
+  // Two independent halves at a time (each pass is bound by memory access, not arithmetic).
+  tbb::parallel_invoke([&] { build_edges(t, tris); },
+                       [&] {
+                         build_vertex_faces(t, tris);
+                         build_components(t, tris);
+                       });
+  tbb::parallel_invoke([&] { build_nonmanifold_vertices(t, tris); }, [&] { build_boundary_loops(t, tris); });
   return t;
 }
 
@@ -266,16 +298,33 @@ uint32_t unreferenced_vertex_count(const Topology& t) {
 }
 
 FaceDefects face_defects(const Mesh& m) {
+  // Duplicates: each face's sorted vertex triple (x, y, z), grouped by x with a counting sort,
+  // then each small group sorted by (y, z): linear, where one sort of all triples is not.
   FaceDefects d;
-  std::vector<std::array<uint32_t, 3>> sorted(m.triangles.size());
+  const size_t nv = m.positions.size();
+  std::vector<uint32_t> start(nv + 1, 0);
   for (size_t f = 0; f < m.triangles.size(); ++f) {
     Tri t = m.triangles[f];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || triangle_area(m, f) == 0.0) ++d.degenerate;
-    std::sort(t.begin(), t.end());
-    sorted[f] = t;
+    ++start[std::min({t[0], t[1], t[2]}) + 1];
   }
-  std::sort(sorted.begin(), sorted.end());
-  for (size_t i = 1; i < sorted.size(); ++i) d.duplicate += sorted[i] == sorted[i - 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<uint64_t> rest(m.triangles.size());  // (y << 32) | z of each face, grouped by x
+  for (const Tri& t : m.triangles) {
+    Tri s = t;
+    std::sort(s.begin(), s.end());
+    rest[start[s[0]]++] = (uint64_t(s[1]) << 32) | s[2];
+  }
+  // start[x] is now the end of group x (and start[x - 1] its beginning).
+  size_t begin = 0;
+  for (size_t x = 0; x < nv; ++x) {
+    const size_t end = start[x];
+    if (end - begin > 1) {
+      std::sort(rest.begin() + begin, rest.begin() + end);
+      for (size_t i = begin + 1; i < end; ++i) d.duplicate += rest[i] == rest[i - 1];
+    }
+    begin = end;
+  }
   return d;
 }
 

@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
+#include <random>
+#include <set>
+
 #include "core/mesh.hpp"
 #include "test_util.hpp"
 #include "topology/topology.hpp"
@@ -142,6 +147,82 @@ TEST(Topology, UvChartsFollowSeams) {
   EXPECT_EQ(uv_chart_count(m, build_topology(m)), 1u);
   m.uv.index[1] = {4, 2, 3};  // a seam along the shared edge 0-2
   EXPECT_EQ(uv_chart_count(m, build_topology(m)), 2u);
+}
+
+// The linear-time passes (counting-sorted edges, corner union-find for fans, grouped duplicate
+// search) against the plain definitions, on random soups with degenerate, duplicate, misoriented
+// and non-manifold faces.
+TEST(Topology, MatchesTheDefinitionsOnRandomSoups) {
+  std::mt19937 rng(7);
+  for (int round = 0; round < 30; ++round) {
+    Mesh m;
+    const uint32_t nv = 4 + rng() % 12;
+    for (uint32_t v = 0; v < nv; ++v) m.positions.push_back({float(rng() % 5), float(rng() % 5), float(rng() % 5)});
+    const uint32_t nf = 1 + rng() % 40;
+    for (uint32_t f = 0; f < nf; ++f) m.triangles.push_back({uint32_t(rng() % nv), uint32_t(rng() % nv), uint32_t(rng() % nv)});
+    const Topology t = build_topology(m);
+
+    // Edges: undirected pairs of distinct vertices, sorted, with their half-edges in order.
+    std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> edges;
+    for (uint32_t h = 0; h < 3 * nf; ++h) {
+      const uint32_t u = m.triangles[h / 3][h % 3], v = m.triangles[h / 3][(h + 1) % 3];
+      if (u != v) edges[{std::min(u, v), std::max(u, v)}].push_back(h);
+    }
+    ASSERT_EQ(t.edges.size(), edges.size());
+    std::vector<uint32_t> opposite(3 * nf, kNone), nonmanifold, misoriented;
+    uint32_t e = 0;
+    for (const auto& [key, hs] : edges) {
+      EXPECT_EQ(t.edges[e][0], key.first);
+      EXPECT_EQ(t.edges[e][1], key.second);
+      EXPECT_EQ(t.edge_faces[e], hs.size());
+      for (uint32_t h : hs) EXPECT_EQ(t.corner_edge[h], e);
+      if (hs.size() == 2) {
+        if (m.triangles[hs[0] / 3][hs[0] % 3] != m.triangles[hs[1] / 3][hs[1] % 3]) {
+          opposite[hs[0]] = hs[1];
+          opposite[hs[1]] = hs[0];
+        } else {
+          misoriented.push_back(e);
+        }
+      } else if (hs.size() > 2) {
+        nonmanifold.push_back(e);
+      }
+      ++e;
+    }
+    EXPECT_EQ(t.opposite, opposite);
+    EXPECT_EQ(t.nonmanifold_edges, nonmanifold);
+    EXPECT_EQ(t.misoriented_edges, misoriented);
+
+    // Fans: faces at v joined through manifold edges incident to v, by a flood fill.
+    std::vector<uint32_t> fan_vertices;
+    for (uint32_t v = 0; v < nv; ++v) {
+      std::vector<uint32_t> faces;
+      for (uint32_t f = 0; f < nf; ++f)
+        if (std::count(m.triangles[f].begin(), m.triangles[f].end(), v)) faces.push_back(f);
+      if (faces.empty()) continue;
+      std::set<uint32_t> seen{faces[0]};
+      std::vector<uint32_t> stack{faces[0]};
+      while (!stack.empty()) {
+        const uint32_t f = stack.back();
+        stack.pop_back();
+        for (uint32_t c = 0; c < 3; ++c) {
+          const uint32_t h = 3 * f + c;
+          if (opposite[h] == kNone || (m.triangles[f][c] != v && m.triangles[f][(c + 1) % 3] != v)) continue;
+          if (seen.insert(opposite[h] / 3).second) stack.push_back(opposite[h] / 3);
+        }
+      }
+      if (seen.size() < faces.size()) fan_vertices.push_back(v);
+    }
+    EXPECT_EQ(t.nonmanifold_vertices, fan_vertices) << "round " << round;
+
+    // Duplicates: faces whose vertex set an earlier face has.
+    std::set<std::array<uint32_t, 3>> sets;
+    uint32_t duplicates = 0;
+    for (Tri tri : m.triangles) {
+      std::sort(tri.begin(), tri.end());
+      duplicates += !sets.insert(tri).second;
+    }
+    EXPECT_EQ(face_defects(m).duplicate, duplicates);
+  }
 }
 
 }  // namespace
