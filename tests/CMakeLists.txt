@@ -24,3 +24,10 @@ foreach(script IN LISTS e2e_scripts)
     SKIP_RETURN_CODE 77
     ENVIRONMENT "TEXFORGE=$<TARGET_FILE:texforge>;TEXFORGE_SOURCE_DIR=${PROJECT_SOURCE_DIR};TEXFORGE_SHARED_DATA=${TEXFORGE_SHARED_DATA}")
 endforeach()
+
+# The Python module's pytest suite (tests/python; docs/python.md): skips (77) when the module was
+# not built (TEXFORGE_PYTHON off, e.g. the sanitizer tree) or pytest is missing.
+add_test(NAME python.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/run.sh)
+set_tests_properties(python.module PROPERTIES
+  SKIP_RETURN_CODE 77
+  ENVIRONMENT "TEXFORGE=$<TARGET_FILE:texforge>;TEXFORGE_PYTHONPATH=${PROJECT_BINARY_DIR}/python;TEXFORGE_SOURCE_DIR=${PROJECT_SOURCE_DIR};TEXFORGE_SHARED_DATA=${TEXFORGE_SHARED_DATA}")

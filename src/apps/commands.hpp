@@ -77,4 +77,29 @@ void write_output_mesh(const Mesh& mesh, const std::string& path, const io::Writ
 // stderr what to open otherwise. `command` names the subcommand in that message.
 void open_browser(const std::string& url, const char* command);
 
+// In-process callers (the Python module, python/): while a ProgressOverride lives on a thread,
+// progress_bar() called on that thread returns its callback instead of the terminal bar.
+class ProgressOverride {
+ public:
+  explicit ProgressOverride(ProgressCallback callback);
+  ~ProgressOverride();
+  ProgressOverride(const ProgressOverride&) = delete;
+  ProgressOverride& operator=(const ProgressOverride&) = delete;
+
+ private:
+  ProgressCallback previous_;
+};
+
+// texforge info --json's report of a mesh; `path` names it (format null when the name has no
+// mesh extension, e.g. an in-memory mesh). apps/info.cpp.
+nlohmann::ordered_json describe_mesh(const std::string& path, const Mesh& mesh, const io::ReadReport& report);
+
+// texforge unwrap on an in-memory mesh (the Python module): `args` are the command's options as
+// on its command line, without INPUT, -o and --web (e.g. {"--max-angle", "30"}), parsed by the
+// same CLI11 definition (names, defaults, checks, errors); returns the --report JSON without
+// "input"/"output". keep_charts keeps mesh.face_chart (the CLI clears it: no format stores it).
+nlohmann::ordered_json unwrap_in_memory(Mesh& mesh, const std::vector<std::string>& args, bool keep_charts);
+// texforge stats --json on an in-memory mesh ("file" empty); args as on its command line but MESH.
+nlohmann::ordered_json stats_in_memory(const Mesh& mesh, const std::vector<std::string>& args);
+
 }  // namespace texforge::cli

@@ -12,7 +12,9 @@
 namespace texforge::cli {
 namespace {
 
-nlohmann::ordered_json describe(const std::string& path, const Mesh& m, const io::ReadReport& report) {
+}  // namespace
+
+nlohmann::ordered_json describe_mesh(const std::string& path, const Mesh& m, const io::ReadReport& report) {
   const Topology topo = build_topology(m);
   const std::vector<ComponentStats> comps = component_stats(topo);
   const FaceDefects defects = face_defects(m);
@@ -21,7 +23,8 @@ nlohmann::ordered_json describe(const std::string& path, const Mesh& m, const io
   j["vertices"] = m.positions.size();
   j["triangles"] = m.triangles.size();
   j["file"] = path;
-  j["format"] = io::format_name(*io::mesh_format_from_path(path));
+  const auto format = io::mesh_format_from_path(path);
+  j["format"] = format ? nlohmann::ordered_json(io::format_name(*format)) : nlohmann::ordered_json(nullptr);
   nlohmann::ordered_json arity = nlohmann::ordered_json::object();
   for (const auto& [n, count] : report.faces_by_arity) arity[std::to_string(n)] = count;
   j["faces_by_arity"] = arity;
@@ -80,6 +83,8 @@ nlohmann::ordered_json describe(const std::string& path, const Mesh& m, const io
   return j;
 }
 
+namespace {
+
 void print_text(const nlohmann::ordered_json& j) {
   std::printf("%s (%s)\n", j["file"].get<std::string>().c_str(), j["format"].get<std::string>().c_str());
   std::printf("  vertices %zu, triangles %zu", j["vertices"].get<size_t>(), j["triangles"].get<size_t>());
@@ -121,7 +126,7 @@ Run add_info(CLI::App& app, const GlobalOptions&) {
   return [o]() {
     io::ReadReport report;
     const Mesh mesh = io::read_mesh(o->input, &report);
-    const nlohmann::ordered_json j = describe(o->input, mesh, report);
+    const nlohmann::ordered_json j = describe_mesh(o->input, mesh, report);
     if (o->json) {
       std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());  // paths may not be UTF-8
     } else {

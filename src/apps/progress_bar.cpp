@@ -9,7 +9,17 @@
 
 namespace texforge::cli {
 
+namespace {
+thread_local ProgressCallback t_override;
+}
+
+ProgressOverride::ProgressOverride(ProgressCallback callback) : previous_(std::move(t_override)) {
+  t_override = std::move(callback);
+}
+ProgressOverride::~ProgressOverride() { t_override = std::move(previous_); }
+
 ProgressCallback progress_bar(const GlobalOptions& g) {
+  if (t_override) return t_override;
   if (g.quiet || !::isatty(STDERR_FILENO)) return {};
   struct State {
     std::string stage;

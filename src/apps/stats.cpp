@@ -79,28 +79,54 @@ void print_text(const std::string& path, const DistortionReport& r) {
 
 }  // namespace
 
+namespace {
+
+// The options of texforge stats but MESH: the one definition the CLI and stats_in_memory parse.
+struct StatsOptions {
+  bool json = false;
+  uint32_t resolution = 2048;
+};
+
+void add_stats_options(CLI::App& app, StatsOptions& o) {
+  app.add_flag("--json", o.json, "Print a JSON report (with one entry per chart) instead of text");
+  app.add_option("--resolution", o.resolution, "Raster size for overlap and utilization (texels per side)")
+      ->check(CLI::Range(1u, 16384u));
+}
+
+DistortionReport measure(const std::string& name, const Mesh& mesh, uint32_t resolution) {
+  if (mesh.uv.empty()) throw Error(name, "mesh has no UVs (texture coordinates)");
+  try {
+    return measure_distortion(mesh, resolution);
+  } catch (const Error& e) {
+    throw Error(name, e.message());
+  }
+}
+
+}  // namespace
+
+nlohmann::ordered_json stats_in_memory(const Mesh& mesh, const std::vector<std::string>& args) {
+  CLI::App app{"texforge stats (in-process)"};
+  app.name("stats");
+  StatsOptions o;
+  add_stats_options(app, o);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes a vector back to front
+  app.parse(reversed);
+  return distortion_json("", mesh, measure("mesh", mesh, o.resolution));
+}
+
 Run add_stats(CLI::App& app, const GlobalOptions&) {
   struct Opts {
     std::string input;
-    bool json = false;
-    uint32_t resolution = 2048;
+    StatsOptions s;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("MESH", o->input, "Mesh file with UVs (.obj .ply .off .stl .wrl .gltf .glb)")->required();
-  app.add_flag("--json", o->json, "Print a JSON report (with one entry per chart) instead of text");
-  app.add_option("--resolution", o->resolution, "Raster size for overlap and utilization (texels per side)")
-      ->check(CLI::Range(1u, 16384u));
+  add_stats_options(app, o->s);
   return [o]() {
     io::ReadReport report;
     const Mesh mesh = io::read_mesh(o->input, &report);
-    if (mesh.uv.empty()) throw Error(o->input, "mesh has no UVs (texture coordinates)");
-    DistortionReport r;
-    try {
-      r = measure_distortion(mesh, o->resolution);
-    } catch (const Error& e) {
-      throw Error(o->input, e.message());
-    }
-    if (o->json) {
+    const DistortionReport r = measure(o->input, mesh, o->s.resolution);
+    if (o->s.json) {
       std::printf("%s\n", distortion_json(o->input, mesh, r).dump(2).c_str());
     } else {
       for (const std::string& w : report.warnings) print_warning(w);

@@ -77,21 +77,21 @@ void read_face_labels(const std::string& path, Mesh& m) {
 
 }  // namespace
 
-Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
-  struct Opts {
-    bool web = false;  // --web (apps/optimize.cpp)
-    std::string input, output, method = "lscm", charts = "auto", report, layout;
-    std::string checker, labels;
-    UnwrapOptions u;
-    int layout_size = 2048;
-    bool json = false, layout_opaque = false;
-  };
-  auto o = std::make_shared<Opts>();
-  add_web_flag(app, o->web);
+namespace {
+
+// The options of texforge unwrap but INPUT, -o and --web: the one definition the CLI and the
+// Python module (unwrap_in_memory) parse.
+struct UnwrapCommandOptions {
+  std::string method = "lscm", charts = "auto", report, layout;
+  std::string checker, labels;
+  UnwrapOptions u;
+  int layout_size = 2048;
+  bool json = false, layout_opaque = false;
+};
+
+void add_unwrap_options(CLI::App& app, const std::shared_ptr<UnwrapCommandOptions>& o) {
   std::string methods;
   for (std::string_view n : flatten_method_names()) methods += (methods.empty() ? "" : ", ") + std::string(n);
-  app.add_option("INPUT", o->input, "Input mesh (.obj .ply .off .stl .wrl .gltf .glb)")->required();
-  app.add_option("-o,--output", o->output, "Output mesh with UVs (.obj .ply .gltf .glb)")->required();
   app.add_option("--method", o->method, "Flattening method: " + methods)->capture_default_str();
   app.add_option("--charts", o->charts, "Chart source: auto, segments (groups/materials/labels), seams (keep UV seams)")
       ->check(CLI::IsMember({"auto", "segments", "seams"}))
@@ -147,71 +147,111 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
                "Layout picture on white without the triangle wireframe (default: RGBA, transparent background, "
                "wireframe)");
   app.add_flag("--json", o->json, "Print the report as JSON on stdout");
-  return [o, &g, &app]() {
+}
+
+// Everything texforge unwrap does between reading INPUT and writing -o, plus the layout picture
+// and the --report file; the report JSON is returned without "input"/"output".
+nlohmann::ordered_json unwrap_mesh(Mesh& mesh, UnwrapCommandOptions& o, bool checker, const std::string& input,
+                                   const std::string& output, const ProgressCallback& progress, bool keep_charts) {
+  const std::optional<FlattenMethod> method = parse_flatten_method(o.method);
+  if (!method) throw Error("unknown --method '" + o.method + "'");
+  o.u.flatten.method = *method;
+  o.u.charts.source = o.charts == "segments" ? ChartOptions::Source::segments
+                      : o.charts == "seams"  ? ChartOptions::Source::seams
+                                             : ChartOptions::Source::automatic;
+  if (mesh.triangles.empty()) throw Error(input, "mesh has no triangles to unwrap");
+  if (!o.labels.empty()) {
+    read_face_labels(o.labels, mesh);
+    o.u.charts.source = ChartOptions::Source::segments;
+  }
+  const UnwrapReport ur = unwrap(mesh, o.u, progress);
+  if (checker) {
+    const int squares = o.checker.empty() ? 32 : std::stoi(o.checker);
+    attach_checker(mesh, checker_texture(1024, std::max(1, squares)));
+  }
+  std::optional<DistortionReport> dr;
+  if (!o.report.empty() || o.json) dr = measure_distortion(mesh);
+  // The charts are implicit in the UV seams; no output format stores the ids.
+  std::vector<int32_t> charts = std::move(mesh.face_chart);
+  mesh.face_chart.clear();
+  if (!o.layout.empty()) {
+    LayoutOptions lo;
+    lo.transparent = lo.wireframe = !o.layout_opaque;
+    io::write_image(draw_uv_layout(mesh, o.layout_size, lo), o.layout);
+  }
+  if (keep_charts) mesh.face_chart = std::move(charts);
+
+  nlohmann::ordered_json j;
+  if (!input.empty()) j["input"] = input;
+  if (!output.empty()) j["output"] = output;
+  j["method"] = o.method;
+  j["charts"] = ur.charts;
+  j["atlases"] = ur.atlases;
+  j["resolution"] = o.u.pack.resolution;
+  j["texel_density"] = ur.texel_density;
+  j["split_charts"] = ur.split_charts;
+  j["repaired_charts"] = ur.repaired_charts;
+  j["cut_charts"] = ur.cut_charts;
+  nlohmann::ordered_json times = nlohmann::ordered_json::object();
+  double total = 0;
+  for (const StageTime& t : ur.times) times[t.stage] = t.seconds, total += t.seconds;
+  times["total"] = total;
+  j["seconds"] = times;
+  if (dr) j["distortion"] = distortion_json(output, mesh, *dr);
+  if (!o.report.empty()) {
+    const std::string text = j.dump(1) + "\n";
+    write_file_atomic(o.report, text.data(), text.size());
+  }
+  return j;
+}
+
+}  // namespace
+
+nlohmann::ordered_json unwrap_in_memory(Mesh& mesh, const std::vector<std::string>& args, bool keep_charts) {
+  CLI::App app{"texforge unwrap (in-process)"};
+  app.name("unwrap");
+  auto o = std::make_shared<UnwrapCommandOptions>();
+  add_unwrap_options(app, o);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes a vector back to front
+  app.parse(reversed);
+  // --json: the distortion is measured; nothing is printed in-process, the report is returned.
+  return unwrap_mesh(mesh, *o, app.count("--checker") > 0, {}, {}, progress_bar(GlobalOptions{}), keep_charts);
+}
+
+Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
+  struct Opts {
+    bool web = false;  // --web (apps/optimize.cpp)
+    std::string input, output;
+  };
+  auto o = std::make_shared<Opts>();
+  auto u = std::make_shared<UnwrapCommandOptions>();
+  add_web_flag(app, o->web);
+  app.add_option("INPUT", o->input, "Input mesh (.obj .ply .off .stl .wrl .gltf .glb)")->required();
+  app.add_option("-o,--output", o->output, "Output mesh with UVs (.obj .ply .gltf .glb)")->required();
+  add_unwrap_options(app, u);
+  return [o, u, &g, &app]() {
     if (!io::mesh_format_from_path(o->output))
       throw Error(o->output, "unknown output extension (expected .obj .ply .gltf or .glb)");
-    const std::optional<FlattenMethod> method = parse_flatten_method(o->method);
-    if (!method) throw Error("unknown --method '" + o->method + "'");
-    o->u.flatten.method = *method;
-    o->u.charts.source = o->charts == "segments" ? ChartOptions::Source::segments
-                         : o->charts == "seams"  ? ChartOptions::Source::seams
-                                                 : ChartOptions::Source::automatic;
+    const std::optional<FlattenMethod> method = parse_flatten_method(u->method);
+    if (!method) throw Error("unknown --method '" + u->method + "'");
     const ProgressCallback progress = progress_bar(g);
     io::ReadReport rr;
     Mesh mesh = io::read_mesh(o->input, &rr);
     for (const std::string& w : rr.warnings) print_warning(w);
-    if (mesh.triangles.empty()) throw Error(o->input, "mesh has no triangles to unwrap");
-    if (!o->labels.empty()) {
-      read_face_labels(o->labels, mesh);
-      o->u.charts.source = ChartOptions::Source::segments;
-    }
-    const UnwrapReport ur = unwrap(mesh, o->u, progress);
-    if (app.count("--checker")) {
-      const int squares = o->checker.empty() ? 32 : std::stoi(o->checker);
-      attach_checker(mesh, checker_texture(1024, std::max(1, squares)));
-    }
-    std::optional<DistortionReport> dr;
-    if (!o->report.empty() || o->json) dr = measure_distortion(mesh);
-    // The charts are implicit in the UV seams; no output format stores the ids.
-    mesh.face_chart.clear();
+    nlohmann::ordered_json j = unwrap_mesh(mesh, *u, app.count("--checker") > 0, o->input, o->output, progress, false);
     io::WriteReport wr;
     write_output_mesh(mesh, o->output, {}, &wr, o->web);
     for (const std::string& w : wr.warnings) print_warning(w);
-    if (!o->layout.empty()) {
-      LayoutOptions lo;
-      lo.transparent = lo.wireframe = !o->layout_opaque;
-      io::write_image(draw_uv_layout(mesh, o->layout_size, lo), o->layout);
-    }
-
-    nlohmann::ordered_json j;
-    j["input"] = o->input;
-    j["output"] = o->output;
-    j["method"] = o->method;
-    j["charts"] = ur.charts;
-    j["atlases"] = ur.atlases;
-    j["resolution"] = o->u.pack.resolution;
-    j["texel_density"] = ur.texel_density;
-    j["split_charts"] = ur.split_charts;
-    j["repaired_charts"] = ur.repaired_charts;
-    j["cut_charts"] = ur.cut_charts;
-    nlohmann::ordered_json times = nlohmann::ordered_json::object();
-    double total = 0;
-    for (const StageTime& t : ur.times) times[t.stage] = t.seconds, total += t.seconds;
-    times["total"] = total;
-    j["seconds"] = times;
-    if (dr) j["distortion"] = distortion_json(o->output, mesh, *dr);
-    if (!o->report.empty()) {
-      const std::string text = j.dump(1) + "\n";
-      write_file_atomic(o->report, text.data(), text.size());
-    }
-    if (o->json) {
+    if (u->json) {
       j["distortion"].erase("per_chart");
       std::printf("%s\n", j.dump(1).c_str());
     } else if (!g.quiet) {
       std::string stages;
-      for (const StageTime& t : ur.times) stages += " " + t.stage + " " + std::to_string(int(t.seconds * 1000)) + " ms";
-      std::fprintf(stderr, "wrote %s: %u charts in %u atlas(es), %.3f s (%s)\n", o->output.c_str(), ur.charts,
-                   ur.atlases, total, stages.c_str() + 1);
+      for (const auto& [stage, seconds] : j["seconds"].items())
+        if (stage != "total") stages += " " + stage + " " + std::to_string(int(seconds.get<double>() * 1000)) + " ms";
+      std::fprintf(stderr, "wrote %s: %u charts in %u atlas(es), %.3f s (%s)\n", o->output.c_str(),
+                   j["charts"].get<uint32_t>(), j["atlases"].get<uint32_t>(), j["seconds"]["total"].get<double>(),
+                   stages.c_str() + 1);
     }
     return 0;
   };
