@@ -126,28 +126,34 @@ def test_missing_file_is_an_error_naming_it(tmp_path):
 # --- GIL and progress ---------------------------------------------------------------------------
 
 def test_gil_released_two_threads_overlap():
-    # Inside = from the first progress call (made from within the C++ unwrap) to the return. With
-    # the GIL held during a call, the other thread could not even enter its call until this one
-    # returned, so the two intervals could not overlap.
-    meshes = [texforge.mesh(*grid(60, bump=b)) for b in (0.2, 0.4)]
-    inside = [[None, None], [None, None]]
-    barrier = threading.Barrier(2)
+    # Two threads unwrap two meshes (no progress callback: calling Python would hand the GIL over)
+    # while this thread ticks every millisecond. Were the GIL held during a call, no Python could
+    # run for the whole of it: the ticks would stop for at least one call's duration.
+    meshes = [texforge.mesh(*grid(70, bump=b)) for b in (0.2, 0.4)]
+    spans = [None, None]
+    barrier = threading.Barrier(3)
 
     def work(k):
-        def progress(stage, fraction):
-            if inside[k][0] is None:
-                inside[k][0] = time.perf_counter()
         barrier.wait()
-        texforge.unwrap(meshes[k], progress=progress)
-        inside[k][1] = time.perf_counter()
+        t0 = time.perf_counter()
+        texforge.unwrap(meshes[k])
+        spans[k] = (t0, time.perf_counter())
 
     threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
     for th in threads:
         th.start()
+    barrier.wait()
+    ticks = [time.perf_counter()]
+    while any(th.is_alive() for th in threads):
+        time.sleep(0.001)
+        ticks.append(time.perf_counter())
     for th in threads:
         th.join()
-    (a0, a1), (b0, b1) = inside
-    assert a0 < b1 and b0 < a1, f"no overlap: {inside}"
+    (a0, a1), (b0, b1) = spans
+    shortest = min(a1 - a0, b1 - b0)
+    gap = max(np.diff(ticks))
+    assert a0 < b1 and b0 < a1, f"calls do not overlap: {spans}"
+    assert gap < 0.5 * shortest, f"Python stalled {gap:.3f} s during calls of {shortest:.3f} s: GIL held?"
 
 
 def test_progress_callback_and_its_exception():
