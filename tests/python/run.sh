@@ -5,7 +5,7 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
-: "${TEXFORGE_PYTHONPATH:?set by ctest: the build tree's python/ folder}"
+: "${TEXFORGE_PYTHONPATH:?set by ctest: the python folder of the build tree}"
 if ! compgen -G "$TEXFORGE_PYTHONPATH/texforge/_texforge*.so" >/dev/null; then
   echo "SKIP: the Python module was not built (TEXFORGE_PYTHON off)"; exit 77
 fi
