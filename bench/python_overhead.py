@@ -14,6 +14,7 @@ Timings, median of --runs, each run interleaved (CLI, module):
                 unwrap, distortion, JSON -> dict)
 """
 import argparse
+import ctypes
 import json
 import os
 import resource
@@ -45,6 +46,22 @@ def subdivide(positions, triangles):
 def rss_bytes():
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+class _MallInfo2(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks",
+                                                "fsmblks", "uordblks", "fordblks", "keepcost")]
+
+
+_libc = ctypes.CDLL(None)
+_libc.mallinfo2.restype = _MallInfo2
+
+
+def heap_in_use():
+    """Bytes malloc has handed out and not had back (glibc mallinfo2: arenas + mmapped blocks);
+    the C++ vectors and numpy's buffers both come from malloc."""
+    mi = _libc.mallinfo2()
+    return mi.uordblks + mi.hblkhd
 
 
 def main():
@@ -85,39 +102,52 @@ def main():
         rows["module_unwrap"].append(t2 - t1)
         print(f"run {r + 1}: " + ", ".join(f"{k} {v[-1]:.3f} s" for k, v in rows.items()), flush=True)
 
+    if args.runs == 0:  # --runs 0: only the 1M-vertex measurement below
+        rows = {}
     med = {k: statistics.median(v) for k, v in rows.items()}
     print("median of %d:" % args.runs)
     for k, v in med.items():
         print(f"  {k:14s} {v:.3f} s")
-    print(f"  module_io / cli_process       = {med['module_io'] / med['cli_process']:.3f}")
-    print(f"  module_unwrap / cli_unwrap    = {med['module_unwrap'] / med['cli_unwrap']:.3f}"
-          " (module includes the mesh copy, parse, distortion measure and JSON; the CLI number is its stages only)")
+    if med:
+        report_ratios(rows, med)
+    measure_1m()  # main's meshes stay alive meanwhile: nothing is freed during the measurement
 
-    # 1M-vertex positions on the way in.
+
+def report_ratios(rows, med):
+    print(f"  module_io / cli_process       = {med['module_io'] / med['cli_process']:.3f}"
+          f" (median of per-run ratios {statistics.median(a / b for a, b in zip(rows['module_io'], rows['cli_process'])):.3f})")
+    print(f"  module_unwrap / cli_unwrap    = {med['module_unwrap'] / med['cli_unwrap']:.3f}"
+          f" (median of per-run ratios {statistics.median(a / b for a, b in zip(rows['module_unwrap'], rows['cli_unwrap'])):.3f};"
+          " the module's time includes the mesh copy, option parsing, distortion measure and JSON -> dict;"
+          " the CLI's is its unwrap stages only)")
+    print(f"  load average after: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+
+
+def measure_1m():
+    """1M-vertex positions on the way in (a fresh function scope: nothing else is freed meanwhile)."""
     n = 1_000_000
     big = np.random.default_rng(1).random((n, 3), dtype=np.float32)
     tri = np.arange(3 * (n // 3), dtype=np.uint32).reshape(-1, 3)
-    before = rss_bytes()
+    heap0, rss0 = heap_in_use(), rss_bytes()
     t0 = time.perf_counter()
     m = texforge.Mesh()
     m.positions = big
     t1 = time.perf_counter()
-    after_in = rss_bytes()
+    heap1, rss1 = heap_in_use(), rss_bytes()
     m.triangles = tri
+    heap2 = heap_in_use()
     v1 = m.positions
     v2 = m.positions
-    after_view = rss_bytes()
+    heap3 = heap_in_use()
     ptr = lambda a: a.__array_interface__["data"][0]
     d = texforge.info(m)
-    after_info = rss_bytes()
+    w = m.positions
     print(f"1M positions ({big.nbytes / 1e6:.1f} MB float32):")
-    print(f"  Mesh.positions = array: RSS +{(after_in - before) / 1e6:.1f} MB, {1e3 * (t1 - t0):.1f} ms "
-          f"(shares memory with the input: {np.shares_memory(v1, big)})")
-    print(f"  two reads of mesh.positions: RSS +{(after_view - after_in) / 1e6:.1f} MB, same pointer: "
-          f"{ptr(v1) == ptr(v2)}, shares memory: {np.shares_memory(v1, v2)}")
-    print(f"  info(mesh) on it ({d['vertices']} vertices): pointer unchanged after the call: {ptr(m.positions) == ptr(v1)}"
-          f", RSS +{(after_info - after_view) / 1e6:.1f} MB (topology it builds)")
-    print(f"  peak RSS of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3:.0f} MB")
+    print(f"  Mesh.positions = array: heap +{(heap1 - heap0) / 1e6:.2f} MB, RSS +{(rss1 - rss0) / 1e6:.1f} MB, "
+          f"{1e3 * (t1 - t0):.1f} ms; the Mesh's storage shares memory with the input array: {np.shares_memory(v1, big)}")
+    print(f"  two reads of mesh.positions: heap +{(heap3 - heap2) / 1e6:.3f} MB, same data pointer: {ptr(v1) == ptr(v2)}, "
+          f"base is the Mesh: {v1.base is m}")
+    print(f"  info(mesh) ({d['vertices']} vertices): the storage pointer is the same after the call: {ptr(w) == ptr(v1)}")
 
 
 if __name__ == "__main__":

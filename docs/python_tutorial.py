@@ -3,8 +3,8 @@
 
     PYTHONPATH=build/python /usr/bin/python3 docs/python_tutorial.py [OUT_DIR]
 
-Reads the bundled Spot, looks at it with numpy, unwraps it with a progress bar, bakes a normal and
-an occlusion map from a bumped copy, and renders the result. Writes OUT_DIR (default
+Reads the bundled Spot, looks at it with numpy, unwraps it with a progress bar (and a checker
+texture), bakes a normal and an occlusion map from a bumped copy, and renders the unwrapped mesh. Writes OUT_DIR (default
 /tmp/texforge-tutorial): spot_unwrapped.glb, spot_baked.glb, render.png.
 """
 import os
@@ -44,10 +44,10 @@ print(f"unwrap: {report['charts']} charts in {report['seconds']['total']:.2f} s,
 print("stats:", {k: round(v, 4) for k, v in texforge.stats(low).items() if k in ("angle_rms_deg", "utilization")})
 texforge.write_mesh(low, os.path.join(out, "spot_unwrapped.glb"))
 
-# 3. Edit geometry with numpy: a bumpy high-poly copy (waves along the normals' main axis).
+# 3. Edit geometry with numpy: a bumpy copy (waves in y).
 high = spot.copy()
 p = high.positions  # a view: writing it edits the mesh
-p[:, 1] += 0.01 * np.sin(40 * p[:, 0]) * np.sin(40 * p[:, 2])
+p[:, 1] += 0.02 * np.sin(20 * p[:, 0]) * np.sin(20 * p[:, 2])
 
 # 4. Bake the bumps into the unwrapped mesh's atlas: maps as numpy arrays, or (output=MESH) the
 #    low-poly mesh written with the maps attached.
@@ -56,9 +56,8 @@ print("bake:", {name: (a.shape, a.dtype.name) for name, a in maps.items()}, f"me
       f"{bake_report['seconds']['total']:.2f} s")
 texforge.bake(high, low, maps="normal,ao", resolution=256, ao_rays=16, output=os.path.join(out, "spot_baked.glb"))
 
-# 5. Render it (lit: base colour + the baked normal map).
-image = texforge.render(os.path.join(out, "spot_baked.glb"), view="150,20", size="320x320", shading="lit",
-                        output=os.path.join(out, "render.png"))
+# 5. Render the unwrapped mesh with its checker texture: a picture of the atlas's distortion.
+image = texforge.render(low, view="150,20", size="320x320", output=os.path.join(out, "render.png"))
 print("render:", image.shape, image.dtype, "->", os.path.join(out, "render.png"))
 
 # Errors are texforge.Error, naming the file or option.

@@ -2,7 +2,7 @@
 # includes pybind11) linked with the CLI library, next to a copy of the pure-Python package, so
 #   PYTHONPATH=build/python /usr/bin/python3 -c 'import texforge'
 # works from the build tree; `cmake --install build` puts both under TEXFORGE_PYTHON_INSTALL_DIR.
-set(TEXFORGE_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
+set(TEXFORGE_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages" CACHE STRING
     "Where cmake --install puts the texforge package (relative to CMAKE_INSTALL_PREFIX)")
 set(package_dir ${PROJECT_BINARY_DIR}/python/texforge)
 pybind11_add_module(_texforge MODULE NO_EXTRAS texforge_module.cpp)
