@@ -51,22 +51,37 @@ py::array view_of(std::vector<Elem>& v, size_t cols, py::handle owner) {
   return py::array(py::dtype::of<Scalar>(), shape, strides, reinterpret_cast<Scalar*>(v.data()), owner);
 }
 
-// Copies a numpy array (any dtype numpy can cast to Scalar) of shape (n, cols) into v.
+// Copies a numpy array (any dtype numpy can cast to Scalar) of shape (n, cols) into v, an attribute
+// of the Python Mesh `self`. Same length: the values are copied into the existing storage (views
+// see them). Another length: the old storage is retired into self._retired rather than freed, so
+// views taken before stay valid (they keep showing the old values) instead of dangling.
 template <typename Scalar, typename Elem>
-void assign_from(std::vector<Elem>& v, const py::handle& obj, size_t cols, const char* name) {
-  if (obj.is_none()) {
-    v.clear();
+void assign_from(py::handle self, std::vector<Elem>& v, const py::handle& obj, size_t cols, const char* name) {
+  std::vector<Elem> fresh;
+  if (!obj.is_none()) {
+    auto a = py::array_t<Scalar, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a) throw py::type_error(std::string(name) + ": expected an array of numbers");
+    const bool ok = cols == 1 ? a.ndim() == 1 : (a.ndim() == 2 && size_t(a.shape(1)) == cols);
+    if (!ok && a.size() != 0)
+      throw py::value_error(std::string(name) + ": expected shape (n," + std::to_string(cols) + ")" +
+                            (cols == 1 ? " or (n,)" : "") + ", got ndim " + std::to_string(a.ndim()));
+    const size_t n = a.size() / cols;
+    if (n == v.size()) {
+      if (n) std::memcpy(static_cast<void*>(v.data()), a.data(), n * sizeof(Elem));
+      return;
+    }
+    fresh.resize(n);
+    if (n) std::memcpy(static_cast<void*>(fresh.data()), a.data(), n * sizeof(Elem));
+  } else if (v.empty()) {
     return;
   }
-  auto a = py::array_t<Scalar, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a) throw py::type_error(std::string(name) + ": expected an array of numbers");
-  const bool ok = cols == 1 ? a.ndim() == 1 : (a.ndim() == 2 && size_t(a.shape(1)) == cols);
-  if (!ok && !(a.size() == 0))
-    throw py::value_error(std::string(name) + ": expected shape (n," + std::to_string(cols) + ")" +
-                          (cols == 1 ? " or (n,)" : "") + ", got ndim " + std::to_string(a.ndim()));
-  const size_t n = a.size() / cols;
-  v.resize(n);
-  if (n) std::memcpy(static_cast<void*>(v.data()), a.data(), n * sizeof(Elem));
+  if (v.capacity() > 0) {
+    auto* old = new std::vector<Elem>(std::move(v));
+    py::capsule keep(old, [](void* p) { delete static_cast<std::vector<Elem>*>(p); });
+    if (!py::hasattr(self, "_retired")) self.attr("_retired") = py::list();
+    self.attr("_retired").attr("append")(keep);
+  }
+  v = std::move(fresh);
 }
 
 // --- progress callbacks into Python ----------------------------------------------------------
@@ -215,10 +230,12 @@ PYBIND11_MODULE(_texforge, m) {
     }
   });
 
-  py::class_<Mesh>(m, "Mesh", R"doc(A triangle mesh (texforge::Mesh).
+  py::class_<Mesh>(m, "Mesh", py::dynamic_attr(), R"doc(A triangle mesh (texforge::Mesh).
 
 Array attributes are numpy views of the C++ storage (no copy; writes go into the mesh) and stay
-valid while the Mesh lives; assigning an attribute copies the new array in:
+valid while the Mesh lives; assigning an attribute copies the new array in (same length: into the
+same storage, so earlier views show the new values; another length: new storage, earlier views keep
+the old values):
   positions (N,3) float32, triangles (M,3) uint32,
   uv (K,2) float32 + uv_index (M,3) uint32 (per corner: corner c of face f uses uv[uv_index[f,c]]),
   normals (K,3) float32 + normal_index (M,3), tangents (K,4) float32 + tangent_index (M,3),
@@ -231,37 +248,37 @@ segment_names, material_names and texture_uris are copies (lists of str).)doc")
       .def_property_readonly("triangle_count", &Mesh::triangle_count)
       .def_property(
           "positions", [](py::object self) { return view_of<float>(self.cast<Mesh&>().positions, 3, self); },
-          [](Mesh& me, py::handle a) { assign_from<float>(me.positions, a, 3, "positions"); })
+          [](py::object self, py::handle a) { assign_from<float>(self, self.cast<Mesh&>().positions, a, 3, "positions"); })
       .def_property(
           "triangles", [](py::object self) { return view_of<uint32_t>(self.cast<Mesh&>().triangles, 3, self); },
-          [](Mesh& me, py::handle a) { assign_from<uint32_t>(me.triangles, a, 3, "triangles"); })
+          [](py::object self, py::handle a) { assign_from<uint32_t>(self, self.cast<Mesh&>().triangles, a, 3, "triangles"); })
       .def_property(
           "uv", [](py::object self) { return view_of<float>(self.cast<Mesh&>().uv.values, 2, self); },
-          [](Mesh& me, py::handle a) { assign_from<float>(me.uv.values, a, 2, "uv"); })
+          [](py::object self, py::handle a) { assign_from<float>(self, self.cast<Mesh&>().uv.values, a, 2, "uv"); })
       .def_property(
           "uv_index", [](py::object self) { return view_of<uint32_t>(self.cast<Mesh&>().uv.index, 3, self); },
-          [](Mesh& me, py::handle a) { assign_from<uint32_t>(me.uv.index, a, 3, "uv_index"); })
+          [](py::object self, py::handle a) { assign_from<uint32_t>(self, self.cast<Mesh&>().uv.index, a, 3, "uv_index"); })
       .def_property(
           "normals", [](py::object self) { return view_of<float>(self.cast<Mesh&>().normal.values, 3, self); },
-          [](Mesh& me, py::handle a) { assign_from<float>(me.normal.values, a, 3, "normals"); })
+          [](py::object self, py::handle a) { assign_from<float>(self, self.cast<Mesh&>().normal.values, a, 3, "normals"); })
       .def_property(
           "normal_index", [](py::object self) { return view_of<uint32_t>(self.cast<Mesh&>().normal.index, 3, self); },
-          [](Mesh& me, py::handle a) { assign_from<uint32_t>(me.normal.index, a, 3, "normal_index"); })
+          [](py::object self, py::handle a) { assign_from<uint32_t>(self, self.cast<Mesh&>().normal.index, a, 3, "normal_index"); })
       .def_property(
           "tangents", [](py::object self) { return view_of<float>(self.cast<Mesh&>().tangent.values, 4, self); },
-          [](Mesh& me, py::handle a) { assign_from<float>(me.tangent.values, a, 4, "tangents"); })
+          [](py::object self, py::handle a) { assign_from<float>(self, self.cast<Mesh&>().tangent.values, a, 4, "tangents"); })
       .def_property(
           "tangent_index", [](py::object self) { return view_of<uint32_t>(self.cast<Mesh&>().tangent.index, 3, self); },
-          [](Mesh& me, py::handle a) { assign_from<uint32_t>(me.tangent.index, a, 3, "tangent_index"); })
+          [](py::object self, py::handle a) { assign_from<uint32_t>(self, self.cast<Mesh&>().tangent.index, a, 3, "tangent_index"); })
       .def_property(
           "colors", [](py::object self) { return view_of<float>(self.cast<Mesh&>().colors, 4, self); },
-          [](Mesh& me, py::handle a) { assign_from<float>(me.colors, a, 4, "colors"); })
+          [](py::object self, py::handle a) { assign_from<float>(self, self.cast<Mesh&>().colors, a, 4, "colors"); })
       .def_property(
           "face_segment", [](py::object self) { return view_of<int32_t>(self.cast<Mesh&>().face_segment, 1, self); },
-          [](Mesh& me, py::handle a) { assign_from<int32_t>(me.face_segment, a, 1, "face_segment"); })
+          [](py::object self, py::handle a) { assign_from<int32_t>(self, self.cast<Mesh&>().face_segment, a, 1, "face_segment"); })
       .def_property(
           "face_chart", [](py::object self) { return view_of<int32_t>(self.cast<Mesh&>().face_chart, 1, self); },
-          [](Mesh& me, py::handle a) { assign_from<int32_t>(me.face_chart, a, 1, "face_chart"); })
+          [](py::object self, py::handle a) { assign_from<int32_t>(self, self.cast<Mesh&>().face_chart, a, 1, "face_chart"); })
       .def_property(
           "segment_names",
           [](const Mesh& me) {

@@ -31,6 +31,14 @@ def test_mesh_round_trip_arrays_and_views():
     assert not np.shares_memory(a, p)  # the constructor copied the input once
     a[0, 1] = 5.0
     assert texforge.info(m)["bounding_box"]["max"][1] == 5.0
+    # Reassigning: the same length writes the same storage (views follow); another length gets
+    # new storage while views taken before keep the old values (retired, not freed).
+    m.positions = p * 2
+    assert np.shares_memory(a, m.positions) and np.array_equal(a, p * 2)
+    small, _ = grid(2)
+    old = m.positions
+    m.positions = small
+    assert m.positions.shape == small.shape and np.array_equal(old, p * 2)
     # A view keeps the mesh alive.
     v = texforge.mesh(p, t).positions
     import gc
