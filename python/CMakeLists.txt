@@ -7,6 +7,7 @@ set(TEXFORGE_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERS
 set(package_dir ${PROJECT_BINARY_DIR}/python/texforge)
 pybind11_add_module(_texforge MODULE NO_EXTRAS texforge_module.cpp)
 target_link_libraries(_texforge PRIVATE texforge_cli)
+target_compile_definitions(_texforge PRIVATE TEXFORGE_VERSION="${PROJECT_VERSION}")
 set_target_properties(_texforge PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${package_dir} CXX_VISIBILITY_PRESET hidden
                                            VISIBILITY_INLINES_HIDDEN ON)
 set(package_files __init__.py __init__.pyi py.typed)

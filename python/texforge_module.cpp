@@ -214,6 +214,7 @@ py::array image_array(Image&& image) {
 
 PYBIND11_MODULE(_texforge, m) {
   m.doc() = "texforge's compiled core; use the `texforge` package, not this module.";
+  m.attr("__version__") = TEXFORGE_VERSION;
 
   // texforge::Error -> texforge.Error(message, file=...) (the class is defined in __init__.py).
   py::register_exception_translator([](std::exception_ptr p) {

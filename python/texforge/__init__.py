@@ -26,15 +26,18 @@ class Error(Exception):
         self.file = file
         self.message = text if message is None else message
 
+    def __reduce__(self):  # pickled whole (multiprocessing, Dask): file and message survive
+        return type(self), (self.args[0], self.file, self.message)
+
 
 class TexforgeWarning(UserWarning):
     """A recoverable problem a reader or writer reported (the CLI's ``texforge: warning:``)."""
 
 
 from . import _texforge  # noqa: E402  (Error must exist first: the C++ side raises it)
-from ._texforge import Mesh  # noqa: E402
+from ._texforge import Mesh, __version__  # noqa: E402
 
-__all__ = ["Error", "TexforgeWarning", "Mesh", "mesh", "read_mesh", "write_mesh", "read_image", "info",
+__all__ = ["__version__", "Error", "TexforgeWarning", "Mesh", "mesh", "read_mesh", "write_mesh", "read_image", "info",
            "stats", "unwrap", "bake", "texture_from_photos", "capture", "render", "morph", "fuse",
            "weather_sample", "weather_apply", "run", "help_text"]
 

@@ -9,6 +9,8 @@ _Path = Union[str, PathLike[str]]
 _Progress = Optional[Callable[[str, float], object]]
 _Report = dict[str, Any]
 
+__version__: str
+
 class Error(Exception):
     file: str
     message: str

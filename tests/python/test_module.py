@@ -129,6 +129,9 @@ def test_missing_file_is_an_error_naming_it(tmp_path):
         texforge.bake(missing, SPOT, maps=["normal"], resolution=32)
     assert missing in str(e.value)
     assert issubclass(texforge.Error, Exception)
+    import pickle
+    back = pickle.loads(pickle.dumps(e.value))
+    assert type(back) is texforge.Error and back.file == e.value.file and str(back) == str(e.value)
 
 
 # --- GIL and progress ---------------------------------------------------------------------------
