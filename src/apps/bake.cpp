@@ -68,12 +68,44 @@ std::vector<BakeMap> parse_maps(const std::string& list) {
     if (!m) {
       std::string names;
       for (std::string_view n : bake_map_names()) names += (names.empty() ? "" : ", ") + std::string(n);
-      throw Error("unknown map '" + item + "' in --maps (expected " + names + ")");
+      throw UsageError("--maps", "unknown map '" + item + "' (expected " + names + ")");
     }
     maps.push_back(*m);
   }
-  if (maps.empty()) throw Error("--maps is empty");
+  if (maps.empty()) throw UsageError("--maps", "no map named");
   return maps;
+}
+
+// Option checks run by CLI11 while parsing, so a bad value is refused before any input is read.
+CLI::Validator square_samples() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        int n = 0;
+        try {
+          size_t used = 0;
+          n = std::stoi(text, &used);
+          if (used != text.size()) return "expected a square number from 1 to 64 (1, 4, 9, 16, ...), got '" + text + "'";
+        } catch (const std::exception&) {
+          return "expected a square number from 1 to 64 (1, 4, 9, 16, ...), got '" + text + "'";
+        }
+        for (int k = 1; k * k <= 64; ++k)
+          if (k * k == n) return {};
+        return "must be a square number from 1 to 64 (1, 4, 9, 16, ...), not " + text;
+      },
+      "SQUARE");
+}
+
+CLI::Validator map_list() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        try {
+          parse_maps(text);
+        } catch (const Error& e) {
+          return e.message();
+        }
+        return {};
+      },
+      "MAPS");
 }
 
 }  // namespace
@@ -93,20 +125,27 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
   std::string map_names;
   for (std::string_view n : bake_map_names()) map_names += (map_names.empty() ? "" : ",") + std::string(n);
   app.add_option("--high", o->high, "High-poly source mesh")->required();
-  app.add_option("--low", o->low, "Low-poly target mesh (unwrapped on the fly when it has no UVs)")->required();
+  app.add_option("--low", o->low,
+                 "Low-poly target mesh (unwrapped on the fly when it has no UVs; with a folder output the unwrapped mesh "
+                 "is written there as LOW_unwrapped.obj)")
+      ->required();
   app.add_option("-o,--output", o->output,
                  "Output: a folder for the maps, or a mesh (.glb .gltf .obj) with the maps attached")
       ->required();
-  app.add_option("--maps", o->maps, "Comma-separated maps: " + map_names)->capture_default_str();
+  app.add_option("--maps", o->maps, "Comma-separated maps: " + map_names)->check(map_list())->capture_default_str();
   app.add_option("--resolution", o->resolution, "Map width and height in texels")->check(CLI::Range(1, 32768))->capture_default_str();
-  app.add_option("--samples", o->b.samples, "Sub-texel rays per texel (a square: 1, 4, 9, 16, ...)")->capture_default_str();
+  app.add_option("--samples", o->b.samples, "Sub-texel rays per texel (a square: 1, 4, 9, 16, ... 64)")
+      ->check(square_samples())
+      ->capture_default_str();
   app.add_option("--ray-distance", o->b.ray_distance, "Max distance from the low-poly surface (mesh units)")
       ->check(CLI::PositiveNumber);
   app.add_option("--ray-fraction", o->ray_fraction, "Max distance as a fraction of the low-poly bbox diagonal")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--cage", o->cage, "Cage mesh (the low-poly's vertices pushed out): rays run cage -> low");
-  app.add_option("--ao-rays", o->b.ao_rays, "Occlusion (and thickness) rays per texel")->capture_default_str();
+  app.add_option("--ao-rays", o->b.ao_rays, "Occlusion (and thickness) rays per texel")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
   app.add_option("--ao-distance", o->b.ao_distance, "Occlusion ray length (default 10% of the high bbox diagonal)")
       ->check(CLI::PositiveNumber);
   app.add_option("--normal-convention", o->convention, "Tangent-space green channel: opengl (+Y, glTF) or directx (-Y)")
@@ -126,7 +165,7 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
     const auto out_format = io::mesh_format_from_path(o->output);
     if (out_format && *out_format != io::MeshFormat::glb && *out_format != io::MeshFormat::gltf &&
         *out_format != io::MeshFormat::obj)
-      throw Error(o->output, "a baked mesh is written as .glb, .gltf or .obj (or give a folder for the maps)");
+      throw UsageError(o->output, "a baked mesh is written as .glb, .gltf or .obj (or give a folder for the maps)");
     BakeOptions& b = o->b;
     b.maps = parse_maps(o->maps);
     b.width = b.height = o->resolution;
@@ -199,8 +238,37 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
       }
       jmaps.push_back(jm);
     }
+    // A low mesh unwrapped here gets its atlas from this run only: the maps are useless without
+    // it, so with a folder output it is written there too (OBJ + MTL using the maps).
+    std::string unwrapped_path;
+    Mesh unwrapped_low;
+    if (unwrapped && !mesh_out) {
+      unwrapped_path = (dir / (fs::path(o->low).stem().string() + "_unwrapped.obj")).string();
+      std::vector<std::pair<BakeMap, Texture>> used;
+      for (size_t k = 0; k < r.maps.size(); ++k) {
+        const BakeMap m = r.maps[k].map;
+        if (m != BakeMap::normal && m != BakeMap::ao && m != BakeMap::color) continue;
+        Texture t;
+        t.path = files[k].first;
+        t.uri = fs::path(files[k].first).filename().string();
+        t.mime_type = fs::path(t.uri).extension() == ".exr" ? "image/x-exr" : "image/png";
+        used.emplace_back(m, std::move(t));
+      }
+      unwrapped_low = low;
+      attach_maps(unwrapped_low, used);
+      unwrapped_low.face_chart.clear();
+      unwrapped_low.tangent = {};
+    }
     if (!dir.empty()) fs::create_directories(dir);
     for (const auto& [path, bytes] : files) write_file_atomic(path, bytes.data(), bytes.size());
+    if (!unwrapped_path.empty()) {
+      io::WriteReport wr;
+      io::write_mesh(unwrapped_low, unwrapped_path, {}, &wr);
+      for (const std::string& w : wr.warnings) print_warning(w);
+      if (!g.quiet)
+        std::fprintf(stderr, "wrote %s: the unwrapped low-poly mesh the maps belong to (%s has no UVs)\n",
+                     unwrapped_path.c_str(), o->low.c_str());
+    }
     if (mesh_out) {
       attach_maps(low, attached);
       low.face_chart.clear();
@@ -223,6 +291,7 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
     j["high_triangles"] = high.triangles.size();
     j["low_triangles"] = low.triangles.size();
     j["low_unwrapped"] = unwrapped;
+    j["unwrapped_low_mesh"] = unwrapped_path.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(unwrapped_path);
     j["resolution"] = o->resolution;
     j["samples"] = b.samples;
     j["ray_distance"] = r.ray_distance;

@@ -96,18 +96,18 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   return [o, &g]() {
     const auto fmt = io::mesh_format_from_path(o->output);
     if (!fmt || (*fmt != io::MeshFormat::glb && *fmt != io::MeshFormat::gltf))
-      throw Error(o->output, "capture writes a textured .glb or .gltf");
+      throw UsageError(o->output, "capture writes a textured .glb or .gltf");
     if (!o->fill_color.empty()) {
       int rgb[3];
       char end = 0;
       if (std::sscanf(o->fill_color.c_str(), "%d,%d,%d%c", &rgb[0], &rgb[1], &rgb[2], &end) != 3 || rgb[0] < 0 || rgb[0] > 255 ||
           rgb[1] < 0 || rgb[1] > 255 || rgb[2] < 0 || rgb[2] > 255)
-        throw Error("--fill-color", "expected R,G,B with each 0-255, got '" + o->fill_color + "'");
+        throw UsageError("--fill-color", "expected R,G,B with each 0-255, got '" + o->fill_color + "'");
       o->c.texture.fill_color = {rgb[0] / 255.f, rgb[1] / 255.f, rgb[2] / 255.f};
       if (o->fill == "auto") o->fill = "color";
-      else if (o->fill != "color") throw Error("--fill-color", "needs --fill color (or no --fill), not --fill " + o->fill);
+      else if (o->fill != "color") throw UsageError("--fill-color", "needs --fill color (or no --fill), not --fill " + o->fill);
     }
-    if (o->fill == "color" && o->fill_color.empty()) throw Error("--fill", "color needs --fill-color R,G,B");
+    if (o->fill == "color" && o->fill_color.empty()) throw UsageError("--fill", "color needs --fill-color R,G,B");
     if (o->fill == "auto") o->fill = "nearest";
     o->c.texture.unseen_fill = o->fill == "color" ? UnseenFill::color : o->fill == "atlas" ? UnseenFill::atlas : UnseenFill::surface;
     o->c.checks_fatal = !o->no_checks;

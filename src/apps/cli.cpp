@@ -1,6 +1,9 @@
 // The texforge command line as a function: global options, subcommand dispatch, and the error
-// policy (library errors -> "texforge: error: ..." and exit 1; usage errors -> exit 2). main.cpp
-// calls it; so can anything that runs a texforge command in-process (texforge batch, Python).
+// policy, one rule for every command: usage errors (an unknown command or option, a bad, empty or
+// missing option value, a value out of range, options that do not go together) exit 2; errors in
+// the data and files (cannot read, malformed, nothing to work on) exit 1. Both print one line
+// "texforge: error: ...". main.cpp calls it; so can anything that runs a texforge command
+// in-process (texforge batch, Python).
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
@@ -22,16 +25,52 @@ Vec3f parse_direction(const std::string& text, const std::string& option) {
   char tail = 0;
   if (std::sscanf(text.c_str(), "%f,%f,%f%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) ||
       !std::isfinite(z) || x * x + y * y + z * z < 1e-12f)
-    throw texforge::Error(option, "expected a non-zero direction X,Y,Z, got '" + text + "'");
+    throw UsageError(option, "expected a non-zero direction X,Y,Z, got '" + text + "'");
   return {x, y, z};
 }
 void print_error(const std::string& message) { std::fprintf(stderr, "texforge: error: %s\n", message.c_str()); }
+
+namespace {
+
+constexpr const char* kUsageHint = "Run 'texforge --help' or 'texforge COMMAND --help' for usage.\n";
+
+// argv[1] when it names no command (and is not an option such as --help): CLI11 would only say
+// "A subcommand is required".
+std::string unknown_command(const CLI::App& app, int argc, const char* const* argv) {
+  if (argc < 2 || argv[1][0] == '-') return {};
+  const std::string word = argv[1];
+  std::string names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    if (sub->get_name() == word) return {};
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  }
+  return "unknown command '" + word + "' (commands: " + names + ")";
+}
+
+// An empty value ("") for any option or argument of the command: named here, before a reader or
+// writer reports it as a file without a name.
+void check_empty_values(const CLI::App& sub) {
+  for (const CLI::Option* opt : sub.get_options()) {
+    if (opt->count() == 0) continue;
+    for (const std::string& v : opt->results()) {
+      if (!v.empty()) continue;
+      const std::string what = opt->get_positional() ? "argument '" + opt->get_name(true) + "'" : "option " + opt->get_name();
+      throw UsageError(sub.get_name() + ": empty value for " + what);
+    }
+  }
+}
+
+}  // namespace
 
 
 int run_cli(int argc, const char* const* argv) {
   CLI::App app{"texforge: meshes and photos to textured, ready-to-ship assets"};
   app.name("texforge");
   app.require_subcommand(1);
+  app.footer(
+      "Exit status: 0 success; 1 an error in the data or files (cannot read, malformed, nothing to work on); "
+      "2 a usage error (unknown command or option, a bad, empty or missing option value, options that do not go "
+      "together). Errors are one line on stderr: 'texforge: error: ...'.");
   app.set_version_flag("--version", std::string("texforge ") + TEXFORGE_VERSION);
   GlobalOptions g;
 
@@ -59,6 +98,11 @@ int run_cli(int argc, const char* const* argv) {
   add("optimize", "Compact GLB for the web: quantized meshopt geometry, resized WebP/JPEG textures, a size report", add_optimize);
   add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
 
+  if (const std::string bad = unknown_command(app, argc, argv); !bad.empty()) {
+    print_error(bad);
+    std::fprintf(stderr, "%s", kUsageHint);
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -69,7 +113,7 @@ int run_cli(int argc, const char* const* argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     print_error(e.what());
-    std::fprintf(stderr, "Run 'texforge --help' or 'texforge COMMAND --help' for usage.\n");
+    std::fprintf(stderr, "%s", kUsageHint);
     return 2;
   }
 
@@ -78,8 +122,19 @@ int run_cli(int argc, const char* const* argv) {
   if (g.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, size_t(g.threads));
 
   try {
-    for (auto& [sub, run] : commands)
-      if (sub->parsed()) return run();
+    for (auto& [sub, run] : commands) {
+      if (!sub->parsed()) continue;
+      check_empty_values(*sub);
+      return run();
+    }
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    std::fprintf(stderr, "%s", kUsageHint);
+    return 2;
+  } catch (const CLI::ParseError& e) {  // a command's own option check, in CLI11's terms
+    print_error(e.what());
+    std::fprintf(stderr, "%s", kUsageHint);
+    return 2;
   } catch (const texforge::Error& e) {
     print_error(e.what());
     return 1;

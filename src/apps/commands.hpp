@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/error.hpp"
 #include "core/image.hpp"
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
@@ -26,6 +27,15 @@ struct GlobalOptions {
 };
 
 using Run = std::function<int()>;
+
+// A bad or missing option value, or options that do not go together: the CLI's usage errors,
+// exit status 2 (like CLI11's own parse errors). Errors in the data and files are texforge::Error,
+// exit status 1. A command checks its options before it reads any input, so a usage error costs
+// no work. Name the option first: UsageError("--samples", "must be a square number").
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
 
 // The whole command line (argv[0] is the program name): parses, runs the subcommand, and returns
 // the exit code (0 ok, 1 error, 2 usage). Errors and warnings go to stderr. apps/cli.cpp.

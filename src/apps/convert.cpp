@@ -22,7 +22,7 @@ Run add_convert(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--ascii", o->ascii, "Write PLY/STL as text instead of binary");
   return [o, &g]() {
     if (!io::mesh_format_from_path(o->output))
-      throw Error(o->output, "unknown output extension (expected .obj .ply .off .stl .wrl .gltf or .glb)");
+      throw UsageError(o->output, "unknown output extension (expected .obj .ply .off .stl .wrl .gltf or .glb)");
     const ProgressCallback progress = progress_bar(g);
     report(progress, "read", 0.0);
     io::ReadReport rr;

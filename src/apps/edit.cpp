@@ -47,7 +47,7 @@ Vec2d parse_offset(const std::string& text) {
     const auto r = std::from_chars(b[k], e[k], v[k]);
     ok = r.ec == std::errc{} && r.ptr == e[k] && std::isfinite(v[k]);
   }
-  if (!ok) throw Error("--offset: expected U,V (two numbers), got '" + text + "'");
+  if (!ok) throw UsageError("--offset: expected U,V (two numbers), got '" + text + "'");
   return {v[0], v[1]};
 }
 
@@ -92,13 +92,13 @@ Run add_edit(CLI::App& app, const GlobalOptions& g) {
   return [o, &g]() {
     const std::optional<io::MeshFormat> fmt = io::mesh_format_from_path(o->output);
     if (!fmt || (*fmt != io::MeshFormat::glb && *fmt != io::MeshFormat::gltf && *fmt != io::MeshFormat::obj))
-      throw Error(o->output, "unknown output extension (expected .glb .gltf or .obj)");
+      throw UsageError(o->output, "unknown output extension (expected .glb .gltf or .obj)");
     PaintOptions po;
     po.mode = o->mode == "multiply" ? PaintMode::multiply : o->mode == "overlay" ? PaintMode::overlay : PaintMode::replace;
     po.fit = o->fit == "contain" ? PaintFit::contain : o->fit == "cover" ? PaintFit::cover : PaintFit::tile;
     po.space = o->space == "uv" ? PaintSpace::uv : PaintSpace::surface;
     po.scale = o->scale;
-    if (!std::isfinite(o->rotate)) throw Error("--rotate: expected a finite angle in degrees");
+    if (!std::isfinite(o->rotate)) throw UsageError("--rotate: expected a finite angle in degrees");
     po.rotate_deg = o->rotate;
     po.offset_uv = parse_offset(o->offset);
 

@@ -112,19 +112,19 @@ Run add_fuse(CLI::App& app, const GlobalOptions& g) {
     // raking is the default where the mesh gives the tangent frames; without a mesh, relief.
     if (o->charts_from.empty() && decolor->count() == 0) o->decolor = "relief";
     // Option values first: nothing is read or written when one is wrong.
-    if (o->input != "normal" && o->input != "relief") throw Error("--input must be normal or relief, not '" + o->input + "'");
+    if (o->input != "normal" && o->input != "relief") throw UsageError("--input must be normal or relief, not '" + o->input + "'");
     const auto method = parse_decolor_method(o->decolor);
-    if (!method) throw Error("unknown --decolor '" + o->decolor + "' (expected " + names_of(decolor_method_names()) + ")");
+    if (!method) throw UsageError("unknown --decolor '" + o->decolor + "' (expected " + names_of(decolor_method_names()) + ")");
     const auto mode = parse_fuse_mode(o->mode);
-    if (!mode) throw Error("unknown --mode '" + o->mode + "' (expected " + names_of(fuse_mode_names()) + ")");
+    if (!mode) throw UsageError("unknown --mode '" + o->mode + "' (expected " + names_of(fuse_mode_names()) + ")");
     auto unit = [](float v) { return v >= 0.f && v <= 1.f; };
-    if (!unit(o->contrast)) throw Error("--contrast must be in [0, 1]");
-    if (!unit(o->base_opacity) || !unit(o->top_opacity)) throw Error("--base-opacity and --top-opacity must be in [0, 1]");
+    if (!unit(o->contrast)) throw UsageError("--contrast must be in [0, 1]");
+    if (!unit(o->base_opacity) || !unit(o->top_opacity)) throw UsageError("--base-opacity and --top-opacity must be in [0, 1]");
     const std::string ext = extension_of(o->output);
     if (ext != "png" && ext != "jpg" && ext != "jpeg" && ext != "tga" && ext != "bmp" && ext != "tif" && ext != "tiff")
-      throw Error(o->output, "the fused texture is 8-bit sRGB: write .png, .jpg, .tga, .bmp or .tiff");
+      throw UsageError(o->output, "the fused texture is 8-bit sRGB: write .png, .jpg, .tga, .bmp or .tiff");
     if (!o->save_relief.empty() && extension_of(o->save_relief) != "png")
-      throw Error(o->save_relief, "--save-relief writes a 16-bit PNG (.png)");
+      throw UsageError(o->save_relief, "--save-relief writes a 16-bit PNG (.png)");
 
     const auto t0 = std::chrono::steady_clock::now();
     const Image diffuse = diffuse_u8(io::read_image(o->diffuse), o->diffuse);
@@ -135,7 +135,7 @@ Run add_fuse(CLI::App& app, const GlobalOptions& g) {
                                  std::to_string(diffuse.height));
     const bool normal_input = o->input == "normal";
     if (normal_input && *method == DecolorMethod::raking && o->charts_from.empty())
-      throw Error("--decolor raking needs --charts-from MESH (the mesh whose tangent frames the normal map uses)");
+      throw UsageError("--decolor raking needs --charts-from MESH (the mesh whose tangent frames the normal map uses)");
     Vec3f light{0.f, 1.f, 0.5f};
     if (!o->light.empty()) light = parse_direction(o->light, "--light");
     if (normal_input && second.channels < 3)

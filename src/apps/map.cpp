@@ -388,9 +388,9 @@ Run add_map(CLI::App& app, const GlobalOptions& g) {
     if (!o->output.empty()) {
       const auto fmt = io::mesh_format_from_path(o->output);
       if (!fmt || (*fmt != io::MeshFormat::obj && *fmt != io::MeshFormat::glb && *fmt != io::MeshFormat::gltf))
-        throw Error(o->output, "-o: a textured mesh is written as .glb, .gltf or .obj");
+        throw UsageError(o->output, "-o: a textured mesh is written as .glb, .gltf or .obj");
     }
-    if (!o->landmarks.empty() && o->mesh.empty()) throw Error(o->landmarks, "--landmarks needs a MESH to refer to");
+    if (!o->landmarks.empty() && o->mesh.empty()) throw UsageError(o->landmarks, "--landmarks needs a MESH to refer to");
     auto s = std::make_shared<MapSession>();
     s->output = o->output, s->projection = o->projection, s->resolution = o->resolution;
     if (!o->mesh.empty()) {

@@ -106,7 +106,7 @@ void add_web_flag(CLI::App& app, bool& web) {
 
 void write_output_mesh(const Mesh& mesh, const std::string& path, const io::WriteOptions& wo, io::WriteReport* wr, bool web) {
   if (!web) return io::write_mesh(mesh, path, wo, wr);
-  if (io::mesh_format_from_path(path) != io::MeshFormat::glb) throw Error(path, "--web writes a GLB: the output must end in .glb");
+  if (io::mesh_format_from_path(path) != io::MeshFormat::glb) throw UsageError(path, "--web writes a GLB: the output must end in .glb");
   io::WriteReport local;
   io::WriteReport& r = wr ? *wr : local;
   const std::vector<uint8_t> glb = io::glb_bytes(mesh, &r);
@@ -146,14 +146,14 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--report", o->report, "Write the JSON size report to this file");
   app.add_flag("--json", o->json, "Print the JSON size report on stdout");
   return [o, &g]() {
-    if (io::mesh_format_from_path(o->output) != io::MeshFormat::glb) throw Error(o->output, "texforge optimize writes a GLB: the output must end in .glb");
+    if (io::mesh_format_from_path(o->output) != io::MeshFormat::glb) throw UsageError(o->output, "texforge optimize writes a GLB: the output must end in .glb");
     optimize::OptimizeOptions opt = optimize::preset_options(optimize::parse_preset(o->preset));
     if (!o->texture_format.empty()) opt.texture_format = optimize::parse_texture_format(o->texture_format);
     if (o->texture_quality != -1) opt.texture_quality = o->texture_quality;
     if (o->normal_quality != -1) opt.normal_quality = o->normal_quality;
     if (o->max_texture_size != -1) opt.max_texture_size = o->max_texture_size;
     if (o->screen_pixels != -1) {
-      if (o->screen_pixels < 0) throw Error("--screen-pixels must be >= 0");
+      if (o->screen_pixels < 0) throw UsageError("--screen-pixels must be >= 0");
       opt.screen_pixels = o->screen_pixels;
     }
     if (o->position_bits != -1) opt.position_bits = o->position_bits;

@@ -3,6 +3,8 @@
 // (images + masks + cameras.json) that texforge capture and the tests read back.
 #include <CLI/CLI.hpp>
 
+#include <cctype>
+
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -131,7 +133,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
   auto* size = app.add_option("--size", o->size, "Image size WxH (default 512x512; 256x256 per contact-sheet cell)")
                    ->check(size_check());
   app.add_option("--fov", o->fov, "Vertical field of view in degrees (orbit views)")->check(CLI::Range(1.0, 170.0))->capture_default_str();
-  app.add_option("--shading", o->shading, "textured (unlit base colour), lit (base colour + normal map, Lambert), shaded (Lambert), normals or mask")
+  app.add_option("--shading", o->shading, "textured (unlit base colour), lit (base colour + normal and occlusion maps, Lambert: previews a bake), shaded (Lambert), normals or mask")
       ->check(CLI::IsMember({"textured", "lit", "shaded", "normals", "mask"}))
       ->capture_default_str();
   app.add_option("--background", o->background, "Background R,G,B (0-255) or 'transparent'")
@@ -167,10 +169,16 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
       print_error("render: give -o OUT.png (or --turntable N --frames DIR)");
       return 2;
     }
+    if (!o->output.empty()) {  // the output type is an option value: checked before any work
+      std::string ext = extension_of(o->output);
+      for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+      if (ext != "png" && ext != "jpg" && ext != "jpeg" && ext != "bmp" && ext != "tga" && ext != "tif" && ext != "tiff")
+        throw UsageError(o->output, "render writes an 8-bit image: .png, .jpg, .bmp, .tga or .tif");
+    }
     if (o->background == "transparent" && !o->output.empty()) {
       const std::string ext = extension_of(o->output);
       if (ext == "jpg" || ext == "jpeg" || ext == "bmp")
-        throw Error(o->output, "a transparent background needs an image format with alpha (.png, .tif, .tga)");
+        throw UsageError(o->output, "a transparent background needs an image format with alpha (.png, .tif, .tga)");
     }
     const auto t_load = std::chrono::steady_clock::now();
     RenderOptions ro;

@@ -109,7 +109,7 @@ Run add_repair(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--no-orient", o->no_orient, "Keep every face's orientation (edges whose faces disagree stay misoriented)");
   return [o, &g]() {
     if (!io::mesh_format_from_path(o->output))
-      throw Error(o->output, "unknown output extension (expected .obj .ply .off .stl .wrl .gltf or .glb)");
+      throw UsageError(o->output, "unknown output extension (expected .obj .ply .off .stl .wrl .gltf or .glb)");
     o->r.orient = !o->no_orient;
     io::ReadReport rr;
     const Mesh mesh = io::read_mesh(o->input, &rr);

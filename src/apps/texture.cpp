@@ -109,13 +109,9 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
   return [o, &g]() {
     const auto fmt = io::mesh_format_from_path(o->output);
     if (!fmt || (*fmt != io::MeshFormat::obj && *fmt != io::MeshFormat::glb && *fmt != io::MeshFormat::gltf))
-      throw Error(o->output, "a textured mesh is written as .obj, .glb or .gltf");
+      throw UsageError(o->output, "a textured mesh is written as .obj, .glb or .gltf");
     const ProgressCallback progress = progress_bar(g);
-    io::ReadReport rr;
-    Mesh mesh = io::read_mesh(o->mesh, &rr);
-    for (const std::string& w : rr.warnings) print_warning(w);
-    if (mesh.triangles.empty()) throw Error(o->mesh, "mesh has no triangles");
-    if (o->cameras.empty() && o->image.empty()) throw Error("give --cameras (calibrated photos) or --image with --landmarks");
+    if (o->cameras.empty() && o->image.empty()) throw UsageError("give --cameras (calibrated photos) or --image with --landmarks");
     o->p.selection = o->selection == "angle" ? ViewSelection::angle : ViewSelection::mrf;
     o->p.outlier_rejection = !o->no_outliers;
     o->p.level_seams = !o->no_leveling;
@@ -126,15 +122,20 @@ Run add_texture(CLI::App& app, const GlobalOptions& g) {
       char end = 0;
       if (std::sscanf(o->fill_color.c_str(), "%d,%d,%d%c", &rgb[0], &rgb[1], &rgb[2], &end) != 3 || rgb[0] < 0 ||
           rgb[0] > 255 || rgb[1] < 0 || rgb[1] > 255 || rgb[2] < 0 || rgb[2] > 255)
-        throw Error("--fill-color", "expected R,G,B with each 0-255, got '" + o->fill_color + "'");
+        throw UsageError("--fill-color", "expected R,G,B with each 0-255, got '" + o->fill_color + "'");
       o->p.fill_color = {rgb[0] / 255.f, rgb[1] / 255.f, rgb[2] / 255.f};
       if (o->fill == "auto") o->fill = "color";
-      else if (o->fill != "color") throw Error("--fill-color", "needs --fill color (or no --fill), not --fill " + o->fill);
+      else if (o->fill != "color") throw UsageError("--fill-color", "needs --fill color (or no --fill), not --fill " + o->fill);
     }
-    if (o->fill == "color" && o->fill_color.empty()) throw Error("--fill", "color needs --fill-color R,G,B");
+    if (o->fill == "color" && o->fill_color.empty()) throw UsageError("--fill", "color needs --fill-color R,G,B");
     if (o->fill == "auto") o->fill = single ? "nearest" : "atlas";
     o->p.unseen_fill = o->fill == "nearest" ? UnseenFill::surface : o->fill == "color" ? UnseenFill::color : UnseenFill::atlas;
     o->p.min_cos = o->min_cos >= 0 ? o->min_cos : single ? kSinglePhotoMinCos : 0.1f;
+    // Options are all checked: now the input.
+    io::ReadReport rr;
+    Mesh mesh = io::read_mesh(o->mesh, &rr);
+    for (const std::string& w : rr.warnings) print_warning(w);
+    if (mesh.triangles.empty()) throw Error(o->mesh, "mesh has no triangles");
     std::vector<PhotoView> views;
     LandmarkFit landmark_fit;
     std::vector<size_t> hidden;  // landmarks the fitted camera sees through the surface

@@ -5,6 +5,7 @@
 #include <cctype>
 #include <charconv>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -42,26 +43,32 @@ void attach_checker(Mesh& m, const Image& image) {
   for (Material& mat : m.materials) mat.base_color_texture = tex;
 }
 
-// One integer label per triangle, whitespace separated, in triangle order; labels become segments
-// named "label N".
+// One integer label per line, in triangle order (blank lines and '#' comment lines are skipped);
+// labels become segments named "label N". A line is a record: "3 4" is an error, not two labels.
 void read_face_labels(const std::string& path, Mesh& m) {
   const std::vector<char> bytes = read_file(path);
   std::vector<int64_t> labels;
   const char* p = bytes.data();
   const char* end = p + bytes.size();
-  uint64_t line = 1;
+  uint64_t line = 0;
+  auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; };
   while (p < end) {
-    if (*p == '\n') ++line;
-    if (std::isspace(static_cast<unsigned char>(*p))) {
-      ++p;
-      continue;
+    ++line;
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', size_t(end - p)));
+    const char* e = nl ? nl : end;
+    while (p < e && blank(*p)) ++p;
+    if (p < e && *p != '#') {
+      int64_t v = 0;
+      const char* b = p < e && *p == '+' ? p + 1 : p;
+      const auto r = std::from_chars(b, e, v);
+      if (r.ec != std::errc() || (r.ptr < e && !blank(*r.ptr)))
+        throw Error::at_line(path, line, "expected an integer face label");
+      const char* q = r.ptr;
+      while (q < e && blank(*q)) ++q;
+      if (q < e) throw Error::at_line(path, line, "expected one face label per line, found more");
+      labels.push_back(v);
     }
-    int64_t v = 0;
-    const auto r = std::from_chars(p, end, v);
-    if (r.ec != std::errc() || (r.ptr < end && !std::isspace(static_cast<unsigned char>(*r.ptr))))
-      throw Error::at_line(path, line, "expected an integer face label");
-    labels.push_back(v);
-    p = r.ptr;
+    p = nl ? nl + 1 : end;
   }
   if (labels.size() != m.triangles.size())
     throw Error(path, std::to_string(labels.size()) + " labels for " + std::to_string(m.triangles.size()) + " triangles");
@@ -96,7 +103,7 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--charts", o->charts, "Chart source: auto, segments (groups/materials/labels), seams (keep UV seams)")
       ->check(CLI::IsMember({"auto", "segments", "seams"}))
       ->capture_default_str();
-  app.add_option("--labels", o->labels, "Text file with one segment label (integer) per triangle; implies --charts segments");
+  app.add_option("--labels", o->labels, "Text file with one segment label (integer) per line, one line per triangle; implies --charts segments");
   app.add_option("--max-angle", o->u.charts.max_normal_deviation_deg, "Largest normal deviation inside a chart (degrees)")
       ->check(CLI::Range(1.0, 179.0))
       ->capture_default_str();
@@ -149,9 +156,9 @@ Run add_unwrap(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--json", o->json, "Print the report as JSON on stdout");
   return [o, &g, &app]() {
     if (!io::mesh_format_from_path(o->output))
-      throw Error(o->output, "unknown output extension (expected .obj .ply .gltf or .glb)");
+      throw UsageError(o->output, "unknown output extension (expected .obj .ply .gltf or .glb)");
     const std::optional<FlattenMethod> method = parse_flatten_method(o->method);
-    if (!method) throw Error("unknown --method '" + o->method + "'");
+    if (!method) throw UsageError("unknown --method '" + o->method + "'");
     o->u.flatten.method = *method;
     o->u.charts.source = o->charts == "segments" ? ChartOptions::Source::segments
                          : o->charts == "seams"  ? ChartOptions::Source::seams

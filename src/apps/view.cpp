@@ -105,14 +105,14 @@ void check_start_view(const std::string& text, const io::CameraSet& cams) {
     const double az = std::strtod(a.c_str(), &end_a), el = std::strtod(e.c_str(), &end_e);
     if (!a.empty() && !e.empty() && *end_a == 0 && *end_e == 0) {
       if (!std::isfinite(az) || !std::isfinite(el) || std::abs(el) > 90)
-        throw Error("--start-view " + text, "AZ,EL: elevation must lie in [-90, 90] degrees");
+        throw UsageError("--start-view " + text, "AZ,EL: elevation must lie in [-90, 90] degrees");
       return;
     }
   }
   const auto base = [](const std::string& n) { return fs::path(n).replace_extension().string(); };
   for (const io::CameraView& v : cams.views)
     if (v.name == text || base(v.name) == base(text)) return;
-  throw Error("--start-view " + text, cams.views.empty() ? "not AZ,EL (and there are no --photos to name)"
+  throw UsageError("--start-view " + text, cams.views.empty() ? "not AZ,EL (and there are no --photos to name)"
                                                          : "neither AZ,EL nor the name of a photo of --photos");
 }
 
@@ -188,7 +188,7 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
                  "First view: AZ,EL (degrees around the orbit up axis from the first photo, else from +Z; degrees up) "
                  "or the name of a photo of --photos");
   return [o, &g]() {
-    if (o->embed && o->export_dir.empty()) throw Error("--embed needs --export DIR (the folder to write)");
+    if (o->embed && o->export_dir.empty()) throw UsageError("--embed needs --export DIR (the folder to write)");
     io::CameraSet cams;
     if (!o->cameras.empty()) {
       io::CameraReadOptions co;

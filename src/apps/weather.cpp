@@ -107,7 +107,7 @@ Run add_sample(CLI::App& app, const GlobalOptions& g) {
     w.sfs.method = *parse_sfs_method(o->sfs);
     if (!o->light.empty()) {
       const Vec3f l = parse_direction(o->light, "--light");
-      if (!(l.z > 0)) throw Error("--light " + o->light + ": the light must come from the viewer's side (z > 0)");
+      if (!(l.z > 0)) throw UsageError("--light " + o->light + ": the light must come from the viewer's side (z > 0)");
       w.sfs.light = l;
     }
     if (fs::exists(o->output) && !fs::is_directory(o->output)) throw Error(o->output, "exists and is not a folder");
@@ -202,7 +202,12 @@ Run add_apply(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--report", o->report, "Write the JSON report to this file");
   app.add_flag("--json", o->json, "Print the JSON report on stdout");
   return [o, &g]() {
-    const DegreeRule rule = parse_degree_rule(o->degree, "--degree");
+    DegreeRule rule;
+    try {  // only the text of the option is parsed here (a values: file is read later): a usage error
+      rule = parse_degree_rule(o->degree, "--degree");
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
     io::ReadReport rr;
     const Mesh mesh = io::read_mesh(o->mesh, &rr);
     if (mesh.triangles.empty()) throw Error(o->mesh, mesh.positions.empty() ? "mesh is empty" : "has no faces");

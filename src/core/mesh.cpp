@@ -30,6 +30,18 @@ void check_corner_attribute(const CornerAttribute<T>& a, size_t triangles, const
   }
 }
 
+// Values are checked whether or not a triangle refers to them: a NaN uv or normal is a broken file.
+template <typename T, int N>
+void check_finite(const std::vector<T>& values, const char* what, const std::string& source) {
+  for (size_t i = 0; i < values.size(); ++i) {
+    for (int k = 0; k < N; ++k) {
+      if (!std::isfinite(values[i][k])) {
+        throw Error(source, std::string(what) + " " + std::to_string(i) + " has a non-finite value");
+      }
+    }
+  }
+}
+
 void check_per_face(size_t size, size_t triangles, const char* name, const std::string& source) {
   if (size != 0 && size != triangles) {
     throw Error(source, std::string(name) + " has " + std::to_string(size) + " entries for " +
@@ -59,6 +71,9 @@ void validate(const Mesh& m, const std::string& source) {
   check_corner_attribute(m.uv, nf, "uv", source);
   check_corner_attribute(m.normal, nf, "normal", source);
   check_corner_attribute(m.tangent, nf, "tangent", source);
+  check_finite<Vec2f, 2>(m.uv.values, "texture coordinate", source);
+  check_finite<Vec3f, 3>(m.normal.values, "normal", source);
+  check_finite<Vec4f, 4>(m.colors, "vertex colour", source);
   if (!m.colors.empty() && m.colors.size() != nv) {
     throw Error(source, "colors has " + std::to_string(m.colors.size()) + " entries for " +
                             std::to_string(nv) + " vertices");

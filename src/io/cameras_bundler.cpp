@@ -19,17 +19,21 @@
 namespace texforge::io::detail {
 namespace {
 
-// Whitespace-separated numbers across lines, with the line of the last one for messages.
-class NumberStream {
+// Bundler's records are lines: "nc np", then per camera "f k1 k2", three rotation rows and "t",
+// each exactly 3 numbers (2 for the counts). A line with too few or too many is an error there,
+// never read on into the next line.
+class LineNumbers {
  public:
-  NumberStream(std::string_view text, std::string name) : cur_(text), name_(std::move(name)) {}
-  double next(const char* what) {
-    for (;;) {
-      double v;
-      if (take_number(rest_, v)) return v;
-      if (!at_end(rest_)) throw Error::at_line(name_, cur_.line_number(), std::string("bad number in ") + what);
-      if (!cur_.next(rest_)) throw Error::at_line(name_, cur_.line_number(), std::string("file ends in ") + what);
+  LineNumbers(std::string_view text, std::string name) : cur_(text), name_(std::move(name)) {}
+  void next(double* out, int n, const char* what) {
+    std::string_view line;
+    if (!next_nonblank_line(cur_, line)) throw Error::at_line(name_, cur_.line_number(), std::string("file ends before ") + what);
+    for (int k = 0; k < n; ++k) {
+      if (take_number(line, out[k])) continue;
+      if (!at_end(line)) throw Error::at_line(name_, cur_.line_number(), std::string("bad number in ") + what);
+      throw Error::at_line(name_, cur_.line_number(), std::string(what) + " line has " + std::to_string(k) + " numbers, expected " + std::to_string(n));
     }
+    if (!at_end(line)) throw Error::at_line(name_, cur_.line_number(), std::string(what) + " line has more than " + std::to_string(n) + " numbers");
   }
   LineCursor& cursor() { return cur_; }
   uint64_t line() const { return cur_.line_number(); }
@@ -37,7 +41,6 @@ class NumberStream {
  private:
   LineCursor cur_;
   std::string name_;
-  std::string_view rest_;
 };
 
 }  // namespace
@@ -55,11 +58,13 @@ CameraSet parse_bundler(std::string_view bundle, const std::string& bundle_name,
       if (!tok.empty()) names.emplace_back(std::string(tok), cur.line_number());
     }
   }
-  NumberStream in(bundle, bundle_name);
+  LineNumbers in(bundle, bundle_name);
   std::string_view header;
   if (!in.cursor().next(header) || header.rfind("# Bundle file v0.3", 0) != 0)
     throw Error::at_line(bundle_name, 1, "not a Bundler v0.3 file: expected '# Bundle file v0.3'");
-  const double nc = in.next("the camera count"), np = in.next("the point count");
+  double counts[2];
+  in.next(counts, 2, "the camera/point count");
+  const double nc = counts[0], np = counts[1];
   // A camera is 15 numbers, at least 30 bytes.
   if (!(nc >= 0) || nc != std::floor(nc) || nc > double(bundle.size() / 30 + 1) || !(np >= 0))
     throw Error::at_line(bundle_name, in.line(), "bad camera/point counts");
@@ -70,7 +75,9 @@ CameraSet parse_bundler(std::string_view bundle, const std::string& bundle_name,
   CameraSet set;
   for (size_t i = 0; i < n; ++i) {
     double v[15];
-    for (double& x : v) x = in.next("a camera");
+    static const char* parts[] = {"a camera's 'f k1 k2'", "a camera's rotation", "a camera's rotation", "a camera's rotation",
+                                  "a camera's translation"};
+    for (int r = 0; r < 5; ++r) in.next(v + 3 * r, 3, parts[r]);
     const uint64_t line = in.line();
     for (double x : v)
       if (!std::isfinite(x)) throw Error::at_line(bundle_name, line, "camera " + std::to_string(i) + " has a non-finite value");

@@ -86,6 +86,12 @@ Mesh read_mesh(std::string_view bytes, MeshFormat format, const Source& src, Rea
   for (Segment& seg : m.segments) utf8(seg.name);
   for (Texture& t : m.textures) utf8(t.uri);
   if (converted) r.warnings.push_back(src.name + ": names that are not UTF-8 were read as Latin-1 and converted to UTF-8");
+  // Faces were there but none became a triangle: an error, not an empty success.
+  if (m.triangles.empty() && !r.faces_by_arity.empty()) {
+    uint64_t faces = 0;
+    for (const auto& [n, count] : r.faces_by_arity) faces += count;
+    throw Error(src.name, "none of its " + std::to_string(faces) + " faces has 3 or more vertices (no triangles to read)");
+  }
   validate(m, src.name);
   return m;
 }

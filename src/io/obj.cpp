@@ -75,13 +75,18 @@ inline const char* token_end(const char* p, const char* e) {
 }
 
 // Reads floats until the end of the statement (p is left there); returns how many (at most
-// `max`), or -1 when something that is not a number is found (or more than `max` numbers).
+// `max`), max + 1 when a number follows the first `max`, or -1 when something that is not a
+// number is found.
 [[gnu::always_inline]] inline int parse_floats(const char*& p, const char* e, float* out, int max) {
   int n = 0;
   for (;;) {
     skip_blank(p, e);
     if (statement_end(p, e)) return n;
-    if (n == max || !parse_float(p, e, out[n])) return -1;
+    if (n == max) {  // one number too many is max + 1; a bad token is -1
+      float extra;
+      return parse_float(p, e, extra) ? max + 1 : -1;
+    }
+    if (!parse_float(p, e, out[n])) return -1;
     ++n;
   }
 }
@@ -568,7 +573,7 @@ class ObjReader {
     float x[8];
     const int n = parse_floats(p, e, x, 8);
     if (n < 0) fail("bad number in 'v' line");
-    if (n != 3 && n != 4 && n != 6 && n != 7) fail("'v' line has " + std::to_string(n) + " numbers, expected 3, 4 (x y z w), 6 or 7 (x y z r g b [a])");
+    if (n != 3 && n != 4 && n != 6 && n != 7) fail("'v' line has " + (n > 8 ? std::string("more than 8") : std::to_string(n)) + " numbers, expected 3, 4 (x y z w), 6 or 7 (x y z r g b [a])");
     m_.positions.push_back({x[0], x[1], x[2]});
     if (n >= 6) {
       if (m_.colors.empty() && m_.positions.size() > 1) {
@@ -590,6 +595,7 @@ class ObjReader {
     const int n = parse_floats(p, e, x, 3);
     if (n < 0) fail("bad number in 'vt' line");
     if (n == 0) fail("'vt' line without coordinates");
+    if (n > 3) fail("'vt' line has more than 3 numbers, expected 1 to 3 (u [v [w]])");
     uvs_.push_back({x[0], x[1]});
     return next_line(p, e);
   }
@@ -598,7 +604,7 @@ class ObjReader {
     float x[3];
     const int n = parse_floats(p, e, x, 3);
     if (n < 0) fail("bad number in 'vn' line");
-    if (n != 3) fail("'vn' line has " + std::to_string(n) + " numbers, expected 3");
+    if (n != 3) fail("'vn' line has " + (n > 3 ? std::string("more than 3") : std::to_string(n)) + " numbers, expected 3");
     normals_.push_back({x[0], x[1], x[2]});
     return next_line(p, e);
   }

@@ -131,7 +131,18 @@ Mesh read_off(std::string_view bytes, const Source& src, ReadReport& report) {
       if (idx < 0 || idx >= nv) throw fail("vertex index " + std::to_string(idx) + " out of range (0.." + std::to_string(nv - 1) + ")");
       poly.push_back(uint32_t(idx));
     }
-    // Anything after the indices is a face colour (ignored).
+    // After the indices a face colour may follow (ignored): a colour map index (1 value) or
+    // r g b [a]. Anything else means the line does not hold what its count says.
+    {
+      int extra = 0;
+      float c;
+      while (extra < 5 && take_number(s, c)) ++extra;
+      if (!at_end(s) && extra < 5) throw fail("bad value '" + printable(take_token(s)) + "' after the face's vertex indices");
+      if (extra == 2 || extra > 4) {
+        throw fail("face line has " + std::string(extra > 4 ? "more than 4" : "2") + " values after its " + std::to_string(n) +
+                   " vertex indices (a face colour is 1, 3 or 4 values)");
+      }
+    }
     if (n < 16) ++small_arity[n];
     else ++report.faces_by_arity[uint32_t(n)];
     if (n < 3) continue;

@@ -53,7 +53,7 @@ Type parse_type(std::string_view s) {
 enum class Encoding { ascii, little, big };
 
 // What a property feeds. Vertex roles index float slots (see VertexRole), face roles are below.
-enum Role : int { skip = -1, face_indices = 100, face_texcoord, face_label };
+enum Role : int { skip = -1, face_indices = 100, face_texcoord, face_label, strip_indices };
 
 struct Property {
   std::string name;
@@ -252,6 +252,19 @@ Header parse_header(std::string_view bytes, const Source& src, ReadReport& repor
         }
       }
       if (!idx) throw fail_e("face element has no 'vertex_indices' list");
+    } else if (e.name == "tristrips") {
+      // Stanford-era scans: triangle strips, -1 restarts a strip.
+      bool idx = false;
+      for (Property& p : e.props) {
+        if (!idx && p.list() && (p.name == "vertex_indices" || p.name == "vertex_index")) {
+          if (!is_integer(p.type)) throw fail_e("tristrips vertex indices must be integers");
+          p.role = strip_indices;
+          idx = true;
+        } else {
+          ignored.push_back(p.name);
+        }
+      }
+      if (!idx) throw fail_e("tristrips element has no 'vertex_indices' list");
     } else if (e.count > 0) {
       report.warnings.push_back(src.name + ": element '" + printable(e.name) + "' ignored");
     }
@@ -348,6 +361,7 @@ struct BinaryCursor {
     ctx.item = i;
     item_start = p;
   }
+  void end_item() {}
   Error error(const std::string& what, const uint8_t* at) const { return Error::at_byte(*ctx.file, uint64_t(at - base), what); }
   Error error_here(const std::string& what) const { return error(what, p); }
   Error truncated() const { return error(ctx.truncated(), item_start); }
@@ -389,23 +403,63 @@ struct BinaryCursor {
   uint64_t position() const { return uint64_t(p - base); }
 };
 
+// An ascii element item is one line (blank lines between items are allowed): a row with too few
+// or too many values is an error naming its line, never a token stream running on into the next
+// row (which would shift every later value silently).
 struct AsciiCursor {
   const char* p;
   const char* end;
   uint64_t line;
   ItemContext ctx;
   uint64_t token_line = line;  // line of the last token read: where a truncated item is
+  uint64_t values = 0;         // values read in the current item
 
-  void begin_item(uint64_t i) { ctx.item = i; }
-  Error error_here(const std::string& what) const { return Error::at_line(*ctx.file, line, what); }
-  Error truncated() const { return Error::at_line(*ctx.file, token_line, ctx.truncated()); }
-  std::string_view token() {
+  void begin_item(uint64_t i) {
+    ctx.item = i;
+    values = 0;
     while (p < end && (is_space(*p) || *p == '\n')) {
       if (*p == '\n') ++line;
       ++p;
     }
+  }
+  // The rest of the item's line must be blank.
+  void end_item() {
+    while (p < end && is_space(*p)) ++p;
+    if (p < end && *p != '\n') {
+      const char* b = p;
+      while (p < end && !is_space(*p) && *p != '\n') ++p;
+      throw error_here("'" + printable(ctx.element->name) + "' element " + std::to_string(ctx.item) +
+                       " has too many values on its line (expected " + std::to_string(values) + ", then found '" +
+                       printable(std::string_view(b, size_t(p - b))) + "')");
+    }
+  }
+  std::string expected() const {
+    uint64_t n = 0;
+    for (const Property& q : ctx.element->props) {
+      if (q.list()) return "its lists need more";
+      ++n;
+    }
+    return "expected " + std::to_string(n);
+  }
+  Error error_here(const std::string& what) const { return Error::at_line(*ctx.file, line, what); }
+  Error truncated() const { return Error::at_line(*ctx.file, token_line, ctx.truncated()); }
+  // Skips blanks up to the next value of this item's line.
+  void to_value() {
+    while (p < end && is_space(*p)) ++p;
     if (p >= end) throw truncated();
+    if (*p == '\n') {
+      // A row cut short by the end of the file is a truncated file; otherwise a short row.
+      const char* q = p;
+      while (q < end && (is_space(*q) || *q == '\n')) ++q;
+      if (q == end) throw truncated();
+      throw error_here("'" + printable(ctx.element->name) + "' element " + std::to_string(ctx.item) +
+                       " has too few values on its line (" + std::to_string(values) + ", " + expected() + ")");
+    }
     token_line = line;
+    ++values;
+  }
+  std::string_view token() {
+    to_value();
     const char* b = p;
     while (p < end && !is_space(*p) && *p != '\n') ++p;
     return {b, size_t(p - b)};
@@ -413,12 +467,7 @@ struct AsciiCursor {
   template <typename T>
   T number(Type t) {
     // Parse straight from the buffer (one scan), then require a separator after the number.
-    while (p < end && (is_space(*p) || *p == '\n')) {
-      if (*p == '\n') ++line;
-      ++p;
-    }
-    if (p >= end) throw truncated();
-    token_line = line;
+    to_value();
     const char* b = p < end && *p == '+' ? p + 1 : p;
     T v{};
     const auto res = std::from_chars(b, end, v);
@@ -426,9 +475,11 @@ struct AsciiCursor {
       p = res.ptr;
       return v;
     }
-    const std::string_view tok = token();
-    throw error_here("bad number '" + printable(tok) + "' in '" + printable(ctx.element->name) + "' element " +
-                     std::to_string(ctx.item));
+    const char* s = p;
+    while (p < end && !is_space(*p) && *p != '\n') ++p;
+    (void)t;
+    throw error_here("bad number '" + printable(std::string_view(s, size_t(p - s))) + "' in '" +
+                     printable(ctx.element->name) + "' element " + std::to_string(ctx.item));
   }
   double real(Type t) { return is_integer(t) ? double(number<int64_t>(t)) : number<double>(t); }
   float real_f(Type t) {
@@ -447,10 +498,20 @@ struct AsciiCursor {
     }
     return uint64_t(n);
   }
-  void skip(Type t, uint64_t n) {
+  void skip(Type, uint64_t n) {
     for (uint64_t i = 0; i < n; ++i) token();
   }
   uint64_t position() const { return line; }
+  // The line of the first non-blank byte after the last element, 0 if none (binary cursors
+  // report trailing bytes instead).
+  uint64_t trailing_line() const {
+    uint64_t l = line;
+    for (const char* q = p; q < end; ++q) {
+      if (*q == '\n') ++l;
+      else if (!is_space(*q)) return l;
+    }
+    return 0;
+  }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -514,6 +575,7 @@ void read_vertices(Cur& c, const Element& e, VertexData& d) {
       const float x = c.real_f(p.type);
       d.slot[p.role][v * d.stride[p.role]] = x / d.scale[p.role];
     }
+    c.end_item();
   }
 }
 
@@ -575,6 +637,7 @@ struct FaceData {
   std::map<uint32_t, uint64_t> arity_big;
   bool texcoord = false, label = false;
   bool missing_texcoord = false;
+  uint64_t strip_triangles = 0;
   ExactWelder<Vec2f> uv_weld{0};
 };
 
@@ -645,7 +708,7 @@ void read_faces_from(Cur& c, const Element& e, FaceData& f, uint64_t first) {
   std::vector<float> tc;
   std::vector<uint32_t> tc_ids;
   f.triangles.reserve(size_t(e.count));
-  if (f.texcoord && first == 0) f.uv_weld = ExactWelder<Vec2f>(size_t(e.count));
+  if (f.texcoord && first == 0 && f.uv_weld.size() == 0) f.uv_weld = ExactWelder<Vec2f>(size_t(e.count));
   for (uint64_t i = first; i < e.count; ++i) {
     c.begin_item(i);
     poly.clear();
@@ -678,6 +741,7 @@ void read_faces_from(Cur& c, const Element& e, FaceData& f, uint64_t first) {
           else c.skip(p.type, 1);
       }
     }
+    c.end_item();
     const uint32_t n = uint32_t(poly.size());
     ++f.arity_small[n < 16 ? n : 0];
     if (n >= 16) ++f.arity_big[n];
@@ -713,6 +777,59 @@ void read_faces_from(Cur& c, const Element& e, FaceData& f, uint64_t first) {
   }
 }
 
+// Triangle strips: within a strip, triangle k is (s[k], s[k+1], s[k+2]) with every other one
+// flipped so all keep the strip's winding; -1 ends a strip; degenerate triangles (a repeated
+// index, which strips use to turn corners) are dropped.
+void add_strip(const uint32_t* s, size_t n, FaceData& f) {
+  for (size_t k = 0; k + 2 < n; ++k) {
+    const uint32_t a = s[k], b = s[k + 1], c = s[k + 2];
+    if (a == b || b == c || a == c) continue;
+    f.triangles.push_back(k % 2 == 0 ? Tri{a, b, c} : Tri{b, a, c});
+    ++f.arity_small[3];
+    ++f.strip_triangles;
+  }
+}
+
+template <class Cur>
+void read_strips(Cur& c, const Element& e, FaceData& f) {
+  std::vector<uint32_t> strip;
+  const size_t before = f.triangles.size();
+  for (uint64_t i = 0; i < e.count; ++i) {
+    c.begin_item(i);
+    for (const Property& p : e.props) {
+      if (p.role != strip_indices) {
+        c.skip(p.type, p.list() ? c.list_count(p) : 1);
+        continue;
+      }
+      const uint64_t n = c.list_count(p);
+      strip.clear();
+      for (uint64_t k = 0; k < n; ++k) {
+        const int64_t idx = c.integer(p.type);
+        if (idx == -1) {
+          add_strip(strip.data(), strip.size(), f);
+          strip.clear();
+          continue;
+        }
+        if (idx < 0 || uint64_t(idx) >= f.nv) {
+          throw c.error_here("vertex index " + std::to_string(idx) + " out of range" +
+                             (f.nv ? " (0.." + std::to_string(f.nv - 1) + ")" : " (no vertices)"));
+        }
+        strip.push_back(uint32_t(idx));
+      }
+      add_strip(strip.data(), strip.size(), f);
+    }
+    c.end_item();
+  }
+  // Faces read from other elements may carry texcoords or labels: strips have none.
+  const size_t added = f.triangles.size() - before;
+  if (f.texcoord && added) {
+    const uint32_t zero = f.uv_weld.insert(Vec2f{0.f, 0.f});
+    f.uv_index.insert(f.uv_index.end(), added, Tri{zero, zero, zero});
+    f.missing_texcoord = true;
+  }
+  if (f.label) f.labels.insert(f.labels.end(), added, 0);
+}
+
 template <class Cur>
 void skip_element(Cur& c, const Element& e) {
   bool fixed = true;
@@ -735,6 +852,7 @@ void skip_element(Cur& c, const Element& e) {
   for (uint64_t i = 0; i < e.count; ++i) {
     c.begin_item(i);
     for (const Property& p : e.props) c.skip(p.type, p.list() ? c.list_count(p) : 1);
+    c.end_item();
   }
 }
 
@@ -758,6 +876,8 @@ void read_body(Cur& c, const Header& h, VertexData& vd, FaceData& fd) {
         if (read_faces_fast(c, e, fd)) continue;
       }
       read_faces_from(c, e, fd, 0);
+    } else if (e.name == "tristrips") {
+      read_strips(c, e, fd);
     } else {
       skip_element(c, e);
     }
@@ -827,6 +947,8 @@ Mesh read_ply(std::string_view bytes, const Source& src, ReadReport& report) {
     case Encoding::ascii: {
       AsciiCursor c{bytes.data() + h.data_offset, bytes.data() + bytes.size(), h.data_line + 1, ctx};
       read_body(c, h, vd, fd);
+      if (const uint64_t l = c.trailing_line())
+        report.warnings.push_back(src.name + ":" + std::to_string(l) + ": text after the last element ignored");
       break;
     }
     case Encoding::little: {
@@ -877,6 +999,15 @@ Mesh read_ply(std::string_view bytes, const Source& src, ReadReport& report) {
     uint64_t big = 0;
     for (const auto& [n, count] : fd.arity_big) report.faces_by_arity[n] += count, big += count;
     if (fd.arity_small[0] > big) report.faces_by_arity[0] += fd.arity_small[0] - big;
+  }
+  {
+    uint64_t records = 0;
+    for (const Element& e : h.elements)
+      if (e.name == "face" || e.name == "tristrips") records += e.count;
+    if (records > 0 && m.triangles.empty()) {
+      throw Error(src.name, "none of its " + std::to_string(records) +
+                                " face/strip records gives a triangle (fewer than 3 distinct vertices each)");
+    }
   }
   if (report.faces_by_arity.count(0) || report.faces_by_arity.count(1) || report.faces_by_arity.count(2))
     report.warnings.push_back(src.name + ": faces with fewer than 3 vertices were skipped");

@@ -150,16 +150,22 @@ class AsciiStl {
     if (tok.empty()) throw fail("file ends inside a facet");
     if (!keyword_is(tok, kw)) throw fail(std::string("expected '") + kw + "', found '" + printable(tok) + "'");
   }
+  // The three numbers of a 'vertex' or 'facet normal' statement, on its own line: a line with
+  // too few or too many is an error there, never read on into the next statement.
   void numbers(float* out, const char* what) {
     for (int k = 0; k < 3; ++k) {
+      while (p_ < end_ && is_space(*p_)) ++p_;
+      if (p_ >= end_) throw fail("file ends inside a facet");
+      if (*p_ == '\n') throw fail(std::string("'") + what + "' line has " + std::to_string(k) + " numbers, expected 3");
       const std::string_view tok = token();
-      if (tok.empty()) throw fail("file ends inside a facet");
       const char* b = tok.data();
       const char* e = b + tok.size();
       if (*b == '+') ++b;
       const auto res = std::from_chars(b, e, out[k]);
       if (res.ec != std::errc() || res.ptr != e) throw fail(std::string("bad number '") + printable(tok) + "' in " + what);
     }
+    while (p_ < end_ && is_space(*p_)) ++p_;
+    if (p_ < end_ && *p_ != '\n') throw fail(std::string("'") + what + "' line has more than 3 numbers");
   }
 
   const char* p_;

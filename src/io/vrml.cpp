@@ -1023,6 +1023,17 @@ void Parser::build_ifs(Node& node, const uint64_t attr_line[4], int32_t coord_no
   auto corner_index = [&](const IndexArray& own, bool per_vertex, size_t count, const char* field,
                           const char* attr, std::vector<Tri>& out) -> bool {
     const bool use_own = own.present() && !own.v.empty();
+    // An own per-vertex index list must have coordIndex's faces (the same -1 positions): one
+    // that runs on across a face boundary would shift every later corner.
+    if (use_own && per_vertex) {
+      auto length = [](const std::vector<int32_t>& v) { return v.empty() || v.back() >= 0 ? v.size() : v.size() - 1; };
+      bool same = length(own.v) == length(ci.v);
+      for (size_t k = 0; same && k < length(ci.v); ++k) same = (own.v[k] < 0) == (ci.v[k] < 0);
+      if (!same) {
+        warn_once(std::string(field) + " mismatch", std::string(field) + " does not match the faces of coordIndex; " + attr + " dropped");
+        return false;
+      }
+    }
     out.reserve(corner_tris.size());
     for (size_t t = 0; t < corner_tris.size(); ++t) {
       Tri r;
@@ -1214,7 +1225,10 @@ void Parser::emit_shape(const Node& shape, const Affine& xf) {
   Geom& g = geoms_[size_t(nodes_[size_t(gid)].aux)];
   const bool last = --uses_[size_t(nodes_[size_t(gid)].aux)] == 0;
   const int32_t material = material_for(shape.children[0]);
-  if (g.tris.empty()) return;
+  if (g.tris.empty()) {  // its faces still count: a scene whose faces are all short is an error
+    for (const auto& [n, c] : g.arity) report_.faces_by_arity[n] += c;
+    return;
+  }
   if (mesh_.positions.size() + mesh_.triangles.size() + g.pos.size() + g.tris.size() > kMaxOutput) {
     throw Error(src_.name, "scene expands to more than " + std::to_string(kMaxOutput) + " vertices and triangles (DEF/USE)");
   }

@@ -635,10 +635,23 @@ struct Scene {
   CornerAttribute<Vec3f> computed_normals;
   const CornerAttribute<Vec3f>* normals = nullptr;
   std::vector<int32_t> face_normal_tex;     // lit: per face the normal map's texture index or -1
+  std::vector<int32_t> face_occlusion_tex;  // lit: per face the occlusion map's texture index or -1
+  std::vector<float> face_occlusion_strength;
   CornerAttribute<Vec4f> computed_tangents;
   const CornerAttribute<Vec4f>* tangents = nullptr;
   bool any_textured = false;
   Vec3f bg_lin;
+
+  // The ambient occlusion of face f at barycentrics (b0, b1, b2): glTF's occlusionTexture (red
+  // channel, linear), 1 + strength x (ao - 1); 1 where the face has no map.
+  float occlusion(size_t f, float b0, float b1, float b2, float lod) const {
+    if (face_occlusion_tex.empty() || face_occlusion_tex[f] < 0) return 1.f;
+    const LinearTexture& tex = *lin_tex[size_t(face_occlusion_tex[f])];
+    const Vec2f ua = mesh.uv.at(f, 0), ub = mesh.uv.at(f, 1), uc = mesh.uv.at(f, 2);
+    const Vec3f c = sample_texture(tex, b0 * ua.x + b1 * ub.x + b2 * uc.x, b0 * ua.y + b1 * ub.y + b2 * uc.y, lod);
+    const float ao = std::clamp(c.x, 0.f, 1.f);
+    return 1.f + face_occlusion_strength[f] * (ao - 1.f);
+  }
 
   // The normal n of face f at barycentrics (b0, b1, b2) bent by its tangent-space normal map, as
   // glTF / MikkTSpace define it: the interpolated (unnormalized) tangent frame, bitangent =
@@ -690,6 +703,14 @@ struct Scene {
           face_normal_tex[f] = ni;
           tex_used[size_t(ni)] = 1;
         }
+        const int32_t oi = mt.occlusion_texture;
+        if (mode == Shading::lit && oi >= 0 && size_t(oi) < textures.size() && !textures[size_t(oi)].empty() &&
+            !mesh.uv.empty()) {
+          if (face_occlusion_tex.empty()) face_occlusion_tex.assign(nf, -1), face_occlusion_strength.assign(nf, 1.f);
+          face_occlusion_tex[f] = oi;
+          face_occlusion_strength[f] = std::clamp(mt.occlusion_strength, 0.f, 1.f);
+          tex_used[size_t(oi)] = 1;
+        }
       }
       if (mode == Shading::textured || mode == Shading::lit) {
         face_color[f] = face_tex[f] >= 0 ? FaceColor::texture : !mesh.colors.empty() ? FaceColor::vertex : FaceColor::lit;
@@ -722,10 +743,12 @@ struct Scene {
     if (mode == Shading::textured || mode == Shading::lit) {
       for (size_t i = 0; i < textures.size(); ++i)
         if (tex_used[i]) {
-          // Normal maps hold encoded directions, not colours: never linearized.
+          // Normal and occlusion maps hold data (directions, visibility), not colours: never linearized.
           bool is_normal_map = false;
           for (size_t f = 0; f < face_normal_tex.size() && !is_normal_map; ++f)
             is_normal_map = face_normal_tex[f] == int32_t(i);
+          for (size_t f = 0; f < face_occlusion_tex.size() && !is_normal_map; ++f)
+            is_normal_map = face_occlusion_tex[f] == int32_t(i);
           lin_tex[i] = std::make_unique<LinearTexture>();
           linearize(textures[i], o.mipmaps, *lin_tex[i], is_normal_map);
         }
@@ -825,7 +848,9 @@ Image render_view(const Scene& scene, const Camera& cam, RenderReport* report) {
       n = scene.perturb(f, n, b0, b1, b2, lod);
     if (back_face[f]) n = n * -1.f;  // two-sided: light the side the camera sees
     const float lambert = std::max(0.f, dot(n, L));
-    const float k = ambient + (1.f - ambient) * lambert;
+    // Occlusion darkens the ambient (indirect) term only, as glTF defines it.
+    const float ao = mode == Shading::lit ? scene.occlusion(f, b0, b1, b2, lod) : 1.f;
+    const float k = ambient * ao + (1.f - ambient) * lambert;
     return albedo * k;
   };
 

@@ -47,7 +47,9 @@ enum class Shading : uint8_t {
   mask,      // white object (coverage in alpha; over the background when opaque)
   lit,       // the textured base colour lit like `shaded` (Lambert + ambient), with the material's
              // tangent-space normal map (glTF convention) perturbing the normal where it has one:
-             // tangents are the mesh's when present, else compute_tangents (MikkTSpace)
+             // tangents are the mesh's when present, else compute_tangents (MikkTSpace, the frame
+             // texforge bake writes its normal maps in); and its occlusion map (red channel,
+             // x strength) multiplying the ambient term. Previews a bake.
 };
 
 struct RenderOptions {

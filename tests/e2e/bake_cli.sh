@@ -75,24 +75,35 @@ done
 "$TEXFORGE" convert "$spot" -o "$tmp/nouv.off" -q
 "$TEXFORGE" bake --high "$spot" --low "$tmp/nouv.off" -o "$tmp/nouv.glb" --resolution 64 --json > "$tmp/nouv.json" || die "bake a low without UVs"
 grep -q '"low_unwrapped": true' "$tmp/nouv.json" || die "low without UVs not reported as unwrapped"
+# ... and with a folder output the unwrapped low mesh the maps belong to is written beside them
+# (said on stderr and in the report), with an MTL that uses the maps.
+"$TEXFORGE" bake --high "$spot" --low "$tmp/nouv.off" -o "$tmp/nouvdir" --resolution 64 --maps normal,ao --ao-rays 4 \
+  --report "$tmp/nouvdir.json" 2> "$tmp/nouvdir.err" || die "bake a low without UVs to a folder"
+grep -q "nouvdir/nouv_unwrapped.obj: the unwrapped low-poly mesh" "$tmp/nouvdir.err" || die "unwrapped low not announced: $(cat "$tmp/nouvdir.err")"
+grep -q '"unwrapped_low_mesh": ".*nouvdir/nouv_unwrapped.obj"' "$tmp/nouvdir.json" || die "unwrapped low not in the report"
+grep -q "^norm normal.png" "$tmp/nouvdir/nouv_unwrapped.mtl" && grep -q "^map_ao ao.png" "$tmp/nouvdir/nouv_unwrapped.mtl" \
+  || die "nouv_unwrapped.mtl does not use the maps: $(cat "$tmp/nouvdir/nouv_unwrapped.mtl")"
+"$TEXFORGE" stats "$tmp/nouvdir/nouv_unwrapped.obj" --json > "$tmp/nouvdir_stats.json" || die "the unwrapped low has no UVs"
 
-# 3. Bad input: one line naming the problem, exit 1, nothing written.
-expect_error() {  # expect_error PATTERN OUTPUT ARGS...
-  local pattern=$1 out=$2; shift 2
+# 3. Bad input: one line naming the problem, nothing written; exit 1 for bad data, 2 for bad
+# options (refused before any input is read: a usage hint may follow the error line).
+expect_error() {  # expect_error RC PATTERN OUTPUT ARGS...
+  local want=$1 pattern=$2 out=$3; shift 3
   "$TEXFORGE" bake "$@" -o "$out" -q > "$tmp/stdout" 2> "$tmp/stderr"
   local rc=$?
-  [ $rc -eq 1 ] || die "bake $* exited $rc (expected 1)"
-  grep -q "$pattern" "$tmp/stderr" || die "bake $*: error should mention '$pattern': $(cat "$tmp/stderr")"
-  [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "bake $*: expected a one-line error: $(cat "$tmp/stderr")"
+  [ $rc -eq "$want" ] || die "bake $* exited $rc (expected $want)"
+  head -n 1 "$tmp/stderr" | grep -q "^texforge: error: .*$pattern" || die "bake $*: error should mention '$pattern': $(cat "$tmp/stderr")"
+  [ "$(grep -c 'texforge: error' "$tmp/stderr")" -eq 1 ] || die "bake $*: expected one error line: $(cat "$tmp/stderr")"
+  [ "$want" -eq 2 ] || [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "bake $*: expected a one-line error: $(cat "$tmp/stderr")"
   [ ! -e "$out" ] || die "bake $*: left output $out behind"
 }
-expect_error "missing.obj" "$tmp/e1.glb" --high "$tmp/missing.obj" --low "$tmp/low.obj"
+expect_error 1 "missing.obj" "$tmp/e1.glb" --high "$tmp/missing.obj" --low "$tmp/low.obj"
 printf 'v 0 0 0\nf 1 2 3\n' > "$tmp/broken.obj"
-expect_error "broken.obj" "$tmp/e2.glb" --high "$tmp/broken.obj" --low "$tmp/low.obj"
-expect_error "unknown map 'shiny'" "$tmp/e3" --high "$spot" --low "$tmp/low.obj" --maps normal,shiny
-expect_error "square number" "$tmp/e4" --high "$spot" --low "$tmp/low.obj" --samples 3
-expect_error "cage" "$tmp/e5.glb" --high "$spot" --low "$tmp/low.obj" --cage "$src/tests/data/two_shapes.wrl"
-expect_error "\.glb, \.gltf or \.obj" "$tmp/e6.stl" --high "$spot" --low "$tmp/low.obj"
+expect_error 1 "broken.obj" "$tmp/e2.glb" --high "$tmp/broken.obj" --low "$tmp/low.obj"
+expect_error 2 "unknown map 'shiny'" "$tmp/e3" --high "$spot" --low "$tmp/low.obj" --maps normal,shiny
+expect_error 2 "square number" "$tmp/e4" --high "$spot" --low "$tmp/low.obj" --samples 3
+expect_error 1 "cage" "$tmp/e5.glb" --high "$spot" --low "$tmp/low.obj" --cage "$src/tests/data/two_shapes.wrl"
+expect_error 2 "\.glb, \.gltf or \.obj" "$tmp/e6.stl" --high "$spot" --low "$tmp/low.obj"
 
 # 4. Real data: the bunny baked onto an unwrapped copy of itself (flat normal map, no misses).
 bunny="$shared/meshes/bunny/stanford-bunny.obj"

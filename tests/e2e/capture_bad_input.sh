@@ -154,5 +154,5 @@ PY
 ! grep -q "no photo sees" "$tmp/err" || die "--unseen-warning 0.9 still warned"
 rm -f "$tmp/x.glb"
 "$TEXFORGE" capture --cameras "$tmp/f/cameras.json" --images "$tmp/f/images" -o "$tmp/x.glb" --fill color -q 2>"$tmp/err"
-[ $? = 1 ] && grep -q -- "--fill: color needs --fill-color" "$tmp/err" && [ ! -e "$tmp/x.glb" ] || die "--fill color without a colour"
+[ $? = 2 ] && grep -q -- "--fill: color needs --fill-color" "$tmp/err" && [ ! -e "$tmp/x.glb" ] || die "--fill color without a colour"
 exit $fail

@@ -60,7 +60,7 @@ expect_error() {  # STATUS PATTERN OUTPUT ARGS...
   [ ! -e "$out" ] || die "capture $*: left $out behind"
 }
 cams=(--cameras "$tmp/f/cameras.json" --images "$tmp/f/images")
-expect_error 1 "capture writes a textured .glb or .gltf" "$tmp/x.obj" "${cams[@]}" -o "$tmp/x.obj"
+expect_error 2 "capture writes a textured .glb or .gltf" "$tmp/x.obj" "${cams[@]}" -o "$tmp/x.obj"
 expect_error 2 "excludes" "$tmp/x.glb" "${cams[@]}" -o "$tmp/x.glb" --voxel 0.01 --accuracy 0.01
 expect_error 2 "cameras" "$tmp/x.glb" -o "$tmp/x.glb"
 expect_error 1 "mask not found" "$tmp/x.glb" "${cams[@]}" --masks "$tmp/nowhere" -o "$tmp/x.glb"

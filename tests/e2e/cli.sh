@@ -42,7 +42,8 @@ check 1 "convert bad input" -- "$TEXFORGE" convert "$tmp/bad.off" -o "$tmp/out.p
 [ ! -e "$tmp/out.ply" ] || { echo "FAIL: partial output after failed convert"; fail=1; }
 printf 'OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' >"$tmp/good.off"
 check 1 "convert to missing folder" -- "$TEXFORGE" convert "$tmp/good.off" -o "$tmp/no/such/dir/out.off" && one_line_error "unwritable"
-check 1 "convert to unknown extension" -- "$TEXFORGE" convert "$tmp/good.off" -o "$tmp/out.xyz" && one_line_error "bad output ext"
+check 2 "convert to unknown extension" -- "$TEXFORGE" convert "$tmp/good.off" -o "$tmp/out.xyz" &&
+  { head -n 1 "$tmp/err" | grep -q "^texforge: error: $tmp/out.xyz: unknown output extension" || { echo "FAIL: bad output ext: $(cat "$tmp/err")"; fail=1; }; }
 check 0 "convert good" -- "$TEXFORGE" convert --quiet "$tmp/good.off" -o "$tmp/out.off"
 [ -s "$tmp/out.off" ] || { echo "FAIL: convert wrote nothing"; fail=1; }
 [ -z "$(ls "$tmp" | grep tmp-)" ] || { echo "FAIL: temporary files left: $(ls "$tmp")"; fail=1; }

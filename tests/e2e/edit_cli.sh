@@ -121,7 +121,7 @@ fi
 "$TEXFORGE" edit "$tmp/edited.glb" --segment "$seg_name" --image "$tmp/checker.png" --mode overlay -o "$tmp/again.glb" -q \
   2>"$tmp/err" || { echo "FAIL: edit of the GLB: $(cat "$tmp/err")"; fail=1; }
 
-# Bad input: one-line error, exit 1 (2 for option syntax), no output left.
+# Bad input: one error line, exit 1 (2 for bad options), no output left.
 check_error() {  # WHAT RC PATTERN -- command...
   local what=$1 want=$2 pattern=$3; shift 4
   rm -f "$tmp/bad.glb"
@@ -146,12 +146,12 @@ check_error "bad pattern" 1 "texforge: error: --image: $tmp/broken.png" -- \
   $E "$tmp/model.obj" --segment 0 --image "$tmp/broken.png" -o "$tmp/bad.glb"
 check_error "missing pattern" 1 "texforge: error: --image: " -- \
   $E "$tmp/model.obj" --segment 0 --image "$tmp/none.png" -o "$tmp/bad.glb"
-check_error "bad offset" 1 "texforge: error: --offset: expected U,V (two numbers), got '1;2'" -- \
+check_error "bad offset" 2 "texforge: error: --offset: expected U,V (two numbers), got '1;2'" -- \
   $E "$tmp/model.obj" --segment 0 --image "$tmp/checker.png" --offset '1;2' -o "$tmp/bad.glb"
 check_error "bad mode" 2 "--mode: magic not in {replace,multiply,overlay}" -- \
   $E "$tmp/model.obj" --segment 0 --image "$tmp/checker.png" --mode magic -o "$tmp/bad.glb"
 check_error "negative scale" 2 "--scale" -- \
   $E "$tmp/model.obj" --segment 0 --image "$tmp/checker.png" --scale -2 -o "$tmp/bad.glb"
-check_error "output type" 1 "unknown output extension (expected .glb .gltf or .obj)" -- \
+check_error "output type" 2 "unknown output extension (expected .glb .gltf or .obj)" -- \
   $E "$tmp/model.obj" --segment 0 --image "$tmp/checker.png" -o "$tmp/bad.ply"
 exit $fail

@@ -102,14 +102,17 @@ sys.exit(0 if ok else 1)
 PY
 [ -s "$tmp/fused.jpg" ] || die "fused.jpg missing"
 
-# 2. Bad input: one line naming the problem, exit 1, nothing written.
-expect_error() {  # expect_error PATTERN OUTPUT ARGS...
+# 2. Bad input: one line naming the problem, nothing written; exit 1 for bad data, 2 for bad
+# options (then a usage hint may follow the error line).
+expect_error() {  # expect_error [-2] PATTERN OUTPUT ARGS...
+  local want=1
+  if [ "$1" = -2 ]; then want=2; shift; fi
   local pattern=$1 out=$2; shift 2
   "$TEXFORGE" fuse "$@" -o "$out" -q > "$tmp/stdout" 2> "$tmp/stderr"
   local rc=$?
-  [ $rc -eq 1 ] || die "fuse $* exited $rc (expected 1)"
-  grep -q -- "$pattern" "$tmp/stderr" || die "fuse $*: error should mention '$pattern': $(cat "$tmp/stderr")"
-  [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "fuse $*: expected a one-line error: $(cat "$tmp/stderr")"
+  [ $rc -eq $want ] || die "fuse $* exited $rc (expected $want)"
+  head -n 1 "$tmp/stderr" | grep -q -- "$pattern" || die "fuse $*: error should mention '$pattern': $(cat "$tmp/stderr")"
+  [ $want -eq 2 ] || [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "fuse $*: expected a one-line error: $(cat "$tmp/stderr")"
   [ ! -e "$out" ] || die "fuse $*: left output $out behind"
 }
 "$TEXFORGE" bake --high "$spot" --low "$tmp/low.obj" -o "$tmp/small" --resolution 64 --maps normal -q || die "bake 64"
@@ -117,14 +120,14 @@ expect_error() {  # expect_error PATTERN OUTPUT ARGS...
 expect_error "missing.png" "$tmp/e1.png" "$tmp/missing.png" "$normal"
 expect_error "differs from the diffuse" "$tmp/e2.png" "$diffuse" "$tmp/small/normal.png"
 expect_error "must be RGB" "$tmp/e3.png" "$diffuse" "$tmp/relief.png"
-expect_error "unknown --mode 'screen'" "$tmp/e4.png" "$diffuse" "$normal" --mode screen
-expect_error "unknown --decolor 'grey'" "$tmp/e5.png" "$diffuse" "$normal" --decolor grey
-expect_error "opacity" "$tmp/e6.png" "$diffuse" "$normal" --base-opacity 2
-expect_error "contrast" "$tmp/e7.png" "$diffuse" "$normal" --contrast -0.5
+expect_error -2 "unknown --mode 'screen'" "$tmp/e4.png" "$diffuse" "$normal" --mode screen
+expect_error -2 "unknown --decolor 'grey'" "$tmp/e5.png" "$diffuse" "$normal" --decolor grey
+expect_error -2 "opacity" "$tmp/e6.png" "$diffuse" "$normal" --base-opacity 2
+expect_error -2 "contrast" "$tmp/e7.png" "$diffuse" "$normal" --contrast -0.5
 expect_error "no UVs" "$tmp/e8.png" "$diffuse" "$normal" --charts-from "$tmp/nouv.off"
-expect_error "8-bit sRGB" "$tmp/e9.exr" "$diffuse" "$normal"
-expect_error "--input" "$tmp/e10.png" "$diffuse" "$normal" --input height
+expect_error -2 "8-bit sRGB" "$tmp/e9.exr" "$diffuse" "$normal"
+expect_error -2 "--input" "$tmp/e10.png" "$diffuse" "$normal" --input height
 expect_error "missing.obj" "$tmp/e11.png" "$diffuse" "$normal" --charts-from "$tmp/missing.obj"
-expect_error "raking needs --charts-from" "$tmp/e12.png" "$diffuse" "$normal" --decolor raking
-expect_error "light" "$tmp/e13.png" "$diffuse" "$normal" --decolor raking --light 0,0,0 --charts-from "$tmp/low.obj"
+expect_error -2 "raking needs --charts-from" "$tmp/e12.png" "$diffuse" "$normal" --decolor raking
+expect_error -2 "light" "$tmp/e13.png" "$diffuse" "$normal" --decolor raking --light 0,0,0 --charts-from "$tmp/low.obj"
 exit $fail

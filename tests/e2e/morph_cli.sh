@@ -66,14 +66,16 @@ if [ -d "$src/node_modules/gltf-validator" ] && command -v node >/dev/null; then
 fi
 
 # 2. Bad input: one line on stderr, exit 1, no output folder.
-expect_error() {  # expect_error NAME PATTERN ARGS...
+expect_error() {  # expect_error [-2] NAME PATTERN ARGS...: exit 1 (bad data), or 2 with -2 (bad option)
+  local want=1
+  if [ "$1" = -2 ]; then want=2; shift; fi
   local name=$1 pat=$2
   shift 2
   rm -rf "$tmp/bad"
   "$TEXFORGE" morph "$@" -o "$tmp/bad" -q >"$tmp/stdout" 2>"$tmp/stderr"
   local rc=$?
-  [ $rc -eq 1 ] || die "$name: exit $rc (want 1): $(cat "$tmp/stderr")"
-  [ "$(wc -l <"$tmp/stderr")" -eq 1 ] || die "$name: stderr is not one line: $(cat "$tmp/stderr")"
+  [ $rc -eq $want ] || die "$name: exit $rc (want $want): $(cat "$tmp/stderr")"
+  [ $want -eq 2 ] || [ "$(wc -l <"$tmp/stderr")" -eq 1 ] || die "$name: stderr is not one line: $(cat "$tmp/stderr")"
   grep -q "$pat" "$tmp/stderr" || die "$name: message '$(cat "$tmp/stderr")' lacks '$pat'"
   [ ! -e "$tmp/bad" ] || die "$name: output left behind"
 }
@@ -93,8 +95,8 @@ with open(sys.argv[1], "w") as f:
         f.write("f %d %d %d\n" % (3 * i + 1, 3 * i + 2, 3 * i + 3))
 ' "$tmp/specks.obj"
 expect_error "a cloud of specks" "separate components" "$tmp/specks.obj"
-expect_error "zero light" "light" "$spot" --light 0,0,0
-expect_error "bad light" "light" "$spot" --light up
+expect_error -2 "zero light" "light" "$spot" --light 0,0,0
+expect_error -2 "bad light" "light" "$spot" --light up
 # One camera behind Spot looking away from it: no face is seen.
 "$py" - "$tmp" <<'PY'
 import json, struct, sys, zlib

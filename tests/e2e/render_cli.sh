@@ -161,8 +161,8 @@ expect 2 "--cameras with --view" "$spot" -o "$tmp/bad.png" --cameras "$tmp/frame
 expect 1 "missing cameras" "$spot" -o "$tmp/bad.png" --cameras "$tmp/nope.json"
 expect 1 "camera index out of range" "$spot" -o "$tmp/bad.png" --cameras "$tmp/frames/cameras.json" --camera 8
 expect 1 "unknown camera name" "$spot" -o "$tmp/bad.png" --cameras "$tmp/frames/cameras.json" --camera side
-expect 1 "unsupported output" "$spot" -o "$tmp/bad.obj"
-expect 1 "transparent JPEG" "$spot" -o "$tmp/bad.jpg" --background transparent
+expect 2 "unsupported output" "$spot" -o "$tmp/bad.obj"
+expect 2 "transparent JPEG" "$spot" -o "$tmp/bad.jpg" --background transparent
 [ -e "$tmp/bad.obj" ] || [ -e "$tmp/bad.jpg" ] && die "left a partial output"
 expect 1 "unwritable output" "$spot" -o "$tmp/no/such/dir/bad.png"
 "$TEXFORGE" render --help | grep -q -- "--turntable" || die "render --help"

@@ -84,12 +84,13 @@ grep -q "holes left open" "$tmp/n.err" || die "no warning for holes left open: $
 grep -q "dropped per-corner attributes.*uv" "$tmp/spot.err" || die "no warning for dropped UVs: $(cat "$tmp/spot.err")"
 
 # Bad input: one line naming the problem, exit 1, nothing on stdout, no output file.
-expect_error() {  # expect_error PATTERN INPUT OUTPUT
+expect_error() {  # expect_error PATTERN INPUT OUTPUT [RC]: RC 1 (bad data, default) or 2 (bad option)
+  local want=${4:-1}
   "$TEXFORGE" repair "$2" -o "$3" > "$tmp/stdout" 2> "$tmp/stderr"
   local rc=$?
-  [ $rc -eq 1 ] || die "repair $2 exited $rc (expected 1)"
-  grep -q "$1" "$tmp/stderr" || die "repair $2: error should mention '$1': $(cat "$tmp/stderr")"
-  [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "repair $2: expected a one-line error: $(cat "$tmp/stderr")"
+  [ $rc -eq "$want" ] || die "repair $2 exited $rc (expected $want)"
+  head -n 1 "$tmp/stderr" | grep -q "$1" || die "repair $2: error should mention '$1': $(cat "$tmp/stderr")"
+  [ "$want" -eq 2 ] || [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "repair $2: expected a one-line error: $(cat "$tmp/stderr")"
   [ ! -s "$tmp/stdout" ] || die "repair $2: printed to stdout: $(cat "$tmp/stdout")"
   [ ! -e "$3" ] || die "repair $2: left output $3 behind"
 }
@@ -104,5 +105,5 @@ printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\n' > "$tmp/cloud.obj"
 expect_error "no faces" "$tmp/cloud.obj" "$tmp/e4.obj"
 printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n' > "$tmp/flat.obj"
 expect_error "no faces left after repair" "$tmp/flat.obj" "$tmp/e5.obj"
-expect_error "unknown output extension" "$tmp/broken.obj" "$tmp/e6.xyz"
+expect_error "unknown output extension" "$tmp/broken.obj" "$tmp/e6.xyz" 2
 exit $fail

@@ -109,13 +109,15 @@ PY
 # The saved camera renders the mesh onto the photo: texforge render reads it back.
 "$TEXFORGE" render "$spot" --cameras "$tmp/cam8.json" -o "$tmp/back.png" -q || die "render --cameras of the saved camera"
 
-expect_error() {  # expect_error PATTERN OUTPUT ARGS...
+expect_error() {  # expect_error [-2] PATTERN OUTPUT ARGS...: exit 1 (bad data), or 2 with -2 (bad option)
+  local want=1
+  if [ "$1" = -2 ]; then want=2; shift; fi
   local pattern=$1 out=$2; shift 2
   "$TEXFORGE" texture "$spot" "$@" --resolution 64 -o "$out" -q > /dev/null 2> "$tmp/stderr"
   local rc=$?
-  [ $rc -eq 1 ] || die "texture $* exited $rc (expected 1)"
-  grep -q -- "$pattern" "$tmp/stderr" || die "texture $*: error should mention '$pattern': $(cat "$tmp/stderr")"
-  [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "texture $*: expected a one-line error: $(cat "$tmp/stderr")"
+  [ $rc -eq $want ] || die "texture $* exited $rc (expected $want)"
+  head -n 1 "$tmp/stderr" | grep -q -- "$pattern" || die "texture $*: error should mention '$pattern': $(cat "$tmp/stderr")"
+  [ $want -eq 2 ] || [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "texture $*: expected a one-line error: $(cat "$tmp/stderr")"
   [ ! -e "$out" ] || die "texture $*: left $out behind"
 }
 expect_error "lm3_swapped.json: landmarks: the fitted camera sees the surface from behind" "$tmp/x1.glb" \
@@ -174,7 +176,7 @@ check(not glob.glob(tmp + "/vc*.png"), "--vertex-colors writes no texture")
 check(rv["vertex_colors"] is True, "report says vertex_colors")
 sys.exit(0 if ok else 1)
 PY
-expect_error "fill-color: expected R,G,B" "$tmp/x6.glb" --image "$photo" --landmarks "$tmp/lm3.json" --fill-color 300,0,0
-expect_error "fill: color needs --fill-color" "$tmp/x7.glb" --image "$photo" --landmarks "$tmp/lm3.json" --fill color
+expect_error -2 "fill-color: expected R,G,B" "$tmp/x6.glb" --image "$photo" --landmarks "$tmp/lm3.json" --fill-color 300,0,0
+expect_error -2 "fill: color needs --fill-color" "$tmp/x7.glb" --image "$photo" --landmarks "$tmp/lm3.json" --fill color
 [ $fail -eq 0 ] && echo "texture_landmarks: ok"
 exit $fail

@@ -91,11 +91,13 @@ assert t == [6, 2], t
 PY
 
 # Bad input: one-line error naming the file, exit 1, no output left.
-check_error() {  # WHAT PATTERN -- command...
-  local what=$1 pattern=$2; shift 3
+check_error() {  # WHAT PATTERN [RC] -- command...: RC 1 (bad data, default) or 2 (bad option)
+  local what=$1 pattern=$2 want=1; shift 2
+  if [ "$1" != -- ]; then want=$1; shift; fi
+  shift
   rm -f "$tmp/bad_out.obj"
   "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
-  [ $rc -eq 1 ] || { echo "FAIL: $what: exit $rc"; cat "$tmp/err"; fail=1; }
+  [ $rc -eq "$want" ] || { echo "FAIL: $what: exit $rc"; cat "$tmp/err"; fail=1; }
   # Exactly one error line (warnings about the input may come before it).
   [ "$(grep -c '^texforge: error: ' "$tmp/err")" -eq 1 ] && grep -q "^texforge: error: .*$pattern" "$tmp/err" \
     || { echo "FAIL: $what: $(cat "$tmp/err")"; fail=1; }
@@ -103,7 +105,7 @@ check_error() {  # WHAT PATTERN -- command...
 }
 printf 'v 0 0 0\nv 1 0 0\n' >"$tmp/nofaces.obj"
 check_error "no faces" "nofaces.obj: mesh has no triangles" -- "$TEXFORGE" unwrap "$tmp/nofaces.obj" -o "$tmp/bad_out.obj"
-check_error "unknown method" "unknown --method 'magic'" -- "$TEXFORGE" unwrap "$spot" -o "$tmp/bad_out.obj" --method magic
+check_error "unknown method" "unknown --method 'magic'" 2 -- "$TEXFORGE" unwrap "$spot" -o "$tmp/bad_out.obj" --method magic
 printf '1\n2\n' >"$tmp/short.txt"
 check_error "label count" "short.txt: 2 labels for" -- "$TEXFORGE" unwrap "$spot" -o "$tmp/bad_out.obj" --labels "$tmp/short.txt"
 printf '1\nx\n' >"$tmp/word.txt"

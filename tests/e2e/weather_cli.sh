@@ -95,13 +95,15 @@ grep -q '"normal_texture"' "$tmp/info.json" || grep -q 'normal' "$tmp/info.json"
 cmp -s "$tmp/lit.png" "$tmp/textured.png" && die "lit and textured renders are identical"
 
 # 4. Bad input: one line on stderr, exit 1, no output.
-expect_error() {  # expect_error WHAT PATTERN OUTPUT -- command...
-  local what="$1" pattern="$2" output="$3"
-  shift 4
+expect_error() {  # expect_error WHAT PATTERN OUTPUT [RC] -- command...: RC 1 (bad data, default) or 2 (bad option)
+  local what="$1" pattern="$2" output="$3" want=1
+  shift 3
+  if [ "$1" != -- ]; then want=$1; shift; fi
+  shift
   "$@" > /dev/null 2> "$tmp/err.txt"
   local rc=$?
-  [ "$rc" -eq 1 ] || die "$what: exit $rc, expected 1"
-  [ "$(wc -l < "$tmp/err.txt")" -eq 1 ] || die "$what: not one line: $(cat "$tmp/err.txt")"
+  [ "$rc" -eq "$want" ] || die "$what: exit $rc, expected $want"
+  [ "$want" -eq 2 ] || [ "$(wc -l < "$tmp/err.txt")" -eq 1 ] || die "$what: not one line: $(cat "$tmp/err.txt")"
   grep -q -- "$pattern" "$tmp/err.txt" || die "$what: '$pattern' not in: $(cat "$tmp/err.txt")"
   [ ! -e "$output" ] || die "$what: left $output behind"
 }
@@ -126,10 +128,10 @@ expect_error "values > 1" "outside \[0, 1\]" "$tmp/o7.glb" -- "$TEXFORGE" weathe
 expect_error "too few values" "2 values for the mesh" "$tmp/o8.glb" -- "$TEXFORGE" weather apply "$spot" --sample "$tmp/sample" -o "$tmp/o8.glb" --degree "values:$tmp/values_short.txt"
 expect_error "two values a line" "one number per line" "$tmp/o9.glb" -- "$TEXFORGE" weather apply "$spot" --sample "$tmp/sample" -o "$tmp/o9.glb" --degree "values:$tmp/values_two.txt"
 expect_error "no faces" "points.obj" "$tmp/o10.glb" -- "$TEXFORGE" weather apply "$tmp/points.obj" --sample "$tmp/sample" -o "$tmp/o10.glb"
-expect_error "bad rule" "--degree 'spiral'" "$tmp/o11.glb" -- "$TEXFORGE" weather apply "$spot" --sample "$tmp/sample" -o "$tmp/o11.glb" --degree spiral
+expect_error "bad rule" "--degree 'spiral'" "$tmp/o11.glb" 2 -- "$TEXFORGE" weather apply "$spot" --sample "$tmp/sample" -o "$tmp/o11.glb" --degree spiral
 expect_error "no vertex colours" "no vertex colours" "$tmp/o12.glb" -- "$TEXFORGE" weather apply "$spot" --sample "$tmp/sample" -o "$tmp/o12.glb" --degree vertex-colors
 expect_error "not a sample" "has no albedo.png" "$tmp/o13.glb" -- "$TEXFORGE" weather apply "$spot" --sample "$tmp" -o "$tmp/o13.glb"
-expect_error "light from behind" "--light" "$tmp/o14" -- "$TEXFORGE" weather sample "$tmp/photo.png" --light 0,0,-1 -o "$tmp/o14"
+expect_error "light from behind" "--light" "$tmp/o14" 2 -- "$TEXFORGE" weather sample "$tmp/photo.png" --light 0,0,-1 -o "$tmp/o14"
 
 [ $fail -eq 0 ] && echo "weather_cli: ok"
 exit $fail

@@ -346,9 +346,14 @@ TEST(Cameras, TextFormatErrors) {
   EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n" + cam, "a.jpg\n"), "no error");
   EXPECT_EQ(bundler("# Bundle file v0.2\n1 0\n" + cam, "a.jpg\n"), "b.out:1: not a Bundler v0.3 file: expected '# Bundle file v0.3'");
   EXPECT_EQ(bundler("# Bundle file v0.3\n2 0\n" + cam, "a.jpg\n"), "b.out: 2 cameras but 1 images in list.txt");
-  EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n500 0 0\n1 0 0\n", "a.jpg\n"), "b.out:4: file ends in a camera");
+  EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n500 0 0\n1 0 0\n", "a.jpg\n"), "b.out:4: file ends before a camera's rotation");
+  // A record is a line: a short rotation row is an error on its line, not read on into the next.
+  EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n500 0 0\n1 0\n0 1 0\n0 0 1\n0 0 -5\n0 0 0\n", "a.jpg\n"),
+            "b.out:4: a camera's rotation line has 2 numbers, expected 3");
+  EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n500 0 0 0\n1 0 0\n0 1 0\n0 0 1\n0 0 -5\n", "a.jpg\n"),
+            "b.out:3: a camera's 'f k1 k2' line has more than 3 numbers");
   EXPECT_EQ(bundler("# Bundle file v0.3\n99999999 0\n", ""), "b.out:2: bad camera/point counts");
-  EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n500 0 0\n1 0 0\n0 1 0\n0 0 1\n0 0 x\n", "a.jpg\n"), "b.out:7: bad number in a camera");
+  EXPECT_EQ(bundler("# Bundle file v0.3\n1 0\n500 0 0\n1 0 0\n0 1 0\n0 0 1\n0 0 x\n", "a.jpg\n"), "b.out:7: bad number in a camera's translation");
   const io::CameraSet skipped = io::detail::parse_bundler("# Bundle file v0.3\n2 0\n" + cam + "0 0 0\n0 0 0\n0 0 0\n0 0 0\n0 0 0\n",
                                                           "b.out", "a.jpg 0 500\nb.jpg\n", "list.txt", fixed_size);
   ASSERT_EQ(skipped.views.size(), 1u);
