@@ -70,7 +70,7 @@ int run_cli(int argc, const char* const* argv) {
   app.footer(
       "Exit status: 0 success; 1 an error in the data or files (cannot read, malformed, nothing to work on); "
       "2 a usage error (unknown command or option, a bad, empty or missing option value, options that do not go "
-      "together). Errors are one line on stderr: 'texforge: error: ...'.");
+      "together). Errors are one line on stderr: 'texforge: error: ...'.\n");
   app.set_version_flag("--version", std::string("texforge ") + TEXFORGE_VERSION);
   GlobalOptions g;
 

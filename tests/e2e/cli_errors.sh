@@ -33,7 +33,7 @@ expect() {
 # --- Usage errors: exit 2 ---------------------------------------------------------------------
 expect 2 "unknown command 'frobnicate' (commands: info, convert" -- "$TEXFORGE" frobnicate x.obj
 expect 2 "info: empty value for argument" -- "$TEXFORGE" info ""
-expect 2 "convert: empty value for option -o" -- "$TEXFORGE" convert "$spot" -o ""
+expect 2 "convert: empty value for option --output" -- "$TEXFORGE" convert "$spot" -o ""
 expect 2 "bake: empty value for option --low" -- "$TEXFORGE" bake --high "$spot" --low "" -o "$tmp/maps"
 # Option values are checked before any input is read: the inputs here do not even exist.
 expect 2 "--samples" -- "$TEXFORGE" bake --high "$tmp/none.obj" --low "$tmp/none.obj" -o "$tmp/maps" --samples 3

@@ -34,6 +34,25 @@ TEST(Mesh, ValidateCatchesBadIndicesAndNonFinite) {
   EXPECT_THROW(validate(bad, "cube"), Error);
 }
 
+// Issue 17: NaN/Inf in uvs, normals and colours are errors too, named by what and which value.
+TEST(Mesh, ValidateRejectsNonFiniteAttributes) {
+  const Mesh m = test::cube();
+  Mesh bad = m;
+  bad.uv.values = {{0, 0}, {std::nanf(""), 0}};
+  bad.uv.index.assign(m.triangles.size(), Tri{0, 0, 0});
+  EXPECT_EQ(test::error_of([&] { validate(bad, "c"); }), "c: texture coordinate 1 has a non-finite value");
+  bad = m;
+  bad.normal.values = {{0, 0, 1}, {0, INFINITY, 1}};
+  bad.normal.index.assign(m.triangles.size(), Tri{0, 1, 0});
+  EXPECT_EQ(test::error_of([&] { validate(bad, "c"); }), "c: normal 1 has a non-finite value");
+  bad = m;
+  bad.colors.assign(m.positions.size(), Vec4f{1, 1, 1, 1});
+  bad.colors[5].w = -INFINITY;
+  EXPECT_EQ(test::error_of([&] { validate(bad, "c"); }), "c: vertex colour 5 has a non-finite value");
+  bad.colors[5].w = 1;
+  EXPECT_NO_THROW(validate(bad, "c"));
+}
+
 TEST(Mesh, BoundsAndArea) {
   const Mesh m = test::cube();
   const Bounds b = bounds(m);

@@ -368,6 +368,58 @@ TEST(Ply, Errors) {
             "t.ply: vertex 0 has a non-finite coordinate");
 }
 
+// Issue 17: an ascii element is one line. A short or long row is an error naming its line, never
+// read on into the next row (which shifted every later value and read a wrong mesh, exit 0).
+TEST(Ply, AsciiRowIsOneLine) {
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  EXPECT_EQ(message(head + "0 0 0\n1 0\n0 1 0\n3 0 1 2\n"),
+            "t.ply:11: 'vertex' element 1 has too few values on its line (2, expected 3)");
+  EXPECT_EQ(message(head + "0 0 0\n1 0 0 0\n1 0\n3 0 1 2\n"),
+            "t.ply:11: 'vertex' element 1 has too many values on its line (expected 3, then found '0')");
+  EXPECT_EQ(message(head + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n\n"), "t.ply:13: file ends after 0 of 1 'face' elements");
+  EXPECT_EQ(message(head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 2\n"),
+            "t.ply:13: 'face' element 0 has too many values on its line (expected 4, then found '2')");
+  // Blank lines between rows, trailing blanks and CRLF are fine; text after the last element
+  // is a warning.
+  io::ReadReport r;
+  const Mesh m = read_ply_bytes(head + "0 0 0 \r\n\n1 0 0\r\n  0 1 0\n3 0 1 2\n\nextra\n", &r);
+  EXPECT_EQ(m.triangles.size(), 1u);
+  EXPECT_EQ(m.positions[2], (Vec3f{0, 1, 0}));
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_EQ(r.warnings[0], "t.ply:16: text after the last element ignored");
+}
+
+// Stanford-era scans store triangle strips: -1 restarts a strip, every other triangle is flipped
+// to keep the winding, degenerate ones (repeated indices) are dropped; all encodings.
+TEST(Ply, TriangleStrips) {
+  const std::string body = "element vertex 5\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element tristrips 1\nproperty list int int vertex_indices\n";
+  std::vector<Row> rows;
+  for (const Vec2f p : {Vec2f{0, 0}, Vec2f{1, 0}, Vec2f{0, 1}, Vec2f{1, 1}, Vec2f{2, 1}})
+    rows.push_back({{"float", p.x}, {"float", p.y}, {"float", 0}});
+  Row strip = {{"int", 10}};
+  for (int v : {0, 1, 2, 3, -1, 1, 1, 4, 2, -1}) strip.push_back({"int", double(v)});
+  rows.push_back(strip);
+  for (const char* format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+    io::ReadReport r;
+    const Mesh m = read_ply_bytes(make_ply(format, body, rows), &r);
+    ASSERT_EQ(m.triangles.size(), 3u) << format;
+    EXPECT_EQ(m.triangles[0], (Tri{0, 1, 2})) << format;
+    EXPECT_EQ(m.triangles[1], (Tri{2, 1, 3})) << format;  // odd: flipped, same winding as the first
+    EXPECT_EQ(m.triangles[2], (Tri{4, 1, 2})) << format;  // (1 1 4) dropped; (1 4 2) flipped
+    for (const std::string& w : r.warnings) EXPECT_EQ(w.find("tristrips"), std::string::npos) << w;
+  }
+  // Strips that give no triangle at all: an error, not an empty mesh.
+  Row degenerate = {{"int", 4}, {"int", 0}, {"int", 1}, {"int", 1}, {"int", -1}};
+  std::vector<Row> bad(rows.begin(), rows.begin() + 5);
+  bad.push_back(degenerate);
+  EXPECT_EQ(message(make_ply("ascii", body, bad)),
+            "t.ply: none of its 1 face/strip records gives a triangle (fewer than 3 distinct vertices each)");
+  bad.back() = {{"int", 3}, {"int", 0}, {"int", 1}, {"int", 5}};
+  EXPECT_EQ(message(make_ply("ascii", body, bad)), "t.ply:15: vertex index 5 out of range (0..4)");
+}
+
 TEST(Ply, HorseFromSharedData) {
   TEXFORGE_REQUIRE_SHARED(path, "meshes/horse/horse.ply");
   io::ReadReport r;

@@ -456,6 +456,43 @@ TEST(Render, LitModeBendsTheNormalByTheNormalMapInTheTangentFrame) {
   EXPECT_EQ(flat.row<uint8_t>(16)[16 * 4], 255);
 }
 
+// Issue 17: lit mode previews a bake: the occlusion map (red channel, linear data, x strength)
+// multiplies the ambient term only, with or without a normal map.
+TEST(Render, LitModeDarkensTheAmbientTermByTheOcclusionMap) {
+  Image white = make_image(1, 1, 3, PixelType::u8, ColorSpace::srgb);
+  std::fill(white.data.begin(), white.data.end(), uint8_t(255));
+  Image ao = make_image(4, 4, 1, PixelType::u8, ColorSpace::linear);
+  std::fill(ao.data.begin(), ao.data.end(), uint8_t(51));  // 0.2
+  Image tilted = make_image(4, 4, 3, PixelType::u8, ColorSpace::linear);  // n = (0.6, 0, 0.8) in (t, b, n)
+  for (size_t i = 0; i < tilted.data.size(); i += 3) tilted.data[i] = 204, tilted.data[i + 1] = 128, tilted.data[i + 2] = 230;
+  Mesh m = grid_square(2);
+  m.materials.push_back({});
+  m.materials[0].base_color_texture = 0;
+  m.materials[0].occlusion_texture = 1;
+  m.textures.resize(3);
+  const Camera cam = front_camera(32, 32, 32, 16, 16, 2);
+  RenderOptions o;
+  o.shading = Shading::lit;
+  o.headlight = false;
+  o.ambient = 0.5f;
+  o.light_direction = {0, 0, 1};
+  auto centre = [&](const Mesh& mesh) {
+    const Image img = render(mesh, cam, {white, ao, tilted}, o);
+    return srgb_to_linear(img.row<uint8_t>(16)[16 * 4] / 255.f);
+  };
+  Mesh plain = m;
+  plain.materials[0].occlusion_texture = -1;
+  EXPECT_NEAR(centre(plain), 1.f, 0.01);              // 0.5 ambient + 0.5 x Lambert 1
+  EXPECT_NEAR(centre(m), 0.5f * 0.2f + 0.5f, 0.01);   // ambient x occlusion
+  m.materials[0].occlusion_strength = 0.5f;
+  EXPECT_NEAR(centre(m), 0.5f * 0.6f + 0.5f, 0.01);   // 1 + 0.5 (0.2 - 1)
+  m.materials[0].occlusion_strength = 1.f;
+  m.materials[0].normal_texture = 2;                   // both maps: Lambert 0.8 from the bent normal
+  EXPECT_NEAR(centre(m), 0.5f * 0.2f + 0.5f * 0.8f, 0.02);
+  o.shading = Shading::textured;                       // unlit: neither map
+  EXPECT_NEAR(centre(m), 1.f, 0.01);
+}
+
 TEST(Render, VertexColoursWhenThereIsNoTexture) {
   Mesh m = grid_square(2);
   m.uv = {};
