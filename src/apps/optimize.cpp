@@ -131,14 +131,17 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
                  "archive: 16-bit positions, meshopt, textures kept")
       ->capture_default_str();
   app.add_option("--texture-format", o->texture_format, "webp (EXT_texture_webp), jpeg, png or keep (normal maps stay lossless)");
-  app.add_option("--texture-quality", o->texture_quality, "Lossy texture quality, 1..100");
-  app.add_option("--normal-quality", o->normal_quality, "Normal maps as WebP at this quality (0 = lossless; JPEG/PNG output: PNG)");
-  app.add_option("--max-texture-size", o->max_texture_size, "Halve textures until their longest side is at most this (0 = no limit)");
+  app.add_option("--texture-quality", o->texture_quality, "Lossy texture quality, 1..100")->check(CLI::Range(1, 100));
+  app.add_option("--normal-quality", o->normal_quality, "Normal maps as WebP at this quality (0 = lossless; JPEG/PNG output: PNG)")
+      ->check(CLI::Range(0, 100));
+  app.add_option("--max-texture-size", o->max_texture_size, "Halve textures until their longest side is at most this (0 = no limit)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--screen-pixels", o->screen_pixels,
                  "Texel density rule: the model's diagonal shown across this many pixels; textures are halved while they still "
-                 "give a texel per pixel (0 = no density resizing)");
-  app.add_option("--position-bits", o->position_bits, "Position quantization bits, 1..16");
-  app.add_option("--normal-bits", o->normal_bits, "Normal/tangent quantization bits, 2..8");
+                 "give a texel per pixel (0 = no density resizing)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--position-bits", o->position_bits, "Position quantization bits, 1..16")->check(CLI::Range(1, 16));
+  app.add_option("--normal-bits", o->normal_bits, "Normal/tangent quantization bits, 2..8")->check(CLI::Range(2, 8));
   app.add_flag("--no-meshopt", o->no_meshopt, "No EXT_meshopt_compression");
   app.add_flag("--no-quantize", o->no_quantize, "No KHR_mesh_quantization (float attributes)");
   app.add_flag("--no-reorder", o->no_reorder, "Keep the vertex and triangle order");
@@ -147,8 +150,13 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--json", o->json, "Print the JSON size report on stdout");
   return [o, &g]() {
     if (io::mesh_format_from_path(o->output) != io::MeshFormat::glb) throw UsageError(o->output, "texforge optimize writes a GLB: the output must end in .glb");
-    optimize::OptimizeOptions opt = optimize::preset_options(optimize::parse_preset(o->preset));
-    if (!o->texture_format.empty()) opt.texture_format = optimize::parse_texture_format(o->texture_format);
+    optimize::OptimizeOptions opt;
+    try {  // option text only: a bad name is a usage error
+      opt = optimize::preset_options(optimize::parse_preset(o->preset));
+      if (!o->texture_format.empty()) opt.texture_format = optimize::parse_texture_format(o->texture_format);
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
     if (o->texture_quality != -1) opt.texture_quality = o->texture_quality;
     if (o->normal_quality != -1) opt.normal_quality = o->normal_quality;
     if (o->max_texture_size != -1) opt.max_texture_size = o->max_texture_size;

@@ -58,9 +58,13 @@ check_valid "$tmp/convert_web.glb"
 expect_error() {  # expected-substring, args...
   local want="$1"; shift
   rm -f "$tmp/bad.glb"
-  if "$TEXFORGE" optimize "$@" >"$tmp/out" 2>"$tmp/err"; then echo "FAIL: optimize $* succeeded"; fail=1; return; fi
-  grep -q -- "$want" "$tmp/err" || { echo "FAIL: optimize $*: expected '$want', got: $(cat "$tmp/err")"; fail=1; }
-  [ "$(wc -l <"$tmp/err")" -le 1 ] || { echo "FAIL: optimize $*: more than one line: $(cat "$tmp/err")"; fail=1; }
+  "$TEXFORGE" optimize "$@" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  if [ $rc -eq 0 ]; then echo "FAIL: optimize $* succeeded"; fail=1; return; fi
+  head -n 1 "$tmp/err" | grep -q -- "$want" || { echo "FAIL: optimize $*: expected '$want', got: $(cat "$tmp/err")"; fail=1; }
+  # One error line; a usage error (exit 2) may add the usage hint.
+  [ "$(wc -l <"$tmp/err")" -le 1 ] || { [ $rc -eq 2 ] && [ "$(grep -c '^texforge: error' "$tmp/err")" -eq 1 ]; } ||
+    { echo "FAIL: optimize $*: more than one line: $(cat "$tmp/err")"; fail=1; }
   [ ! -e "$tmp/bad.glb" ] || { echo "FAIL: optimize $* left $tmp/bad.glb"; fail=1; }
 }
 head -c 100 "$tmp/spot.glb" >"$tmp/truncated.glb"

@@ -64,13 +64,15 @@ PY
 [ -s "$tmp/single/t_texture.png" ] || die "single-photo texture missing"
 
 # Bad input.
-expect_error() {  # expect_error PATTERN OUTPUT ARGS...
+expect_error() {  # expect_error [-2] PATTERN OUTPUT ARGS...: exit 1 (bad data), or 2 with -2 (bad option)
+  local want=1
+  if [ "$1" = -2 ]; then want=2; shift; fi
   local pattern=$1 out=$2; shift 2
   "$TEXFORGE" texture "$@" -o "$out" -q > "$tmp/stdout" 2> "$tmp/stderr"
   local rc=$?
-  [ $rc -eq 1 ] || die "texture $* exited $rc (expected 1)"
-  grep -q -- "$pattern" "$tmp/stderr" || die "texture $*: error should mention '$pattern': $(cat "$tmp/stderr")"
-  [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "texture $*: expected a one-line error: $(cat "$tmp/stderr")"
+  [ $rc -eq $want ] || die "texture $* exited $rc (expected $want)"
+  head -n 1 "$tmp/stderr" | grep -q -- "$pattern" || die "texture $*: error should mention '$pattern': $(cat "$tmp/stderr")"
+  [ $want -eq 2 ] || [ "$(wc -l < "$tmp/stderr")" -eq 1 ] || die "texture $*: expected a one-line error: $(cat "$tmp/stderr")"
   [ ! -e "$out" ] || die "texture $*: left $out behind"
 }
 mkdir -p "$tmp/bad/images"
@@ -94,7 +96,7 @@ for im in j["images"]:
 json.dump(j, open(sys.argv[2], "w"))
 PY
 expect_error "no face is visible" "$tmp/e4.obj" "$scene/mesh.obj" --cameras "$tmp/bad/away.json"
-expect_error "\.obj, \.glb or \.gltf" "$tmp/e5.ply" "$scene/mesh.obj" --cameras "$scene/scene.json"
+expect_error -2 "\.obj, \.glb or \.gltf" "$tmp/e5.ply" "$scene/mesh.obj" --cameras "$scene/scene.json"
 expect_error "at least 3" "$tmp/e6.obj" "$scene/mesh.obj" --image "$scene/images/train_000.jpg" --landmarks "$tmp/lm2.json"
 expect_error "lm_bad.json: landmarks\[3\]: vertex must be an index below" "$tmp/e7.obj" "$scene/mesh.obj" \
   --image "$scene/images/train_000.jpg" --landmarks "$tmp/lm_bad.json"
