@@ -425,7 +425,10 @@ struct AsciiCursor {
   // The rest of the item's line must be blank.
   void end_item() {
     while (p < end && is_space(*p)) ++p;
-    if (p < end && *p != '\n') {
+    if (p < end && *p != '\n') [[unlikely]] long_row();
+  }
+  [[noreturn]] [[gnu::noinline]] [[gnu::cold]] void long_row() {
+    {
       const char* b = p;
       while (p < end && !is_space(*p) && *p != '\n') ++p;
       throw error_here("'" + printable(ctx.element->name) + "' element " + std::to_string(ctx.item) +
@@ -443,18 +446,19 @@ struct AsciiCursor {
   }
   Error error_here(const std::string& what) const { return Error::at_line(*ctx.file, line, what); }
   Error truncated() const { return Error::at_line(*ctx.file, token_line, ctx.truncated()); }
-  // Skips blanks up to the next value of this item's line.
-  void to_value() {
-    while (p < end && is_space(*p)) ++p;
+  // A row cut short by the end of the file is a truncated file; otherwise a short row.
+  [[noreturn]] [[gnu::noinline]] [[gnu::cold]] void short_row() const {
     if (p >= end) throw truncated();
-    if (*p == '\n') {
-      // A row cut short by the end of the file is a truncated file; otherwise a short row.
-      const char* q = p;
-      while (q < end && (is_space(*q) || *q == '\n')) ++q;
-      if (q == end) throw truncated();
-      throw error_here("'" + printable(ctx.element->name) + "' element " + std::to_string(ctx.item) +
-                       " has too few values on its line (" + std::to_string(values) + ", " + expected() + ")");
-    }
+    const char* q = p;
+    while (q < end && (is_space(*q) || *q == '\n')) ++q;
+    if (q == end) throw truncated();
+    throw error_here("'" + printable(ctx.element->name) + "' element " + std::to_string(ctx.item) +
+                     " has too few values on its line (" + std::to_string(values) + ", " + expected() + ")");
+  }
+  // Skips blanks up to the next value of this item's line.
+  [[gnu::always_inline]] void to_value() {
+    while (p < end && is_space(*p)) ++p;
+    if (p >= end || *p == '\n') [[unlikely]] short_row();
     token_line = line;
     ++values;
   }
@@ -475,9 +479,12 @@ struct AsciiCursor {
       p = res.ptr;
       return v;
     }
+    (void)t;
+    bad_number();
+  }
+  [[noreturn]] [[gnu::noinline]] [[gnu::cold]] void bad_number() {
     const char* s = p;
     while (p < end && !is_space(*p) && *p != '\n') ++p;
-    (void)t;
     throw error_here("bad number '" + printable(std::string_view(s, size_t(p - s))) + "' in '" +
                      printable(ctx.element->name) + "' element " + std::to_string(ctx.item));
   }
