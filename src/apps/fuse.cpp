@@ -125,6 +125,11 @@ Run add_fuse(CLI::App& app, const GlobalOptions& g) {
       throw UsageError(o->output, "the fused texture is 8-bit sRGB: write .png, .jpg, .tga, .bmp or .tiff");
     if (!o->save_relief.empty() && extension_of(o->save_relief) != "png")
       throw UsageError(o->save_relief, "--save-relief writes a 16-bit PNG (.png)");
+    const bool normal_input = o->input == "normal";
+    if (normal_input && *method == DecolorMethod::raking && o->charts_from.empty())
+      throw UsageError("--decolor raking needs --charts-from MESH (the mesh whose tangent frames the normal map uses)");
+    Vec3f light{0.f, 1.f, 0.5f};
+    if (!o->light.empty()) light = parse_direction(o->light, "--light");
 
     const auto t0 = std::chrono::steady_clock::now();
     const Image diffuse = diffuse_u8(io::read_image(o->diffuse), o->diffuse);
@@ -133,11 +138,6 @@ Run add_fuse(CLI::App& app, const GlobalOptions& g) {
       throw Error(o->second, std::to_string(second.width) + "x" + std::to_string(second.height) +
                                  " differs from the diffuse texture's " + std::to_string(diffuse.width) + "x" +
                                  std::to_string(diffuse.height));
-    const bool normal_input = o->input == "normal";
-    if (normal_input && *method == DecolorMethod::raking && o->charts_from.empty())
-      throw UsageError("--decolor raking needs --charts-from MESH (the mesh whose tangent frames the normal map uses)");
-    Vec3f light{0.f, 1.f, 0.5f};
-    if (!o->light.empty()) light = parse_direction(o->light, "--light");
     if (normal_input && second.channels < 3)
       throw Error(o->second, "a normal map must be RGB or RGBA (it has " + std::to_string(second.channels) + " channel(s))");
     std::vector<int32_t> charts;

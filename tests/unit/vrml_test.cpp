@@ -549,5 +549,21 @@ TEST(Vrml, SampleFile) {
   EXPECT_EQ(m.colors.size(), m.positions.size());
 }
 
+// Issue 17: an own index list must have coordIndex's faces (the same -1 positions). Here its
+// first face runs on into the second (no -1 after 3 corners): the attribute is dropped with a
+// warning instead of being read as if the faces lined up.
+TEST(Vrml, IndexListsThatDoNotLineUpWithTheFacesAreDropped) {
+  const std::string two = "Shape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 1 0 0, 1 1 0, 0 1 0] } "
+                          "coordIndex [0 1 2 -1 0 2 3 -1] texCoord TextureCoordinate { point [0 0, 1 0, 1 1, 0 1] } ";
+  io::ReadReport r;
+  const Mesh m = read_wrl(kHeader + two + "texCoordIndex [0 1 2 0 0 2 3 -1] } }\n", &r);
+  EXPECT_TRUE(m.uv.empty());
+  EXPECT_TRUE(has_warning(r, "texCoordIndex does not match the faces of coordIndex")) << (r.warnings.empty() ? "" : r.warnings[0]);
+  io::ReadReport ok;
+  const Mesh good = read_wrl(kHeader + two + "texCoordIndex [0 1 2 -1 0 2 3] } }\n", &ok);  // trailing -1 optional
+  ASSERT_FALSE(good.uv.empty());
+  EXPECT_EQ(good.uv.values[good.uv.index[1][2]], (Vec2f{0, 1}));
+}
+
 }  // namespace
 }  // namespace texforge
