@@ -58,6 +58,13 @@ find_package(TIFF REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)  # Debian's libstb: stb_image, used to read BMP
 find_package(TinyGLTF CONFIG REQUIRED)
+# Compressed glTF (issue 14): meshoptimizer (EXT_meshopt_compression, io reads, optimize writes),
+# libwebp (EXT_texture_webp; no CMake package on Debian: header and library), Draco
+# (KHR_draco_mesh_compression, Debian libdraco-dev).
+find_package(meshoptimizer REQUIRED)
+find_path(WEBP_INCLUDE_DIR webp/encode.h REQUIRED)
+find_library(WEBP_LIBRARY webp REQUIRED)
+find_package(draco CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(TBB REQUIRED)

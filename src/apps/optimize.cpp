@@ -41,6 +41,7 @@ nlohmann::ordered_json report_json(const std::string& in, const std::string& out
   j["screen_pixels"] = o.screen_pixels;
   j["position_bits"] = o.position_bits;
   j["meshopt"] = o.meshopt;
+  j["geometry"] = o.draco ? "draco" : o.meshopt ? "meshopt" : "none";
   j["bytes_before"] = r.bytes_before;
   j["bytes_after"] = r.bytes_after;
   j["ratio"] = r.bytes_before ? double(r.bytes_after) / double(r.bytes_before) : 0.0;
@@ -119,7 +120,7 @@ void write_output_mesh(const Mesh& mesh, const std::string& path, const io::Writ
 
 Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
-    std::string input, output, preset = "web", report, texture_format;
+    std::string input, output, preset = "web", report, texture_format, geometry;
     int texture_quality = -1, normal_quality = -1, max_texture_size = -1, screen_pixels = -1, position_bits = -1, normal_bits = -1;
     bool no_meshopt = false, no_quantize = false, no_reorder = false, webp_fallback = false, json = false;
   };
@@ -139,7 +140,10 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
                  "give a texel per pixel (0 = no density resizing)");
   app.add_option("--position-bits", o->position_bits, "Position quantization bits, 1..16");
   app.add_option("--normal-bits", o->normal_bits, "Normal/tangent quantization bits, 2..8");
-  app.add_flag("--no-meshopt", o->no_meshopt, "No EXT_meshopt_compression");
+  app.add_option("--geometry", o->geometry,
+                 "Geometry compression: meshopt (KHR_mesh_quantization + EXT_meshopt_compression, the default), draco "
+                 "(KHR_draco_mesh_compression per primitive; primitives sharing vertex data fall back to meshopt) or none");
+  app.add_flag("--no-meshopt", o->no_meshopt, "No EXT_meshopt_compression (the same as --geometry none)");
   app.add_flag("--no-quantize", o->no_quantize, "No KHR_mesh_quantization (float attributes)");
   app.add_flag("--no-reorder", o->no_reorder, "Keep the vertex and triangle order");
   app.add_flag("--webp-fallback", o->webp_fallback, "Keep a JPEG/PNG image beside each WebP one (EXT_texture_webp not required)");
@@ -159,6 +163,11 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
     if (o->position_bits != -1) opt.position_bits = o->position_bits;
     if (o->normal_bits != -1) opt.normal_bits = o->normal_bits;
     if (o->no_meshopt) opt.meshopt = false;
+    if (o->geometry == "draco") opt.draco = true;
+    else if (o->geometry == "none") opt.meshopt = false;
+    else if (!o->geometry.empty() && o->geometry != "meshopt")
+      throw Error("--geometry: unknown value '" + o->geometry + "' (expected meshopt, draco or none)");
+    if (opt.draco && o->no_meshopt) throw Error("--geometry draco and --no-meshopt: choose one");
     if (o->no_quantize) opt.quantize = false;
     if (o->no_reorder) opt.reorder = false;
     opt.webp_fallback = o->webp_fallback;

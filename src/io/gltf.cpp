@@ -55,6 +55,7 @@
 #include "core/image.hpp"
 #include "core/tangents.hpp"
 #include "io/formats.hpp"
+#include "io/gltf_decode.hpp"
 #include "io/text.hpp"
 #include "io/weld.hpp"
 
@@ -356,12 +357,12 @@ std::vector<std::string> required_extensions(std::string_view j) {
 
 void check_required_extension(const std::string& ext, const Source& src) {
   static const char* const kSupported[] = {"KHR_mesh_quantization", "KHR_materials_emissive_strength", "KHR_texture_transform",
-                                           "KHR_materials_unlit"};
+                                           "KHR_materials_unlit", "EXT_meshopt_compression", "KHR_draco_mesh_compression",
+                                           "EXT_texture_webp"};
   for (const char* s : kSupported)
     if (ext == s) return;
   std::string why;
-  if (ext == "KHR_draco_mesh_compression") why = " (Draco-compressed geometry cannot be decoded by this build)";
-  if (ext == "EXT_meshopt_compression") why = " (meshopt-compressed geometry cannot be decoded by this build)";
+  if (ext == "KHR_texture_basisu") why = " (KTX2/Basis Universal textures cannot be decoded by this build)";
   throw Error(src.name, "required extension " + printable(ext, 80) + " is not supported" + why);
 }
 
@@ -382,7 +383,8 @@ void warn_dropped(const tinygltf::Model& model, const Source& src, ReadReport& r
   add(model.lights.size(), "light", "lights");
   if (!dropped.empty()) report.warnings.push_back(src.name + ": dropped on read (texforge keeps static geometry and materials): " + dropped);
   static const char* const kKept[] = {"KHR_mesh_quantization", "KHR_materials_emissive_strength", "KHR_texture_transform",
-                                      "KHR_materials_unlit", "KHR_lights_punctual"};  // lights: counted above
+                                      "KHR_materials_unlit", "KHR_lights_punctual",  // lights: counted above
+                                      "EXT_meshopt_compression", "KHR_draco_mesh_compression", "EXT_texture_webp"};
   std::string ignored;
   size_t n = 0;
   for (const std::string& ext : model.extensionsUsed) {
@@ -763,7 +765,12 @@ class Reader {
       t.sampler.wrap_s = gs.wrapS;
       t.sampler.wrap_t = gs.wrapT;
     }
-    const int source = model_.textures[size_t(index)].source;
+    int source = model_.textures[size_t(index)].source;
+    // EXT_texture_webp: the WebP image when there is no core (PNG/JPEG fallback) image.
+    if (const auto& ext = model_.textures[size_t(index)].extensions; source < 0 && ext.count("EXT_texture_webp")) {
+      const tinygltf::Value& w = ext.at("EXT_texture_webp");
+      if (w.IsObject() && w.Get("source").IsInt()) source = w.Get("source").Get<int>();
+    }
     if (source < 0 || size_t(source) >= model_.images.size()) {
       warn("texture " + std::to_string(index) + " has no image");
       return t;
@@ -1139,16 +1146,39 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
 
   // Required extensions first: tinygltf would fail on what they change (a Draco primitive's
   // accessors have no buffer view) with a message that does not name them.
-  {
-    std::string_view json_text = bytes;
-    if (binary) json_text = bytes.substr(20, le32(bytes.data() + 12));  // chunk 0, checked by check_glb
-    for (const std::string& ext : required_extensions(json_text)) check_required_extension(ext, src);
-  }
+  std::string_view json_text = bytes;
+  if (binary) json_text = bytes.substr(20, le32(bytes.data() + 12));  // chunk 0, checked by check_glb
+  for (const std::string& ext : required_extensions(json_text)) check_required_extension(ext, src);
 
   FsPolicy policy;
   policy.allowed = !src.dir.empty();
   std::string rewritten;
   if (!binary) rewritten = extract_buffer_uris(bytes, policy);
+  // EXT_meshopt_compression's fallback buffers hold no data: each becomes a 1-byte memory file
+  // for tinygltf, and decode_compressed fills it afterwards.
+  std::vector<FallbackBuffer> fallbacks;
+  std::string glb;  // the GLB with its JSON chunk rewritten
+  {
+    const std::string_view j = binary ? json_text : (rewritten.empty() ? bytes : std::string_view(rewritten));
+    std::string fixed = rewrite_fallback_buffers(j, std::string(kMemPrefix), policy.memory.size(), fallbacks);
+    if (!fixed.empty()) {
+      policy.memory.resize(policy.memory.size() + fallbacks.size(), std::vector<uint8_t>(1, 0));
+      if (binary) {
+        while (fixed.size() % 4) fixed += ' ';
+        const std::string_view rest = bytes.substr(20 + json_text.size());
+        auto put32 = [&](uint32_t v) { for (int k = 0; k < 4; ++k) glb += char((v >> (8 * k)) & 0xff); };
+        glb.append(bytes.substr(0, 8));
+        put32(uint32_t(12 + 8 + fixed.size() + rest.size()));
+        put32(uint32_t(fixed.size()));
+        glb.append(bytes.substr(16, 4));
+        glb += fixed;
+        glb.append(rest);
+      } else {
+        rewritten = std::move(fixed);
+      }
+    }
+  }
+  if (!glb.empty()) bytes = glb;
   const std::string_view text = rewritten.empty() ? bytes : std::string_view(rewritten);
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_encoded, nullptr);
@@ -1174,6 +1204,7 @@ Mesh read_gltf(std::string_view bytes, bool binary, const Source& src, ReadRepor
     throw Error(src.name, "unsupported glTF version '" + printable(model.asset.version) + "' (expected 2.0)");
   }
   for (const std::string& ext : model.extensionsRequired) check_required_extension(ext, src);
+  decode_compressed(model, fallbacks, src.name, bytes.size());
   warn_dropped(model, src, report);
   (void)warn;  // tinygltf's warnings are about images it could not load: we report our own
   return Reader(model, src, report, bytes.size()).run();

@@ -31,6 +31,8 @@ std::vector<uint8_t> encode_tiff(const Image& img);  // u8/u16/f32, LZW; grey+al
 Image decode_exr(const std::vector<uint8_t>& bytes, const std::string& name);
 std::vector<uint8_t> encode_exr(const Image& img);  // f32, ZIP; channels Y, RGB or RGBA
 
+Image decode_webp(const std::vector<uint8_t>& bytes, const std::string& name);  // encoder: io::encode_webp
+
 Image decode_tga(const std::vector<uint8_t>& bytes, const std::string& name);
 std::vector<uint8_t> encode_tga(const Image& img);
 

@@ -118,6 +118,7 @@ ImageHeader read_image_header(const std::vector<uint8_t>& b, const std::string& 
   if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') return bmp(b, name);
   if (b.size() >= 4 && ((b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0) || (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42)))
     return tiff(b, name);
+  if (b.size() >= 12 && std::memcmp(b.data(), "RIFF", 4) == 0 && std::memcmp(b.data() + 8, "WEBP", 4) == 0) return webp_header(b, name);
   if (b.size() >= 4 && b[0] == 0x76 && b[1] == 0x2f && b[2] == 0x31 && b[3] == 0x01) return exr(b, name);
   return {};
 }

@@ -10,7 +10,7 @@
 
 namespace texforge::io::detail {
 
-enum class ImageContainer { png, jpeg, bmp, tiff, exr, unknown };
+enum class ImageContainer { png, jpeg, bmp, tiff, exr, webp, unknown };
 
 struct ImageHeader {
   ImageContainer container = ImageContainer::unknown;
@@ -21,6 +21,9 @@ struct ImageHeader {
 
 // Throws texforge::Error (naming `name`) when the header is cut short or inconsistent.
 ImageHeader read_image_header(const std::vector<uint8_t>& bytes, const std::string& name);
+
+// WebP's canvas size (libwebp reads it, in image_webp.cpp); throws naming `name` on a bad header.
+ImageHeader webp_header(const std::vector<uint8_t>& bytes, const std::string& name);
 
 // Throws unless the declared image can plausibly be decoded from `bytes`: at most 2^28 pixels,
 // and no more decoded bytes than the best compression of the container allows for the file size.

@@ -100,7 +100,7 @@ Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name) {
   // Only the formats texforge supports reach a decoder, and only with a size their bytes can hold.
   const detail::ImageHeader header = detail::read_image_header(bytes, name);
   if (header.container == detail::ImageContainer::unknown) {
-    throw Error(name, "cannot decode image: not a PNG, JPEG, BMP, TIFF, EXR or TGA file");
+    throw Error(name, "cannot decode image: not a PNG, JPEG, WebP, BMP, TIFF, EXR or TGA file");
   }
   detail::check_image_budget(header, bytes.size(), name);
   switch (header.container) {
@@ -109,6 +109,7 @@ Image decode_image(const std::vector<uint8_t>& bytes, const std::string& name) {
     case detail::ImageContainer::bmp: return detail::decode_bmp(bytes, name);
     case detail::ImageContainer::tiff: return detail::decode_tiff(bytes, name);
     case detail::ImageContainer::exr: return detail::decode_exr(bytes, name);
+    case detail::ImageContainer::webp: return detail::decode_webp(bytes, name);
     case detail::ImageContainer::unknown: break;
   }
   throw Error(name, "cannot decode image: unknown container");

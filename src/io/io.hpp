@@ -71,6 +71,8 @@ std::vector<uint8_t> encode_image(const Image& image, const std::string& extensi
 std::vector<uint8_t> glb_bytes(const Mesh& mesh, WriteReport* report = nullptr);
 // JPEG at a quality in [1, 100] (encode_image's "jpg" uses 95); u8 images only, alpha dropped.
 std::vector<uint8_t> encode_jpeg(const Image& image, int quality);
+// WebP (libwebp; decode_image reads it): quality 1..100 lossy, or lossless; u8 RGB/RGBA (grey expanded).
+std::vector<uint8_t> encode_webp(const Image& image, int quality, bool lossless);
 // --- end optimize block ---
 
 }  // namespace texforge::io

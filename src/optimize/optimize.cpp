@@ -16,6 +16,7 @@
 #include "core/error.hpp"
 #include "io/io.hpp"
 #include "optimize/document.hpp"
+#include "optimize/draco.hpp"
 
 namespace texforge::optimize {
 
@@ -169,6 +170,10 @@ uint64_t geometry_bytes(const json& doc) {
       for (const auto& [k, v] : attributes.items()) add(v);
       for (const json& t : p.value("targets", json::array()))
         for (const auto& [k, v] : t.items()) add(v);
+      if (p.contains("extensions") && p["extensions"].is_object() && p["extensions"].contains("KHR_draco_mesh_compression")) {
+        const json& dv = p["extensions"]["KHR_draco_mesh_compression"];
+        if (dv.is_object() && dv.contains("bufferView") && dv["bufferView"].is_number_unsigned()) views.insert(dv["bufferView"].get<size_t>());
+      }
     }
   uint64_t n = 0;
   const json& bv = doc.value("bufferViews", json::array());
@@ -264,7 +269,8 @@ class Optimizer {
   std::vector<std::pair<size_t, json>> extra_images_;  // fallback images appended
   std::map<size_t, double> image_need_;                 // image -> needed texels per side
   uint64_t json_after_ = 0;
-  bool quantized_ = false, meshopt_used_ = false, transform_used_ = false;
+  bool quantized_ = false, meshopt_used_ = false, transform_used_ = false, draco_used_ = false;
+  std::vector<Prim> draco_prims_;  // primitives whose KHR_draco_mesh_compression bufferView is a new view
 
   json& accessors() { return j_["accessors"]; }
 
@@ -448,7 +454,8 @@ class Optimizer {
 
     // Meshes whose positions may be quantized: all primitives in clean groups of this mesh only,
     // not skinned, every node using it free of extensions.
-    std::vector<bool> mesh_quant(meshes.size(), o_.quantize);
+    // Draco quantizes positions itself: no grid (the meshopt fallbacks keep float positions).
+    std::vector<bool> mesh_quant(meshes.size(), o_.quantize && !o_.draco);
     {
       std::vector<size_t> clean(meshes.size(), 0);
       std::map<size_t, std::set<size_t>> group_meshes;
@@ -555,6 +562,11 @@ class Optimizer {
       }
       all.insert(all.end(), v.begin(), v.end());
     }
+    // Draco reorders itself: it takes the vertices as they are.
+    if (o_.draco && ps.size() == 1 && idx.size() == 1 && draco_primitive(ps.front(), attrs, semantic, idx.begin()->first, idx.begin()->second, nv)) {
+      r_.primitives_optimized += 1;
+      return;
+    }
     std::vector<uint32_t> remap(nv);
     size_t new_nv = nv;
     if (o_.reorder) {
@@ -584,6 +596,61 @@ class Optimizer {
     }
     if (grid) quantized_meshes_.insert(ps.front().mesh);
     r_.primitives_optimized += ps.size();
+  }
+
+  // KHR_draco_mesh_compression for one primitive that owns its accessors; false (nothing
+  // changed) when an attribute has no float form Draco can carry (JOINTS/WEIGHTS, "_" names).
+  bool draco_primitive(const Prim& p, const std::set<size_t>& attrs, std::map<size_t, std::string>& semantic, size_t index_accessor,
+                       const std::vector<uint32_t>& indices, size_t nv) {
+    std::vector<detail::DracoAttribute> da;
+    std::vector<size_t> order;  // accessor per Draco attribute, POSITION first
+    for (size_t a : attrs)
+      if (semantic[a] == "POSITION") order.insert(order.begin(), a);
+      else order.push_back(a);
+    if (order.empty() || semantic[order.front()] != "POSITION") return false;
+    for (size_t a : order) {
+      const std::string& sem = semantic[a];
+      if (sem.rfind("JOINTS_", 0) == 0 || sem.rfind("WEIGHTS_", 0) == 0 || sem.rfind("_", 0) == 0) return false;
+      const detail::Accessor L = detail::accessor_layout(d_, a);
+      detail::DracoAttribute x;
+      x.semantic = sem;
+      x.components = L.components;
+      x.values = detail::read_floats(d_, a);
+      if (x.values.size() != nv * size_t(L.components)) return false;
+      for (float f : x.values)
+        if (!std::isfinite(f)) return false;
+      x.bits = sem == "POSITION" ? o_.position_bits
+             : sem == "NORMAL" ? o_.draco_normal_bits
+             : sem.rfind("TEXCOORD_", 0) == 0 ? o_.draco_texcoord_bits
+             : sem.rfind("COLOR_", 0) == 0 ? o_.draco_color_bits : o_.draco_generic_bits;
+      da.push_back(std::move(x));
+    }
+    const detail::DracoEncoded enc = detail::encode_draco(indices, nv, da, o_.draco_speed, d_.name);
+    NewView v;
+    v.data = enc.bytes;
+    const size_t view = add_view(std::move(v));
+    json ids = json::object();
+    for (size_t i = 0; i < order.size(); ++i) {
+      json acc = accessors()[order[i]];
+      for (const char* k : {"bufferView", "byteOffset", "sparse", "normalized", "min", "max"}) acc.erase(k);
+      acc["componentType"] = 5126;
+      acc["count"] = enc.points;
+      if (i == 0) {
+        acc["min"] = enc.lo;
+        acc["max"] = enc.hi;
+      }
+      new_accessors_[order[i]] = acc;
+      ids[semantic[order[i]]] = enc.ids[i];
+    }
+    json acc = accessors()[index_accessor];
+    for (const char* k : {"bufferView", "byteOffset", "sparse", "min", "max"}) acc.erase(k);
+    acc["componentType"] = enc.points <= 65535 ? 5123 : 5125;
+    acc["count"] = enc.faces * 3;
+    new_accessors_[index_accessor] = acc;
+    j_["meshes"][p.mesh]["primitives"][p.index]["extensions"]["KHR_draco_mesh_compression"] = {{"bufferView", view}, {"attributes", ids}};
+    draco_prims_.push_back(p);
+    draco_used_ = true;
+    return true;
   }
 
   // Can TEXCOORD_n of accessor `a` take a texture transform? Only when every material of the
@@ -781,8 +848,7 @@ class Optimizer {
       part.mime_after = mime;
       std::optional<Image> img;
       try {
-        if (mime == "image/webp") img = decode_webp(bytes, name);
-        else if (mime == "image/png" || mime == "image/jpeg") img = io::decode_image(bytes, name);
+        if (mime == "image/webp" || mime == "image/png" || mime == "image/jpeg") img = io::decode_image(bytes, name);
       } catch (const Error& e) {
         r_.warnings.push_back(d_.name + ": " + name + " cannot be decoded (" + e.message() + "); kept as it is");
       }
@@ -803,7 +869,7 @@ class Optimizer {
         std::string enc_mime;
         if (fmt == TextureFormat::webp) {
           const bool lossless = lossless_role && o_.normal_quality == 0;
-          enc = encode_webp(*img, lossless_role && !lossless ? o_.normal_quality : o_.texture_quality, lossless);
+          enc = io::encode_webp(*img, lossless_role && !lossless ? o_.normal_quality : o_.texture_quality, lossless);
           enc_mime = "image/webp";
         } else if (fmt == TextureFormat::jpeg && !lossless_role && role[i] != Role::color_alpha) {
           enc = io::encode_jpeg(*img, o_.texture_quality);
@@ -948,7 +1014,7 @@ class Optimizer {
     for (size_t a = 0; a < accs.size(); ++a) {
       if (auto it = new_accessors_.find(a); it != new_accessors_.end()) {
         accs[a] = it->second;
-        accs[a]["bufferView"] = first_new + it->second["bufferView"].get<size_t>();
+        if (it->second.contains("bufferView")) accs[a]["bufferView"] = first_new + it->second["bufferView"].get<size_t>();
         continue;
       }
       remap_view(accs[a]);
@@ -958,6 +1024,10 @@ class Optimizer {
       }
     }
     if (accs.empty()) j_.erase("accessors");
+    for (const Prim& p : draco_prims_) {
+      json& ext = j_["meshes"][p.mesh]["primitives"][p.index]["extensions"]["KHR_draco_mesh_compression"];
+      ext["bufferView"] = first_new + ext["bufferView"].get<size_t>();
+    }
     // Images: one view each.
     if (j_.contains("images"))
       for (size_t i = 0; i < j_["images"].size(); ++i) {
@@ -984,6 +1054,10 @@ class Optimizer {
     if (meshopt_used_) {
       add_unique(j_, "extensionsUsed", "EXT_meshopt_compression");
       add_unique(j_, "extensionsRequired", "EXT_meshopt_compression");
+    }
+    if (draco_used_) {
+      add_unique(j_, "extensionsUsed", "KHR_draco_mesh_compression");
+      add_unique(j_, "extensionsRequired", "KHR_draco_mesh_compression");
     }
     if (transform_used_) {
       add_unique(j_, "extensionsUsed", "KHR_texture_transform");

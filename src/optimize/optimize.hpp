@@ -34,6 +34,14 @@ struct OptimizeOptions {
   bool meshopt = true;      // EXT_meshopt_compression
   int position_bits = 14;   // 1..16, per mesh on its bounding box's longest side
   int normal_bits = 8;      // 1..8 (int8 storage)
+  // KHR_draco_mesh_compression (--geometry draco) in place of quantization + meshopt, for each
+  // triangle primitive that owns its vertex accessors (Draco compresses one primitive at a time);
+  // primitives sharing vertex accessors, or with JOINTS/WEIGHTS/"_" attributes, fall back to
+  // meshopt (and to KHR_mesh_quantization's normals/UVs, positions stay float). Draco quantizes:
+  // positions at position_bits, the others at these bits.
+  bool draco = false;
+  int draco_normal_bits = 10, draco_texcoord_bits = 12, draco_color_bits = 10, draco_generic_bits = 12;
+  int draco_speed = 3;  // Draco's encode/decode speed 0..10 (3 = draco_encoder's default level 7)
   TextureFormat texture_format = TextureFormat::webp;
   int texture_quality = 80;  // 1..100, colour and data textures (lossy)
   // Normal maps: lossy WebP at this quality (0 = lossless WebP); JPEG/PNG output keeps them PNG.
@@ -96,9 +104,5 @@ struct PositionGrid {
   float step;
 };
 PositionGrid position_grid(const float lo[3], const float hi[3], int bits);
-
-// WebP (libwebp): quality 1..100 lossy, or lossless; u8 RGB/RGBA (grey expanded).
-std::vector<uint8_t> encode_webp(const Image& image, int quality, bool lossless);
-Image decode_webp(std::span<const uint8_t> bytes, const std::string& name);
 
 }  // namespace texforge::optimize

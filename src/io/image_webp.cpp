@@ -1,13 +1,16 @@
-// WebP encode/decode: the only file that includes libwebp.
+// WebP (libwebp): the only file that includes it. Encoding for texforge optimize's textures
+// (EXT_texture_webp), decoding for every reader of images (a GLB texforge optimize wrote).
 #include <webp/decode.h>
 #include <webp/encode.h>
 
 #include <algorithm>
 
 #include "core/error.hpp"
-#include "optimize/optimize.hpp"
+#include "io/image_codecs.hpp"
+#include "io/image_header.hpp"
+#include "io/io.hpp"
 
-namespace texforge::optimize {
+namespace texforge::io {
 
 std::vector<uint8_t> encode_webp(const Image& img, int quality, bool lossless) {
   if (img.empty() || img.type != PixelType::u8 || img.channels < 1 || img.channels > 4)
@@ -60,16 +63,31 @@ std::vector<uint8_t> encode_webp(const Image& img, int quality, bool lossless) {
   return bytes;
 }
 
-Image decode_webp(std::span<const uint8_t> bytes, const std::string& name) {
+namespace detail {
+
+ImageHeader webp_header(const std::vector<uint8_t>& bytes, const std::string& name) {
   WebPBitstreamFeatures f;
-  if (WebPGetFeatures(bytes.data(), bytes.size(), &f) != VP8_STATUS_OK) throw Error(name, "not a WebP image");
+  if (WebPGetFeatures(bytes.data(), bytes.size(), &f) != VP8_STATUS_OK) throw Error(name, "cannot decode image: corrupt WebP header");
+  ImageHeader h;
+  h.container = ImageContainer::webp;
+  h.width = uint64_t(std::max(f.width, 0));
+  h.height = uint64_t(std::max(f.height, 0));
+  return h;
+}
+
+Image decode_webp(const std::vector<uint8_t>& bytes, const std::string& name) {
+  WebPBitstreamFeatures f;
+  if (WebPGetFeatures(bytes.data(), bytes.size(), &f) != VP8_STATUS_OK) throw Error(name, "cannot decode image: corrupt WebP header");
+  if (f.width <= 0 || f.height <= 0) throw Error(name, "cannot decode image: WebP of zero size");
   const int ch = f.has_alpha ? 4 : 3;
   Image img = make_image(f.width, f.height, ch, PixelType::u8, ColorSpace::srgb);
   const int stride = f.width * ch;
   const uint8_t* ok = f.has_alpha ? WebPDecodeRGBAInto(bytes.data(), bytes.size(), img.data.data(), img.data.size(), stride)
                                   : WebPDecodeRGBInto(bytes.data(), bytes.size(), img.data.data(), img.data.size(), stride);
-  if (!ok) throw Error(name, "corrupt WebP image");
+  if (!ok) throw Error(name, "cannot decode image: corrupt WebP data");
   return img;
 }
 
-}  // namespace texforge::optimize
+}  // namespace detail
+
+}  // namespace texforge::io
