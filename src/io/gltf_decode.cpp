@@ -208,10 +208,24 @@ void decode_draco_primitive(tinygltf::Model& model, tinygltf::Primitive& prim, c
 
 std::string rewrite_fallback_buffers(std::string_view text, const std::string& memory_prefix, size_t first_memory,
                                      std::vector<FallbackBuffer>& fallbacks) {
-  if (text.find("EXT_meshopt_compression") == std::string_view::npos) return {};
+  const bool meshopt = text.find("EXT_meshopt_compression") != std::string_view::npos;
+  const bool draco = text.find("KHR_draco_mesh_compression") != std::string_view::npos;
+  if (!meshopt && !draco) return {};
   json j = json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object() || !j.contains("buffers") || !j["buffers"].is_array()) return {};
+  if (j.is_discarded() || !j.is_object()) return {};
   bool changed = false;
+  // tinygltf requires a bufferView on every indices accessor; a Draco primitive's has none.
+  // decode_compressed gives every Draco primitive new indices, so the old ones are dropped here.
+  if (draco && j.contains("meshes") && j["meshes"].is_array())
+    for (json& m : j["meshes"])
+      if (m.is_object() && m.contains("primitives") && m["primitives"].is_array())
+        for (json& p : m["primitives"])
+          if (p.is_object() && p.contains("indices") && p.contains("extensions") && p["extensions"].is_object() &&
+              p["extensions"].contains("KHR_draco_mesh_compression")) {
+            p.erase("indices");
+            changed = true;
+          }
+  if (!j.contains("buffers") || !j["buffers"].is_array()) return changed ? j.dump() : std::string();
   json& buffers = j["buffers"];
   for (size_t i = 0; i < buffers.size(); ++i) {
     json& b = buffers[i];

@@ -27,9 +27,10 @@ struct FallbackBuffer {
   uint64_t byte_length = 0;
 };
 
-// tinygltf refuses a buffer without data (a meshopt fallback buffer has none). Rewrites the JSON
-// so that each such buffer names the 1-byte in-memory file `memory_uri(k)` (k = 0, 1, ...), and
-// lists them. Returns the new JSON text, or an empty string when there is nothing to rewrite (or
+// What tinygltf would refuse in a compressed file, rewritten in its JSON: a buffer without data (a
+// meshopt fallback buffer has none) names the 1-byte in-memory file memory_prefix + (first_memory
+// + k), k = 0, 1, ..., and is listed in `fallbacks`; a Draco primitive's "indices" (an accessor
+// without a bufferView) is dropped (decode_compressed makes new ones). Returns the new JSON text, or an empty string when there is nothing to rewrite (or
 // the JSON does not parse: tinygltf then reports what is wrong).
 std::string rewrite_fallback_buffers(std::string_view json, const std::string& memory_prefix, size_t first_memory,
                                      std::vector<FallbackBuffer>& fallbacks);

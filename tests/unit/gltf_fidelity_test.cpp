@@ -224,10 +224,9 @@ TEST(GltfFidelity, RequiredExtensionsAreNamed) {
   auto message = [](const std::string& text) {
     return test::error_of([&] { io::read_mesh(text, io::MeshFormat::gltf, {"e.gltf", ""}); });
   };
-  // A Draco primitive's accessors have no buffer view; the error must name the extension, not that.
-  const std::string draco = triangle_gltf(R"(,"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"])",
-                                          R"({"componentType":5126,"count":3,"type":"VEC3"})");
-  EXPECT_EQ(message(draco).rfind("e.gltf: required extension KHR_draco_mesh_compression is not supported", 0), 0u) << message(draco);
+  // Draco, meshopt and WebP are read (gltf_compressed_test.cpp); KTX2/Basis textures are not.
+  const std::string basisu = triangle_gltf(R"(,"extensionsUsed":["KHR_texture_basisu"],"extensionsRequired":["KHR_texture_basisu"])");
+  EXPECT_EQ(message(basisu), "e.gltf: required extension KHR_texture_basisu is not supported (KTX2/Basis Universal textures cannot be decoded by this build)");
   EXPECT_EQ(message(triangle_gltf(R"(,"extensionsRequired":["EXT_foo"])")), "e.gltf: required extension EXT_foo is not supported");
   EXPECT_EQ(message(triangle_gltf(R"(,"extensionsRequired":["KHR_texture_transform"])")), "no error");
 }
