@@ -43,6 +43,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <memory>
 #include <set>
 #include <tuple>
@@ -56,6 +57,7 @@
 #include "core/tangents.hpp"
 #include "io/formats.hpp"
 #include "io/gltf_decode.hpp"
+#include "io/io.hpp"
 #include "io/text.hpp"
 #include "io/weld.hpp"
 
@@ -680,7 +682,8 @@ class Reader {
   struct VertexKey {
     std::array<int, 6> accessors;  // POSITION NORMAL TANGENT TEXCOORD_0 COLOR_0 _TEXFORGE_VERTEX
     int node;
-    bool operator<(const VertexKey& o) const { return std::tie(accessors, node) < std::tie(o.accessors, o.node); }
+    int bake;  // material whose UV dequantization transform is applied, or -1
+    bool operator<(const VertexKey& o) const { return std::tie(accessors, node, bake) < std::tie(o.accessors, o.node, o.bake); }
   };
   struct VertexRange {
     uint32_t first;                    // first glTF vertex (index into corner values)
@@ -690,11 +693,71 @@ class Reader {
 
   void warn(const std::string& what) { report_.warnings.push_back(src_.name + ": " + what); }
 
+  static TextureTransform parse_transform(const tinygltf::ExtensionMap& ext) {
+    TextureTransform tt;
+    if (const auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
+      const tinygltf::Value& v = it->second;
+      auto num = [&](const tinygltf::Value& x, float fallback) { return x.IsNumber() ? float(x.GetNumberAsDouble()) : fallback; };
+      if (const auto& o = v.Get("offset"); o.IsArray() && o.ArrayLen() == 2) tt.offset = {num(o.Get(0), 0.f), num(o.Get(1), 0.f)};
+      if (const auto& sc = v.Get("scale"); sc.IsArray() && sc.ArrayLen() == 2) tt.scale = {num(sc.Get(0), 1.f), num(sc.Get(1), 1.f)};
+      tt.rotation = num(v.Get("rotation"), 0.f);
+      if (const auto& tc = v.Get("texCoord"); tc.IsInt()) tt.tex_coord = tc.Get<int>();
+    }
+    return tt;
+  }
+
+  // KHR_mesh_quantization's UV dequantization: a material whose every texture carries the same
+  // offset/scale transform (no rotation, TEXCOORD_0), used only by primitives whose TEXCOORD_0 is
+  // a normalized integer accessor, gets the transform applied to those UVs (texforge optimize
+  // writes this for UVs outside [0,1]), so commands that ignore texture transforms (render)
+  // see the same picture. Other transforms stay on the textures.
+  void find_uv_dequantization() {
+    std::vector<int> uses(model_.materials.size(), 0);  // 1: only quantized uvs, -1: some float uvs
+    for (const auto& gm : model_.meshes)
+      for (const auto& p : gm.primitives) {
+        if (p.material < 0 || size_t(p.material) >= uses.size()) continue;
+        const int a = attribute(p, "TEXCOORD_0");
+        bool quantized = false;
+        if (a >= 0 && size_t(a) < model_.accessors.size()) {
+          const auto& acc = model_.accessors[size_t(a)];
+          quantized = acc.normalized && (acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                         acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+        }
+        int& u = uses[size_t(p.material)];
+        u = (quantized && u >= 0) ? 1 : -1;
+      }
+    bake_.assign(model_.materials.size(), std::nullopt);
+    for (size_t m = 0; m < model_.materials.size(); ++m) {
+      if (uses[m] != 1) continue;
+      const tinygltf::Material& gm = model_.materials[m];
+      const auto& pbr = gm.pbrMetallicRoughness;
+      const std::pair<int, const tinygltf::ExtensionMap*> slots[] = {
+          {pbr.baseColorTexture.index, &pbr.baseColorTexture.extensions}, {pbr.metallicRoughnessTexture.index, &pbr.metallicRoughnessTexture.extensions},
+          {gm.normalTexture.index, &gm.normalTexture.extensions}, {gm.occlusionTexture.index, &gm.occlusionTexture.extensions},
+          {gm.emissiveTexture.index, &gm.emissiveTexture.extensions}};
+      const int tex_coords[] = {pbr.baseColorTexture.texCoord, pbr.metallicRoughnessTexture.texCoord, gm.normalTexture.texCoord,
+                                gm.occlusionTexture.texCoord, gm.emissiveTexture.texCoord};
+      std::optional<TextureTransform> common;
+      bool ok = true;
+      for (size_t k = 0; k < 5; ++k) {
+        if (slots[k].first < 0) continue;
+        const TextureTransform tt = parse_transform(*slots[k].second);
+        if (tex_coords[k] != 0 || tt.tex_coord > 0 || tt.rotation != 0.f || (common && !(*common == tt))) ok = false;
+        common = tt;
+      }
+      if (ok && common && !common->is_identity() && std::isfinite(common->offset.x) && std::isfinite(common->offset.y) &&
+          std::isfinite(common->scale.x) && std::isfinite(common->scale.y))
+        bake_[m] = *common;
+    }
+  }
+
   void read_materials() {
+    find_uv_dequantization();
     for (size_t i = 0; i < model_.textures.size(); ++i) mesh_.textures.push_back(read_texture(int(i)));
     const size_t base = mesh_.textures.size();
     std::vector<int> clone_of;  // texforge texture base + k is glTF texture clone_of[k] under a transform
     bool other_uv_set = false;
+    bool baking = false;  // set per material below
     auto tex = [&](int index, int tex_coord, const tinygltf::ExtensionMap& ext) -> int32_t {
       if (index < 0) return -1;
       if (size_t(index) >= base) {
@@ -702,16 +765,8 @@ class Reader {
         return -1;
       }
       if (tex_coord != 0) other_uv_set = true;
-      TextureTransform tt;
-      if (const auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
-        const tinygltf::Value& v = it->second;
-        auto num = [&](const tinygltf::Value& x, float fallback) { return x.IsNumber() ? float(x.GetNumberAsDouble()) : fallback; };
-        if (const auto& o = v.Get("offset"); o.IsArray() && o.ArrayLen() == 2) tt.offset = {num(o.Get(0), 0.f), num(o.Get(1), 0.f)};
-        if (const auto& sc = v.Get("scale"); sc.IsArray() && sc.ArrayLen() == 2) tt.scale = {num(sc.Get(0), 1.f), num(sc.Get(1), 1.f)};
-        tt.rotation = num(v.Get("rotation"), 0.f);
-        if (const auto& tc = v.Get("texCoord"); tc.IsInt()) tt.tex_coord = tc.Get<int>();
-        if (tt.tex_coord > 0) other_uv_set = true;
-      }
+      const TextureTransform tt = baking ? TextureTransform{} : parse_transform(ext);  // baked: applied to the UVs
+      if (tt.tex_coord > 0) other_uv_set = true;
       if (tt.is_identity()) return index;
       for (size_t k = 0; k < clone_of.size(); ++k)
         if (clone_of[k] == index && mesh_.textures[base + k].transform == tt) return int32_t(base + k);
@@ -722,6 +777,7 @@ class Reader {
       return int32_t(mesh_.textures.size() - 1);
     };
     for (const tinygltf::Material& gm : model_.materials) {
+      baking = bake_[size_t(&gm - model_.materials.data())].has_value();
       Material m;
       m.name = gm.name;
       const auto& pbr = gm.pbrMetallicRoughness;
@@ -784,6 +840,7 @@ class Reader {
         throw Error(src_.name, "image " + std::to_string(source) + ": buffer view " + std::to_string(im.bufferView) + " is outside its buffer");
       }
       t.data.assign(b.data.begin() + std::ptrdiff_t(bv.byteOffset), b.data.begin() + std::ptrdiff_t(bv.byteOffset + bv.byteLength));
+      check_webp(t, source);
     } else if (!im.uri.empty()) {
       t.uri = im.uri;
       if (t.mime_type.empty()) t.mime_type = image_mime_type(im.uri);
@@ -806,8 +863,18 @@ class Reader {
     } else {
       t.data.assign(im.image.begin(), im.image.end());
       if (t.data.empty()) warn("image " + std::to_string(source) + " is empty");
+      check_webp(t, source);
     }
     return t;
+  }
+
+  // Embedded WebP (EXT_texture_webp, what texforge optimize writes) is decoded once here, so a
+  // corrupt image is an error on read, not a texture that silently goes missing later. PNG/JPEG
+  // stay as they were (decoded by the commands that use them).
+  void check_webp(const Texture& t, int source) const {
+    const bool webp = t.mime_type == "image/webp" ||
+                      (t.data.size() >= 12 && std::memcmp(t.data.data(), "RIFF", 4) == 0 && std::memcmp(t.data.data() + 8, "WEBP", 4) == 0);
+    if (webp && !t.data.empty()) (void)decode_image(t.data, src_.name + ": image " + std::to_string(source));
   }
 
   void walk_scene() {
@@ -862,7 +929,8 @@ class Reader {
   const VertexRange& vertices(const tinygltf::Primitive& p, const Mat4& world, int node, int prim_label) {
     const VertexKey key{{attribute(p, "POSITION"), attribute(p, "NORMAL"), attribute(p, "TANGENT"), attribute(p, "TEXCOORD_0"),
                          attribute(p, "COLOR_0"), attribute(p, kVertexIdAttribute)},
-                        world.identity() ? -1 : node};
+                        world.identity() ? -1 : node,
+                        p.material >= 0 && size_t(p.material) < bake_.size() && bake_[size_t(p.material)] ? p.material : -1};
     if (auto it = cache_.find(key); it != cache_.end()) return it->second;
     if (key.accessors[0] < 0) throw Error(src_.name, "primitive " + std::to_string(prim_label) + " has no POSITION");
 
@@ -968,7 +1036,12 @@ class Reader {
     if (range.uv) {
       const std::vector<float> t = acc_.floats(key.accessors[3], 2, 2, "TEXCOORD_0", nc);
       uv_.resize(range.first, Vec2f{0.f, 0.f});
-      for (size_t i = 0; i < count; ++i) uv_.push_back({t[2 * i], 1.f - t[2 * i + 1]});
+      if (key.bake >= 0) {
+        const TextureTransform& tt = *bake_[size_t(key.bake)];
+        for (size_t i = 0; i < count; ++i) uv_.push_back({tt.offset.x + tt.scale.x * t[2 * i], 1.f - (tt.offset.y + tt.scale.y * t[2 * i + 1])});
+      } else {
+        for (size_t i = 0; i < count; ++i) uv_.push_back({t[2 * i], 1.f - t[2 * i + 1]});
+      }
       any_uv_ = true;
     }
     if (range.normal) {
@@ -1122,6 +1195,7 @@ class Reader {
   std::vector<Vec4f> colors_;
   KeyIndex<PositionKey, WordKeyHash> weld_;
   std::map<VertexKey, VertexRange> cache_;
+  std::vector<std::optional<TextureTransform>> bake_;  // per material: UV dequantization applied on read
   int primitive_counter_ = 0;
   size_t corner_values_ = 0;  // glTF vertices read so far (the length of uv_/normal_/tangent_ when present)
   size_t max_triangles_ = 0;

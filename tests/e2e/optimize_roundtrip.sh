@@ -4,7 +4,7 @@
 # bounding box within the quantization step, material and texture present; `render` of each
 # within a PSNR floor of the uncompressed GLB's render (8 turntable views, 160x160; the numbers
 # are printed); `view --export --embed` writes its poster; corrupt WebP in a GLB is one line
-# naming the file, exit 1. Outputs pass the Khronos validator (skipped when it is not installed).
+# naming the file, exit 1 (info, render). Outputs pass the Khronos validator (skipped when it is not installed).
 set -u
 : "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
 src="$TEXFORGE_SOURCE_DIR"
@@ -81,8 +81,9 @@ for v in ("meshopt", "draco"):
     vals = [psnr(f, f.replace("/r_spot/", "/r_%s/" % v)) for f in frames]
     res[v] = sum(vals) / max(len(vals), 1)
     print("render PSNR vs uncompressed, %s: mean %.1f dB, min %.1f dB" % (v, res[v], min(vals or [0])))
-    # WebP q80 textures and 14-bit positions: measured ~38-40 dB here; 32 dB is a floor that a
-    # wrong UV transform, a lost texture or misplaced geometry (all < 20 dB) cannot reach.
+    # Measured 2026-12-21: meshopt 56.6 dB mean (53.5 min), draco 55.8 (53.1). 32 dB is a floor
+    # that a wrong UV transform (17.6 dB before the reader applied it), a lost texture or
+    # misplaced geometry cannot reach.
     if min(vals or [0]) < 32: errs.append("%s: a view below 32 dB" % v)
 if abs(res.get("meshopt", 0) - res.get("draco", 0)) > 1.0: errs.append("meshopt and draco differ by more than 1 dB")
 for e in errs: print("FAIL: render:", e)
@@ -94,7 +95,7 @@ PY
   { echo "FAIL: view --export --embed: $(cat "$tmp/log")"; fail=1; }
 [ -s "$tmp/embed/poster.png" ] || { echo "FAIL: no poster.png: $(ls "$tmp/embed" 2>&1)"; fail=1; }
 
-# Corrupt WebP inside the GLB: reading the mesh works (images stay encoded), render fails cleanly.
+# Corrupt WebP inside the GLB (the header intact, the data garbage): info and render fail cleanly.
 "$py" - "$tmp/meshopt.glb" "$tmp/badwebp.glb" <<'PY' || fail=1
 import json, struct, sys
 b = bytearray(open(sys.argv[1], "rb").read())
@@ -107,16 +108,15 @@ for i in range(30, v["byteLength"]):
     b[at + i] = (i * 91) & 255
 open(sys.argv[2], "wb").write(b)
 PY
-rm -f "$tmp/bad.png"
-if "$TEXFORGE" render "$tmp/badwebp.glb" -o "$tmp/bad.png" -q >"$tmp/out" 2>"$tmp/err"; then
-  echo "FAIL: render of a corrupt WebP succeeded"; fail=1
-else
+for cmd in info render; do
+  rm -f "$tmp/bad.png"
+  if [ $cmd = info ]; then args=("$tmp/badwebp.glb"); else args=("$tmp/badwebp.glb" -o "$tmp/bad.png" -q); fi
+  "$TEXFORGE" $cmd "${args[@]}" >"$tmp/out" 2>"$tmp/err"
   rc=$?
-  [ $rc = 1 ] || { echo "FAIL: render corrupt WebP: exit $rc"; fail=1; }
-  [ "$(wc -l <"$tmp/err")" = 1 ] || { echo "FAIL: render corrupt WebP: not one line: $(cat "$tmp/err")"; fail=1; }
-  grep -q "badwebp.glb" "$tmp/err" || { echo "FAIL: render corrupt WebP does not name the file: $(cat "$tmp/err")"; fail=1; }
-  grep -q "WebP" "$tmp/err" || { echo "FAIL: render corrupt WebP does not say WebP: $(cat "$tmp/err")"; fail=1; }
-  [ ! -e "$tmp/bad.png" ] || { echo "FAIL: render left bad.png"; fail=1; }
-fi
+  [ $rc = 1 ] || { echo "FAIL: $cmd of a corrupt WebP: exit $rc (want 1)"; fail=1; }
+  [ "$(wc -l <"$tmp/err")" = 1 ] || { echo "FAIL: $cmd corrupt WebP: not one line: $(cat "$tmp/err")"; fail=1; }
+  grep -q "badwebp.glb: image 0: cannot decode image: corrupt WebP" "$tmp/err" || { echo "FAIL: $cmd corrupt WebP message: $(cat "$tmp/err")"; fail=1; }
+  [ ! -e "$tmp/bad.png" ] || { echo "FAIL: $cmd left bad.png"; fail=1; }
+done
 [ $fail = 0 ] && echo "PASS: optimize round trip"
 exit $fail
