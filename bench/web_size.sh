@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # texforge optimize --preset web vs gltfpack and gltf-transform (issue 14), by hand, not CI.
-#   bench/web_size.sh [BUILD_DIR] [OUT_DIR]
+#   bench/web_size.sh [BUILD_DIR] [OUT_DIR]      env ASSETS="product BoxTextured", TOOLS="texforge_web texforge_draco" to run fewer
 # Peers from npm, installed outside the repository's package.json:
 #   npm install --prefix /work/webpeers gltfpack @gltf-transform/cli      (PEERS=/work/webpeers)
 # Inputs (made here when absent): the demo's captured product (scripts/demo's capture commands),
@@ -18,21 +18,24 @@ peers="${PEERS:-/work/webpeers}"
 shared="${TEXFORGE_SHARED_DATA:-$src/../shared/data}"
 tf="$build/texforge"
 mkdir -p "$out/in" "$out/glb"
+# three.js's Draco decoder for the render page (served from the GLB folder).
+cp "$src/node_modules/three/examples/jsm/libs/draco/gltf/draco_wasm_wrapper.js" "$src/node_modules/three/examples/jsm/libs/draco/gltf/draco_decoder.wasm" "$out/glb/"
 gltfpack="$peers/node_modules/.bin/gltfpack"
 gltft="$peers/node_modules/.bin/gltf-transform"
 [ -x "$gltfpack" ] && [ -x "$gltft" ] || { echo "install the peers: npm install --prefix $peers gltfpack @gltf-transform/cli"; exit 1; }
 "$src/node_modules/.bin/esbuild" "$src/bench/web/render_page.js" --bundle --format=iife --outfile="$out/bundle.js" --log-level=warning
 
 # --- inputs ---
+want() { [ -z "${ASSETS:-}" ] || [[ " $ASSETS " == *" $1 "* ]]; }
 inputs=()
-if [ ! -f "$out/in/product.glb" ]; then
+if want product && [ ! -f "$out/in/product.glb" ]; then
   "$tf" render "$src/data/spot/spot.obj" --turntable 12 --elevation 10,40 --size 640x480 --background 0,0,0 \
     --frames "$out/in/turntable" -q
   "$tf" capture --cameras "$out/in/turntable/cameras.json" --images "$out/in/turntable/images" \
     --masks "$out/in/turntable/masks" -o "$out/in/product.glb" -q
 fi
 inputs+=("product:$out/in/product.glb")
-if [ -f "$shared/meshes/bunny/bunny.off" ]; then
+if want bunny_baked && [ -f "$shared/meshes/bunny/bunny.off" ]; then
   if [ ! -f "$out/in/bunny_baked.glb" ]; then
     "$tf" unwrap "$shared/meshes/bunny/bunny.off" -o "$out/in/bunny_low.obj" -q
     "$tf" bake --high "$shared/meshes/bunny/bunny.off" --low "$out/in/bunny_low.obj" --maps normal,ao --resolution 1024 \
@@ -40,7 +43,7 @@ if [ -f "$shared/meshes/bunny/bunny.off" ]; then
   fi
   inputs+=("bunny_baked:$out/in/bunny_baked.glb")
 fi
-if [ -f "$shared/mvtex/sceaux_loo_0/mesh.obj" ]; then
+if want sceaux && [ -f "$shared/mvtex/sceaux_loo_0/mesh.obj" ]; then
   if [ ! -f "$out/in/sceaux.glb" ]; then
     "$tf" texture "$shared/mvtex/sceaux_loo_0/mesh.obj" --cameras "$shared/mvtex/sceaux_loo_0/par.txt" \
       --images "$shared/mvtex/sceaux_loo_0/images" -o "$out/in/sceaux.glb" -q || echo "note: sceaux texture failed"
@@ -55,17 +58,19 @@ echo "{" >"$results"
 first=1
 for entry in "${inputs[@]}"; do
   name="${entry%%:*}" in="${entry#*:}"
+  want "$name" || continue  # ASSETS="product BoxTextured": only these (default: all)
   ref="$out/glb/${name}_ref.glb"
   cp "$in" "$ref"
   declare -A cmd=(
     [texforge_web]="$tf optimize $ref -o $out/glb/${name}_texforge_web.glb -q --report $out/glb/${name}_texforge_web.json"
+    [texforge_draco]="$tf optimize $ref -o $out/glb/${name}_texforge_draco.glb -q --geometry draco --report $out/glb/${name}_texforge_draco.json"
     [gltfpack_cc]="$gltfpack -i $ref -o $out/glb/${name}_gltfpack_cc.glb -cc"
     [gltf_transform]="$gltft optimize $ref $out/glb/${name}_gltf_transform.glb --compress meshopt"
     [gltf_transform_webp]="$gltft optimize $ref $out/glb/${name}_gltf_transform_webp.glb --compress meshopt --texture-compress webp"
   )
   files=()
   # gltfpack -tw (WebP) is not in the npm build ("node.js builds do not support WebP"): not run.
-  for tool in texforge_web gltfpack_cc gltf_transform gltf_transform_webp; do
+  for tool in ${TOOLS:-texforge_web texforge_draco gltfpack_cc gltf_transform gltf_transform_webp}; do
     f="$out/glb/${name}_${tool}.glb"
     rm -f "$f"
     if ! ${cmd[$tool]} >"$out/glb/${name}_${tool}.log" 2>&1; then echo "note: $tool failed on $name: $(tail -1 "$out/glb/${name}_${tool}.log")"; continue; fi

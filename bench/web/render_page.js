@@ -1,9 +1,10 @@
-// bench/web: renders GLBs in three.js (GLTFLoader + MeshoptDecoder) at 8 views framed on a
+// bench/web: renders GLBs in three.js (GLTFLoader + MeshoptDecoder + DRACOLoader) at 8 views framed on a
 // reference GLB and returns per-view PSNR against it (pixels covered by either render).
 // Bundled by web_size.sh with esbuild; driven by render.mjs through playwright-core.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
+import { DRACOLoader } from 'three/addons/loaders/DRACOLoader.js';
 
 const W = 768, H = 768;
 const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: true });
@@ -11,7 +12,8 @@ renderer.setPixelRatio(1);
 renderer.setSize(W, H);
 renderer.setClearColor(0x000000, 0);
 document.body.appendChild(renderer.domElement);
-const loader = new GLTFLoader().setMeshoptDecoder(MeshoptDecoder);
+// Draco: web_size.sh copies three's draco_wasm_wrapper.js + draco_decoder.wasm beside the GLBs.
+const loader = new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).setDRACOLoader(new DRACOLoader().setDecoderPath('/'));
 
 function cameras(box) {
   const c = box.getCenter(new THREE.Vector3()), r = box.getSize(new THREE.Vector3()).length() / 2;

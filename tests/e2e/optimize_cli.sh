@@ -53,7 +53,7 @@ check_valid "$tmp/fallback.glb"
 # 3. --web on a command that writes a GLB.
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/convert_web.glb" --web -q || { echo "FAIL: convert --web"; fail=1; }
 check_valid "$tmp/convert_web.glb"
-"$TEXFORGE" info "$tmp/convert_web.glb" >/dev/null 2>&1 && echo "note: info reads meshopt GLBs"
+"$TEXFORGE" info "$tmp/convert_web.glb" >/dev/null 2>"$tmp/log" || { echo "FAIL: info does not read the --web GLB: $(cat "$tmp/log")"; fail=1; }
 # 4. Bad input: one line, non-zero, no output.
 expect_error() {  # expected-substring, args...
   local want="$1"; shift

@@ -182,7 +182,7 @@ TEST(ImageIo, GarbageAndUnsupportedAreErrors) {
     return test::error_of([&] { f(); });
   };
   EXPECT_EQ(message([&] { io::decode_image(junk, "junk.png"); }),
-            "junk.png: cannot decode image: not a PNG, JPEG, BMP, TIFF, EXR or TGA file");
+            "junk.png: cannot decode image: not a PNG, JPEG, WebP, BMP, TIFF, EXR or TGA file");
   EXPECT_EQ(message([&] { io::decode_image({}, "e.png"); }), "e.png: cannot decode image: empty file");
   EXPECT_NE(message([&] { io::decode_image(junk, "junk.tga"); }), "no error");
   // A valid PNG cut in half.
