@@ -23,7 +23,8 @@ cp "$src/node_modules/three/examples/jsm/libs/draco/gltf/draco_wasm_wrapper.js" 
 gltfpack="$peers/node_modules/.bin/gltfpack"
 gltft="$peers/node_modules/.bin/gltf-transform"
 [ -x "$gltfpack" ] && [ -x "$gltft" ] || { echo "install the peers: npm install --prefix $peers gltfpack @gltf-transform/cli"; exit 1; }
-"$src/node_modules/.bin/esbuild" "$src/bench/web/render_page.js" --bundle --format=iife --outfile="$out/bundle.js" --log-level=warning
+"$src/node_modules/.bin/esbuild" "$src/bench/web/render_page.js" --bundle --format=iife --outfile="$out/bundle.js" --log-level=warning \
+  --define:import.meta.url=document.baseURI  # DRACOLoader resolves its default paths against import.meta.url
 
 # --- inputs ---
 want() { [ -z "${ASSETS:-}" ] || [[ " $ASSETS " == *" $1 "* ]]; }
