@@ -65,11 +65,12 @@ expect_error() {  # expected-substring, args...
 }
 head -c 100 "$tmp/spot.glb" >"$tmp/truncated.glb"
 expect_error "truncated.glb" "$tmp/truncated.glb" -o "$tmp/bad.glb"
-expect_error "EXT_meshopt_compression" "$tmp/web.glb" -o "$tmp/bad.glb"
+expect_error "EXT_meshopt_compression" "$tmp/web.glb" -o "$tmp/bad.glb"  # optimize takes uncompressed input
 expect_error "missing.obj" "$tmp/missing.obj" -o "$tmp/bad.glb"
 expect_error "must end in .glb" "$tmp/spot.glb" -o "$tmp/bad.obj"
 expect_error "--preset" "$tmp/spot.glb" -o "$tmp/bad.glb" --preset fast
 expect_error "--texture-quality" "$tmp/spot.glb" -o "$tmp/bad.glb" --texture-quality 0
+expect_error "--geometry: unknown value 'fast'" "$tmp/spot.glb" -o "$tmp/bad.glb" --geometry fast
 if "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/bad.obj" --web -q 2>"$tmp/err"; then echo "FAIL: convert --web to .obj"; fail=1; fi
 [ $fail = 0 ] && echo "PASS: optimize"
 exit $fail

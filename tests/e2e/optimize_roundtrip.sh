@@ -2,7 +2,7 @@
 # texforge reads its own compressed GLBs back (issue 14): the bundled Spot -> optimize (web preset,
 # meshopt + KHR_mesh_quantization + WebP; and --geometry draco) -> info: same triangle count,
 # bounding box within the quantization step, material and texture present; `render` of each
-# within a PSNR floor of the uncompressed GLB's render (8 turntable views, 160x160; the numbers
+# within a PSNR floor of the uncompressed GLB's render (8 turntable views, 128x128; the numbers
 # are printed); `view --export --embed` writes its poster; corrupt WebP in a GLB is one line
 # naming the file, exit 1 (info, render). Outputs pass the Khronos validator (skipped when it is not installed).
 set -u
@@ -21,8 +21,8 @@ fi
 check_valid() { [ $validate = 0 ] || node "$src/tests/e2e/gltf_validate.mjs" "$1" || fail=1; }
 
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert spot"; exit 1; }
-"$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/meshopt.glb" -q || { echo "FAIL: optimize meshopt"; exit 1; }
-"$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/draco.glb" --geometry draco --json >"$tmp/draco.json" 2>"$tmp/log" ||
+"$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/meshopt.glb" --max-texture-size 256 -q || { echo "FAIL: optimize meshopt"; exit 1; }
+"$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/draco.glb" --max-texture-size 256 --geometry draco --json >"$tmp/draco.json" 2>"$tmp/log" ||
   { echo "FAIL: optimize --geometry draco: $(cat "$tmp/log")"; exit 1; }
 grep -q '"KHR_draco_mesh_compression"' "$tmp/draco.json" || { echo "FAIL: draco report: $(head -c 600 "$tmp/draco.json")"; fail=1; }
 check_valid "$tmp/meshopt.glb"
@@ -56,7 +56,7 @@ PY
 
 # render: 8 turntable views of each; PSNR against the uncompressed GLB's views.
 for v in spot meshopt draco; do
-  "$TEXFORGE" render "$tmp/$v.glb" --turntable 8 --elevation 20 --size 160x160 --frames "$tmp/r_$v" -q >/dev/null 2>"$tmp/log" ||
+  "$TEXFORGE" render "$tmp/$v.glb" --turntable 8 --elevation 20 --size 128x128 --frames "$tmp/r_$v" -q >/dev/null 2>"$tmp/log" ||
     { echo "FAIL: render $v.glb: $(cat "$tmp/log")"; fail=1; }
 done
 PYTHONPATH="$src/tests/e2e" "$py" - "$tmp" <<'PY' || fail=1
@@ -81,8 +81,9 @@ for v in ("meshopt", "draco"):
     vals = [psnr(f, f.replace("/r_spot/", "/r_%s/" % v)) for f in frames]
     res[v] = sum(vals) / max(len(vals), 1)
     print("render PSNR vs uncompressed, %s: mean %.1f dB, min %.1f dB" % (v, res[v], min(vals or [0])))
-    # Measured 2026-12-21: meshopt 56.6 dB mean (53.5 min), draco 55.8 (53.1). 32 dB is a floor
-    # that a wrong UV transform (17.6 dB before the reader applied it), a lost texture or
+    # Measured 2026-12-21 with the texture capped at 256² (to keep the test fast): meshopt 43.4 dB
+    # mean (38.7 min), draco 43.3 (38.6); 56.6 / 55.8 dB with the full 1024² texture. 32 dB is a
+    # floor that a wrong UV transform (17.6 dB before the reader applied it), a lost texture or
     # misplaced geometry cannot reach.
     if min(vals or [0]) < 32: errs.append("%s: a view below 32 dB" % v)
 if abs(res.get("meshopt", 0) - res.get("draco", 0)) > 1.0: errs.append("meshopt and draco differ by more than 1 dB")

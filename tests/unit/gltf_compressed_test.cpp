@@ -230,3 +230,26 @@ TEST(GltfCompressed, UnsupportedRequiredExtensionStillRefused) {
 }
 
 }  // namespace
+
+namespace {
+
+// Draco compresses one primitive at a time: primitives sharing vertex accessors (texforge's own
+// multi-material GLBs) fall back to meshopt, and the file still reads back whole.
+TEST(GltfCompressed, DracoFallsBackToMeshoptForSharedVertexAccessors) {
+  Mesh m = textured_sphere();
+  m.materials.push_back(m.materials[0]);
+  m.segments = {Segment{"a", 0}, Segment{"b", 1}};
+  m.face_segment.assign(m.triangles.size(), 0);
+  for (size_t f = m.triangles.size() / 2; f < m.triangles.size(); ++f) m.face_segment[f] = 1;
+  const std::vector<uint8_t> glb = optimized(m, true);
+  const json j = split(glb).j;
+  ASSERT_EQ(j["meshes"][0]["primitives"].size(), 2u);
+  const auto& used = j["extensionsUsed"];
+  EXPECT_EQ(std::find(used.begin(), used.end(), "KHR_draco_mesh_compression"), used.end());
+  EXPECT_NE(std::find(used.begin(), used.end(), "EXT_meshopt_compression"), used.end());
+  const Mesh back = read_glb(glb);
+  EXPECT_EQ(back.triangles.size(), m.triangles.size());
+  EXPECT_EQ(back.materials.size(), 2u);
+}
+
+}  // namespace
