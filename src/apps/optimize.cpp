@@ -3,6 +3,7 @@
 // every command that writes a GLB shares (write_output_mesh).
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -121,6 +122,7 @@ void write_output_mesh(const Mesh& mesh, const std::string& path, const io::Writ
 Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string input, output, preset = "web", report, texture_format, geometry;
+    int lods = 0;
     int texture_quality = -1, normal_quality = -1, max_texture_size = -1, screen_pixels = -1, position_bits = -1, normal_bits = -1;
     bool no_meshopt = false, no_quantize = false, no_reorder = false, webp_fallback = false, json = false;
   };
@@ -147,6 +149,10 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
   app.add_flag("--no-quantize", o->no_quantize, "No KHR_mesh_quantization (float attributes)");
   app.add_flag("--no-reorder", o->no_reorder, "Keep the vertex and triangle order");
   app.add_flag("--webp-fallback", o->webp_fallback, "Keep a JPEG/PNG image beside each WebP one (EXT_texture_webp not required)");
+  app.add_option("--lods", o->lods,
+                 "Also write N levels of detail beside OUT: OUT.lod1.glb, OUT.lod2.glb, ... with about 1/2, 1/4, ... of the "
+                 "triangles (meshoptimizer simplification within 5% of the mesh's extent), the same textures")
+      ->check(CLI::Range(0, 4));
   app.add_option("--report", o->report, "Write the JSON size report to this file");
   app.add_flag("--json", o->json, "Print the JSON size report on stdout");
   return [o, &g]() {
@@ -175,13 +181,30 @@ Run add_optimize(CLI::App& app, const GlobalOptions& g) {
     const std::vector<uint8_t> out = optimize_file(o->input, opt, r);
     for (const std::string& w : r.warnings) print_warning(w);
     write_file_atomic(o->output, out.data(), out.size());
-    const nlohmann::ordered_json j = report_json(o->input, o->output, o->preset, opt, r);
+    nlohmann::ordered_json j = report_json(o->input, o->output, o->preset, opt, r);
+    // Levels of detail: separate files beside OUT (a viewer picks one by distance or bandwidth).
+    const std::string stem = o->output.substr(0, o->output.size() - 4);
+    std::vector<std::string> lod_lines;
+    for (int k = 1; k <= o->lods; ++k) {
+      optimize::OptimizeOptions lo = opt;
+      lo.lod_ratio = std::pow(0.5, k);
+      optimize::OptimizeReport lr;
+      const std::vector<uint8_t> lod = optimize_file(o->input, lo, lr);
+      const std::string path = stem + ".lod" + std::to_string(k) + ".glb";
+      write_file_atomic(path, lod.data(), lod.size());
+      j["lods"].push_back({{"output", path}, {"triangle_ratio", lo.lod_ratio}, {"bytes", lod.size()}});
+      lod_lines.push_back("LOD " + std::to_string(k) + " (~1/" + std::to_string(1 << k) + " of the triangles): " + path + ", " + human(lod.size()));
+    }
     if (!o->report.empty()) {
       const std::string text = j.dump(2) + "\n";
       write_file_atomic(o->report, text.data(), text.size());
     }
-    if (o->json) std::printf("%s\n", j.dump(2).c_str());
-    else if (!g.quiet) print_report(r);
+    if (o->json) {
+      std::printf("%s\n", j.dump(2).c_str());
+    } else if (!g.quiet) {
+      print_report(r);
+      for (const std::string& l : lod_lines) std::fprintf(stderr, "%s\n", l.c_str());
+    }
     return 0;
   };
 }

@@ -552,6 +552,7 @@ class Optimizer {
         if (i >= nv) throw Error(d_.name, "accessors[" + std::to_string(a) + "] holds index " + std::to_string(i) + " >= vertex count " + std::to_string(nv));
       idx[a] = std::move(v);
     }
+    if (o_.lod_ratio < 1.0) simplify(idx, attrs, semantic, nv);
     // Vertex cache order per index list, then one fetch order for the group.
     std::vector<uint32_t> all;
     for (auto& [a, v] : idx) {
@@ -591,11 +592,38 @@ class Optimizer {
       acc.erase("min");
       acc.erase("max");
       acc["componentType"] = small ? 5123 : 5125;
+      acc["count"] = v.size();  // fewer after simplification (a LOD)
       acc["bufferView"] = stream_view(std::move(raw), v.size(), is, true);
       new_accessors_[a] = acc;
     }
     if (grid) quantized_meshes_.insert(ps.front().mesh);
     r_.primitives_optimized += ps.size();
+  }
+
+  // A level of detail: each index list simplified (meshopt_simplify on the group's float
+  // positions) to about lod_ratio of its triangles within lod_error of the mesh's extent; the
+  // vertices no list uses any more are dropped by the fetch remap. Lists it cannot simplify stay.
+  void simplify(std::map<size_t, std::vector<uint32_t>>& idx, const std::set<size_t>& attrs, std::map<size_t, std::string>& semantic,
+                size_t nv) {
+    std::optional<size_t> pa;
+    for (size_t a : attrs)
+      if (semantic[a] == "POSITION") pa = a;
+    if (!pa) return;
+    const detail::Accessor L = detail::accessor_layout(d_, *pa);
+    if (L.components != 3) return;
+    const std::vector<float> pos = detail::read_floats(d_, *pa);
+    if (pos.size() != nv * 3) return;
+    for (float f : pos)
+      if (!std::isfinite(f)) return;
+    for (auto& [a, v] : idx) {
+      if (v.size() < 6) continue;
+      const size_t target = std::max<size_t>(3, size_t(double(v.size()) * o_.lod_ratio) / 3 * 3);
+      std::vector<uint32_t> out(v.size());
+      const size_t n = meshopt_simplify(out.data(), v.data(), v.size(), pos.data(), nv, 12, target, o_.lod_error, 0, nullptr);
+      if (n == 0 || n % 3) continue;
+      out.resize(n);
+      v = std::move(out);
+    }
   }
 
   // KHR_draco_mesh_compression for one primitive that owns its accessors; false (nothing
@@ -1086,6 +1114,7 @@ static std::vector<uint8_t> optimize_gltf_impl(std::span<const uint8_t> bytes, b
   if (o.texture_quality < 1 || o.texture_quality > 100) throw Error("--texture-quality must be in 1..100");
   if (o.normal_quality < 0 || o.normal_quality > 100) throw Error("--normal-quality must be in 0..100 (0 = lossless)");
   if (o.max_texture_size < 0) throw Error("--max-texture-size must be >= 0");
+  if (!(o.lod_ratio > 0 && o.lod_ratio <= 1)) throw Error("a LOD's triangle ratio must be in (0, 1]");
   detail::Document d = detail::load_document(bytes, binary, name, dir);
   OptimizeReport local;
   OptimizeReport& r = report ? *report : local;

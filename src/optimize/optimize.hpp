@@ -41,6 +41,11 @@ struct OptimizeOptions {
   // positions at position_bits, the others at these bits.
   bool draco = false;
   int draco_normal_bits = 10, draco_texcoord_bits = 12, draco_color_bits = 10, draco_generic_bits = 12;
+  // A level of detail (texforge optimize --lods N writes OUT.lod1.glb ... with 0.5^k): every
+  // triangle list simplified to about this fraction of its triangles (meshopt_simplify), within
+  // lod_error (a fraction of the mesh's extent). 1 = the full mesh.
+  double lod_ratio = 1.0;
+  float lod_error = 0.05f;
   int draco_speed = 3;  // Draco's encode/decode speed 0..10 (3 = draco_encoder's default level 7)
   TextureFormat texture_format = TextureFormat::webp;
   int texture_quality = 80;  // 1..100, colour and data textures (lossy)

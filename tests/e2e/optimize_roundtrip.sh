@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # texforge reads its own compressed GLBs back (issue 14): the bundled Spot -> optimize (web preset,
-# meshopt + KHR_mesh_quantization + WebP; and --geometry draco) -> info: same triangle count,
+# meshopt + KHR_mesh_quantization + WebP, with --lods 1; and --geometry draco) -> info (the LOD
+# has about half the triangles): same triangle count,
 # bounding box within the quantization step, material and texture present; `render` of each
 # within a PSNR floor of the uncompressed GLB's render (8 turntable views, 128x128; the numbers
 # are printed); `view --export --embed` writes its poster; corrupt WebP in a GLB is one line
@@ -21,15 +22,16 @@ fi
 check_valid() { [ $validate = 0 ] || node "$src/tests/e2e/gltf_validate.mjs" "$1" || fail=1; }
 
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert spot"; exit 1; }
-"$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/meshopt.glb" --max-texture-size 256 -q || { echo "FAIL: optimize meshopt"; exit 1; }
+"$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/meshopt.glb" --max-texture-size 256 --lods 1 -q || { echo "FAIL: optimize meshopt"; exit 1; }
 "$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/draco.glb" --max-texture-size 256 --geometry draco --json >"$tmp/draco.json" 2>"$tmp/log" ||
   { echo "FAIL: optimize --geometry draco: $(cat "$tmp/log")"; exit 1; }
 grep -q '"KHR_draco_mesh_compression"' "$tmp/draco.json" || { echo "FAIL: draco report: $(head -c 600 "$tmp/draco.json")"; fail=1; }
 check_valid "$tmp/meshopt.glb"
 check_valid "$tmp/draco.glb"
+check_valid "$tmp/meshopt.lod1.glb"
 
 # info --json: counts, bounding box within 14-bit quantization, materials and textures.
-for v in spot meshopt draco; do
+for v in spot meshopt draco meshopt.lod1; do
   "$TEXFORGE" info "$tmp/$v.glb" --json >"$tmp/$v.info" 2>"$tmp/log" || { echo "FAIL: info $v.glb: $(cat "$tmp/log")"; fail=1; }
 done
 "$py" - "$tmp" <<'PY' || fail=1
@@ -50,6 +52,9 @@ for v in ("meshopt", "draco"):
         errs.append("%s: %d materials / %d textures, want %d / %d" % (v, len(j["materials"]), len(j["textures"]), len(ref["materials"]), len(ref["textures"])))
     for w in j["warnings"]:
         if "extension" in w: errs.append("%s: warning %s" % (v, w))
+lod = json.load(open(t + "/meshopt.lod1.info"))
+if not 0.3 * ref["triangles"] <= lod["triangles"] <= 0.6 * ref["triangles"] or not lod["textures"]:
+    errs.append("LOD 1: %d triangles of %d, %d textures" % (lod["triangles"], ref["triangles"], len(lod["textures"])))
 for e in errs: print("FAIL: info:", e)
 sys.exit(1 if errs else 0)
 PY

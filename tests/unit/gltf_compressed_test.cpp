@@ -253,3 +253,25 @@ TEST(GltfCompressed, DracoFallsBackToMeshoptForSharedVertexAccessors) {
 }
 
 }  // namespace
+
+namespace {
+
+// A level of detail has about lod_ratio of the triangles, stays near the surface, and reads back.
+TEST(GltfCompressed, LevelOfDetailHasFewerTriangles) {
+  const Mesh m = textured_sphere();
+  for (bool draco : {false, true}) {
+    optimize::OptimizeOptions o = optimize::preset_options(optimize::Preset::web);
+    o.draco = draco;
+    o.lod_ratio = 0.25;
+    const Mesh back = read_glb(optimize::optimize_gltf(io::glb_bytes(m), true, "t.glb", "", o));
+    EXPECT_GT(back.triangles.size(), m.triangles.size() / 10) << draco;
+    EXPECT_LE(back.triangles.size(), m.triangles.size() / 2) << draco;
+    for (const Vec3f& p : back.positions) {  // on the radius-2 sphere around (10, -3, 0.5), within 5% of its size
+      const float r = std::sqrt((p.x - 10.f) * (p.x - 10.f) + (p.y + 3.f) * (p.y + 3.f) + (p.z - 0.5f) * (p.z - 0.5f));
+      EXPECT_NEAR(r, 2.f, 0.2f);
+    }
+    EXPECT_EQ(back.textures.size(), 1u);
+  }
+}
+
+}  // namespace
