@@ -24,3 +24,5 @@ foreach(script IN LISTS e2e_scripts)
     SKIP_RETURN_CODE 77
     ENVIRONMENT "TEXFORGE=$<TARGET_FILE:texforge>;TEXFORGE_SOURCE_DIR=${PROJECT_SOURCE_DIR};TEXFORGE_SHARED_DATA=${TEXFORGE_SHARED_DATA}")
 endforeach()
+# batch_test: texforge batch's manifest parsing, hashes and log capture live in the CLI library.
+target_link_libraries(texforge_tests PRIVATE texforge_cli)

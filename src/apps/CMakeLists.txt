@@ -9,3 +9,6 @@ target_compile_definitions(texforge_cli PRIVATE TEXFORGE_VERSION="${PROJECT_VERS
 add_executable(texforge main.cpp)
 target_link_libraries(texforge PRIVATE texforge_cli)
 set_target_properties(texforge PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# texforge batch: content hashes of job inputs (SHA-256, Debian's libssl-dev), only in apps/batch_job.cpp.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+target_link_libraries(texforge_cli PRIVATE OpenSSL::Crypto)

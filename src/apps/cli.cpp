@@ -16,7 +16,20 @@
 
 namespace texforge::cli {
 
-void print_warning(const std::string& message) { std::fprintf(stderr, "texforge: warning: %s\n", message.c_str()); }
+namespace {
+thread_local std::string* job_log = nullptr;  // set by a JobScope on this thread
+void diagnostic(const char* kind, const std::string& message) {
+  if (job_log)
+    job_log->append("texforge: ").append(kind).append(": ").append(message).append("\n");
+  else
+    std::fprintf(stderr, "texforge: %s: %s\n", kind, message.c_str());
+}
+}  // namespace
+
+JobScope::JobScope(std::string& log) : previous_(job_log) { job_log = &log; }
+JobScope::~JobScope() { job_log = previous_; }
+
+void print_warning(const std::string& message) { diagnostic("warning", message); }
 Vec3f parse_direction(const std::string& text, const std::string& option) {
   float x = 0, y = 0, z = 0;
   char tail = 0;
@@ -25,7 +38,7 @@ Vec3f parse_direction(const std::string& text, const std::string& option) {
     throw texforge::Error(option, "expected a non-zero direction X,Y,Z, got '" + text + "'");
   return {x, y, z};
 }
-void print_error(const std::string& message) { std::fprintf(stderr, "texforge: error: %s\n", message.c_str()); }
+void print_error(const std::string& message) { diagnostic("error", message); }
 
 
 int run_cli(int argc, const char* const* argv) {
@@ -57,6 +70,7 @@ int run_cli(int argc, const char* const* argv) {
   add("weather", "Weathered surfaces: a material sample from one photo (albedo, normals, weathering degrees); weather a mesh with it", add_weather);
   add("edit", "Paint a pattern into one segment of a textured model, laid on the segment's own surface", add_edit);
   add("optimize", "Compact GLB for the web: quantized meshopt geometry, resized WebP/JPEG textures, a size report", add_optimize);
+  add("batch", "Run a JSON Lines manifest of jobs (capture, unwrap, bake, texture, morph) on a local worker pool; resumable", add_batch);
   add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
 
   try {
@@ -69,13 +83,15 @@ int run_cli(int argc, const char* const* argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     print_error(e.what());
-    std::fprintf(stderr, "Run 'texforge --help' or 'texforge COMMAND --help' for usage.\n");
+    const char* hint = "Run 'texforge --help' or 'texforge COMMAND --help' for usage.\n";
+    if (job_log) job_log->append(hint);
+    else std::fputs(hint, stderr);
     return 2;
   }
 
   // --threads caps every TBB parallel loop in the library for the whole command.
   std::optional<tbb::global_control> threads;
-  if (g.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, size_t(g.threads));
+  if (g.threads > 0 && !job_log) threads.emplace(tbb::global_control::max_allowed_parallelism, size_t(g.threads));
 
   try {
     for (auto& [sub, run] : commands)

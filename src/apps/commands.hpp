@@ -47,6 +47,22 @@ Run add_morph(CLI::App& app, const GlobalOptions& g);
 Run add_weather(CLI::App& app, const GlobalOptions& g);
 Run add_edit(CLI::App& app, const GlobalOptions& g);
 Run add_optimize(CLI::App& app, const GlobalOptions& g);
+Run add_batch(CLI::App& app, const GlobalOptions& g);  // apps/batch.cpp
+
+// In-process runs of a command (texforge batch, Python): while a JobScope lives on a thread,
+// print_warning / print_error on that thread (and run_cli's usage hint) append their lines to `log`
+// instead of stderr, and run_cli on that thread sets no process-wide thread limit (the caller runs
+// the command in a tbb::task_arena of its own). Scopes nest; apps/cli.cpp.
+class JobScope {
+ public:
+  explicit JobScope(std::string& log);
+  ~JobScope();
+  JobScope(const JobScope&) = delete;
+  JobScope& operator=(const JobScope&) = delete;
+
+ private:
+  std::string* previous_;
+};
 
 // The JSON form of a distortion report (texforge stats --json, texforge unwrap --report).
 nlohmann::ordered_json distortion_json(const std::string& path, const Mesh& mesh, const DistortionReport& report);
