@@ -48,7 +48,7 @@ Job parse_job(std::string_view text, const std::string& where, uint64_t line);
 std::vector<Job> read_manifest(const fs::path& manifest);
 
 // The command line of `job` (argv[0] "texforge"): the command, its positional input, inputs
-// resolved against `manifest_dir`, options, outputs and -o inside `job_dir`, -q, and --report
+// resolved against `manifest_dir`, options (in name order), outputs and -o inside `job_dir`, -q, and --report
 // `job_dir`/.command-report.json.
 std::vector<std::string> job_argv(const Job& job, const fs::path& manifest_dir, const fs::path& job_dir);
 

@@ -72,6 +72,9 @@ grep -q "^broken .*failed .*missing.obj" "$tmp/table1" || die "table lacks the b
 # The broken job: its log and report only, the error naming the missing file.
 [ "$(ls -A "$tmp/out1/broken" | tr '\n' ' ')" = "log.txt report.json " ] || die "broken job left: $(ls -A "$tmp/out1/broken")"
 grep -q "texforge: error: .*missing.obj" "$tmp/out1/broken/log.txt" || die "broken log: $(cat "$tmp/out1/broken/log.txt")"
+# The jobs' warnings (spot.obj without its spot.mtl) go to their logs, not to batch's stderr.
+grep -q "texforge: warning: .*spot.mtl" "$tmp/out1/spot/log.txt" || die "spot log lacks the warning: $(cat "$tmp/out1/spot/log.txt")"
+! grep -q "texforge: " "$tmp/err1" || die "job diagnostics on batch's stderr: $(cat "$tmp/err1")"
 "$py" - "$tmp/out1" <<'PY' || fail=1
 import json, os, sys
 out = sys.argv[1]

@@ -40,8 +40,9 @@ TEST(BatchManifest, ParsesAJobWithDefaults) {
   EXPECT_EQ(batch::parse_job(R"({"id": "c", "command": "morph", "inputs": {"scan": "s.ply"}})", "m", 1).output, ".");
 
   const std::vector<std::string> argv = batch::job_argv(j, "/data", "/out/.tmp-spot-1");
-  const std::vector<std::string> want = {"texforge", "unwrap", "/data/m/spot.obj", "--resolution", "256", "--checker", "--method",
-                                         "abf", "--axis", "0", "0", "1", "-o", "/out/.tmp-spot-1/model.glb", "--report",
+  // Options in name order (the same argv for the same job, however its line orders them).
+  const std::vector<std::string> want = {"texforge", "unwrap", "/data/m/spot.obj", "--axis", "0", "0", "1", "--checker", "--method",
+                                         "abf", "--resolution", "256", "-o", "/out/.tmp-spot-1/model.glb", "--report",
                                          "/out/.tmp-spot-1/.command-report.json", "-q"};
   EXPECT_EQ(argv, want);
 }
