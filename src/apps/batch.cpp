@@ -28,7 +28,7 @@ constexpr const char* batch_footer = R"(Manifest: one JSON object a line (blank 
    "options": {"faces": 3000, "resolution": 1024}, "output": "chair.glb"}
   id       unique; letters, digits, - _ . ; the job's folder is OUT_DIR/<id>/
   command  capture, unwrap, bake, texture or morph
-  inputs   option -> path, relative to the manifest's folder (file or folder; hashed for resume);
+  inputs   option -> path, relative to the manifest's folder or absolute (file or folder; hashed for resume);
            the positional input: unwrap "input", texture "mesh", morph "scan"
   options  option -> value without dashes: true (a flag), a number, a string, an array (several values)
   outputs  extra output options -> paths inside the job folder, e.g. {"layout": "layout.png"}
@@ -116,7 +116,8 @@ Run add_batch(CLI::App& app, const GlobalOptions& g) {
     for (const nlohmann::ordered_json& r : reports) {
       const double s = r.value("seconds", 0.0);
       job_seconds += s;
-      const std::string error = r["error"].is_string() && r["status"] == "failed" ? r["error"].get<std::string>() : "";
+      std::string error = r["error"].is_string() && r["status"] == "failed" ? r["error"].get<std::string>() : "";
+      if (error.size() > 160) error = error.substr(0, 157) + "...";  // the whole line is in the job's report
       std::printf("%-*s  %-8s %-8s %4d %8s  %s\n", int(id_width), r.value("id", "").c_str(), r.value("command", "").c_str(),
                   r.value("status", "").c_str(), r.value("exit_code", 0), secs(s).c_str(), error.c_str());
     }

@@ -322,7 +322,14 @@ nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, con
   std::string log;
   const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
   // A failed job: its folder holds only the log and this report (no earlier or partial outputs).
-  const auto failed = [&](const std::string& error) {
+  const auto failed = [&](std::string error) {
+    // Messages name the job's folder, not the temporary one it ran in.
+    const auto untmp = [&](std::string& text) {
+      const std::string from = tmp_dir.string(), to = final_dir.string();
+      for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
+    };
+    untmp(error);
+    untmp(log);
     r["error"] = error;
     r["seconds"] = seconds();
     std::error_code ec;
@@ -377,6 +384,9 @@ nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, con
     log += "texforge: error: " + tmp_dir.string() + ": cannot create: " + ec.message() + "\n";
     return failed(tmp_dir.string() + ": cannot create: " + ec.message());
   }
+  // The folders the outputs go in.
+  for (const auto& [name, value] : job.outputs.items()) fs::create_directories((tmp_dir / value.get<std::string>()).parent_path(), ec);
+  if (job.output != ".") fs::create_directories((tmp_dir / job.output).parent_path(), ec);
   const std::vector<std::string> args = job_argv(job, manifest_dir, tmp_dir);
   std::vector<const char*> argv;
   for (const std::string& a : args) argv.push_back(a.c_str());
@@ -412,6 +422,26 @@ nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, con
   if (rc != 0) {
     const std::string error = last_error_line(log);
     return failed(error.empty() ? job.command + " exited with status " + std::to_string(rc) : error);
+  }
+
+  // JSON files the command wrote into the job folder (morph.json) name the final folder, not the
+  // temporary one: every string that starts with the temporary folder's path.
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(tmp_dir, ec)) {
+    if (!e.is_regular_file() || e.path().extension() != ".json") continue;
+    try {
+      const std::vector<char> bytes = read_file(e.path().string());
+      std::string text(bytes.begin(), bytes.end());
+      const std::string from = nlohmann::json(tmp_dir.string()).dump();  // "\"/out/.tmp-id\""
+      const std::string needle = from.substr(0, from.size() - 1), to = nlohmann::json(final_dir.string()).dump();
+      const std::string replacement = to.substr(0, to.size() - 1);
+      bool changed = false;
+      for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + replacement.size())) {
+        text.replace(at, needle.size(), replacement);
+        changed = true;
+      }
+      if (changed) write_text(e.path(), text);
+    } catch (const std::exception&) {
+    }
   }
 
   // The outputs, by relative path (sorted: the same listing wherever the job runs).

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 //    "inputs": {"cameras": "chair/cameras.json", "images": "chair/images"},
 //    "options": {"faces": 3000, "resolution": 1024},
 //    "outputs": {"save-masks": "masks"}, "output": "chair.glb"}
-// inputs: option name -> path relative to the manifest's folder (files or folders; their bytes are
+// inputs: option name -> path relative to the manifest's folder, or absolute (files or folders; their bytes are
 // hashed); the command's positional input has its own key (unwrap "input", texture "mesh", morph
 // "scan"). options: option name -> value (true = flag, false/absent = not given, number, string,
 // array = several values). outputs: extra output options -> paths inside OUT_DIR/<id>/. output:

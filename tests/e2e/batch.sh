@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # texforge batch end to end on small jobs texforge makes itself: unwraps of data/spot and two
-# generated meshes (one with a layout picture), a capture of an 8-frame turntable of spot, and one
-# broken job (a missing mesh). Checks: the broken job is reported (log + report only) and the rest
+# generated meshes (one with a layout picture), a capture of an 8-frame turntable of spot, a bake
+# and a morph of a 192-triangle sphere, and one broken job (a missing mesh). Checks: the broken job is reported (log + report only) and the rest
 # finish; outputs byte-identical between --jobs 1 and --jobs 2; a rerun skips every finished job; a
 # changed option or input reruns only that job; malformed manifests are one-line errors naming the
 # manifest and line, and run nothing.
@@ -55,6 +55,8 @@ cat >"$m/jobs.jsonl" <<'EOF'
 {"id": "grid", "command": "unwrap", "inputs": {"input": "meshes/grid.obj"}, "options": {"resolution": 128, "method": "abf"}, "outputs": {"layout": "layout.png"}, "output": "grid.obj"}
 {"id": "spot-planar", "command": "unwrap", "inputs": {"input": "meshes/spot.obj"}, "options": {"resolution": 128, "method": "planar", "padding": 1}}
 {"id": "capture", "command": "capture", "inputs": {"cameras": "turntable/cameras.json", "images": "turntable/images", "masks": "turntable/masks"}, "options": {"grid": 40, "faces": 400, "resolution": 128}}
+{"id": "bake", "command": "bake", "inputs": {"high": "meshes/sphere.obj", "low": "meshes/sphere.obj"}, "options": {"resolution": 32, "maps": "normal"}}
+{"id": "morph", "command": "morph", "inputs": {"scan": "meshes/sphere.obj"}, "options": {"faces": 100, "resolution": 32, "preview-views": 0, "no-high": true}}
 {"id": "broken", "command": "unwrap", "inputs": {"input": "meshes/missing.obj"}, "options": {"resolution": 128}}
 EOF
 
@@ -65,9 +67,9 @@ statuses() { "$py" -c "import json,sys; r=json.load(open(sys.argv[1])); print(' 
 "$TEXFORGE" batch "$m/jobs.jsonl" -o "$tmp/out1" --jobs 1 --report "$tmp/r1.json" >"$tmp/table1" 2>"$tmp/err1"
 rc=$?
 [ $rc = 1 ] || die "batch with a broken job: exit $rc, want 1 ($(cat "$tmp/err1"))"
-[ "$(statuses "$tmp/r1.json")" = "spot=ok sphere=ok grid=ok spot-planar=ok capture=ok broken=failed" ] \
+[ "$(statuses "$tmp/r1.json")" = "spot=ok sphere=ok grid=ok spot-planar=ok capture=ok bake=ok morph=ok broken=failed" ] \
   || die "first run: $(statuses "$tmp/r1.json")"
-grep -q "^6 jobs: 5 ok, 1 failed, 0 skipped" "$tmp/table1" || die "summary: $(tail -1 "$tmp/table1")"
+grep -q "^8 jobs: 7 ok, 1 failed, 0 skipped" "$tmp/table1" || die "summary: $(tail -1 "$tmp/table1")"
 grep -q "^broken .*failed .*missing.obj" "$tmp/table1" || die "table lacks the broken job's error: $(cat "$tmp/table1")"
 # The broken job: its log and report only, the error naming the missing file.
 [ "$(ls -A "$tmp/out1/broken" | tr '\n' ' ')" = "log.txt report.json " ] || die "broken job left: $(ls -A "$tmp/out1/broken")"
@@ -80,7 +82,8 @@ import json, os, sys
 out = sys.argv[1]
 b = json.load(open(f"{out}/broken/report.json"))
 ok = b["status"] == "failed" and b["exit_code"] != 0 and "missing.obj" in b["error"]
-for job, main in [("spot", "model.glb"), ("sphere", "sphere.glb"), ("grid", "grid.obj"), ("capture", "model.glb")]:
+for job, main in [("spot", "model.glb"), ("sphere", "sphere.glb"), ("grid", "grid.obj"), ("capture", "model.glb"),
+                  ("bake", "maps/normal.png"), ("morph", "low.glb")]:
     r = json.load(open(f"{out}/{job}/report.json"))
     ok &= r["status"] == "ok" and r["exit_code"] == 0 and len(r["input_hash"]) == 64 and os.path.getsize(f"{out}/{job}/{main}") > 0
     ok &= main in r["files"] and r["command_report"] is not None and r["seconds"] > 0
@@ -89,25 +92,29 @@ for job, main in [("spot", "model.glb"), ("sphere", "sphere.glb"), ("grid", "gri
 c = json.load(open(f"{out}/capture/report.json"))["command_report"]
 ok &= c["faces"]["final"] <= 400 and c["views"] == 8
 ok &= os.path.getsize(f"{out}/grid/layout.png") > 0
+# morph.json (written by the command into its folder) names the final folder, not the temporary one.
+m = json.load(open(f"{out}/morph/morph.json"))
+ok &= m["output"] == f"{out}/morph" and ".tmp-" not in open(f"{out}/morph/morph.json").read()
 # No temporary folders left behind.
 ok &= not [d for d in os.listdir(out) if d.startswith(".")]
 if not ok: print("FAIL: first run outputs", sorted(os.listdir(out)))
 sys.exit(0 if ok else 1)
 PY
 
-# Two workers: the same output bytes (everything but the logs and reports, which hold times).
+# Two workers: the same output bytes (everything but the logs and JSON reports, which hold times:
+# report.json, morph.json).
 "$TEXFORGE" batch "$m/jobs.jsonl" -o "$tmp/out2" --jobs 2 -q >/dev/null 2>&1
-(cd "$tmp/out1" && find . -type f ! -name report.json ! -name log.txt | sort) >"$tmp/files1"
-(cd "$tmp/out2" && find . -type f ! -name report.json ! -name log.txt | sort) >"$tmp/files2"
+(cd "$tmp/out1" && find . -type f ! -name '*.json' ! -name log.txt | sort) >"$tmp/files1"
+(cd "$tmp/out2" && find . -type f ! -name '*.json' ! -name log.txt | sort) >"$tmp/files2"
 cmp -s "$tmp/files1" "$tmp/files2" || die "--jobs 2 wrote other files: $(diff "$tmp/files1" "$tmp/files2" | head -5)"
 [ "$(wc -l <"$tmp/files1")" -ge 6 ] || die "too few outputs: $(cat "$tmp/files1")"
 while read -r f; do cmp -s "$tmp/out1/$f" "$tmp/out2/$f" || die "$f differs between --jobs 1 and --jobs 2"; done <"$tmp/files1"
 
 # A rerun skips every finished job (the broken one runs again and fails again).
 "$TEXFORGE" batch "$m/jobs.jsonl" -o "$tmp/out1" --jobs 2 --report "$tmp/r2.json" >"$tmp/table2" 2>&1
-[ "$(statuses "$tmp/r2.json")" = "spot=skipped sphere=skipped grid=skipped spot-planar=skipped capture=skipped broken=failed" ] \
+[ "$(statuses "$tmp/r2.json")" = "spot=skipped sphere=skipped grid=skipped spot-planar=skipped capture=skipped bake=skipped morph=skipped broken=failed" ] \
   || die "rerun: $(statuses "$tmp/r2.json")"
-grep -q "^6 jobs: 0 ok, 1 failed, 5 skipped" "$tmp/table2" || die "rerun summary: $(tail -1 "$tmp/table2")"
+grep -q "^8 jobs: 0 ok, 1 failed, 7 skipped" "$tmp/table2" || die "rerun summary: $(tail -1 "$tmp/table2")"
 "$py" -c "import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))['status'] == 'ok' else 1)" "$tmp/out1/spot/report.json" \
   || die "a skip rewrote the recorded report"
 
@@ -116,10 +123,19 @@ sed -i 's/"resolution": 128, "checker": "8"/"resolution": 64, "checker": "8"/' "
 echo "# a comment changes the bytes" >>"$m/meshes/grid.obj"
 grep -v '"broken"' "$m/jobs.jsonl" >"$m/fixed.jsonl"
 "$TEXFORGE" batch "$m/fixed.jsonl" -o "$tmp/out1" --report "$tmp/r3.json" >"$tmp/table3" 2>&1 || die "rerun without the broken job: exit $?"
-[ "$(statuses "$tmp/r3.json")" = "spot=skipped sphere=ok grid=ok spot-planar=skipped capture=skipped" ] \
+[ "$(statuses "$tmp/r3.json")" = "spot=skipped sphere=ok grid=ok spot-planar=skipped capture=skipped bake=skipped morph=skipped" ] \
   || die "changed option/input: $(statuses "$tmp/r3.json")"
 "$py" -c "import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))['command_report']['resolution'] == 64 else 1)" \
   "$tmp/out1/sphere/report.json" || die "sphere did not rerun at the new resolution"
+
+# A job that fails after writing part of its output (the mesh, then the layout onto a folder)
+# leaves no output, only its log and report, and its error names the job folder, not the temporary one.
+echo '{"id": "half", "command": "unwrap", "inputs": {"input": "meshes/sphere.obj"}, "output": "x/m.glb", "outputs": {"layout": "x"}}' >"$m/half.jsonl"
+"$TEXFORGE" batch "$m/half.jsonl" -o "$tmp/out1" >"$tmp/table4" 2>&1 && die "half-written job: exit 0"
+[ "$(ls -A "$tmp/out1/half" | tr '\n' ' ')" = "log.txt report.json " ] || die "half-written job left: $(ls -A "$tmp/out1/half")"
+grep -q "^half .*failed .*$tmp/out1/half/x" "$tmp/table4" || die "half-written job's error: $(cat "$tmp/table4")"
+! grep -q ".tmp-" "$tmp/out1/half/log.txt" "$tmp/out1/half/report.json" || die "the temporary folder is named: $(cat "$tmp/out1/half/log.txt")"
+[ -f "$tmp/out1/spot/model.glb" ] || die "a run of another manifest touched job spot"
 
 # Malformed manifests: one line naming the manifest and line, exit 1, nothing run or created.
 bad() {  # NAME PATTERN LINES...

@@ -45,6 +45,13 @@ TEST(BatchManifest, ParsesAJobWithDefaults) {
                                          "abf", "--resolution", "256", "-o", "/out/.tmp-spot-1/model.glb", "--report",
                                          "/out/.tmp-spot-1/.command-report.json", "-q"};
   EXPECT_EQ(argv, want);
+
+  // An absolute input stays as it is (shared storage); outputs stay inside the job folder.
+  const Job b = batch::parse_job(
+      R"({"id": "b", "command": "bake", "inputs": {"high": "/shared/h.ply", "low": "l.obj"}, "outputs": {"coverage": "c/mask.png"}})", "m", 1);
+  const std::vector<std::string> want_b = {"texforge", "bake", "--high", "/shared/h.ply", "--low", "/data/l.obj", "--coverage",
+                                           "/job/c/mask.png", "-o", "/job/maps", "--report", "/job/.command-report.json", "-q"};
+  EXPECT_EQ(batch::job_argv(b, "/data", "/job"), want_b);
 }
 
 TEST(BatchManifest, BadLinesAreErrorsNamingTheLine) {
