@@ -322,12 +322,12 @@ nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, con
   std::string log;
   const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
   // A failed job: its folder holds only the log and this report (no earlier or partial outputs).
+  // Messages name the job's folder, not the temporary one it ran in.
+  const auto untmp = [&](std::string& text) {
+    const std::string from = tmp_dir.string(), to = final_dir.string();
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
+  };
   const auto failed = [&](std::string error) {
-    // Messages name the job's folder, not the temporary one it ran in.
-    const auto untmp = [&](std::string& text) {
-      const std::string from = tmp_dir.string(), to = final_dir.string();
-      for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
-    };
     untmp(error);
     untmp(log);
     r["error"] = error;
@@ -455,6 +455,7 @@ nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, con
   r["command_report"] = command_report;
   r["status"] = "ok";
   r["seconds"] = seconds();
+  untmp(log);
   try {
     write_text(tmp_dir / "log.txt", log);
     write_text(tmp_dir / "report.json", r.dump(1) + "\n");
