@@ -89,7 +89,12 @@ Run add_batch(CLI::App& app, const GlobalOptions& g) {
       s.threads = per_job;
       s.force = o->force;
       for (size_t i; (i = next++) < jobs.size();) {
-        nlohmann::ordered_json r = batch::run_job(jobs[i], manifest_dir, out_dir, s);
+        nlohmann::ordered_json r;
+        try {
+          r = batch::run_job(jobs[i], manifest_dir, out_dir, s);
+        } catch (const std::exception& e) {  // run_job reports a job's own failures; this is the file system
+          r = {{"id", jobs[i].id}, {"command", jobs[i].command}, {"status", "failed"}, {"exit_code", 1}, {"error", e.what()}, {"seconds", 0.0}};
+        }
         std::lock_guard lock(mutex);
         ++done;
         failed += r["status"] == "failed";
