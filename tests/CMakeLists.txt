@@ -31,3 +31,5 @@ add_test(NAME python.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/run.
 set_tests_properties(python.module PROPERTIES
   SKIP_RETURN_CODE 77
   ENVIRONMENT "TEXFORGE=$<TARGET_FILE:texforge>;TEXFORGE_PYTHONPATH=${PROJECT_BINARY_DIR}/python;TEXFORGE_SOURCE_DIR=${PROJECT_SOURCE_DIR};TEXFORGE_SHARED_DATA=${TEXFORGE_SHARED_DATA}")
+# batch_test: texforge batch's manifest parsing, hashes and log capture live in the CLI library.
+target_link_libraries(texforge_tests PRIVATE texforge_cli)
