@@ -7,6 +7,7 @@
 #      --report per job: batch always asks the command for its report, which for unwrap includes the
 #      distortion measurement, ~25% of a spot unwrap),
 #   3. both again with one worker (--jobs 1 / xargs -P 1): per-job overhead of a process vs in-process,
+#   4. by texforge-dask on a LocalCluster of WORKERS processes (when the Python module was built),
 # each mode $RUNS times (default 3), the median wall time reported. Prints jobs/s, jobs/s per core
 # and the per-job time, and the difference per job between the process loop and the pool.
 # Env: TEXFORGE (default build/texforge), BENCH_OUT (default /tmp/texforge-batch-bench), RUNS,
@@ -37,6 +38,10 @@ pool() {  # WORKERS
   rm -rf "$out/pool"
   timed "$out/t" "$tf" batch "$out/in/jobs.jsonl" -o "$out/pool" --jobs "$1" --threads-per-job 1 -q --report "$out/pool.json" >/dev/null || true
 }
+dask() {  # WORKERS: texforge-dask on a LocalCluster of WORKERS processes (cluster start included)
+  rm -rf "$out/dask"
+  timed "$out/t" "$(dirname "$tf")/texforge-dask" "$out/in/jobs.jsonl" -o "$out/dask" --local "$1" -q >/dev/null || true
+}
 loop() {  # WORKERS
   rm -rf "$out/loop" && mkdir -p "$out/loop"
   timed "$out/t" xargs -P "$1" -I{} "$tf" unwrap "$out/in/spot.obj" -o "$out/loop/u{}.glb" --report "$out/loop/u{}.json" --resolution 256 --threads 1 -q < <(seq -w 1 "$N")
@@ -44,7 +49,9 @@ loop() {  # WORKERS
 
 echo "texforge batch throughput: $N unwrap jobs (${MESH:-spot}, --resolution 256), $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg)"
 declare -A wall cpu
-for mode in "pool $W" "loop $W" "pool 1" "loop 1"; do
+modes=("pool $W" "loop $W" "pool 1" "loop 1")
+[ -x "$(dirname "$tf")/texforge-dask" ] && modes+=("dask $W")  # the Python module was built
+for mode in "${modes[@]}"; do
   set -- $mode
   walls=() cpus=()
   for _ in $(seq "$RUNS"); do
@@ -60,6 +67,7 @@ for mode in "pool $W" "loop $W" "pool 1" "loop 1"; do
 done
 first=$(seq -w 1 "$N" | head -1)
 cmp -s "$out/loop/u$first.glb" "$out/pool/u$first/model.glb" && echo "outputs: pool and loop GLBs identical" || echo "outputs: pool and loop GLBs DIFFER"
+[ -d "$out/dask" ] && { cmp -s "$out/dask/u$first/model.glb" "$out/pool/u$first/model.glb" && echo "outputs: dask and pool GLBs identical" || echo "outputs: dask and pool GLBs DIFFER"; }
 echo "per-job overhead of a process over in-process: wall $(echo "1000 * (${wall[loop1]} - ${wall[pool1]}) / $N" | bc -l | cut -c1-6) ms (1 worker)," \
   "cpu $(echo "1000 * (${cpu[loop1]} - ${cpu[pool1]}) / $N" | bc -l | cut -c1-6) ms"
 echo "job time inside the pool (median of the jobs' own seconds, 1 worker):" \

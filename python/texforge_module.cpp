@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/batch_job.hpp"
 #include "apps/commands.hpp"
 #include "core/error.hpp"
 #include "core/mesh.hpp"
@@ -381,6 +382,55 @@ segment_names, material_names and texture_uris are copies (lists of str).)doc")
       py::arg("mesh"), py::arg("args"), py::arg("progress") = py::none());
   m.def("run_command", &run_command, py::arg("name"), py::arg("args"), py::arg("progress") = py::none(),
         "Runs `texforge NAME ARGS...` in this process (GIL released); returns its exit code, raises texforge.Error.");
+  // texforge batch's job runner, for texforge-dask's workers (texforge/dask_batch.py). Jobs are
+  // manifest lines (JSON text), reports JSON text: the Python side loads them.
+  m.def(
+      "read_manifest",
+      [](const std::string& path) {
+        std::vector<std::string> jobs;
+        py::gil_scoped_release nogil;
+        for (const batch::Job& job : batch::read_manifest(path)) jobs.push_back(dump(batch::job_json(job)));
+        return jobs;
+      },
+      py::arg("path"), "The jobs of a texforge batch manifest, each as its JSON text (errors name the line).");
+  m.def(
+      "run_job",
+      [](const std::string& job, const std::string& manifest_dir, const std::string& out_dir, int threads, bool force) {
+        py::gil_scoped_release nogil;
+        batch::RunSettings settings;
+        settings.threads = threads;
+        settings.force = force;
+        return dump(batch::run_job(job, manifest_dir, out_dir, settings));
+      },
+      py::arg("job"), py::arg("manifest_dir"), py::arg("out_dir"), py::arg("threads") = 1, py::arg("force") = false,
+      "Runs one batch job in this process (GIL released) into OUT_DIR/<id>/; returns its report as JSON text.");
+  m.def(
+      "finished_report",
+      [](const std::string& job_text, const std::string& manifest_dir, const std::string& out_dir) -> py::object {
+        std::optional<nlohmann::ordered_json> r;
+        {
+          py::gil_scoped_release nogil;
+          const batch::Job job = batch::parse_job(job_text, "job", 0);
+          std::string hash;
+          try {
+            hash = batch::job_hash(job, manifest_dir);
+          } catch (const Error&) {  // an input that cannot be hashed: the job runs and reports it
+          }
+          if (!hash.empty()) r = batch::finished_report(job, hash, out_dir);
+        }
+        if (!r) return py::none();
+        return py::str(dump(*r));
+      },
+      py::arg("job"), py::arg("manifest_dir"), py::arg("out_dir"),
+      "The recorded report (status 'skipped') when OUT_DIR/<id>/ holds this job finished with the same hash; None otherwise.");
+  m.def(
+      "batch_summary",
+      [](const std::vector<std::string>& reports, double wall_seconds, const std::string& where) {
+        std::vector<nlohmann::ordered_json> parsed;
+        for (const std::string& r : reports) parsed.push_back(nlohmann::ordered_json::parse(r));
+        return batch::summary_table(parsed, wall_seconds, where);
+      },
+      py::arg("reports"), py::arg("wall_seconds"), py::arg("where"), "texforge batch's summary table of these reports.");
   m.def("command_help", &command_help, py::arg("name"), "The --help text of `texforge NAME`.");
   m.def(
       "read_image",

@@ -39,7 +39,7 @@ from ._texforge import Mesh, __version__  # noqa: E402
 
 __all__ = ["__version__", "Error", "TexforgeWarning", "Mesh", "mesh", "read_mesh", "write_mesh", "read_image", "info",
            "stats", "unwrap", "bake", "texture_from_photos", "capture", "render", "morph", "fuse",
-           "weather_sample", "weather_apply", "run", "help_text"]
+           "weather_sample", "weather_apply", "run", "help_text", "read_manifest", "run_job", "finished_report", "batch_summary"]
 
 
 def _text(value):
@@ -275,3 +275,36 @@ def weather_apply(mesh, sample, *, output=None, progress=None, **options):
         run("weather", "apply", w.mesh_path(mesh, "mesh"), sample=sample, output=out, report=report_path,
             progress=progress, **options)
         return read_mesh(out), _load_json(report_path)
+
+
+# --- texforge batch's jobs (the runner texforge-dask's workers call; texforge/dask_batch.py) ---
+
+def _job_text(job):
+    return job if isinstance(job, str) else _json.dumps(job)
+
+
+def read_manifest(path):
+    """The jobs of a ``texforge batch`` manifest (JSON Lines), as dicts, parsed by the batch's own
+    reader: a malformed line, an unknown command or a duplicate id is an :class:`Error` naming the
+    manifest and line."""
+    return [_json.loads(j) for j in _texforge.read_manifest(_os.fspath(path))]
+
+
+def run_job(job, manifest_dir, out_dir, *, threads=1, force=False):
+    """Runs one batch job (a dict or its JSON text) in this process, exactly as ``texforge batch``
+    does: inputs relative to `manifest_dir`, outputs into OUT_DIR/<id>/ (written atomically),
+    skipped when its recorded report has the same content hash (unless `force`). Returns the
+    job's report (status ok / failed / skipped); a job's own failure is reported, not raised."""
+    return _json.loads(_texforge.run_job(_job_text(job), _os.fspath(manifest_dir), _os.fspath(out_dir), threads, force))
+
+
+def finished_report(job, manifest_dir, out_dir):
+    """The recorded report (status "skipped") when OUT_DIR/<id>/ holds this job finished with the
+    same content hash, else None: the rule :func:`run_job` skips by."""
+    r = _texforge.finished_report(_job_text(job), _os.fspath(manifest_dir), _os.fspath(out_dir))
+    return None if r is None else _json.loads(r)
+
+
+def batch_summary(reports, wall_seconds, where):
+    """``texforge batch``'s summary table of these job reports (a row per job, then the totals)."""
+    return _texforge.batch_summary([_json.dumps(r) for r in reports], wall_seconds, where)

@@ -37,13 +37,6 @@ Each job folder gets log.txt (its warnings and errors) and report.json (status, 
 times, input hash, files, the command's own report). A job whose inputs (file bytes), command and
 options match its recorded report is skipped; a failed job leaves only log.txt and report.json.)";
 
-// "1.234" seconds in a table cell.
-std::string secs(double s) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", s);
-  return buf;
-}
-
 }  // namespace
 
 Run add_batch(CLI::App& app, const GlobalOptions& g) {
@@ -114,21 +107,11 @@ Run add_batch(CLI::App& app, const GlobalOptions& g) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     // The summary table.
-    size_t id_width = 2;
-    for (const batch::Job& j : jobs) id_width = std::max(id_width, j.id.size());
     double job_seconds = 0;
-    std::printf("%-*s  %-8s %-8s %4s %8s  %s\n", int(id_width), "id", "command", "status", "exit", "seconds", "error");
-    for (const nlohmann::ordered_json& r : reports) {
-      const double s = r.value("seconds", 0.0);
-      job_seconds += s;
-      std::string error = r["error"].is_string() && r["status"] == "failed" ? r["error"].get<std::string>() : "";
-      if (error.size() > 160) error = error.substr(0, 157) + "...";  // the whole line is in the job's report
-      std::printf("%-*s  %-8s %-8s %4d %8s  %s\n", int(id_width), r.value("id", "").c_str(), r.value("command", "").c_str(),
-                  r.value("status", "").c_str(), r.value("exit_code", 0), secs(s).c_str(), error.c_str());
-    }
+    for (const nlohmann::ordered_json& r : reports) job_seconds += r.value("seconds", 0.0);
     const size_t ok = jobs.size() - failed - skipped;
-    std::printf("%zu jobs: %zu ok, %zu failed, %zu skipped; %s s wall, %s s in jobs; %d worker(s) x %d thread(s)\n",
-                jobs.size(), ok, failed, skipped, secs(wall).c_str(), secs(job_seconds).c_str(), workers, per_job);
+    const std::string where = std::to_string(workers) + " worker(s) x " + std::to_string(per_job) + " thread(s)";
+    std::fputs(batch::summary_table(reports, wall, where).c_str(), stdout);
     std::fflush(stdout);
 
     if (!o->report.empty()) {

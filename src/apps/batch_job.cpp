@@ -302,6 +302,65 @@ std::string job_hash(const Job& job, const fs::path& manifest_dir) {
   return sha256_hex(h.dump());
 }
 
+std::optional<nlohmann::ordered_json> finished_report(const Job& job, const std::string& hash, const fs::path& out_dir) {
+  std::error_code ec;
+  const fs::path final_dir = out_dir / job.id;
+  const fs::path recorded = final_dir / "report.json";
+  if (!fs::is_regular_file(recorded, ec)) return std::nullopt;
+  try {
+    const std::vector<char> bytes = read_file(recorded.string());
+    nlohmann::ordered_json old = nlohmann::ordered_json::parse(bytes.begin(), bytes.end());
+    if (old.value("status", "") != "ok" || old.value("input_hash", "") != hash || !fs::exists(final_dir / job.output, ec))
+      return std::nullopt;
+    old["status"] = "skipped";
+    old["recorded_seconds"] = old.value("seconds", 0.0);
+    return old;
+  } catch (const std::exception&) {
+    return std::nullopt;  // an unreadable report: the job runs again
+  }
+}
+
+nlohmann::ordered_json job_json(const Job& job) {
+  return {{"id", job.id},         {"command", job.command}, {"inputs", job.inputs},
+          {"options", job.options}, {"outputs", job.outputs}, {"output", job.output}};
+}
+
+std::string summary_table(const std::vector<nlohmann::ordered_json>& reports, double wall_seconds, const std::string& where) {
+  const auto secs = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", v);
+    return std::string(buf);
+  };
+  const auto line = [](const char* format, auto... args) {
+    const int n = std::snprintf(nullptr, 0, format, args...);
+    std::string text(size_t(n) + 1, '\0');
+    std::snprintf(text.data(), text.size(), format, args...);
+    text.pop_back();
+    return text;
+  };
+  int id_width = 2;
+  for (const nlohmann::ordered_json& r : reports) id_width = std::max(id_width, int(r.value("id", "").size()));
+  std::string out = line("%-*s  %-8s %-8s %4s %8s  %s\n", id_width, "id", "command", "status", "exit", "seconds", "error");
+  double job_seconds = 0;
+  size_t ok = 0, failed = 0, skipped = 0;
+  for (const nlohmann::ordered_json& r : reports) {
+    const double sec = r.value("seconds", 0.0);
+    job_seconds += sec;
+    const std::string status = r.value("status", "");
+    ok += status == "ok";
+    failed += status == "failed";
+    skipped += status == "skipped";
+    std::string error = r.contains("error") && r["error"].is_string() && status == "failed" ? r["error"].get<std::string>() : "";
+    if (error.size() > 160) error = error.substr(0, 157) + "...";  // the whole line is in the job's report
+    const int exit_code = r.contains("exit_code") && r["exit_code"].is_number() ? r["exit_code"].get<int>() : -1;
+    out += line("%-*s  %-8s %-8s %4d %8s  %s\n", id_width, r.value("id", "").c_str(), r.value("command", "").c_str(),
+                status.c_str(), exit_code, secs(sec).c_str(), error.c_str());
+  }
+  out += line("%zu jobs: %zu ok, %zu failed, %zu skipped; %s s wall, %s s in jobs; %s\n", reports.size(), ok, failed, skipped,
+              secs(wall_seconds).c_str(), secs(job_seconds).c_str(), where.c_str());
+  return out;
+}
+
 nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, const fs::path& out_dir, const RunSettings& settings) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -358,24 +417,11 @@ nlohmann::ordered_json run_job(const Job& job, const fs::path& manifest_dir, con
   r["input_hash"] = hash;
 
   // Resume: the recorded report says this very job finished, and its output is still there.
-  if (!settings.force) {
-    std::error_code ec;
-    const fs::path recorded = final_dir / "report.json";
-    if (fs::is_regular_file(recorded, ec)) {
-      try {
-        const std::vector<char> bytes = read_file(recorded.string());
-        nlohmann::ordered_json old = nlohmann::ordered_json::parse(bytes.begin(), bytes.end());
-        if (old.value("status", "") == "ok" && old.value("input_hash", "") == hash && fs::exists(final_dir / job.output, ec)) {
-          old["status"] = "skipped";
-          old["recorded_seconds"] = old.value("seconds", 0.0);
-          old["seconds"] = seconds();
-          return old;
-        }
-      } catch (const std::exception&) {
-        // An unreadable report: run the job again.
-      }
+  if (!settings.force)
+    if (std::optional<nlohmann::ordered_json> old = finished_report(job, hash, out_dir)) {
+      (*old)["seconds"] = seconds();
+      return *old;
     }
-  }
 
   std::error_code ec;
   fs::remove_all(tmp_dir, ec);

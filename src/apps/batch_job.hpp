@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -61,6 +62,18 @@ std::string content_hash(const fs::path& path);
 // input (not its path: a moved manifest folder still resumes). A rerun skips a job whose recorded
 // hash matches.
 std::string job_hash(const Job& job, const fs::path& manifest_dir);
+
+// A Job as a manifest line's JSON object (parse_job of its dump gives the same Job back).
+nlohmann::ordered_json job_json(const Job& job);
+
+// The report recorded in OUT_DIR/<id>/report.json when the job finished ("ok") with this hash and
+// its output is still there, with status "skipped"; nullopt otherwise (run it).
+std::optional<nlohmann::ordered_json> finished_report(const Job& job, const std::string& hash, const fs::path& out_dir);
+
+// The summary table of a run: a row per job (id, command, status, exit code, seconds, error), then
+// "N jobs: a ok, b failed, c skipped; W s wall, J s in jobs; WHERE". texforge batch and
+// texforge-dask print it.
+std::string summary_table(const std::vector<nlohmann::ordered_json>& reports, double wall_seconds, const std::string& where);
 
 struct RunSettings {
   int threads = 1;     // TBB threads of this job (its own task_arena)
