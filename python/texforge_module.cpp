@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -150,31 +151,17 @@ auto without_gil(const std::shared_ptr<PyProgress>& st, F&& work) {
 
 // --- commands run as on the command line -----------------------------------------------------
 
-using AddCommand = cli::Run (*)(CLI::App&, const cli::GlobalOptions&);
-
-const std::map<std::string, AddCommand>& command_table() {
-  static const std::map<std::string, AddCommand> table{
-      {"info", cli::add_info},       {"convert", cli::add_convert}, {"repair", cli::add_repair},
-      {"unwrap", cli::add_unwrap},   {"bake", cli::add_bake},       {"fuse", cli::add_fuse},
-      {"texture", cli::add_texture}, {"capture", cli::add_capture}, {"render", cli::add_render},
-      {"morph", cli::add_morph},     {"weather", cli::add_weather}, {"edit", cli::add_edit},
-      {"optimize", cli::add_optimize}, {"stats", cli::add_stats},
-  };
-  return table;
-}
-
-// One subcommand's CLI11 app, built as texforge's run_cli builds it (with -q and --threads).
+// One subcommand's CLI11 app, built as run_cli builds it (cli::command_specs, cli::add_command).
 struct Command {
   CLI::App app;
   cli::GlobalOptions g;
   cli::Run run;
   explicit Command(const std::string& name) : app("texforge " + name) {
-    auto it = command_table().find(name);
-    if (it == command_table().end()) throw Error("unknown texforge command '" + name + "'");
+    const auto& specs = cli::command_specs();
+    const auto it = std::find_if(specs.begin(), specs.end(), [&](const cli::CommandSpec& c) { return c.name == name; });
+    if (it == specs.end()) throw Error("unknown texforge command '" + name + "'");
     app.name(name);
-    app.add_flag("-q,--quiet", g.quiet, "No progress output");
-    app.add_option("--threads", g.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
-    run = it->second(app, g);
+    run = cli::add_command(app, *it, g);
   }
 };
 

@@ -82,6 +82,35 @@ void check_empty_values(const CLI::App& sub) {
 }  // namespace
 
 
+const std::vector<CommandSpec>& command_specs() {
+  static const std::vector<CommandSpec> specs{
+      {"info", "Describe a mesh: counts, topology, attributes, UV charts, textures", add_info},
+      {"convert", "Convert a mesh between OBJ, PLY, OFF, STL, VRML 2.0, glTF and GLB", add_convert},
+      {"repair", "Repair a mesh to two-manifold: degenerate/duplicate faces, non-manifold edges and vertices, orientation, holes", add_repair},
+      {"unwrap", "Cut into charts, flatten with low distortion and pack into a UV atlas", add_unwrap},
+      {"bake", "Bake a high-poly mesh into normal, AO, height, position, curvature, thickness and colour maps", add_bake},
+      {"fuse", "Fuse a relief (decolorized normal map) into a colour texture: overlay, soft light, multiply, pyramid", add_fuse},
+      {"texture", "Texture a mesh from calibrated photos (view selection, seam levelling) onto its atlas", add_texture},
+      {"capture", "Photos of an object -> visual hull -> light textured GLB (silhouettes, simplify, unwrap, texture)", add_capture},
+      {"render", "Render a mesh to PNG: orbit views, calibrated cameras, turntable contact sheets and frames", add_render},
+      {"map", "Map one photo onto a mesh in the browser: pick 3+ points on each, Map, inspect, save the textured mesh", add_map},
+      {"view", "Show a model in the web viewer (local server; photos at photographed views) or export it as a static site", add_view},
+      {"morph", "Scan -> light model whose colour texture shows the relief (repair, decimate, unwrap, bake, decolourise, fuse)", add_morph},
+      {"weather", "Weathered surfaces: a material sample from one photo (albedo, normals, weathering degrees); weather a mesh with it", add_weather},
+      {"edit", "Paint a pattern into one segment of a textured model, laid on the segment's own surface", add_edit},
+      {"optimize", "Compact GLB for the web: quantized meshopt geometry, resized WebP/JPEG textures, a size report", add_optimize},
+      {"batch", "Run a JSON Lines manifest of jobs (capture, unwrap, bake, texture, morph) on a local worker pool; resumable", add_batch},
+      {"stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats},
+  };
+  return specs;
+}
+
+Run add_command(CLI::App& sub, const CommandSpec& spec, GlobalOptions& g) {
+  sub.add_flag("-q,--quiet", g.quiet, "No progress output");
+  sub.add_option("--threads", g.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  return spec.add(sub, g);
+}
+
 int run_cli(int argc, const char* const* argv) {
   CLI::App app{"texforge: meshes and photos to textured, ready-to-ship assets"};
   app.name("texforge");
@@ -94,29 +123,10 @@ int run_cli(int argc, const char* const* argv) {
   GlobalOptions g;
 
   std::map<CLI::App*, Run> commands;
-  auto add = [&](const char* name, const char* help, Run (*make)(CLI::App&, const GlobalOptions&)) {
-    CLI::App* sub = app.add_subcommand(name, help);
-    sub->add_flag("-q,--quiet", g.quiet, "No progress output");
-    sub->add_option("--threads", g.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
-    commands[sub] = make(*sub, g);
-  };
-  add("info", "Describe a mesh: counts, topology, attributes, UV charts, textures", add_info);
-  add("convert", "Convert a mesh between OBJ, PLY, OFF, STL, VRML 2.0, glTF and GLB", add_convert);
-  add("repair", "Repair a mesh to two-manifold: degenerate/duplicate faces, non-manifold edges and vertices, orientation, holes", add_repair);
-  add("unwrap", "Cut into charts, flatten with low distortion and pack into a UV atlas", add_unwrap);
-  add("bake", "Bake a high-poly mesh into normal, AO, height, position, curvature, thickness and colour maps", add_bake);
-  add("fuse", "Fuse a relief (decolorized normal map) into a colour texture: overlay, soft light, multiply, pyramid", add_fuse);
-  add("texture", "Texture a mesh from calibrated photos (view selection, seam levelling) onto its atlas", add_texture);
-  add("capture", "Photos of an object -> visual hull -> light textured GLB (silhouettes, simplify, unwrap, texture)", add_capture);
-  add("render", "Render a mesh to PNG: orbit views, calibrated cameras, turntable contact sheets and frames", add_render);
-  add("map", "Map one photo onto a mesh in the browser: pick 3+ points on each, Map, inspect, save the textured mesh", add_map);
-  add("view", "Show a model in the web viewer (local server; photos at photographed views) or export it as a static site", add_view);
-  add("morph", "Scan -> light model whose colour texture shows the relief (repair, decimate, unwrap, bake, decolourise, fuse)", add_morph);
-  add("weather", "Weathered surfaces: a material sample from one photo (albedo, normals, weathering degrees); weather a mesh with it", add_weather);
-  add("edit", "Paint a pattern into one segment of a textured model, laid on the segment's own surface", add_edit);
-  add("optimize", "Compact GLB for the web: quantized meshopt geometry, resized WebP/JPEG textures, a size report", add_optimize);
-  add("batch", "Run a JSON Lines manifest of jobs (capture, unwrap, bake, texture, morph) on a local worker pool; resumable", add_batch);
-  add("stats", "UV distortion report: angle/stretch/area distortion, flips, overlaps, utilization, seams", add_stats);
+  for (const CommandSpec& spec : command_specs()) {
+    CLI::App* sub = app.add_subcommand(spec.name, spec.help);
+    commands[sub] = add_command(*sub, spec, g);
+  }
 
   if (const std::string bad = unknown_command(app, argc, argv); !bad.empty()) {
     print_error(bad);

@@ -37,6 +37,18 @@ class UsageError : public Error {
   using Error::Error;
 };
 
+// Every subcommand, in the order `texforge --help` lists them: the one table that run_cli and the
+// Python module (python/texforge_module.cpp) build their commands from.
+struct CommandSpec {
+  const char* name;
+  const char* help;
+  Run (*add)(CLI::App& app, const GlobalOptions& g);
+};
+const std::vector<CommandSpec>& command_specs();
+// Registers one subcommand on `sub` as the CLI does: -q/--quiet and --threads into `g`, then the
+// command's own options; returns the function that runs it.
+Run add_command(CLI::App& sub, const CommandSpec& spec, GlobalOptions& g);
+
 // The whole command line (argv[0] is the program name): parses, runs the subcommand, and returns
 // the exit code (0 ok, 1 error, 2 usage). Errors and warnings go to stderr. apps/cli.cpp.
 int run_cli(int argc, const char* const* argv);

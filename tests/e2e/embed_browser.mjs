@@ -102,6 +102,9 @@ try {
 
   await page.locator('texforge-model').scrollIntoViewIfNeeded();
   await page.waitForFunction(() => document.querySelector('texforge-model').state === 'loading', null, { timeout: 5000 });
+  // The route handler records the request a moment after the element says 'loading' (a loaded
+  // machine widens that gap): poll for it, up to 5 s.
+  for (let i = 0; i < 50 && !requested.includes('model.glb'); i++) await page.waitForTimeout(100);
   check(requested.includes('model.glb'), 'scrolled into view: model.glb is requested');
   const progressShown = await page.evaluate(() => {
     const p = document.querySelector('texforge-model').shadowRoot.getElementById('progress');
