@@ -18,30 +18,6 @@ using json = nlohmann::json;
 
 namespace {
 
-// An off-origin icosphere with spherical UVs in [0,1], normals and a 64x64 checker texture.
-Mesh textured_sphere() {
-  Mesh m = test::icosphere(2, 2.f);
-  for (Vec3f& p : m.positions) p = {p.x + 10.f, p.y - 3.f, p.z + 0.5f};
-  m.uv.index = m.triangles;
-  for (const Vec3f& p : m.positions) {
-    const float u = 0.5f + std::atan2(p.z - 0.5f, p.x - 10.f) / float(2 * M_PI);
-    const float v = 0.5f + std::asin(std::clamp((p.y + 3.f) / 2.f, -1.f, 1.f)) / float(M_PI);
-    m.uv.values.push_back({u, v});
-  }
-  compute_normals(m);
-  Image img = make_image(64, 64, 3, PixelType::u8, ColorSpace::srgb);
-  for (int y = 0; y < 64; ++y)
-    for (int x = 0; x < 64; ++x)
-      for (int c = 0; c < 3; ++c) img.row<uint8_t>(y)[x * 3 + c] = uint8_t(((x / 8 + y / 8) % 2) ? 200 : 40 + 50 * c);
-  Texture t;
-  t.mime_type = "image/png";
-  t.data = io::encode_image(img, "png");
-  m.textures.push_back(t);
-  Material mat;
-  mat.base_color_texture = 0;
-  m.materials.push_back(mat);
-  return m;
-}
 
 Mesh read_glb(const std::vector<uint8_t>& glb, io::ReadReport* rr = nullptr) {
   return io::read_mesh(std::string_view(reinterpret_cast<const char*>(glb.data()), glb.size()), io::MeshFormat::glb,
@@ -136,7 +112,7 @@ std::vector<uint8_t> join(const Glb& g) {
 }
 
 TEST(GltfCompressed, MeshoptWebpRoundTripWithinQuantization) {
-  const Mesh m = textured_sphere();
+  const Mesh m = test::textured_sphere(64);
   const std::vector<uint8_t> glb = optimized(m, false);
   const json j = split(glb).j;
   ASSERT_TRUE(j.contains("extensionsRequired"));
@@ -157,7 +133,7 @@ TEST(GltfCompressed, MeshoptWebpRoundTripWithinQuantization) {
 }
 
 TEST(GltfCompressed, DracoRoundTripWithinQuantization) {
-  const Mesh m = textured_sphere();
+  const Mesh m = test::textured_sphere(64);
   const std::vector<uint8_t> glb = optimized(m, true);
   const json j = split(glb).j;
   EXPECT_NE(std::find(j["extensionsRequired"].begin(), j["extensionsRequired"].end(), "KHR_draco_mesh_compression"), j["extensionsRequired"].end());
@@ -170,7 +146,7 @@ TEST(GltfCompressed, DracoRoundTripWithinQuantization) {
 }
 
 TEST(GltfCompressed, TruncatedMeshoptStreamIsAnError) {
-  Glb g = split(optimized(textured_sphere(), false));
+  Glb g = split(optimized(test::textured_sphere(64), false));
   bool cut = false;
   for (json& bv : g.j["bufferViews"])
     if (!cut && bv.contains("extensions") && bv["extensions"]["EXT_meshopt_compression"]["mode"] == "ATTRIBUTES") {
@@ -184,7 +160,7 @@ TEST(GltfCompressed, TruncatedMeshoptStreamIsAnError) {
 }
 
 TEST(GltfCompressed, BadMeshoptParametersAreErrors) {
-  const Glb g0 = split(optimized(textured_sphere(), false));
+  const Glb g0 = split(optimized(test::textured_sphere(64), false));
   for (const auto& [key, value] : std::vector<std::pair<std::string, json>>{
            {"byteStride", 3}, {"mode", "QUADS"}, {"count", uint64_t(1) << 40}, {"byteOffset", uint64_t(1) << 30}, {"filter", "WAVELET"}}) {
     Glb g = g0;
@@ -196,7 +172,7 @@ TEST(GltfCompressed, BadMeshoptParametersAreErrors) {
 }
 
 TEST(GltfCompressed, DracoGarbageIsAnError) {
-  Glb g = split(optimized(textured_sphere(), true));
+  Glb g = split(optimized(test::textured_sphere(64), true));
   const json& ext = g.j["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"];
   const json& bv = g.j["bufferViews"][ext["bufferView"].get<size_t>()];
   const size_t at = bv.value("byteOffset", size_t(0)), n = bv["byteLength"];
@@ -222,7 +198,7 @@ TEST(GltfCompressed, WebpRoundTrip) {
 }
 
 TEST(GltfCompressed, UnsupportedRequiredExtensionStillRefused) {
-  Glb g = split(optimized(textured_sphere(), false));
+  Glb g = split(optimized(test::textured_sphere(64), false));
   g.j["extensionsUsed"].push_back("KHR_texture_basisu");
   g.j["extensionsRequired"].push_back("KHR_texture_basisu");
   const std::string e = test::error_of([&] { read_glb(join(g)); });
@@ -236,7 +212,7 @@ namespace {
 // Draco compresses one primitive at a time: primitives sharing vertex accessors (texforge's own
 // multi-material GLBs) fall back to meshopt, and the file still reads back whole.
 TEST(GltfCompressed, DracoFallsBackToMeshoptForSharedVertexAccessors) {
-  Mesh m = textured_sphere();
+  Mesh m = test::textured_sphere(64);
   m.materials.push_back(m.materials[0]);
   m.segments = {Segment{"a", 0}, Segment{"b", 1}};
   m.face_segment.assign(m.triangles.size(), 0);
@@ -258,7 +234,7 @@ namespace {
 
 // A level of detail has about lod_ratio of the triangles, stays near the surface, and reads back.
 TEST(GltfCompressed, LevelOfDetailHasFewerTriangles) {
-  const Mesh m = textured_sphere();
+  const Mesh m = test::textured_sphere(64);
   for (bool draco : {false, true}) {
     optimize::OptimizeOptions o = optimize::preset_options(optimize::Preset::web);
     o.draco = draco;

@@ -38,30 +38,6 @@ Document load_document_any(const std::vector<uint8_t>& glb) {
 
 namespace {
 
-// An icosphere with spherical UVs in [0,1], normals and a w x w checker texture.
-Mesh textured_sphere(int texture_side) {
-  Mesh m = test::icosphere(2, 2.f);
-  for (Vec3f& p : m.positions) p = {p.x + 10.f, p.y - 3.f, p.z + 0.5f};  // off-origin
-  m.uv.index = m.triangles;
-  for (const Vec3f& p : m.positions) {
-    const float u = 0.5f + std::atan2(p.z - 0.5f, p.x - 10.f) / float(2 * M_PI);
-    const float v = 0.5f + std::asin(std::clamp((p.y + 3.f) / 2.f, -1.f, 1.f)) / float(M_PI);
-    m.uv.values.push_back({u, v});
-  }
-  compute_normals(m);
-  Image img = make_image(texture_side, texture_side, 3, PixelType::u8, ColorSpace::srgb);
-  for (int y = 0; y < texture_side; ++y)
-    for (int x = 0; x < texture_side; ++x)
-      for (int c = 0; c < 3; ++c) img.row<uint8_t>(y)[x * 3 + c] = uint8_t(((x / 8 + y / 8) % 2) ? 200 : 40 + 50 * c);
-  Texture t;
-  t.mime_type = "image/png";
-  t.data = io::encode_image(img, "png");
-  m.textures.push_back(t);
-  Material mat;
-  mat.base_color_texture = 0;
-  m.materials.push_back(mat);
-  return m;
-}
 
 optimize::detail::Document parse(const std::vector<uint8_t>& glb) {
   return optimize::detail::load_document_any(glb);
@@ -121,7 +97,7 @@ TEST(Optimize, DownsizeAveragesInLinearLight) {
 }
 
 TEST(Optimize, GeometryRoundTripsWithinTheQuantizationBound) {
-  const Mesh m = textured_sphere(64);
+  const Mesh m = test::textured_sphere(64);
   const std::vector<uint8_t> glb = io::glb_bytes(m);
   optimize::OptimizeOptions o = optimize::preset_options(optimize::Preset::web);
   optimize::OptimizeReport r;
@@ -219,7 +195,7 @@ TEST(Optimize, GeometryRoundTripsWithinTheQuantizationBound) {
 }
 
 TEST(Optimize, TexturesShrinkToTheDensityTheMeshNeedsAndNeverGrow) {
-  const Mesh m = textured_sphere(1024);
+  const Mesh m = test::textured_sphere(1024);
   const std::vector<uint8_t> glb = io::glb_bytes(m);
   optimize::OptimizeOptions o = optimize::preset_options(optimize::Preset::web);
   o.screen_pixels = 256;  // diagonal ~6.9 units over 256 px; sphere area / UV area ~ 50 / 1
@@ -245,7 +221,7 @@ TEST(Optimize, TexturesShrinkToTheDensityTheMeshNeedsAndNeverGrow) {
 }
 
 TEST(Optimize, KeepsWhatTheGlbHolds) {
-  const Mesh m = textured_sphere(32);
+  const Mesh m = test::textured_sphere(32);
   const std::vector<uint8_t> glb = io::glb_bytes(m);
   auto d = optimize::detail::load_document(glb, true, "in.glb", "");
   d.j["nodes"][0]["name"] = "product";
@@ -271,7 +247,7 @@ TEST(Optimize, KeepsWhatTheGlbHolds) {
 }
 
 TEST(Optimize, UvsOutsideTheUnitSquareGetATextureTransform) {
-  Mesh m = textured_sphere(16);
+  Mesh m = test::textured_sphere(16);
   float lo = INFINITY, hi = -INFINITY;
   for (Vec2f& t : m.uv.values) {
     t = {t.x * 3.f - 1.f, t.y * 2.f};
@@ -293,7 +269,7 @@ TEST(Optimize, UvsOutsideTheUnitSquareGetATextureTransform) {
 TEST(Optimize, BadInputIsOneClearError) {
   const std::vector<uint8_t> junk = {'g', 'l', 'T', 'F', 2, 0, 0, 0, 9, 0, 0, 0};
   EXPECT_NE(test::error_of([&] { optimize::optimize_gltf(junk, true, "bad.glb", "", {}); }).find("bad.glb"), std::string::npos);
-  const std::vector<uint8_t> once = optimize::optimize_gltf(io::glb_bytes(textured_sphere(16)), true, "a.glb", "", {});
+  const std::vector<uint8_t> once = optimize::optimize_gltf(io::glb_bytes(test::textured_sphere(16)), true, "a.glb", "", {});
   EXPECT_NE(test::error_of([&] { optimize::optimize_gltf(once, true, "a.glb", "", {}); }).find("EXT_meshopt_compression"), std::string::npos);
   optimize::OptimizeOptions o;
   o.position_bits = 17;

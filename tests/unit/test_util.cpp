@@ -1,5 +1,8 @@
 #include "test_util.hpp"
 
+#include "core/tangents.hpp"
+#include "io/io.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -58,6 +61,30 @@ Mesh icosphere(int level, float r) {
     m.triangles = std::move(next);
   }
   for (Vec3f& p : m.positions) p = normalized(p) * r;
+  return m;
+}
+
+Mesh textured_sphere(int texture_side) {
+  Mesh m = test::icosphere(2, 2.f);
+  for (Vec3f& p : m.positions) p = {p.x + 10.f, p.y - 3.f, p.z + 0.5f};  // off-origin
+  m.uv.index = m.triangles;
+  for (const Vec3f& p : m.positions) {
+    const float u = 0.5f + std::atan2(p.z - 0.5f, p.x - 10.f) / float(2 * M_PI);
+    const float v = 0.5f + std::asin(std::clamp((p.y + 3.f) / 2.f, -1.f, 1.f)) / float(M_PI);
+    m.uv.values.push_back({u, v});
+  }
+  compute_normals(m);
+  Image img = make_image(texture_side, texture_side, 3, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < texture_side; ++y)
+    for (int x = 0; x < texture_side; ++x)
+      for (int c = 0; c < 3; ++c) img.row<uint8_t>(y)[x * 3 + c] = uint8_t(((x / 8 + y / 8) % 2) ? 200 : 40 + 50 * c);
+  Texture t;
+  t.mime_type = "image/png";
+  t.data = io::encode_image(img, "png");
+  m.textures.push_back(t);
+  Material mat;
+  mat.base_color_texture = 0;
+  m.materials.push_back(mat);
   return m;
 }
 

@@ -28,6 +28,9 @@ Mesh cube();
 // Icosphere: an icosahedron subdivided `level` times, projected onto the sphere of radius r
 // (outward-facing, 20 * 4^level triangles).
 Mesh icosphere(int level, float r = 1.f);
+// An off-origin icosphere (level 2, radius 2) with spherical UVs in [0,1], normals and a
+// texture_side^2 checker texture (PNG) on one material: the optimize / compressed-GLB fixture.
+Mesh textured_sphere(int texture_side);
 
 }  // namespace texforge::test
 
