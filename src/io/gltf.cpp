@@ -51,6 +51,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "core/base64.hpp"
 #include "core/error.hpp"
 #include "core/file.hpp"
 #include "core/image.hpp"
@@ -142,36 +143,6 @@ struct FsPolicy {
     return n < memory.size() ? &memory[n] : nullptr;
   }
 };
-
-int base64_value(unsigned char c) {
-  if (c >= 'A' && c <= 'Z') return c - 'A';
-  if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-  if (c >= '0' && c <= '9') return c - '0' + 52;
-  if (c == '+') return 62;
-  if (c == '/') return 63;
-  return -1;
-}
-
-// Strict base64 (optional '=' padding at the end only); false on anything else.
-bool decode_base64(std::string_view in, std::vector<uint8_t>& out) {
-  while (!in.empty() && in.back() == '=') in.remove_suffix(1);
-  if (in.size() % 4 == 1) return false;
-  out.clear();
-  out.reserve(in.size() / 4 * 3 + 2);
-  uint32_t acc = 0;
-  int bits = 0;
-  for (const char ch : in) {
-    const int v = base64_value(static_cast<unsigned char>(ch));
-    if (v < 0) return false;
-    acc = (acc << 6) | uint32_t(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(uint8_t(acc >> bits));
-    }
-  }
-  return true;
-}
 
 // Replaces every buffer data URI in the JSON text by a memory-file name; URIs that do not decode
 // are left for tinygltf to report.
@@ -1312,26 +1283,6 @@ struct BinBuilder {
   }
 };
 
-const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-std::string base64(const uint8_t* p, size_t n) {
-  std::string out;
-  out.reserve((n + 2) / 3 * 4);
-  size_t i = 0;
-  for (; i + 2 < n; i += 3) {
-    const uint32_t v = uint32_t(p[i]) << 16 | uint32_t(p[i + 1]) << 8 | p[i + 2];
-    out += kBase64[v >> 18 & 63]; out += kBase64[v >> 12 & 63]; out += kBase64[v >> 6 & 63]; out += kBase64[v & 63];
-  }
-  if (i + 1 == n) {
-    const uint32_t v = uint32_t(p[i]) << 16;
-    out += kBase64[v >> 18 & 63]; out += kBase64[v >> 12 & 63]; out += "==";
-  } else if (i + 2 == n) {
-    const uint32_t v = uint32_t(p[i]) << 16 | uint32_t(p[i + 1]) << 8;
-    out += kBase64[v >> 18 & 63]; out += kBase64[v >> 12 & 63]; out += kBase64[v >> 6 & 63]; out += '=';
-  }
-  return out;
-}
-
 std::string sniff_mime(const std::vector<uint8_t>& d) {
   if (d.size() >= 8 && std::memcmp(d.data(), "\x89PNG\r\n\x1a\n", 8) == 0) return "image/png";
   if (d.size() >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF) return "image/jpeg";
@@ -1704,7 +1655,7 @@ void write_gltf(const Mesh& m, const std::string& path, std::ostream& out, bool 
       const size_t mark_size = std::string("\"texforge-blob:" + std::to_string(i) + "\"").size();
       out.write(text.data() + at, std::streamsize(p - at));
       out << '"' << blobs[i].first;
-      const std::string b64 = base64(blobs[i].second->data(), blobs[i].second->size());
+      const std::string b64 = encode_base64({reinterpret_cast<const char*>(blobs[i].second->data()), blobs[i].second->size()});
       out.write(b64.data(), std::streamsize(b64.size()));
       out << '"';
       at = p + mark_size;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "core/base64.hpp"
 #include "core/error.hpp"
 #include "core/file.hpp"
 
@@ -14,35 +15,6 @@ namespace texforge::optimize::detail {
 namespace {
 
 uint32_t le32(const uint8_t* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
-
-int b64(unsigned char c) {
-  if (c >= 'A' && c <= 'Z') return c - 'A';
-  if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-  if (c >= '0' && c <= '9') return c - '0' + 52;
-  if (c == '+') return 62;
-  if (c == '/') return 63;
-  return -1;
-}
-
-bool decode_base64(std::string_view in, std::vector<uint8_t>& out) {
-  while (!in.empty() && in.back() == '=') in.remove_suffix(1);
-  if (in.size() % 4 == 1) return false;
-  out.clear();
-  out.reserve(in.size() / 4 * 3 + 2);
-  uint32_t acc = 0;
-  int bits = 0;
-  for (const char ch : in) {
-    const int v = b64(static_cast<unsigned char>(ch));
-    if (v < 0) return false;
-    acc = (acc << 6) | uint32_t(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(uint8_t(acc >> bits));
-    }
-  }
-  return true;
-}
 
 std::string percent_decode(const std::string& s) {
   std::string o;

@@ -88,7 +88,6 @@ std::string embed_snippet(const EmbedOptions& options, bool presentation);
 // "texforgeData(document.currentScript.src,\"BASE64\");": what embed.js loads from file://.
 std::string data_script(std::string_view bytes);
 
-std::string base64(std::string_view bytes);
 
 // The embed site (paths as viewer_site's); throws like viewer_site, or for an empty poster.
 Site embed_site(const ViewerPage& page, std::string model_glb, const io::CameraSet& cameras, const SiteOptions& options,

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/base64.hpp"
 #include "core/camera.hpp"
 #include "core/error.hpp"
 #include "web/http.hpp"
@@ -345,12 +346,12 @@ TEST(WebHttp, RespondRangesAndConditionals) {
 // ---- embed: the export's data scripts and snippet ----
 
 TEST(WebEmbed, Base64AndDataScript) {
-  EXPECT_EQ(base64(""), "");
-  EXPECT_EQ(base64("f"), "Zg==");
-  EXPECT_EQ(base64("fo"), "Zm8=");
-  EXPECT_EQ(base64("foo"), "Zm9v");
-  EXPECT_EQ(base64("foobar"), "Zm9vYmFy");
-  EXPECT_EQ(base64(std::string("\0\xff\x10", 3)), "AP8Q");
+  EXPECT_EQ(encode_base64(""), "");
+  EXPECT_EQ(encode_base64("f"), "Zg==");
+  EXPECT_EQ(encode_base64("fo"), "Zm8=");
+  EXPECT_EQ(encode_base64("foo"), "Zm9v");
+  EXPECT_EQ(encode_base64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(encode_base64(std::string("\0\xff\x10", 3)), "AP8Q");
   EXPECT_EQ(data_script("glTF"), "texforgeData(document.currentScript.src,\"Z2xURg==\");\n");
 }
 
