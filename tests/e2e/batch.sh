@@ -5,14 +5,7 @@
 # finish; outputs byte-identical between --jobs 1 and --jobs 2; a rerun skips every finished job; a
 # changed option or input reruns only that job; malformed manifests are one-line errors naming the
 # manifest and line, and run nothing.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-die() { echo "FAIL: $*"; fail=1; }
-py=/usr/bin/python3
-[ -x "$py" ] || py=python3
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/common.sh"
 
 m="$tmp/m"
 mkdir -p "$m/meshes"

@@ -3,16 +3,9 @@
 # Converts the bundled Spot sample and the shared meshes (when present) to .glb and .gltf,
 # validates each with tests/e2e/gltf_validate.mjs, and reads each back with `texforge info`.
 # Skips (77) when the validator is not installed (npm ci), except under CI, where that fails.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/common.sh"
+need_validator skip
 shared="${TEXFORGE_SHARED_DATA:-$src/../shared/data}"
-if [ ! -d "$src/node_modules/gltf-validator" ] || ! command -v node >/dev/null; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: gltf-validator not installed (run npm ci)"; exit 1; fi
-  echo "SKIP: gltf-validator not installed (run npm ci)"; exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
 
 inputs=("$src/data/spot/spot.obj")
 for rel in gltf/BoxTextured/glTF/BoxTextured.gltf gltf/BoxTextured/glTF-Binary/BoxTextured.glb \
@@ -21,7 +14,7 @@ for rel in gltf/BoxTextured/glTF/BoxTextured.gltf gltf/BoxTextured/glTF-Binary/B
   [ -f "$shared/$rel" ] && inputs+=("$shared/$rel")
 done
 
-fail=0 checked=0
+checked=0
 for in in "${inputs[@]}"; do
   for ext in glb gltf; do
     out="$tmp/$(basename "${in%.*}").$ext"

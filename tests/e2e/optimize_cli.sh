@@ -2,18 +2,8 @@
 # texforge optimize: a small textured mesh (the bundled Spot, 1024^2 PNG) -> web GLB: smaller,
 # valid (Khronos gltf-validator), a sane JSON size report, --web on convert; bad input is one
 # clear error with no output left behind. Validation skips (not fails) without gltf-validator.
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-validate=1
-if [ ! -d "$src/node_modules/gltf-validator" ] || ! command -v node >/dev/null; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: gltf-validator not installed (run npm ci)"; exit 1; fi
-  echo "note: gltf-validator not installed: outputs not validated"; validate=0
-fi
-check_valid() { [ $validate = 0 ] || node "$src/tests/e2e/gltf_validate.mjs" "$1" || fail=1; }
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/common.sh"
+need_validator note
 
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert spot"; exit 1; }
 # 1. GLB in, web preset, JSON report on stdout.

@@ -6,20 +6,8 @@
 # within a PSNR floor of the uncompressed GLB's render (8 turntable views, 128x128; the numbers
 # are printed); `view --export --embed` writes its poster; corrupt WebP in a GLB is one line
 # naming the file, exit 1 (info, render). Outputs pass the Khronos validator (skipped when it is not installed).
-set -u
-: "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
-src="$TEXFORGE_SOURCE_DIR"
-py=/usr/bin/python3
-[ -x "$py" ] || py=python3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-validate=1
-if [ ! -d "$src/node_modules/gltf-validator" ] || ! command -v node >/dev/null; then
-  if [ -n "${CI:-}" ]; then echo "FAIL: gltf-validator not installed (run npm ci)"; exit 1; fi
-  echo "note: gltf-validator not installed: outputs not validated"; validate=0
-fi
-check_valid() { [ $validate = 0 ] || node "$src/tests/e2e/gltf_validate.mjs" "$1" || fail=1; }
+. "${TEXFORGE_SOURCE_DIR:?}/tests/e2e/lib/common.sh"
+need_validator note
 
 "$TEXFORGE" convert "$src/data/spot/spot.obj" -o "$tmp/spot.glb" -q || { echo "FAIL: convert spot"; exit 1; }
 "$TEXFORGE" optimize "$tmp/spot.glb" -o "$tmp/meshopt.glb" --max-texture-size 256 --lods 1 -q || { echo "FAIL: optimize meshopt"; exit 1; }
