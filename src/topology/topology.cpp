@@ -232,8 +232,12 @@ std::vector<ComponentStats> component_stats(const Topology& t) {
   for (const auto& loop : t.boundary_loops) ++cs[t.vertex_component[loop[0]]].boundary_loops;
 
   // Orientability: propagate a flip bit across manifold and misoriented edges; a contradiction
-  // means no consistent orientation exists.
-  std::vector<int8_t> flip(t.face_count, -1);
+  // means no consistent orientation exists. Only misoriented edges ask for a flip, so a component
+  // without one is orientable as it is (no flips at all satisfy every edge): the flood fill runs
+  // only in components that hold a misoriented edge.
+  std::vector<uint8_t> has_misoriented(t.component_count, 0);
+  for (uint32_t e : t.misoriented_edges) has_misoriented[t.vertex_component[t.edges[e][0]]] = 1;
+  std::vector<int8_t> flip(t.misoriented_edges.empty() ? 0 : t.face_count, -1);
   std::vector<uint32_t> stack;
   const size_t nh = size_t(t.face_count) * 3;
   // Misoriented edge -> its two half-edges (rare; only built when there are any).
@@ -242,8 +246,8 @@ std::vector<ComponentStats> component_stats(const Topology& t) {
   if (!mis_half.empty())
     for (uint32_t h = 0; h < nh; ++h)
       if (auto it = mis_half.find(t.corner_edge[h]); it != mis_half.end()) it->second.push_back(h);
-  for (uint32_t seed = 0; seed < t.face_count; ++seed) {
-    if (flip[seed] >= 0) continue;
+  for (uint32_t seed = 0; seed < flip.size(); ++seed) {
+    if (flip[seed] >= 0 || !has_misoriented[t.face_component[seed]]) continue;
     flip[seed] = 0;
     stack.push_back(seed);
     while (!stack.empty()) {
@@ -297,6 +301,18 @@ uint32_t unreferenced_vertex_count(const Topology& t) {
   return n;
 }
 
+namespace {
+
+// triangle_area(m, f) == 0, without the square root: the cross product of the edges (in double,
+// exact enough that no non-zero product underflows) is the zero vector.
+bool zero_area(const Mesh& m, const Tri& t) {
+  const Vec3d a = to_double(m.positions[t[0]]);
+  const Vec3d c = cross(to_double(m.positions[t[1]]) - a, to_double(m.positions[t[2]]) - a);
+  return c.x == 0.0 && c.y == 0.0 && c.z == 0.0;
+}
+
+}  // namespace
+
 FaceDefects face_defects(const Mesh& m) {
   // Duplicates: each face's sorted vertex triple (x, y, z), grouped by x with a counting sort,
   // then each small group sorted by (y, z): linear, where one sort of all triples is not.
@@ -305,7 +321,7 @@ FaceDefects face_defects(const Mesh& m) {
   std::vector<uint32_t> start(nv + 1, 0);
   for (size_t f = 0; f < m.triangles.size(); ++f) {
     Tri t = m.triangles[f];
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || triangle_area(m, f) == 0.0) ++d.degenerate;
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || zero_area(m, t)) ++d.degenerate;
     ++start[std::min({t[0], t[1], t[2]}) + 1];
   }
   std::partial_sum(start.begin(), start.end(), start.begin());
