@@ -2,6 +2,8 @@
 
 #include "core/error.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
@@ -59,32 +61,58 @@ void build_edges(Topology& t, const std::vector<Tri>& tris) {
 
   t.corner_edge.assign(nh, kNone);
   t.opposite.assign(nh, kNone);
-  t.edges.reserve(bucket.size() / 2 + 1);
-  t.edge_faces.reserve(bucket.size() / 2 + 1);
-  for (uint32_t a = 0; a < t.vertex_count; ++a) {
-    const auto first = bucket.begin() + start[a], last = bucket.begin() + start[a + 1];
-    std::sort(first, last);
-    for (auto i = first; i != last;) {
-      const uint32_t b = uint32_t(*i >> 32);
-      auto j = i;
-      while (j != last && uint32_t(*j >> 32) == b) ++j;
-      const uint32_t e = uint32_t(t.edges.size());
-      t.edges.push_back({a, b});
-      t.edge_faces.push_back(uint32_t(j - i));
-      for (auto k = i; k != j; ++k) t.corner_edge[uint32_t(*k) >> 1] = e;
-      if (j - i == 2) {
-        const uint32_t h0 = uint32_t(*i) >> 1, h1 = uint32_t(*(i + 1)) >> 1;
-        if ((*i & 1) != (*(i + 1) & 1)) {
-          t.opposite[h0] = h1;
-          t.opposite[h1] = h0;
-        } else {
-          t.misoriented_edges.push_back(e);
-        }
-      } else if (j - i > 2) {
-        t.nonmanifold_edges.push_back(e);
-      }
-      i = j;
+  // Each vertex's bucket sorted and its edges counted in parallel (blocks of vertices), then ids
+  // handed out in vertex order: the same edge ids as one sequential walk, for any thread count.
+  const uint32_t nv = t.vertex_count, block = 4096;
+  const uint32_t blocks = (nv + block - 1) / block;
+  std::vector<uint32_t> first_edge(size_t(blocks) + 1, 0);
+  auto each_block = [&](auto&& body) {
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, blocks, 1), [&](const tbb::blocked_range<uint32_t>& r) {
+      for (uint32_t k = r.begin(); k != r.end(); ++k) body(k, k * block, std::min(nv, (k + 1) * block));
+    });
+  };
+  each_block([&](uint32_t k, uint32_t v0, uint32_t v1) {
+    uint32_t n = 0;
+    for (uint32_t a = v0; a < v1; ++a) {
+      const auto first = bucket.begin() + start[a], last = bucket.begin() + start[a + 1];
+      std::sort(first, last);
+      for (auto i = first; i != last; ++i) n += i == first || (*i >> 32) != (*(i - 1) >> 32);
     }
+    first_edge[k + 1] = n;
+  });
+  std::partial_sum(first_edge.begin(), first_edge.end(), first_edge.begin());
+  t.edges.resize(first_edge.back());
+  t.edge_faces.resize(first_edge.back());
+  std::vector<std::vector<uint32_t>> misoriented(blocks), nonmanifold(blocks);
+  each_block([&](uint32_t k, uint32_t v0, uint32_t v1) {
+    uint32_t e = first_edge[k];
+    for (uint32_t a = v0; a < v1; ++a) {
+      const auto first = bucket.begin() + start[a], last = bucket.begin() + start[a + 1];
+      for (auto i = first; i != last; ++e) {
+        const uint32_t b = uint32_t(*i >> 32);
+        auto j = i;
+        while (j != last && uint32_t(*j >> 32) == b) ++j;
+        t.edges[e] = {a, b};
+        t.edge_faces[e] = uint32_t(j - i);
+        for (auto q = i; q != j; ++q) t.corner_edge[uint32_t(*q) >> 1] = e;
+        if (j - i == 2) {
+          const uint32_t h0 = uint32_t(*i) >> 1, h1 = uint32_t(*(i + 1)) >> 1;
+          if ((*i & 1) != (*(i + 1) & 1)) {
+            t.opposite[h0] = h1;
+            t.opposite[h1] = h0;
+          } else {
+            misoriented[k].push_back(e);
+          }
+        } else if (j - i > 2) {
+          nonmanifold[k].push_back(e);
+        }
+        i = j;
+      }
+    }
+  });
+  for (uint32_t k = 0; k < blocks; ++k) {
+    t.misoriented_edges.insert(t.misoriented_edges.end(), misoriented[k].begin(), misoriented[k].end());
+    t.nonmanifold_edges.insert(t.nonmanifold_edges.end(), nonmanifold[k].begin(), nonmanifold[k].end());
   }
 }
 

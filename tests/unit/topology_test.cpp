@@ -154,12 +154,22 @@ TEST(Topology, UvChartsFollowSeams) {
 // and non-manifold faces.
 TEST(Topology, MatchesTheDefinitionsOnRandomSoups) {
   std::mt19937 rng(7);
-  for (int round = 0; round < 30; ++round) {
+  for (int round = 0; round < 32; ++round) {
     Mesh m;
-    const uint32_t nv = 4 + rng() % 12;
+    // The last rounds are big soups (several of build_edges' parallel vertex blocks), their
+    // faces drawn from small windows of vertices so that edges are shared.
+    const bool big = round >= 30;
+    const uint32_t nv = big ? 4500 + rng() % 2000 : 4 + rng() % 12;
     for (uint32_t v = 0; v < nv; ++v) m.positions.push_back({float(rng() % 5), float(rng() % 5), float(rng() % 5)});
-    const uint32_t nf = 1 + rng() % 40;
-    for (uint32_t f = 0; f < nf; ++f) m.triangles.push_back({uint32_t(rng() % nv), uint32_t(rng() % nv), uint32_t(rng() % nv)});
+    const uint32_t nf = big ? 2 * nv : 1 + rng() % 40;
+    for (uint32_t f = 0; f < nf; ++f) {
+      if (!big) {
+        m.triangles.push_back({uint32_t(rng() % nv), uint32_t(rng() % nv), uint32_t(rng() % nv)});
+        continue;
+      }
+      const uint32_t base = rng() % (nv - 4);
+      m.triangles.push_back({base + rng() % 4, base + rng() % 4, base + rng() % 4});
+    }
     const Topology t = build_topology(m);
 
     // Edges: undirected pairs of distinct vertices, sorted, with their half-edges in order.
@@ -194,10 +204,11 @@ TEST(Topology, MatchesTheDefinitionsOnRandomSoups) {
 
     // Fans: faces at v joined through manifold edges incident to v, by a flood fill.
     std::vector<uint32_t> fan_vertices;
+    std::vector<std::set<uint32_t>> faces_at(nv);
+    for (uint32_t f = 0; f < nf; ++f)
+      for (uint32_t u : m.triangles[f]) faces_at[u].insert(f);
     for (uint32_t v = 0; v < nv; ++v) {
-      std::vector<uint32_t> faces;
-      for (uint32_t f = 0; f < nf; ++f)
-        if (std::count(m.triangles[f].begin(), m.triangles[f].end(), v)) faces.push_back(f);
+      const std::vector<uint32_t> faces(faces_at[v].begin(), faces_at[v].end());
       if (faces.empty()) continue;
       std::set<uint32_t> seen{faces[0]};
       std::vector<uint32_t> stack{faces[0]};
