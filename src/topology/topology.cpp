@@ -5,8 +5,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <functional>
 #include <numeric>
 #include <utility>
 #include <unordered_map>
@@ -346,12 +348,18 @@ FaceDefects face_defects(const Mesh& m) {
   // then each small group sorted by (y, z): linear, where one sort of all triples is not.
   FaceDefects d;
   const size_t nv = m.positions.size();
+  d.degenerate = uint32_t(tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, m.triangles.size(), 1 << 16), size_t(0),
+      [&](const tbb::blocked_range<size_t>& r, size_t n) {
+        for (size_t f = r.begin(); f != r.end(); ++f) {
+          const Tri& t = m.triangles[f];
+          n += t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || zero_area(m, t);
+        }
+        return n;
+      },
+      std::plus<>()));
   std::vector<uint32_t> start(nv + 1, 0);
-  for (size_t f = 0; f < m.triangles.size(); ++f) {
-    Tri t = m.triangles[f];
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || zero_area(m, t)) ++d.degenerate;
-    ++start[std::min({t[0], t[1], t[2]}) + 1];
-  }
+  for (const Tri& t : m.triangles) ++start[std::min({t[0], t[1], t[2]}) + 1];
   std::partial_sum(start.begin(), start.end(), start.begin());
   std::vector<uint64_t> rest(m.triangles.size());  // (y << 32) | z of each face, grouped by x
   for (const Tri& t : m.triangles) {
@@ -360,15 +368,18 @@ FaceDefects face_defects(const Mesh& m) {
     rest[start[s[0]]++] = (uint64_t(s[1]) << 32) | s[2];
   }
   // start[x] is now the end of group x (and start[x - 1] its beginning).
-  size_t begin = 0;
-  for (size_t x = 0; x < nv; ++x) {
-    const size_t end = start[x];
-    if (end - begin > 1) {
-      std::sort(rest.begin() + begin, rest.begin() + end);
-      for (size_t i = begin + 1; i < end; ++i) d.duplicate += rest[i] == rest[i - 1];
-    }
-    begin = end;
-  }
+  d.duplicate = uint32_t(tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, nv, 4096), size_t(0),
+      [&](const tbb::blocked_range<size_t>& r, size_t n) {
+        for (size_t x = r.begin(); x != r.end(); ++x) {
+          const size_t begin = x == 0 ? 0 : start[x - 1], end = start[x];
+          if (end - begin < 2) continue;
+          std::sort(rest.begin() + begin, rest.begin() + end);
+          for (size_t i = begin + 1; i < end; ++i) n += rest[i] == rest[i - 1];
+        }
+        return n;
+      },
+      std::plus<>()));
   return d;
 }
 
