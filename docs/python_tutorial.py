@@ -57,8 +57,8 @@ print("bake:", {name: (a.shape, a.dtype.name) for name, a in maps.items()}, f"me
 texforge.bake(high, low, maps="normal,ao", resolution=256, ao_rays=16, output=os.path.join(out, "spot_baked.glb"))
 
 # 5. Render the unwrapped mesh with its checker texture: a picture of the atlas's distortion.
-image = texforge.render(low, view="150,20", size="320x320", output=os.path.join(out, "render.png"))
-print("render:", image.shape, image.dtype, "->", os.path.join(out, "render.png"))
+image, render_report = texforge.render(low, view="150,20", size="320x320", output=os.path.join(out, "render.png"))
+print("render:", image.shape, image.dtype, f"{render_report['coverage_fraction']:.0%} covered ->", os.path.join(out, "render.png"))
 
 # Errors are texforge.Error, naming the file or option.
 try:

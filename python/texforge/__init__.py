@@ -233,13 +233,18 @@ def capture(cameras, images=None, *, output=None, progress=None, **options):
 
 
 def render(mesh, *, output=None, progress=None, **options):
-    """``texforge render MODEL``: returns the image (or contact sheet with ``turntable=N``) as a
-    (height, width, channels) uint8 array. Options as the CLI's: ``view="30,20"``, ``size="256x256"``,
+    """``texforge render MODEL``: returns ``(image, report)``: the image (or contact sheet with
+    ``turntable=N``) as a (height, width, channels) uint8 array and the JSON report (views, pixels
+    covered, seconds). Options as the CLI's: ``view="30,20"``, ``size="256x256"``,
     ``shading="lit"``, ``background="transparent"``..."""
     with _Workdir() as w:
         out = _os.fspath(output) if output is not None else w.file("render.png")
-        run("render", w.mesh_path(mesh, "model"), output=out, progress=progress, **options)
-        return read_image(out)
+        report_path = w.file("report.json")
+        run("render", w.mesh_path(mesh, "model"), output=out, report=report_path, progress=progress, **options)
+        report = _load_json(report_path)
+        if output is None:
+            report["output"] = None
+        return read_image(out), report
 
 
 def morph(scan, *, output=None, progress=None, **options):
@@ -252,11 +257,16 @@ def morph(scan, *, output=None, progress=None, **options):
 
 
 def fuse(diffuse, relief_or_normal, *, output=None, progress=None, **options):
-    """``texforge fuse DIFFUSE RELIEF_OR_NORMAL`` (image paths): returns the fused texture as an array."""
+    """``texforge fuse DIFFUSE RELIEF_OR_NORMAL`` (image paths): returns ``(fused texture array,
+    report)`` (charts, mode, mean CIEDE2000 from the diffuse, seconds)."""
     with _Workdir() as w:
         out = _os.fspath(output) if output is not None else w.file("fused.png")
-        run("fuse", diffuse, relief_or_normal, output=out, progress=progress, **options)
-        return read_image(out)
+        report_path = w.file("report.json")
+        run("fuse", diffuse, relief_or_normal, output=out, report=report_path, progress=progress, **options)
+        report = _load_json(report_path)
+        if output is None:
+            report["output"] = None
+        return read_image(out), report
 
 
 def weather_sample(photo, output, *, progress=None, **options):

@@ -83,7 +83,7 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 
 Run add_fuse(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
-    std::string diffuse, second, output, input = "normal", decolor = "raking", mode = std::string(fuse_mode_name(FuseOptions{}.mode)), charts_from, save_relief, light;
+    std::string diffuse, second, output, input = "normal", decolor = "raking", mode = std::string(fuse_mode_name(FuseOptions{}.mode)), charts_from, save_relief, light, report;
     float contrast = ContrastOptions{}.amount, base_opacity = FuseOptions{}.base_opacity, top_opacity = FuseOptions{}.top_opacity;
     bool json = false;
   };
@@ -106,6 +106,7 @@ Run add_fuse(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--top-opacity", o->top_opacity, "Relief layer opacity, [0, 1]")->capture_default_str();
   app.add_option("--charts-from", o->charts_from, "Mesh with the texture's UVs: filters stay inside each chart");
   app.add_option("--save-relief", o->save_relief, "Also write the enhanced relief (16-bit grey PNG)");
+  app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print a JSON report on stdout");
 
   return [o, contrast, decolor, &g]() {
@@ -213,6 +214,10 @@ Run add_fuse(CLI::App& app, const GlobalOptions& g) {
     j["saved_relief"] = o->save_relief.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(o->save_relief);
     j["seconds"] = {{"read", s_read}, {"decolor", s_decolor}, {"contrast", s_contrast}, {"fuse", s_fuse},
                     {"total", seconds_since(t0)}};
+    if (!o->report.empty()) {
+      const std::string text = j.dump(1) + "\n";
+      write_file_atomic(o->report, text.data(), text.size());
+    }
     if (o->json) {
       std::printf("%s\n", j.dump(1).c_str());
     } else if (!g.quiet) {

@@ -118,7 +118,7 @@ std::string frame_name(int i, int count) {
 Run add_render(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string model, output, view = "30,20,1", size, shading = "textured", background = "255,255,255";
-    std::string cameras, camera = "0", frames, elevation = "20";
+    std::string cameras, camera = "0", frames, elevation = "20", report;
     double fov = 40;
     int samples = 4, turntable = 0, columns = 0;
     bool json = false, half_pixel = false;
@@ -158,6 +158,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
       ->capture_default_str();
   auto* columns = app.add_option("--columns", o->columns, "Contact-sheet columns (default ceil(sqrt(N)))")->check(CLI::Range(1, 4096));
   auto* frames = app.add_option("--frames", o->frames, "With --turntable: write DIR/images/NNN.png, DIR/masks/NNN.png, DIR/cameras.json");
+  app.add_option("--report", o->report, "Write a JSON report to this file");
   app.add_flag("--json", o->json, "Print a JSON report on stdout");
   cams->excludes(view)->excludes(size)->excludes(turn);
   frames->needs(turn);
@@ -260,7 +261,7 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
 
     uint64_t covered = 0, pixels = 0;
     for (size_t i = 0; i < cameras.size(); ++i) covered += reports[i].pixels_covered, pixels += uint64_t(cameras[i].width) * cameras[i].height;
-    if (o->json) {
+    if (o->json || !o->report.empty()) {
       nlohmann::ordered_json j;
       j["model"] = o->model;
       if (!o->output.empty()) j["output"] = o->output;
@@ -281,8 +282,13 @@ Run add_render(CLI::App& app, const GlobalOptions& g) {
                        {"triangles_clipped", r.triangles_clipped}, {"seconds", r.seconds}});
       j["per_view"] = per;
       j["seconds"] = {{"load", seconds_load}, {"render", seconds_render}, {"write", seconds_write}};
-      std::printf("%s\n", j.dump(1).c_str());
-    } else if (!g.quiet) {
+      if (!o->report.empty()) {
+        const std::string text = j.dump(1) + "\n";
+        write_file_atomic(o->report, text.data(), text.size());
+      }
+      if (o->json) std::printf("%s\n", j.dump(1).c_str());
+    }
+    if (!o->json && !g.quiet) {
       std::fprintf(stderr, "rendered %zu view%s of %s at %dx%d (%s, %d samples): %.1f%% of pixels covered, %.1f ms\n",
                    cameras.size(), cameras.size() == 1 ? "" : "s", o->model.c_str(), cameras[0].width, cameras[0].height,
                    o->shading.c_str(), o->samples, pixels ? 100.0 * double(covered) / double(pixels) : 0.0, 1000 * seconds_render);

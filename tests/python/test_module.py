@@ -195,8 +195,10 @@ def test_bake(tmp_path, spot):
 
 
 def test_render_texture_capture(frames, spot):
-    img = texforge.render(spot, size="64x48", view="30,20")
+    img, rreport = texforge.render(spot, size="64x48", view="30,20")
     assert img.shape[:2] == (48, 64) and img.dtype == np.uint8
+    assert rreport["width"] == 64 and rreport["faces"] == 5856 and 0 < rreport["coverage_fraction"] < 1
+    assert rreport["output"] is None
     assert (frames / "cameras.json").exists()
     model, report = texforge.capture(frames / "cameras.json", frames / "images", masks=frames / "masks", grid=32,
                                      faces=400, resolution=64)
@@ -209,8 +211,9 @@ def test_fuse_morph_weather(tmp_path, spot):
     low, _ = texforge.unwrap(spot, resolution=64)
     maps_dir = tmp_path / "maps"
     images, _ = texforge.bake(spot, low, maps="normal,color", resolution=32, output=maps_dir)
-    fused = texforge.fuse(maps_dir / "color.png", maps_dir / "normal.png")
+    fused, freport = texforge.fuse(maps_dir / "color.png", maps_dir / "normal.png")
     assert fused.ndim == 3 and fused.shape[:2] == (32, 32) and set(images) == {"normal", "color"}
+    assert freport["width"] == 32 and freport["delta_e2000"] >= 0
     model, report = texforge.morph(SPOT, faces=500, resolution=32, ao_rays=0, samples=1)
     assert 0 < model.triangle_count <= 500 and isinstance(report, dict)
     photo = tmp_path / "photo.png"
