@@ -1,7 +1,8 @@
 # texforge-dask (python/texforge/dask_batch.py): a manifest on a Dask LocalCluster, the workers
 # running jobs in-process through the module. 20 small unwrap jobs on 2 workers; one worker killed
 # by its pid in the middle loses no job; outputs byte-identical to `texforge batch`; a broken job
-# (a missing file) is reported and the rest finish; --send-inputs gives the same bytes.
+# (a missing file) is reported and the rest finish; --send-inputs gives the same bytes; the CLI on a
+# scheduler and a worker started as separate processes (--scheduler) gives them too.
 import json
 import os
 import signal
@@ -117,3 +118,42 @@ def test_cli_local_cluster_and_errors(manifest, tmp_path):
     r = subprocess.run(script + [str(bad), "-o", str(tmp_path / "b"), "--local", "1"],
                        capture_output=True, text=True, env=dict(os.environ), timeout=120)
     assert r.returncode == 1 and "bad.jsonl:1" in r.stderr and "paint" in r.stderr, r.stderr
+
+
+def test_cli_on_a_separate_scheduler_and_worker(manifest, local_batch, tmp_path):
+    """--scheduler: a scheduler and a worker started as their own processes (as on a cluster,
+    here on localhost), the manifest sent with --send-inputs from another folder: the same bytes."""
+    import sys
+    sched_file = tmp_path / "scheduler.json"
+    env = dict(os.environ)
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    try:
+        for _ in range(300):
+            if sched_file.exists() and sched_file.stat().st_size > 0:
+                break
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        worker_dir = tmp_path / "worker"
+        worker_dir.mkdir()
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+                                       "--nthreads", "1", "--no-dashboard", "--local-directory", str(worker_dir)],
+                                      cwd=worker_dir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+        launcher = Path(texforge.__file__).parent.parent.parent / "texforge-dask"
+        script = [str(launcher)] if launcher.exists() else [sys.executable, "-m", "texforge.dask_batch"]
+        out = tmp_path / "remote"
+        r = subprocess.run(script + [str(manifest), "-o", str(out), "--scheduler", address, "--send-inputs"],
+                           capture_output=True, text=True, env=env, timeout=300, cwd=tmp_path)
+        assert r.returncode == 1, r.stderr  # the broken job
+        assert "20 jobs: 19 ok, 1 failed, 0 skipped" in r.stdout, r.stdout + r.stderr
+        assert outputs(out) == outputs(local_batch)
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs[::-1]:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
