@@ -8,4 +8,5 @@ if [ ! -x "$esbuild" ]; then
   exit 1
 fi
 exec "$esbuild" "$entry" --bundle --minify --format=iife --target=es2020 --legal-comments=none \
-  --outfile="$out" --log-level=warning
+  --outfile="$out" --log-level=warning \
+  --define:import.meta.url=document.baseURI  # three's DRACOLoader resolves its default decoder paths against it

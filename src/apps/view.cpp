@@ -16,6 +16,7 @@
 #include <filesystem>
 
 #include "apps/commands.hpp"
+#include "apps/photo_views.hpp"
 #include "core/error.hpp"
 #include "core/file.hpp"
 #include "io/cameras.hpp"
@@ -138,7 +139,7 @@ void open_browser(const std::string& url, const char* command) {
 
 Run add_view(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
-    std::string model, cameras, images, host = "127.0.0.1", export_dir;
+    std::string model, cameras, images, masks, host = "127.0.0.1", export_dir;
     int port = 0;
     bool no_browser = false, half_pixel = false;
     web::SiteOptions site;
@@ -151,6 +152,10 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
   auto* photos = app.add_option("--photos,--cameras", o->cameras,
                                 "Cameras of the photographed views (any format texforge reads): presentation mode");
   app.add_option("--images", o->images, "Folder the photos are looked up in (default: as the camera file says)")->needs(photos);
+  app.add_option("--masks", o->masks,
+                 "Folder of the photos' silhouettes (<image stem>.png, >= 128 = object): the photos are shown matted over "
+                 "the 3D view's background (one background for photos and 3D)")
+      ->needs(photos);
   app.add_option("--port", o->port, "Port (default: a free one)")->check(CLI::Range(0, 65535));
   app.add_option("--host", o->host, "Address to listen on (127.0.0.1: this machine only)")->capture_default_str();
   app.add_flag("--no-browser", o->no_browser, "Do not open a browser");
@@ -159,6 +164,7 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
       ->check(CLI::Range(0.0, 90.0))->capture_default_str();
   app.add_flag("--middlebury-half-pixel", o->half_pixel, "Middlebury par.txt written with pixel centres at +0.5 (mvtex scenes)");
   // ---- embed ----
+  CLI::Option* embed_bg = nullptr;
   auto* embed = app.add_flag("--embed", o->embed,
                              "With --export: an embeddable viewer (texforge-embed.js, model.glb, poster.png, snippet.html, "
                              "a demo index.html; opens from file:// too) instead of the full page");
@@ -174,7 +180,9 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
         const bool ok = n && std::all_of(n->begin(), n->end(), [](double d) { return d >= 16 && d <= 4096 && d == std::floor(d); });
         return ok ? "" : "must be WxH with integers 16-4096 (got '" + v + "')";
       }, "WxH"))->capture_default_str();
-  app.add_option("--embed-background", o->embed_background, "With --embed: background R,G,B (0-255)")
+  embed_bg = app.add_option("--embed-background", o->embed_background,
+                            "With --embed: background R,G,B (0-255; default: the photos' backdrop when it is one colour "
+                            "and there are no --masks, else white)")
       ->needs(embed)->check(CLI::Validator([](std::string& v) -> std::string {
         const auto n = embed_numbers(v, 3, 3, ',');
         const bool ok = n && std::all_of(n->begin(), n->end(), [](double d) { return d >= 0 && d <= 255 && d == std::floor(d); });
@@ -187,7 +195,7 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--start-view", o->site.start_view,
                  "First view: AZ,EL (degrees around the orbit up axis from the first photo, else from +Z; degrees up) "
                  "or the name of a photo of --photos");
-  return [o, &g]() {
+  return [o, &g, embed_bg]() {
     if (o->embed && o->export_dir.empty()) throw UsageError("--embed needs --export DIR (the folder to write)");
     io::CameraSet cams;
     if (!o->cameras.empty()) {
@@ -198,16 +206,23 @@ Run add_view(CLI::App& app, const GlobalOptions& g) {
       if (cams.views.empty()) throw Error(o->cameras, "no cameras");
     }
     check_start_view(o->site.start_view, cams);
+    if (!o->masks.empty())
+      for (const io::CameraView& v : cams.views) o->site.mask_paths.push_back(mask_path(o->masks, v.name).string());
     if (o->embed) {  // ---- embed ----
       web::EmbedOptions e;
       const auto v = *embed_numbers(o->embed_view, 2, 3, ',');
       const auto wh = *embed_numbers(o->embed_size, 2, 2, 'x');
-      const auto rgb = *embed_numbers(o->embed_background, 3, 3, ',');
+      auto rgb = *embed_numbers(o->embed_background, 3, 3, ',');
+      // One background (issue 14): without masks, the photos' own backdrop when it is one colour.
+      if (embed_bg->count() == 0 && o->masks.empty() && !cams.views.empty())
+        if (const auto c = web::uniform_border_colour(io::read_image(cams.views[0].image_path)))
+          rgb = {double((*c)[0]), double((*c)[1]), double((*c)[2])};
       e.azimuth = v[0], e.elevation = v[1], e.distance = v.size() == 3 ? v[2] : 1.1;
       e.poster_width = int(wh[0]), e.poster_height = int(wh[1]);
       char hex[8];
       std::snprintf(hex, sizeof hex, "#%02x%02x%02x", int(rgb[0]), int(rgb[1]), int(rgb[2]));
       e.background = hex;
+      e.background_rgb = {uint8_t(rgb[0]), uint8_t(rgb[1]), uint8_t(rgb[2])};
       e.auto_rotate = o->auto_rotate;
       e.alt = o->alt.empty() ? fs::path(o->model).stem().string() : o->alt;
       std::string glb = model_glb(o->model);

@@ -22,8 +22,16 @@ add_custom_command(OUTPUT ${TEXFORGE_EMBED_BUNDLE}
   DEPENDS ${web_scripts} ${PROJECT_SOURCE_DIR}/cmake/bundle_web.sh ${PROJECT_SOURCE_DIR}/package-lock.json
   COMMENT "Bundling the embeddable viewer (esbuild)"
   VERBATIM)
+# Draco (issue 14): three.js's glTF Draco decoder (wrapper + wasm, from the npm package three, never
+# in git) is embedded too; `texforge view` serves it and writes it into exports of Draco GLBs.
+set(TEXFORGE_DRACO_DIR ${PROJECT_SOURCE_DIR}/node_modules/three/examples/jsm/libs/draco/gltf)
+set(TEXFORGE_DRACO_WRAPPER ${TEXFORGE_DRACO_DIR}/draco_wasm_wrapper.js)
+set(TEXFORGE_DRACO_WASM ${TEXFORGE_DRACO_DIR}/draco_decoder.wasm)
+if(NOT EXISTS ${TEXFORGE_DRACO_WASM})
+  message(WARNING "${TEXFORGE_DRACO_WASM} not found: run 'npm ci' (scripts/setup does) before building texforge")
+endif()
 configure_file(viewer_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp @ONLY)
 add_library(texforge_web_page STATIC ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp ${TEXFORGE_WEB_BUNDLE} ${TEXFORGE_EMBED_BUNDLE})
 target_link_libraries(texforge_web_page PUBLIC texforge_web)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp PROPERTIES
-  OBJECT_DEPENDS "${TEXFORGE_WEB_BUNDLE};${TEXFORGE_WEB_INDEX};${TEXFORGE_EMBED_BUNDLE}")
+  OBJECT_DEPENDS "${TEXFORGE_WEB_BUNDLE};${TEXFORGE_WEB_INDEX};${TEXFORGE_EMBED_BUNDLE};${TEXFORGE_DRACO_WRAPPER};${TEXFORGE_DRACO_WASM}")

@@ -1,8 +1,10 @@
 // views.json, the site map and the static export of `texforge view` (see site.hpp).
 #include "web/site.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <system_error>
@@ -45,8 +47,83 @@ ThreeCamera three_camera(const Camera& c) {
   return t;
 }
 
+bool has_distortion(const Camera& c) { return c.k1 != 0 || c.k2 != 0 || c.p1 != 0 || c.p2 != 0 || c.k3 != 0; }
+
+bool glb_uses_draco(std::string_view glb) {
+  if (glb.size() < 20 || glb.substr(0, 4) != "glTF" || glb.substr(16, 4) != "JSON") return false;
+  uint32_t len = 0;
+  std::memcpy(&len, glb.data() + 12, 4);  // little-endian, as glTF requires (and x86/ARM are)
+  const std::string_view json = glb.substr(20, std::min<size_t>(len, glb.size() - 20));
+  return json.find("\"KHR_draco_mesh_compression\"") != std::string_view::npos;
+}
+
+Image presented_photo(const Image& photo, const Image& mask, const Camera& camera, std::array<uint8_t, 3> background,
+                      bool undistort) {
+  if (photo.type != PixelType::u8) throw Error("photo is not 8-bit: cannot matte or undistort it");
+  const int w = photo.width, h = photo.height, ch = photo.channels;
+  if (!mask.empty() && (mask.width != w || mask.height != h || mask.channels != 1 || mask.type != PixelType::u8))
+    throw Error("mask is not a 1-channel 8-bit image of the photo's size");
+  // Matted RGB (grey expanded; the photo's own alpha ignored: a mask decides what is the object).
+  Image rgb = make_image(w, h, 3, PixelType::u8, ColorSpace::srgb);
+  for (size_t i = 0, n = size_t(w) * size_t(h); i < n; ++i) {
+    const uint8_t* p = photo.data.data() + i * size_t(ch);
+    const int a = mask.empty() ? 255 : mask.data[i];
+    for (int c = 0; c < 3; ++c) {
+      const int v = ch >= 3 ? p[c] : p[0];
+      rgb.data[i * 3 + size_t(c)] = uint8_t((v * a + background[size_t(c)] * (255 - a) + 127) / 255);
+    }
+  }
+  if (!undistort || !has_distortion(camera)) return rgb;
+  // Each output (pinhole) pixel samples the photo where the lens put it: distort() of its
+  // normalized coordinates, bilinear; outside the photo: the background.
+  Image out = make_image(w, h, 3, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const Vec2d d = distort(camera, {(x + 0.5 - camera.cx) / camera.fx, (y + 0.5 - camera.cy) / camera.fy});
+      const double u = d.x * camera.fx + camera.cx - 0.5, v = d.y * camera.fy + camera.cy - 0.5;  // source pixel, centres at integers
+      uint8_t* o = out.data.data() + (size_t(y) * size_t(w) + size_t(x)) * 3;
+      if (!(u >= -0.5 && v >= -0.5 && u <= w - 0.5 && v <= h - 0.5)) {
+        for (int c = 0; c < 3; ++c) o[c] = background[size_t(c)];
+        continue;
+      }
+      const int x0 = std::clamp(int(std::floor(u)), 0, w - 1), y0 = std::clamp(int(std::floor(v)), 0, h - 1);
+      const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+      const double a = std::clamp(u - x0, 0.0, 1.0), b = std::clamp(v - y0, 0.0, 1.0);
+      const auto at = [&](int px, int py, int c) { return double(rgb.data[(size_t(py) * size_t(w) + size_t(px)) * 3 + size_t(c)]); };
+      for (int c = 0; c < 3; ++c)
+        o[c] = uint8_t(std::lround((at(x0, y0, c) * (1 - a) + at(x1, y0, c) * a) * (1 - b) + (at(x0, y1, c) * (1 - a) + at(x1, y1, c) * a) * b));
+    }
+  return out;
+}
+
+std::optional<std::array<uint8_t, 3>> uniform_border_colour(const Image& photo) {
+  if (photo.empty() || photo.type != PixelType::u8) return std::nullopt;
+  std::vector<std::array<uint8_t, 3>> px;
+  const auto at = [&](int x, int y) {
+    const uint8_t* p = photo.data.data() + (size_t(y) * size_t(photo.width) + size_t(x)) * size_t(photo.channels);
+    px.push_back(photo.channels >= 3 ? std::array<uint8_t, 3>{p[0], p[1], p[2]} : std::array<uint8_t, 3>{p[0], p[0], p[0]});
+  };
+  for (int x = 0; x < photo.width; ++x) at(x, 0), at(x, photo.height - 1);
+  for (int y = 1; y < photo.height - 1; ++y) at(0, y), at(photo.width - 1, y);
+  std::array<uint8_t, 3> median{};
+  for (int c = 0; c < 3; ++c) {
+    std::vector<uint8_t> ch;
+    for (const auto& p : px) ch.push_back(p[size_t(c)]);
+    std::nth_element(ch.begin(), ch.begin() + long(ch.size() / 2), ch.end());
+    median[size_t(c)] = ch[ch.size() / 2];
+  }
+  size_t near = 0;
+  for (const auto& p : px) {
+    int d = 0;
+    for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(p[size_t(c)]) - int(median[size_t(c)])));
+    if (d <= 8) ++near;
+  }
+  if (double(near) < 0.9 * double(px.size())) return std::nullopt;
+  return median;
+}
+
 std::string views_json(const std::vector<io::CameraView>& views, const std::vector<std::string>& photo_urls,
-                       const SiteOptions& options) {
+                       const SiteOptions& options, const std::vector<bool>& undistorted) {
   nlohmann::ordered_json j;
   j["model"] = "model.glb";
   j["snap_degrees"] = options.snap_degrees;
@@ -73,7 +150,9 @@ std::string views_json(const std::vector<io::CameraView>& views, const std::vect
     v["quaternion"] = {t.quaternion[0], t.quaternion[1], t.quaternion[2], t.quaternion[3]};
     v["fov"] = t.fov_degrees, v["aspect"] = t.aspect;
     // look (issue 14): the page undistorts the photo into this pinhole camera's image.
-    if (c.k1 != 0 || c.k2 != 0 || c.p1 != 0 || c.p2 != 0 || c.k3 != 0) v["dist"] = {c.k1, c.k2, c.p1, c.p2, c.k3};
+    // (the embed serves them undistorted already: "undistorted" instead)
+    if (i < undistorted.size() && undistorted[i]) v["undistorted"] = true;
+    else if (has_distortion(c)) v["dist"] = {c.k1, c.k2, c.p1, c.p2, c.k3};
     j["views"].push_back(std::move(v));
   }
   return j.dump(1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";  // names may not be UTF-8
@@ -84,7 +163,15 @@ Site viewer_site(const ViewerPage& page, std::string model_glb, const io::Camera
   site["/index.html"] = {content_type_for("html"), std::string(page.index_html), ""};
   site["/viewer.js"] = {content_type_for("js"), std::string(page.viewer_js), ""};
   site["/model.glb"] = {content_type_for("glb"), std::move(model_glb), ""};
+  if (glb_uses_draco(site["/model.glb"].bytes)) {
+    if (page.draco_wasm.empty()) throw Error("the model uses Draco and this texforge was built without three's Draco decoder");
+    site["/draco/draco_wasm_wrapper.js"] = {content_type_for("js"), std::string(page.draco_js), ""};
+    site["/draco/draco_decoder.wasm"] = {"application/wasm", std::string(page.draco_wasm), ""};
+  }
+  if (!options.mask_paths.empty() && options.mask_paths.size() != cameras.views.size())
+    throw Error("viewer: " + std::to_string(options.mask_paths.size()) + " masks for " + std::to_string(cameras.views.size()) + " photos");
   std::vector<std::string> urls;
+  std::vector<bool> undistorted(cameras.views.size(), false);
   for (size_t i = 0; i < cameras.views.size(); ++i) {
     const io::CameraView& v = cameras.views[i];
     if (v.image_path.empty()) throw Error("camera '" + v.name + "' has no image");
@@ -92,7 +179,32 @@ Site viewer_site(const ViewerPage& page, std::string model_glb, const io::Camera
     std::snprintf(num, sizeof num, "%03zu", i);
     std::string ext = extension_of(v.image_path);
     Resource r;
-    if (ext == "jpg" || ext == "jpeg" || ext == "png" || ext == "webp" || ext == "bmp" || ext == "gif") {
+    const std::string mask = options.mask_paths.empty() ? "" : options.mask_paths[i];
+    undistorted[i] = options.undistort_photos && has_distortion(v.camera);
+    if (!mask.empty() || undistorted[i]) {  // matted and/or undistorted here, once
+      const Image photo = io::read_image(v.image_path);
+      Image m;
+      if (!mask.empty()) {
+        const Image raw = io::read_image(mask);
+        if (raw.width != photo.width || raw.height != photo.height || raw.type != PixelType::u8)
+          throw Error(mask, "mask is not an 8-bit image of its photo's size (" + std::to_string(photo.width) + "x" +
+                                std::to_string(photo.height) + ")");
+        m = make_image(raw.width, raw.height, 1, PixelType::u8, ColorSpace::srgb);
+        const int pick = raw.channels == 2 || raw.channels == 4 ? raw.channels - 1 : 0;  // alpha, else the first channel
+        for (size_t k = 0, n = size_t(raw.width) * size_t(raw.height); k < n; ++k)
+          m.data[k] = raw.data[k * size_t(raw.channels) + size_t(pick)];
+      }
+      Image shown;
+      try {
+        shown = presented_photo(photo, m, v.camera, options.photo_background, undistorted[i]);
+      } catch (const Error& e) {
+        throw Error(v.image_path, e.message());
+      }
+      const bool jpeg = ext == "jpg" || ext == "jpeg";
+      const std::vector<uint8_t> bytes = jpeg ? io::encode_jpeg(shown, 92) : io::encode_image(shown, ".png");
+      r.bytes.assign(bytes.begin(), bytes.end());
+      ext = jpeg ? "jpg" : "png";
+    } else if (ext == "jpg" || ext == "jpeg" || ext == "png" || ext == "webp" || ext == "bmp" || ext == "gif") {
       r.file = v.image_path;
       if (!fs::is_regular_file(v.image_path)) throw Error(v.image_path, "photo not found");
     } else {
@@ -104,7 +216,7 @@ Site viewer_site(const ViewerPage& page, std::string model_glb, const io::Camera
     urls.push_back("photos/" + std::string(num) + "." + ext);
     site["/" + urls.back()] = std::move(r);
   }
-  site["/views.json"] = {content_type_for("json"), views_json(cameras.views, urls, options), ""};
+  site["/views.json"] = {content_type_for("json"), views_json(cameras.views, urls, options, undistorted), ""};
   return site;
 }
 
@@ -213,8 +325,13 @@ Site embed_site(const ViewerPage& page, std::string model_glb, const io::CameraS
                 const EmbedOptions& embed) {
   if (embed.poster_png.empty()) throw Error("embed: no poster image");
   if (page.embed_js.empty()) throw Error("embed: this texforge was built without the embed bundle (texforge-embed.js)");
-  Site site = viewer_site(page, std::move(model_glb), cameras, options);
+  SiteOptions o = options;
+  o.undistort_photos = true;  // from file:// the element cannot read a photo's pixels to undistort it
+  o.photo_background = embed.background_rgb;
+  Site site = viewer_site(page, std::move(model_glb), cameras, o);
   site.erase("/viewer.js");
+  for (const char* f : {"/draco/draco_wasm_wrapper.js", "/draco/draco_decoder.wasm"})
+    if (site.count(f)) site[std::string(f) + ".js"] = {content_type_for("js"), data_script(site[f].bytes), ""};
   site["/texforge-embed.js"] = {content_type_for("js"), std::string(page.embed_js), ""};
   site["/model.glb.js"] = {content_type_for("js"), data_script(site["/model.glb"].bytes), ""};
   site["/views.json.js"] = {content_type_for("js"), data_script(site["/views.json"].bytes), ""};

@@ -17,11 +17,14 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "core/camera.hpp"
+#include "core/image.hpp"
 #include "io/cameras.hpp"
 #include "web/http.hpp"
 
@@ -40,7 +43,14 @@ ThreeCamera three_camera(const Camera& camera);
 struct ViewerPage {
   std::string_view index_html, viewer_js;
   std::string_view embed_js;  // <texforge-model> (web/src/embed.js): the embed export's one script
+  // three.js's glTF Draco decoder (node_modules/three/examples/jsm/libs/draco/gltf, embedded at
+  // build time): served and exported as draco/draco_wasm_wrapper.js + draco/draco_decoder.wasm
+  // when the model uses KHR_draco_mesh_compression (texforge optimize --geometry draco).
+  std::string_view draco_js, draco_wasm;
 };
+
+// Whether a GLB's JSON chunk names KHR_draco_mesh_compression (false for anything not a GLB).
+bool glb_uses_draco(std::string_view glb);
 ViewerPage embedded_viewer_page();
 
 struct SiteOptions {
@@ -49,11 +59,33 @@ struct SiteOptions {
   // and "start_view" ("AZ,EL" in degrees or a photo's name; written only when set).
   std::string ui = "full";
   std::string start_view;
+  // One background for photos and 3D (issue 14): mask_paths[i] (empty, or one per view; "" = none)
+  // is view i's silhouette (>= 128 = object; alpha when it has one, else its first channel): the
+  // photo is served matted over photo_background, which the viewer then takes as its 3D background.
+  std::vector<std::string> mask_paths;
+  std::array<uint8_t, 3> photo_background{232, 232, 232};  // the viewer's default background (main.js)
+  // Photos with lens distortion served undistorted (presented_photo) and their views.json entry
+  // without "dist" ("undistorted": true): the embed, which cannot read a photo's pixels from file://.
+  bool undistort_photos = false;
 };
 
+// The photo as the page shows it: 8-bit grey/RGB(A) -> RGB, matted over `background` with `mask`
+// (empty: not matted; else 1 channel, 0..255 = coverage, the photo's size), and, when `undistort`
+// and the camera has lens distortion, resampled into the camera's pinhole image (same size and
+// fx fy cx cy, bilinear; where the lens saw nothing: `background`). Throws for other pixel types.
+Image presented_photo(const Image& photo, const Image& mask, const Camera& camera, std::array<uint8_t, 3> background,
+                      bool undistort);
+
+// A photo's backdrop colour: the per-channel median of its border pixels when >= 90% of them lie
+// within 8 levels of it (the viewer's borderColour in web/src/presentation.js), else nullopt.
+std::optional<std::array<uint8_t, 3>> uniform_border_colour(const Image& photo);
+
+bool has_distortion(const Camera& camera);
+
 // views.json for these cameras; photo_urls[i] is the site path (without the leading "/") of view i.
+// undistorted[i] (when given): view i's photo is served undistorted, so its entry has no "dist".
 std::string views_json(const std::vector<io::CameraView>& views, const std::vector<std::string>& photo_urls,
-                       const SiteOptions& options);
+                       const SiteOptions& options, const std::vector<bool>& undistorted = {});
 
 // The whole site: page, "/model.glb" (these bytes), "/views.json", "/photos/NNN.ext" for each
 // camera's image (JPEG/PNG/WebP/BMP/GIF served from disk as they are; other formats, which
@@ -78,6 +110,7 @@ struct EmbedOptions {
   std::string alt = "3D model";  // the element's text alternative
   double azimuth = 30, elevation = 20, distance = 1.1;  // camera-orbit (texforge render --view's convention)
   std::string background = "#ffffff";  // CSS colour
+  std::array<uint8_t, 3> background_rgb{255, 255, 255};  // the same colour: the photos are matted over it
   bool auto_rotate = false;
 };
 

@@ -2,6 +2,9 @@
 // responses, and the OpenCV -> three.js camera conversion behind views.json.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +12,7 @@
 
 #include "core/camera.hpp"
 #include "core/error.hpp"
+#include "io/io.hpp"
 #include "web/http.hpp"
 #include "web/site.hpp"
 
@@ -399,4 +403,139 @@ TEST(WebSite, ViewsJsonLookOptionsAndDistortion) {
   j = nlohmann::json::parse(views_json(cams.views, {"photos/000.png", "photos/001.png"}, o));
   EXPECT_EQ(j["ui"], "minimal");
   EXPECT_EQ(j["start_view"], "lens");
+}
+
+// ---- Draco, matted and undistorted photos (issue 14) ----
+namespace {
+
+// A GLB whose JSON chunk is `json` and whose BIN chunk is `bin` (4-byte padded as glTF wants).
+std::string fake_glb(std::string json, std::string bin = "") {
+  while (json.size() % 4) json += ' ';
+  while (bin.size() % 4) bin += '\0';
+  const auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+  std::string g = "glTF" + u32(2) + u32(uint32_t(12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin.size())));
+  g += u32(uint32_t(json.size())) + "JSON" + json;
+  if (!bin.empty()) g += u32(uint32_t(bin.size())) + std::string("BIN\0", 4) + bin;
+  return g;
+}
+
+Image rgb_image(int w, int h, std::array<uint8_t, 3> c) {
+  Image im = make_image(w, h, 3, PixelType::u8, ColorSpace::srgb);
+  for (size_t i = 0; i < im.data.size(); ++i) im.data[i] = c[i % 3];
+  return im;
+}
+
+}  // namespace
+
+TEST(WebSite, DracoDecoderOnlyForDracoGlbs) {
+  const std::string draco = fake_glb(R"({"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"]})");
+  const std::string meshopt = fake_glb(R"({"asset":{"version":"2.0"},"extensionsUsed":["EXT_meshopt_compression"]})",
+                                       "\"KHR_draco_mesh_compression\"");  // the name in the BIN chunk does not count
+  EXPECT_TRUE(glb_uses_draco(draco));
+  EXPECT_FALSE(glb_uses_draco(meshopt));
+  EXPECT_FALSE(glb_uses_draco("glTF"));
+  EXPECT_FALSE(glb_uses_draco(R"({"extensionsUsed":["KHR_draco_mesh_compression"]})"));  // not a GLB
+
+  ViewerPage page{"<html></html>", "viewer", "embed", "wrapper", "wasm"};
+  const Site plain = viewer_site(page, meshopt, {}, {});
+  EXPECT_EQ(plain.count("/draco/draco_decoder.wasm"), 0u);
+  const Site v = viewer_site(page, draco, {}, {});
+  EXPECT_EQ(v.at("/draco/draco_wasm_wrapper.js").bytes, "wrapper");
+  EXPECT_EQ(v.at("/draco/draco_decoder.wasm").bytes, "wasm");
+  EXPECT_EQ(v.at("/draco/draco_decoder.wasm").content_type, "application/wasm");
+  EmbedOptions e;
+  e.poster_png = "png";
+  const Site em = embed_site(page, draco, {}, {}, e);
+  EXPECT_EQ(em.at("/draco/draco_decoder.wasm.js").bytes, data_script("wasm"));  // for file://
+  EXPECT_EQ(em.at("/draco/draco_wasm_wrapper.js.js").bytes, data_script("wrapper"));
+  EXPECT_EQ(embed_site(page, meshopt, {}, {}, e).count("/draco/draco_decoder.wasm.js"), 0u);
+  ViewerPage without{"<html></html>", "viewer", "embed"};
+  EXPECT_THROW(viewer_site(without, draco, {}, {}), Error);
+}
+
+TEST(WebSite, PresentedPhotoMattesWithTheMask) {
+  Image photo = rgb_image(4, 2, {200, 10, 10});
+  Image mask = make_image(4, 2, 1, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < 2; ++y) mask.data[size_t(y) * 4] = 255, mask.data[size_t(y) * 4 + 1] = 255, mask.data[size_t(y) * 4 + 2] = 128;
+  Camera cam;
+  cam.width = 4, cam.height = 2, cam.fx = cam.fy = 4, cam.cx = 2, cam.cy = 1;
+  const Image out = presented_photo(photo, mask, cam, {0, 0, 250}, true);  // no distortion: only matted
+  ASSERT_EQ(out.channels, 3);
+  const auto px = [&](int x) { const uint8_t* p = out.data.data() + size_t(x) * 3; return std::array<int, 3>{p[0], p[1], p[2]}; };
+  EXPECT_EQ(px(0), (std::array<int, 3>{200, 10, 10}));
+  EXPECT_EQ(px(2), (std::array<int, 3>{100, 5, 130}));  // half covered: half way
+  EXPECT_EQ(px(3), (std::array<int, 3>{0, 0, 250}));
+  EXPECT_THROW(presented_photo(photo, make_image(3, 2, 1, PixelType::u8, ColorSpace::srgb), cam, {0, 0, 0}, false), Error);
+}
+
+// A photo taken through a strong radial lens, undistorted: each pixel shows what the pinhole
+// camera sees there (a ramp in normalized x), where the raw photo is far off at the edges.
+TEST(WebSite, PresentedPhotoUndistortsIntoThePinholeImage) {
+  Camera cam;
+  cam.width = 160, cam.height = 120, cam.fx = cam.fy = 100, cam.cx = 80, cam.cy = 60, cam.k1 = -0.35, cam.k2 = 0.08;
+  const auto ramp = [](double xn) { return 128.0 + 150.0 * xn; };  // the scene: brightness by normalized x
+  Image photo = make_image(160, 120, 3, PixelType::u8, ColorSpace::srgb);
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 160; ++x) {
+      const auto u = undistort(cam, {(x + 0.5 - cam.cx) / cam.fx, (y + 0.5 - cam.cy) / cam.fy});
+      ASSERT_TRUE(u);
+      for (int c = 0; c < 3; ++c)
+        photo.data[(size_t(y) * 160 + size_t(x)) * 3 + size_t(c)] = uint8_t(std::clamp(std::lround(ramp(u->x)), 0L, 255L));
+    }
+  const Image out = presented_photo(photo, {}, cam, {0, 0, 0}, true);
+  double worst = 0, raw_worst = 0;
+  for (int y = 10; y < 110; ++y)
+    for (int x = 10; x < 150; ++x) {
+      const double want = std::clamp(ramp((x + 0.5 - cam.cx) / cam.fx), 0.0, 255.0);
+      if (want <= 1 || want >= 254) continue;
+      const size_t o = (size_t(y) * 160 + size_t(x)) * 3;
+      worst = std::max(worst, std::abs(out.data[o] - want));
+      raw_worst = std::max(raw_worst, std::abs(photo.data[o] - want));
+    }
+  EXPECT_LT(worst, 2.5);
+  EXPECT_GT(raw_worst, 15);  // the test can fail: the photo itself is not the pinhole image
+}
+
+TEST(WebSite, UniformBorderColour) {
+  Image im = rgb_image(20, 10, {12, 14, 16});
+  im.data[(5 * 20 + 10) * 3] = 250;  // the object, inside
+  im.data[0] = 255;                   // one odd border pixel
+  const auto c = uniform_border_colour(im);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(*c, (std::array<uint8_t, 3>{12, 14, 16}));
+  for (int x = 0; x < 20; ++x) im.data[size_t(x) * 3] = uint8_t(x * 12);  // a ramp along the top: not one colour
+  EXPECT_FALSE(uniform_border_colour(im));
+}
+
+TEST(WebSite, EmbedServesPhotosMattedAndUndistorted) {
+  const auto dir = std::filesystem::temp_directory_path() / ("texforge_web_photos_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto write = [&](const std::string& name, const Image& im) {
+    const std::vector<uint8_t> png = io::encode_image(im, ".png");
+    std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+    return (dir / name).string();
+  };
+  io::CameraSet cams;
+  cams.views.push_back({"a.png", write("a.png", rgb_image(64, 48, {200, 100, 50})), look_at({4, 0, 1}, {0, 0, 0})});
+  cams.views.push_back({"b.png", write("b.png", rgb_image(64, 48, {200, 100, 50})), look_at({0, 4, 1}, {0, 0, 0})});
+  for (auto& v : cams.views) v.camera.width = 64, v.camera.height = 48, v.camera.fx = v.camera.fy = 40, v.camera.cx = 32, v.camera.cy = 24;
+  cams.views[1].camera.k1 = 0.4;  // pincushion: the pinhole image's corners lie outside the photo
+  SiteOptions o;
+  o.mask_paths = {write("ma.png", make_image(64, 48, 1, PixelType::u8, ColorSpace::srgb)), ""};  // a: all background
+  EmbedOptions e;
+  e.poster_png = "png", e.background_rgb = {1, 2, 3};
+  const Site site = embed_site(ViewerPage{"<html></html>", "viewer", "embed"}, fake_glb("{}"), cams, o, e);
+  const nlohmann::json j = nlohmann::json::parse(site.at("/views.json").bytes);
+  EXPECT_FALSE(j["views"][1].contains("dist"));
+  EXPECT_EQ(j["views"][1]["undistorted"], true);
+  const Image a = io::decode_image(std::vector<uint8_t>(site.at("/photos/000.png").bytes.begin(), site.at("/photos/000.png").bytes.end()), "a.png");
+  EXPECT_EQ(a.data[0], 1);  // matted: the background colour everywhere
+  const Image b = io::decode_image(std::vector<uint8_t>(site.at("/photos/001.png").bytes.begin(), site.at("/photos/001.png").bytes.end()), "b.png");
+  EXPECT_EQ(b.data[0], 1);                                 // a corner the lens did not see: the background
+  EXPECT_EQ(b.data[(24 * 64 + 32) * 3], 200);              // the centre: the photo
+  // The full viewer keeps the coefficients (it undistorts in the page) and serves the photo as it is.
+  const Site viewer = viewer_site(ViewerPage{"<html></html>", "viewer"}, fake_glb("{}"), cams, {});
+  EXPECT_TRUE(nlohmann::json::parse(viewer.at("/views.json").bytes)["views"][1].contains("dist"));
+  EXPECT_EQ(viewer.at("/photos/001.png").file, cams.views[1].image_path);
+  std::filesystem::remove_all(dir);
 }

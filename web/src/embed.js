@@ -7,7 +7,9 @@
 //   </texforge-model>
 //
 // Attributes:
-//   src            the GLB (KHR_mesh_quantization and EXT_meshopt_compression are decoded)
+//   src            the GLB (KHR_mesh_quantization, EXT_meshopt_compression and KHR_draco_mesh_compression
+//                  are decoded; Draco with draco/draco_wasm_wrapper.js + draco_decoder.wasm (+ .js copies)
+//                  beside the GLB, which texforge view --embed writes for a Draco GLB)
 //   poster         image shown until the first 3D frame (texforge writes it with `texforge render`
 //                  from the same camera, so the swap does not jump); a slotted <img slot="poster"> wins
 //   alt            text alternative: aria-label of the element (role="img")
@@ -36,6 +38,7 @@ import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
+import { dracoLoader } from './draco.js';
 import { viewPose, nearestView, photoProjection, blendProjection, smoothstep, smoothNormalsByPosition } from './presentation.js';
 import { parseOrbit, fittingDistance, orbitDirection, base64ToBytes } from './embed_math.js';
 
@@ -250,8 +253,8 @@ class TexforgeModel extends HTMLElement {
         pres ? loadJson(pres).catch((e) => { console.warn('texforge-model: ' + e.message); return null; }) : null,
       ]);
       views = vj;
-      const loader = new GLTFLoader().setMeshoptDecoder(MeshoptDecoder);
       const base = new URL(src, document.baseURI).href.replace(/[^/]*$/, '');
+      const loader = new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).setDRACOLoader(dracoLoader(base, (u) => loadBytes(u, () => {})));
       gltf = await new Promise((resolve, reject) => loader.parse(bytes, base, resolve, reject));
     } catch (e) {
       this._fail(e && e.message ? e.message : String(e));

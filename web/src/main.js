@@ -11,6 +11,7 @@
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';  // texforge optimize / --web GLBs
+import { dracoLoader } from './draco.js';  // texforge optimize --geometry draco
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import {
@@ -421,7 +422,7 @@ async function loadViews(j) {
 
 function loadModel() {
   return new Promise((resolve, reject) => {
-    new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).load('model.glb', (gltf) => resolve(gltf.scene), undefined,
+    new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).setDRACOLoader(dracoLoader(location.href)).load('model.glb', (gltf) => resolve(gltf.scene), undefined,
       (e) => reject(new Error('model.glb: ' + (e && e.message ? e.message : e))));
   });
 }
@@ -590,5 +591,10 @@ window.__viewer = {
   peekModel(on) { photoEl.style.visibility = on ? 'hidden' : ''; },
 };
 
-fetchViews().then((j) => (j && j.mode === 'map' ? startMap(j) : main(j)))
+// From file:// browsers do not let the page read model.glb and views.json beside it: say so.
+if (location.protocol === 'file:') {
+  fail('This page was opened from a file (file://), where browsers do not let it read model.glb beside it. ' +
+    'Serve the folder with any web server (e.g. python3 -m http.server in it), or export with ' +
+    'texforge view MODEL --export DIR --embed, which opens from file:// too.');
+} else fetchViews().then((j) => (j && j.mode === 'map' ? startMap(j) : main(j)))
   .catch((e) => fail(String(e && e.stack ? e.stack : e)));
