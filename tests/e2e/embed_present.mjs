@@ -15,7 +15,7 @@ import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
-import { decodePNG, rgbAt } from './png.mjs';
+import { decodePNG, encodePNG, rgbAt } from './png.mjs';
 import { distortPicture, silhouetteIoU } from './lens.mjs';
 
 const args = process.argv.slice(2);
@@ -95,6 +95,22 @@ try {
       await setPhoto(false);
       fs.writeFileSync(path.join(shots, 'embed_present_model_1.png'), await page.locator('texforge-model').screenshot());
       await setPhoto(true);
+      // The picture for the docs: the raw distorted photo (what the embed showed before) and the
+      // photo as shown now, each with the 3D view's silhouette outline in red.
+      const fg = (x, y) => { const c = rgbAt(model, x, y); return c[0] + c[1] > 255; };
+      const out = Buffer.alloc(2 * W * H * 3);
+      const raw = png(path.join(ddir, 'images', dcams.images[k].name));
+      for (let y = 0; y < H; y++)
+        for (let x = 0; x < W; x++) {
+          const edge = fg(x, y) && [[1, 0], [-1, 0], [0, 1], [0, -1]].some(([dx, dy]) =>
+            x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H && !fg(x + dx, y + dy));
+          for (const [panel, img] of [[0, raw], [1, photoShown]]) {
+            const c = edge ? [255, 0, 0] : rgbAt(img, x, y);
+            const o = (y * 2 * W + panel * W + x) * 3;
+            out[o] = c[0]; out[o + 1] = c[1]; out[o + 2] = c[2];
+          }
+        }
+      fs.writeFileSync(path.join(shots, 'embed_lens.png'), encodePNG(2 * W, H, out));
     }
     rows.push({ shown: silhouetteIoU(model, blue, photoShown, blue), raw: silhouetteIoU(model, blue, rawMasks[k], [0, 0, 0]),
       bgPhoto: rgbAt(photoShown, 2, 2), bgModel: rgbAt(model, 2, 2) });

@@ -112,6 +112,7 @@ function derivedMaterial(entry, mode) {
 }
 
 function applyMaterials() {
+  if (v.lighting === 'photo' && v.mode !== 'textured' && !scene.environment) scene.environment = roomEnvironment();
   for (const e of meshes) {
     const m = derivedMaterial(e, v.mode);
     m.wireframe = v.wireframe;
@@ -125,6 +126,14 @@ function applyMaterials() {
 // ---- lighting presets ----
 let lights = [];
 let roomEnv = null;
+function roomEnvironment() {
+  if (!roomEnv) {
+    const pmrem = new THREE.PMREMGenerator(renderer);
+    roomEnv = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
+    pmrem.dispose();
+  }
+  return roomEnv;
+}
 const keyTarget = new THREE.Object3D();
 keyTarget.position.set(0, 0, -1);
 camera.add(keyTarget);
@@ -137,12 +146,10 @@ function applyLighting(name) {
   if (name !== 'studio' && name !== 'daylight' && name !== 'dramatic' && name !== 'flat') name = 'photo';
   // photo: the textured mode is unlit (derivedMaterial); the other modes are lit as in Studio.
   if (name === 'studio' || name === 'photo') {
-    if (!roomEnv) {
-      const pmrem = new THREE.PMREMGenerator(renderer);
-      roomEnv = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
-      pmrem.dispose();
-    }
-    scene.environment = roomEnv;
+    // The room (a PMREM: seconds on a software GL) only when something lit shows: "As photographed"
+    // draws the textured mode unlit, so a photo-textured asset opens without it (applyMaterials
+    // adds it when another mode is chosen).
+    if (name === 'studio' || v.mode !== 'textured') scene.environment = roomEnvironment();
     // A key light from the upper right, fixed to the camera (its target too, so the direction
     // does not depend on where the model sits): strong enough that a normal map shows (look,
     // issue 14: the e2e test toggles a baked one under this default light), over a dimmer room.
