@@ -2,7 +2,8 @@
 //   node viewer_optimized.mjs TEXFORGE DIR [--shots OUT]
 // DIR: ref.glb (uncompressed), meshopt.glb and draco.glb (texforge optimize, the web preset with
 // meshopt / --geometry draco), tt/ (texforge render --frames of ref.glb: cameras.json, images/, masks/).
-// 1. `texforge view GLB --photos tt/cameras.json`: at each photographed camera the 3D view (photo
+// 1. `texforge view GLB --photos tt/cameras.json --masks tt/masks`: one background (the photo matted
+//    over the viewer's grey, which the viewer keeps as its background); at each photographed camera the 3D view (photo
 //    hidden) vs the photo inside its mask (eroded by a pixel), PSNR; each compressed GLB must be
 //    within 1 dB of the uncompressed one at every camera (and its render vs the uncompressed
 //    render is reported). The Draco GLB fetches the decoder (draco/), the meshopt one does not.
@@ -32,7 +33,8 @@ const photoOf = (i) => png(path.join(tt, cams.images[i].image));
 const maskOf = (i) => png(path.join(tt, 'masks', path.basename(cams.images[i].image).replace(/\.[^.]+$/, '.png')));
 
 function startServer(glb) {
-  const child = spawn(texforge, ['view', glb, '--no-browser', '--photos', path.join(tt, 'cameras.json')], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const child = spawn(texforge, ['view', glb, '--no-browser', '--photos', path.join(tt, 'cameras.json'), '--masks', path.join(tt, 'masks')],
+    { stdio: ['ignore', 'pipe', 'pipe'] });
   let err = '';
   child.stderr.on('data', (d) => { err += d; });
   return new Promise((resolve, reject) => {
@@ -96,10 +98,15 @@ async function viewerShots(glb) {
   console.log(`  ${glb}: page ready in ${Date.now() - t1} ms`);
   await page.evaluate(() => { for (const id of ['panel', 'status']) document.getElementById(id).style.visibility = 'hidden'; });
   const out = [];
+  let background = null;
   if (!error) {
     for (let k = 0; k < cams.images.length; k++) {
       await page.evaluate((i) => window.__viewer.snapTo(i), k);
       await page.waitForFunction((i) => window.__viewer.state === 'photo' && window.__viewer.snappedView === i, k, { timeout: 30000 });
+      if (k === 0) {  // one background: the photo (matted with its mask) and the 3D view's
+        await page.waitForFunction(() => window.__viewer.photoOpacity === 1, null, { timeout: 10000 });
+        background = { photo: rgbAt(decodePNG(await page.screenshot()), 1, 1), viewer: await page.evaluate(() => window.__viewer.background) };
+      }
       await page.evaluate(() => window.__viewer.peekModel(true));
       const f = await page.evaluate(() => window.__viewer.frames);
       await page.waitForFunction((n) => window.__viewer.frames > n + 2, f);
@@ -111,7 +118,7 @@ async function viewerShots(glb) {
   }
   await page.close();
   await stopServer(s);
-  return { shots: out, error, requests };
+  return { shots: out, error, requests, background };
 }
 
 try {
@@ -119,6 +126,8 @@ try {
   const ref = await viewerShots('ref.glb');
   check(!ref.error && ref.shots.length === cams.images.length, `ref.glb shows (${ref.error || 'no error'})`);
   const refPsnr = ref.shots.map((img, k) => psnr(img, photoOf(k), maskOf(k)));
+  const bgOk = ref.background && ref.background.viewer.every((c, i) => Math.abs(c - 232) <= 2 && Math.abs(ref.background.photo[i] - c) <= 3);
+  check(bgOk, `--masks: one background, the photo matted over the viewer's grey (photo ${ref.background && ref.background.photo}, 3D ${ref.background && ref.background.viewer}; the photos' own is black)`);
   console.log(`ref.glb      ${fs.statSync(path.join(dir, 'ref.glb')).size} bytes  PSNR vs photo per camera ${refPsnr.map((p) => p.toFixed(2)).join(' ')}`);
   for (const glb of ['meshopt.glb', 'draco.glb']) {
     const r = await viewerShots(glb);
