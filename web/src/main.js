@@ -11,6 +11,7 @@
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';  // texforge optimize / --web GLBs
+import { dracoLoader } from './draco.js';  // texforge optimize --geometry draco
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import {
@@ -111,6 +112,7 @@ function derivedMaterial(entry, mode) {
 }
 
 function applyMaterials() {
+  if (v.lighting === 'photo' && v.mode !== 'textured' && !scene.environment) scene.environment = roomEnvironment();
   for (const e of meshes) {
     const m = derivedMaterial(e, v.mode);
     m.wireframe = v.wireframe;
@@ -124,6 +126,14 @@ function applyMaterials() {
 // ---- lighting presets ----
 let lights = [];
 let roomEnv = null;
+function roomEnvironment() {
+  if (!roomEnv) {
+    const pmrem = new THREE.PMREMGenerator(renderer);
+    roomEnv = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
+    pmrem.dispose();
+  }
+  return roomEnv;
+}
 const keyTarget = new THREE.Object3D();
 keyTarget.position.set(0, 0, -1);
 camera.add(keyTarget);
@@ -136,12 +146,10 @@ function applyLighting(name) {
   if (name !== 'studio' && name !== 'daylight' && name !== 'dramatic' && name !== 'flat') name = 'photo';
   // photo: the textured mode is unlit (derivedMaterial); the other modes are lit as in Studio.
   if (name === 'studio' || name === 'photo') {
-    if (!roomEnv) {
-      const pmrem = new THREE.PMREMGenerator(renderer);
-      roomEnv = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
-      pmrem.dispose();
-    }
-    scene.environment = roomEnv;
+    // The room (a PMREM: seconds on a software GL) only when something lit shows: "As photographed"
+    // draws the textured mode unlit, so a photo-textured asset opens without it (applyMaterials
+    // adds it when another mode is chosen).
+    if (name === 'studio' || v.mode !== 'textured') scene.environment = roomEnvironment();
     // A key light from the upper right, fixed to the camera (its target too, so the direction
     // does not depend on where the model sits): strong enough that a normal map shows (look,
     // issue 14: the e2e test toggles a baked one under this default light), over a dimmer room.
@@ -421,7 +429,7 @@ async function loadViews(j) {
 
 function loadModel() {
   return new Promise((resolve, reject) => {
-    new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).load('model.glb', (gltf) => resolve(gltf.scene), undefined,
+    new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).setDRACOLoader(dracoLoader(location.href)).load('model.glb', (gltf) => resolve(gltf.scene), undefined,
       (e) => reject(new Error('model.glb: ' + (e && e.message ? e.message : e))));
   });
 }
@@ -590,5 +598,10 @@ window.__viewer = {
   peekModel(on) { photoEl.style.visibility = on ? 'hidden' : ''; },
 };
 
-fetchViews().then((j) => (j && j.mode === 'map' ? startMap(j) : main(j)))
+// From file:// browsers do not let the page read model.glb and views.json beside it: say so.
+if (location.protocol === 'file:') {
+  fail('This page was opened from a file (file://), where browsers do not let it read model.glb beside it. ' +
+    'Serve the folder with any web server (e.g. python3 -m http.server in it), or export with ' +
+    'texforge view MODEL --export DIR --embed, which opens from file:// too.');
+} else fetchViews().then((j) => (j && j.mode === 'map' ? startMap(j) : main(j)))
   .catch((e) => fail(String(e && e.stack ? e.stack : e)));
