@@ -70,6 +70,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc photo)
 # Image codecs, each used by one file of src/io (not OpenCV's imgcodecs: it loads ~100 libraries,
 # GDAL and GDCM among them, into every process).
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)  # src/io/image_png_write.cpp: parallel deflate of PNG strips
 find_package(JPEG REQUIRED)
 find_package(TIFF REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)

@@ -26,7 +26,12 @@
 # alone (BAKE_SECONDS), 'script s' = its script from start to PNG written (imports included,
 # TOTAL_SECONDS); 'wall s' = the whole process (Blender's own start-up included).
 # THREADS=N pins both tools to N threads (default: each uses every core). SCALE=0 skips the 1.1M
-# case; SCALE_BLENDER=1 runs Blender on it too. SHIPPED_LOWS=1 adds the shared data's own low/high
+# case; SCALE_BLENDER=1 runs Blender on it too. OGRE=0 skips the 2M-triangle case: the ogre
+# (124,008 triangles) midpoint-subdivided 1:4 twice (1,984,128) baked onto the ogre decimated to
+# $OGRE_FACES (10000) faces at 2048, by both tools. TF_OLD=PATH also runs that texforge binary
+# (e.g. a build of main) in the same run, interleaved with the new one, as tool 'texforge-old'.
+# BENCH_BUILD=DIR uses that build folder (Release, -DTEXFORGE_BENCH=ON) instead of build-bench/.
+# Every run's CPU time (user + sys, /usr/bin/time -v) is reported next to its wall time. SHIPPED_LOWS=1 adds the shared data's own low/high
 # pairs (bunny.off 6,966 and elephant.off 5,558 triangles: lows made independently, not decimated
 # from the high, so farther from it).
 set -uo pipefail
@@ -44,7 +49,9 @@ blender="${BLENDER:-/usr/bin/blender}"
 py=/usr/bin/python3  # numpy + PIL
 data="${TEXFORGE_SHARED_DATA:-../shared/data}"
 [ -d "$data/meshes" ] || data=/work/shared/data
-build=build-bench
+build="${BENCH_BUILD:-build-bench}"
+ogre="${OGRE:-1}"
+tf_old="${TF_OLD:-}"
 
 if [ ! -f $build/build.ninja ]; then
   cmake -S . -B $build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTEXFORGE_BENCH=ON -DTEXFORGE_TESTS=OFF \
@@ -73,6 +80,7 @@ wall_of() {
     for (i = 1; i <= n; i++) s = s * 60 + a[i]; print s}' "$1"
 }
 rss_of() { awk -F': ' '/Maximum resident set size/ {printf "%.1f", $2 / 1024}' "$1"; }
+cpu_of() { awk -F': ' '/User time|System time/ {s += $2} END {printf "%.2f", s}' "$1"; }
 tris_of() { grep -c '^f ' "$1"; }
 # emit KEY=STRING or KEY:=JSON ...: appends one JSON record to $results
 emit() {
@@ -101,9 +109,10 @@ if vals:
 }
 
 # one texforge bake, TF_RUNS times: emits the run with the median wall time
-# tf_bake CASE RES HIGH LOW SLUG
+# tf_bake CASE RES HIGH LOW SLUG [BINARY TOOL]
 tf_bake() {
-  local case=$1 res=$2 high=$3 low=$4 slug=$5 runs=() i rc=0 d="$out/out/$5.texforge"
+  local case=$1 res=$2 high=$3 low=$4 tf=${6:-$tf} tool=${7:-texforge}
+  local slug=$5.$tool runs=() i rc=0 d="$out/out/$5.$tool"
   local thr=()
   [ "$threads" -gt 0 ] && thr=(--threads "$threads")
   local load common=("case=$case" res:=$res "high=$high" "low=$low")
@@ -119,18 +128,19 @@ tf_bake() {
     runs+=("$(wall_of "$out/log/$slug.tf.time$i") $i")
   done
   if [ $rc -eq 124 ]; then
-    emit "${common[@]}" tool=texforge error=timeout wall_s:=$btimeout
+    emit "${common[@]}" tool=$tool error=timeout wall_s:=$btimeout
     return
   elif [ ${#runs[@]} -lt "$tf_runs" ]; then
-    emit "${common[@]}" tool=texforge "error=exit status $rc ($(tail -n 1 "$out/log/$slug.tf.log$i"))"
+    emit "${common[@]}" tool=$tool "error=exit status $rc ($(tail -n 1 "$out/log/$slug.tf.log$i"))"
     return
   fi
   read -r w i <<<"$(printf '%s\n' "${runs[@]}" | sort -n | sed -n "$(((${#runs[@]} + 1) / 2))p")"
   local s
   s=$(report_seconds "$out/log/$slug.tf.report$i.json")
-  emit "${common[@]}" tool=texforge "bake_s:=${s:-null}" wall_s:=$w load_before:=$load \
-    rss_mb:=$(rss_of "$out/log/$slug.tf.time$i") runs:=${#runs[@]} \
+  emit "${common[@]}" tool=$tool "bake_s:=${s:-null}" wall_s:=$w load_before:=$load \
+    rss_mb:=$(rss_of "$out/log/$slug.tf.time$i") cpu_s:=$(cpu_of "$out/log/$slug.tf.time$i") runs:=${#runs[@]} \
     "all_wall_s:=[$(printf '%s\n' "${runs[@]}" | cut -d' ' -f1 | paste -sd,)]" \
+    "all_cpu_s:=[$(for ((i = 1; i <= tf_runs; i++)); do cpu_of "$out/log/$slug.tf.time$i"; echo; done | paste -sd,)]" \
     "report:=$(cat "$out/log/$slug.tf.report$i.json")" \
     "map=$d/normal.png" "mask=$d/coverage.png"
 }
@@ -155,6 +165,7 @@ blender_bake() {
       "bake_s:=$($py -c 'import json,sys; print(json.loads(sys.argv[1])["bake_s"])' "$r")" \
       "script_s:=$($py -c 'import json,sys; print(json.loads(sys.argv[1])["total_s"])' "$r")" \
       wall_s:=$(wall_of "$out/log/$slug.blender.time") rss_mb:=$(rss_of "$out/log/$slug.blender.time") \
+      cpu_s:=$(cpu_of "$out/log/$slug.blender.time") \
       "blender:=$r" "map=$o"
   fi
 }
@@ -183,6 +194,17 @@ for p in "${pairs[@]}"; do
     [ -s "$lr" ] || { echo "bake.sh: could not prepare $name (see $out/log/$name.prep)" >&2; exit 1; }
   done
 done
+if [ "$ogre" = 1 ]; then
+  ho="$out/in/ogre_x16.high.obj" lo="$out/in/ogre.low.obj"
+  [ -s "$out/in/ogre.high.obj" ] || "$tf" convert "$m/ogre/ogre.obj" -o "$out/in/ogre.high.obj" >"$out/log/ogre.prep" 2>&1
+  [ -s "$lo" ] || "$dec" "$out/in/ogre.high.obj" "$lo" "${OGRE_FACES:-10000}" >>"$out/log/ogre.prep" 2>&1
+  [ -s "$out/in/ogre.low.r2048.obj" ] || "$tf" unwrap "$lo" -o "$out/in/ogre.low.r2048.obj" --resolution 2048 >>"$out/log/ogre.prep" 2>&1
+  if [ ! -s "$ho" ]; then
+    $py bench/subdivide.py "$out/in/ogre.high.obj" "$out/in/ogre_x4.high.obj" >>"$out/log/ogre.prep" &&
+      $py bench/subdivide.py "$out/in/ogre_x4.high.obj" "$ho" >>"$out/log/ogre.prep" || exit 1
+    rm -f "$out/in/ogre_x4.high.obj"
+  fi
+fi
 if [ "$scale" = 1 ]; then
   hs="$out/in/bunny_x16.high.obj"
   if [ ! -s "$hs" ]; then
@@ -203,6 +225,7 @@ if [ "$scale" = 1 ]; then
   [ "$scale_blender" = 1 ] && tools="texforge blender"
   cases+=("bunny x16|$out/in/bunny_x16.high.obj|$out/in/bunny.low|2048|$tools")
 fi
+[ "$ogre" = 1 ] && cases+=("ogre x16|$out/in/ogre_x16.high.obj|$out/in/ogre.low|2048|texforge blender")
 for c in "${cases[@]}"; do
   IFS='|' read -r name high lowbase ress tools <<<"$c"
   for res in $ress; do
@@ -211,7 +234,10 @@ for c in "${cases[@]}"; do
     echo "== $name $res: $(tris_of "$high") -> $(tris_of "$low") triangles" >&2
     for tool in $tools; do
       case $tool in
-        texforge) [ $have_tf_bake = 1 ] && tf_bake "$name" "$res" "$high" "$low" "$slug" ;;
+        texforge)
+          [ $have_tf_bake = 1 ] && tf_bake "$name" "$res" "$high" "$low" "$slug"
+          [ -n "$tf_old" ] && tf_bake "$name" "$res" "$high" "$low" "$slug" "$tf_old" texforge-old
+          ;;
         blender) blender_bake "$name" "$res" "$high" "$low" "$slug" ;;
       esac
     done
@@ -222,8 +248,15 @@ done
 $py - "$results" "$out" "$frac" "$repo/bench/compare_normal_maps.py" "$(nproc)" "$threads" <<'PY'
 import json, os, subprocess, sys
 import numpy as np
-from PIL import Image
 res_path, out, frac, cmp_py, ncpu, threads = sys.argv[1:7]
+sys.path.insert(0, os.path.dirname(cmp_py))
+try:
+    from PIL import Image
+    read_png = lambda p: np.asarray(Image.open(p))
+    write_png = lambda p, a: Image.fromarray(a).save(p)
+except ImportError:  # numpy only (bench/png_fast.py)
+    import png_fast
+    read_png, write_png = png_fast.read_png, png_fast.write_png
 rows = [json.loads(l) for l in open(res_path)]
 
 def find(case, res, tool):
@@ -233,14 +266,13 @@ def compare(a, b, mask):
     p = subprocess.run(['/usr/bin/python3', cmp_py, a, b, '--mask', mask], capture_output=True, text=True)
     return json.loads(p.stdout) if p.returncode == 0 else {'error': p.stderr[-300:]}
 
-sys.path.insert(0, os.path.dirname(cmp_py))
 import uv_mask
 for r in rows:
-    if r['tool'] != 'texforge' or 'map' not in r:
+    if not r['tool'].startswith('texforge') or 'map' not in r:
         continue
     # texforge's coverage against an independent raster of the low mesh's UV triangles
     ref = uv_mask.rasterize(uv_mask.read_uv_triangles(r['low']), r['res'])
-    cov = np.asarray(Image.open(r['mask']))
+    cov = read_png(r['mask'])
     cov = (cov[..., 0] if cov.ndim == 3 else cov) > 0
     if cov.shape == ref.shape:
         r['coverage_vs_uv_raster'] = {'texforge': int(cov.sum()), 'raster': int(ref.sum()),
@@ -248,13 +280,16 @@ for r in rows:
     # texels of texforge's coverage whose centres are inside a UV triangle: its conservative
     # border texels (centre outside, filled from the nearest point) are where the tools'
     # rules differ, so the comparison is also given without them
-    inner = '%s/out/%s.r%d.inner-mask.png' % (out, r['case'].replace(' ', '_'), r['res'])
-    Image.fromarray(((cov & ref) * 255).astype(np.uint8)).save(inner)
+    inner = '%s/out/%s.r%d.%s.inner-mask.png' % (out, r['case'].replace(' ', '_'), r['res'], r['tool'])
+    write_png(inner, ((cov & ref) * 255).astype(np.uint8))
     b = find(r['case'], r['res'], 'blender')
     if b:
         r['vs_blender'] = compare(r['map'], b['map'], r['mask'])
         r['vs_blender_centres_inside'] = compare(r['map'], b['map'], inner)
-        b['vs_texforge'] = r['vs_blender']
+        b['vs_' + r['tool']] = r['vs_blender']
+    old = find(r['case'], r['res'], 'texforge-old') if r['tool'] == 'texforge' else None
+    if old:  # the new texforge against the old binary of the same run
+        r['vs_texforge_old'] = compare(r['map'], old['map'], r['mask'])
     if r['case'].endswith(' x16'):  # same surface as the base case's high: compare with both 69k maps
         base = r['case'][:-4]
         for tool in ('texforge', 'blender'):
@@ -279,14 +314,14 @@ def ntris(path):
         tri_cache[path] = tris(path)
     return tri_cache[path]
 
-lines = ['| case | high tris | low tris | res | tool | bake s | script s | wall s | peak MB | load | covered texels, missed (IoU with UV raster) '
+lines = ['| case | high tris | low tris | res | tool | bake s | script s | wall s | cpu s | peak MB | load | covered texels, missed (IoU with UV raster) '
          '| mean ° | median ° | p95 ° | > 5° | compared with |',
-         '|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
+         '|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
 for r in rows:
     ht, lt = ntris(r['high']), ntris(r['low'])
     head = f"| {r['case']} | {ht} | {lt} | {r['res']} | {r['tool']} "
     if 'error' in r:
-        lines.append(head + f"| {r['error']} | | {fmt(r.get('wall_s'), '.0f')} | | | | | | | | |")
+        lines.append(head + f"| {r['error']} | | {fmt(r.get('wall_s'), '.0f')} | | | | | | | | | |")
         continue
     cmps = [(k, v) for k, v in r.items() if k.startswith('vs_') and 'mean_deg' in v]
     if r['tool'] == 'blender':
@@ -299,7 +334,7 @@ for r in rows:
     first = True
     for k, v in cmps or [(None, None)]:
         cells = (f"| {fmt(r.get('bake_s'), '.2f')} | {fmt(r.get('script_s'), '.2f')} | {r['wall_s']:.2f} "
-                 f"| {r['rss_mb']:.0f} | {fmt(r.get('load_before'), '.1f')} | {cov} ") if first else '| | | | | | '
+                 f"| {fmt(r.get('cpu_s'), '.2f')} | {r['rss_mb']:.0f} | {fmt(r.get('load_before'), '.1f')} | {cov} ") if first else '| | | | | | | '
         if v:
             cells += (f"| {v['mean_deg']:.2f} | {v['median_deg']:.2f} | {v['p95_deg']:.2f} "
                       f"| {100 * v['frac_over_5deg']:.1f}% | {k[3:].replace('_', ' ')} ({v['texels']} texels) |")
@@ -307,11 +342,15 @@ for r in rows:
             cells += '| | | | | |'
         lines.append((head if first else '| | | | | ') + cells)
         first = False
+    b = find(r['case'], r['res'], 'blender')
+    if r['tool'].startswith('texforge') and b and b.get('cpu_s') is not None:
+        lines.append(f"| | | | | {r['tool']}: Blender's time / its | | | **{b['wall_s'] / r['wall_s']:.1f}x** wall "
+                     f"| {b['cpu_s'] / max(r['cpu_s'], 1e-9):.1f}x cpu | | | | | | | | |")
 note = (f"\nBoth tools: tangent-space (MikkTSpace, +Y) normal map, 1 sample per texel, ray distance / cage "
         f"extrusion {frac} x the low mesh's bounding-box diagonal, 8-bit PNG; {ncpu} cores, threads "
         f"{'all' if threads == '0' else threads}. texforge: `bake --maps normal --samples 1 --ray-fraction {frac}`, "
         "bake s = the stage seconds of its report (setup + transfer + gutters; not reading meshes or writing PNGs), "
-        "wall = whole process, median of its runs. Blender 3.4.1 Cycles (CPU, selected-to-active, max ray distance "
+        "wall = whole process, median of its runs; cpu = its user + sys seconds. Blender 3.4.1 Cycles (CPU, selected-to-active, max ray distance "
         "0, margin 16): bake s = bpy.ops.object.bake, script s = imports + bake + save, wall = whole process with "
         "start-up. Peak MB = max RSS (/usr/bin/time -v); load = the 1-minute load average just before the run (the "
         "machine is shared). Covered texels: texforge's coverage mask, the fraction of its samples that found no "

@@ -21,13 +21,36 @@ import json
 import sys
 
 import numpy as np
-from PIL import Image
+
+try:
+    from PIL import Image
+except ImportError:  # no PIL here: bench/png_fast.py (numpy) reads and writes the PNGs
+    Image = None
+    import os as _os
+    sys.path.insert(0, _os.path.dirname(_os.path.abspath(__file__)))
+    import png_fast
+
+
+def read_any(path):
+    """A PNG as an array (PIL, else png_fast: 8/16-bit as stored)."""
+    return np.asarray(Image.open(path)) if Image else png_fast.read_png(path)
+
+
+def save_png(path, img):
+    if Image:
+        Image.fromarray(img).save(path)
+    else:
+        png_fast.write_png(path, img)
 
 
 def read_rgb(path):
     """The RGB channels of a PNG as floats in [0, 1], shape (H, W, 3). PIL reads 8-bit PNGs and
     16-bit grey ones exactly; 16-bit RGB(A) ones it reads at 8 bits (about 0.2 degrees of
     quantization), which is what the benchmark's default png8 maps are anyway."""
+    if Image is None:  # png_fast: 16-bit channels at full precision
+        a = png_fast.read_png(path)
+        a = a.astype(np.float64) / (65535.0 if a.dtype == np.uint16 else 255.0)
+        return np.repeat(a[..., :1], 3, axis=2) if a.shape[2] <= 2 else a[..., :3]
     im = Image.open(path)
     if im.mode.startswith('I'):  # 16/32-bit grey
         a = np.asarray(im, dtype=np.float64) / (65535.0 if im.mode.startswith('I;16') else 4294967295.0)
@@ -101,7 +124,7 @@ def self_test():
     for name, img in (('flat', encode8(flat)), ('tilted', encode8(tilted)), ('around_x', encode8(around_x)),
                       ('half', encode8(half)), ('mask', mask)):
         paths[name] = os.path.join(d, name + '.png')
-        Image.fromarray(img).save(paths[name])
+        save_png(paths[name], img)
     ok = True
 
     def check(what, got, want, tol):
@@ -114,7 +137,7 @@ def self_test():
         A, B = read_rgb(paths[a]), read_rgb(paths[b])
         if flip:
             B[..., 1] = 1.0 - B[..., 1]
-        M = np.ones((h, w), bool) if m is None else np.asarray(Image.open(paths[m])) > 0
+        M = np.ones((h, w), bool) if m is None else read_any(paths[m]).reshape(h, w) > 0
         return compare(A, B, M)
 
     check('tilted vs itself: max', run('tilted', 'tilted')['max_deg'], 0.0, 0.0)
@@ -145,7 +168,7 @@ def main(argv):
             raise ValueError('size mismatch: %s is %dx%d, %s is %dx%d' % (
                 args.a, a.shape[1], a.shape[0], args.b, b.shape[1], b.shape[0]))
         if args.mask:
-            m = np.asarray(Image.open(args.mask))
+            m = read_any(args.mask)
             m = (m[..., 0] if m.ndim == 3 else m) > 0
             if m.shape != a.shape[:2]:
                 raise ValueError('mask %s is %dx%d, maps are %dx%d' % (args.mask, m.shape[1], m.shape[0],

@@ -7,7 +7,6 @@ An independent check of a baker's coverage: bench/bake.sh compares it with texfo
 import sys
 
 import numpy as np
-from PIL import Image
 
 
 def read_uv_triangles(path):
@@ -55,7 +54,13 @@ def main(argv):
     if len(argv) != 3:
         sys.exit(__doc__)
     mask = rasterize(read_uv_triangles(argv[0]), int(argv[1]))
-    Image.fromarray(mask.astype(np.uint8) * 255).save(argv[2])
+    try:
+        from PIL import Image
+        Image.fromarray(mask.astype(np.uint8) * 255).save(argv[2])
+    except ImportError:  # bench/png_fast.py (numpy only)
+        sys.path.insert(0, __import__('os').path.dirname(__import__('os').path.abspath(__file__)))
+        import png_fast
+        png_fast.write_png(argv[2], mask)
     print('%d of %d texels covered (%.1f%%)' % (mask.sum(), mask.size, 100.0 * mask.mean()))
 
 

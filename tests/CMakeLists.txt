@@ -10,6 +10,7 @@ set(TEXFORGE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Shar
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(texforge_tests ${unit_sources})
 target_link_libraries(texforge_tests PRIVATE texforge_io texforge_optimize meshoptimizer::meshoptimizer texforge_topology texforge_unwrap texforge_raster texforge_fuse texforge_bake texforge_photo texforge_render texforge_web texforge_capture texforge_prepare texforge_weather texforge_edit texforge_pipeline nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(texforge_tests PRIVATE ZLIB::ZLIB)  # png_write_test: checks the PNG stream with zlib itself
 target_compile_definitions(texforge_tests PRIVATE
   TEXFORGE_SHARED_DATA="${TEXFORGE_SHARED_DATA}"
   TEXFORGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -2,8 +2,11 @@
 // OUT is a folder (maps only) or a mesh file (.glb .gltf .obj): the low-poly mesh written with the
 // maps attached as material textures (normal, occlusion, base colour) and its tangents.
 #include <CLI/CLI.hpp>
+#include <tbb/task_group.h>
 
+#include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -172,12 +175,35 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
     b.convention = o->convention == "directx" ? NormalConvention::directx : NormalConvention::opengl;
     const ProgressCallback progress = progress_bar(g);
 
+    // The two meshes are read at the same time (a 2M-triangle high takes most of a second alone);
+    // errors and warnings come out in the order of a serial read: the high's first.
+    using Clock = std::chrono::steady_clock;
+    const auto t_read = Clock::now();
     io::ReadReport rh, rl;
-    const Mesh high = io::read_mesh(o->high, &rh);
+    Mesh high, low;
+    std::exception_ptr high_error, low_error;
+    {
+      tbb::task_group reads;
+      reads.run([&] {
+        try {
+          high = io::read_mesh(o->high, &rh);
+        } catch (...) {
+          high_error = std::current_exception();
+        }
+      });
+      try {
+        low = io::read_mesh(o->low, &rl);
+      } catch (...) {
+        low_error = std::current_exception();
+      }
+      reads.wait();
+    }
+    if (high_error) std::rethrow_exception(high_error);
     for (const std::string& w : rh.warnings) print_warning(w);
     if (high.triangles.empty()) throw Error(o->high, "mesh has no triangles");
-    Mesh low = io::read_mesh(o->low, &rl);
+    if (low_error) std::rethrow_exception(low_error);
     for (const std::string& w : rl.warnings) print_warning(w);
+    const double seconds_read = std::chrono::duration<double>(Clock::now() - t_read).count();
     if (low.triangles.empty()) throw Error(o->low, "mesh has no triangles");
     bool unwrapped = false;
     if (low.uv.empty()) {
@@ -203,6 +229,7 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
 
     const BakeReport r = bake(high, low, b, progress);
     for (const std::string& w : r.warnings) print_warning(o->low + ": " + w);
+    const auto t_write = Clock::now();
 
     // Encode everything before writing anything, so a failure leaves no partial output.
     std::vector<std::pair<std::string, std::vector<uint8_t>>> files;
@@ -284,6 +311,8 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
       io::write_image(mask, o->coverage);
     }
 
+    const double seconds_write = std::chrono::duration<double>(Clock::now() - t_write).count();
+
     nlohmann::ordered_json j;
     j["high"] = o->high;
     j["low"] = o->low;
@@ -305,7 +334,9 @@ Run add_bake(CLI::App& app, const GlobalOptions& g) {
     j["maps"] = jmaps;
     j["warnings"] = r.warnings;
     j["seconds"] = {{"setup", r.seconds_setup}, {"transfer", r.seconds_transfer}, {"gutters", r.seconds_dilate},
-                    {"total", r.seconds_setup + r.seconds_transfer + r.seconds_dilate}};
+                    {"total", r.seconds_setup + r.seconds_transfer + r.seconds_dilate},
+                    // outside the bake stage: reading both meshes; encoding and writing every file
+                    {"read_meshes", seconds_read}, {"write_files", seconds_write}};
     if (!o->report.empty()) {
       const std::string text = j.dump(1) + "\n";
       write_file_atomic(o->report, text.data(), text.size());

@@ -231,7 +231,15 @@ BakeReport bake(const Mesh& high, Mesh& low, const BakeOptions& o, const Progres
   if (has(BakeMap::color) && high.materials.empty() && high.colors.empty())
     report.warnings.push_back("the high-poly mesh has no texture, vertex colours or material: the colour map is white");
 
-  const RayCaster scene(high);
+  // The faster BVH build when the high gets few rays per triangle (measured on a 2M-triangle high
+  // baked at 2048^2: build 1.07 -> 0.33 s CPU, rays 1.58 -> 1.86 s; on a 69k one at 1024^2 or
+  // 2048^2 the SAH build is the faster whole). Expected rays: ~2 per texel sample, plus the
+  // occlusion / thickness rays.
+  const double texel_samples = double(o.width) * double(o.height) * double(o.samples);
+  const double expected_rays =
+      texel_samples * (2.0 + (has(BakeMap::ao) ? o.ao_rays : 0) + (has(BakeMap::thickness) ? o.ao_rays : 0));
+  const RayCaster scene(high, 5.0 * double(high.triangles.size()) > expected_rays ? RayCaster::Build::fast
+                                                                                  : RayCaster::Build::medium);
   report.seconds_setup = seconds_since(t_setup);
   const auto t_transfer = Clock::now();
 

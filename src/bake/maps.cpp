@@ -1,5 +1,8 @@
 // Bake map post-processing: gutter dilation, conversion to file pixel types, texture lookups and
 // the curvature field used by the curvature map.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -18,19 +21,21 @@ Image encode_baked_map(const BakedMap& map, PixelType type) {
   const bool ranged = map.map == BakeMap::height || map.map == BakeMap::position || map.map == BakeMap::thickness;
   const float lo = map.value_min, span = map.value_max - map.value_min;
   Image out = make_image(src.width, src.height, src.channels, type, color ? ColorSpace::srgb : ColorSpace::linear);
-  const size_t n = size_t(src.width) * src.height * src.channels;
-  const float* v = src.row<float>(0);
+  const size_t row = size_t(src.width) * src.channels;
   const float scale = type == PixelType::u8 ? 255.f : 65535.f;
-  for (size_t i = 0; i < n; ++i) {
-    float x = v[i];
-    if (ranged) x = span > 0.f ? (x - lo) / span : 0.5f;
-    if (color) x = linear_to_srgb(std::clamp(x, 0.f, 1.f));
-    const float q = std::round(std::clamp(x, 0.f, 1.f) * scale);
-    if (type == PixelType::u8)
-      out.data[i] = uint8_t(q);
-    else
-      reinterpret_cast<uint16_t*>(out.data.data())[i] = uint16_t(q);
-  }
+  // Rows in parallel (a 2048^2 RGB map is 12.6M values: the whole-process time counts it).
+  tbb::parallel_for(tbb::blocked_range<int>(0, src.height, 64), [&](const tbb::blocked_range<int>& ys) {
+    for (size_t i = size_t(ys.begin()) * row, end = size_t(ys.end()) * row; i < end; ++i) {
+      float x = src.row<float>(0)[i];
+      if (ranged) x = span > 0.f ? (x - lo) / span : 0.5f;
+      if (color) x = linear_to_srgb(std::clamp(x, 0.f, 1.f));
+      const float q = std::round(std::clamp(x, 0.f, 1.f) * scale);
+      if (type == PixelType::u8)
+        out.data[i] = uint8_t(q);
+      else
+        reinterpret_cast<uint16_t*>(out.data.data())[i] = uint16_t(q);
+    }
+  });
   return out;
 }
 

@@ -1,5 +1,8 @@
 #include "core/tangents.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cfloat>
@@ -140,39 +143,52 @@ void compute_normals(Mesh& mesh) {
   std::vector<Vec3d> sum(nv, Vec3d{0, 0, 0});
   std::vector<uint32_t> first_face(nv, kNone);  // first valid face around each position
   std::vector<Vec3d> face_normal(nf);
+  std::vector<std::array<double, 3>> angles(nf);
   std::vector<uint8_t> valid(nf, 0);
+  // Faces in parallel (unit normal and corner angles: the costly part on a 2M-triangle scan),
+  // then the sums in face order, so the result is the same bits as one serial pass.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nf, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t f = r.begin(); f < r.end(); ++f) {
+      const Tri& t = mesh.triangles[f];
+      const Vec3d p[3] = {to_double(mesh.positions[t[0]]), to_double(mesh.positions[t[1]]),
+                          to_double(mesh.positions[t[2]])};
+      const Vec3d c = cross(p[1] - p[0], p[2] - p[0]);
+      const double len = length(c);
+      if (!(len > 0) || !std::isfinite(len)) continue;
+      face_normal[f] = c * (1.0 / len);
+      valid[f] = 1;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
+        // atan2(|a x b|, a.b) is accurate at any angle, unlike acos of a normalized dot.
+        angles[f][size_t(k)] = std::atan2(length(cross(a, b)), dot(a, b));
+      }
+    }
+  });
   uint32_t first_valid = kNone;
   for (size_t f = 0; f < nf; ++f) {
+    if (!valid[f]) continue;
     const Tri& t = mesh.triangles[f];
-    const Vec3d p[3] = {to_double(mesh.positions[t[0]]), to_double(mesh.positions[t[1]]),
-                        to_double(mesh.positions[t[2]])};
-    const Vec3d c = cross(p[1] - p[0], p[2] - p[0]);
-    const double len = length(c);
-    if (!(len > 0) || !std::isfinite(len)) continue;
-    const Vec3d n = c * (1.0 / len);
-    face_normal[f] = n;
-    valid[f] = 1;
+    const Vec3d n = face_normal[f];
     if (first_valid == kNone) first_valid = static_cast<uint32_t>(f);
     for (int k = 0; k < 3; ++k) {
-      const Vec3d a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
-      // atan2(|a x b|, a.b) is accurate at any angle, unlike acos of a normalized dot.
-      const double angle = std::atan2(length(cross(a, b)), dot(a, b));
-      sum[t[k]] = sum[t[k]] + n * angle;
+      sum[t[k]] = sum[t[k]] + n * angles[f][size_t(k)];
       if (first_face[t[k]] == kNone) first_face[t[k]] = static_cast<uint32_t>(f);
     }
   }
   const Vec3d fallback = first_valid == kNone ? Vec3d{0, 0, 1} : face_normal[first_valid];
   std::vector<Vec3f> values(nv);
-  for (size_t v = 0; v < nv; ++v) {
-    const double len = length(sum[v]);
-    Vec3d n;
-    if (len > 1e-12 && std::isfinite(len)) {
-      n = sum[v] * (1.0 / len);
-    } else {
-      n = first_face[v] == kNone ? fallback : face_normal[first_face[v]];
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 8192), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t v = r.begin(); v < r.end(); ++v) {
+      const double len = length(sum[v]);
+      Vec3d n;
+      if (len > 1e-12 && std::isfinite(len)) {
+        n = sum[v] * (1.0 / len);
+      } else {
+        n = first_face[v] == kNone ? fallback : face_normal[first_face[v]];
+      }
+      values[v] = {static_cast<float>(n.x), static_cast<float>(n.y), static_cast<float>(n.z)};
     }
-    values[v] = {static_cast<float>(n.x), static_cast<float>(n.y), static_cast<float>(n.z)};
-  }
+  });
   mesh.normal.values = std::move(values);
   mesh.normal.index = mesh.triangles;
 }

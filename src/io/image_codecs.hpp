@@ -17,7 +17,9 @@
 namespace texforge::io::detail {
 
 Image decode_png(const std::vector<uint8_t>& bytes, const std::string& name);
-std::vector<uint8_t> encode_png(const Image& img);  // u8/u16; grey+alpha written as RGBA
+// u8/u16; grey+alpha written as RGBA. Rows are filtered and deflated in parallel strips of about
+// `strip_bytes` (image_png_write.cpp; tests pass small strips to get many).
+std::vector<uint8_t> encode_png(const Image& img, size_t strip_bytes = size_t(256) << 10);
 
 Image decode_jpeg(const std::vector<uint8_t>& bytes, const std::string& name);
 std::vector<uint8_t> encode_jpeg(const Image& img, int quality);  // u8; alpha dropped

@@ -1,4 +1,4 @@
-// PNG through libpng's classic API (8/16-bit; palette, low-bit grey and tRNS expanded; interlace
+// PNG reading through libpng's classic API (writing: image_png_write.cpp) (8/16-bit; palette, low-bit grey and tRNS expanded; interlace
 // handled). libpng reports errors by longjmp: each step that can fail runs in its own small
 // function holding only plain pointers, so the jump never skips a C++ destructor; the structs
 // are owned by a guard in the caller. Warnings (iCCP profile complaints and the like) and benign
@@ -63,43 +63,6 @@ bool read_pixels(png_structp png, png_bytepp rows) {
   return true;
 }
 
-struct Sink {
-  std::vector<uint8_t> bytes;
-  char message[160];
-};
-
-void write_bytes(png_structp png, png_bytep in, size_t n) {
-  auto* s = static_cast<Sink*>(png_get_io_ptr(png));
-  s->bytes.insert(s->bytes.end(), in, in + n);
-}
-void flush(png_structp) {}
-void on_write_error(png_structp png, png_const_charp msg) {
-  if (auto* s = static_cast<Sink*>(png_get_error_ptr(png))) std::snprintf(s->message, sizeof s->message, "%s", msg);
-  png_longjmp(png, 1);
-}
-
-struct WriteGuard {
-  png_structp png = nullptr;
-  png_infop info = nullptr;
-  ~WriteGuard() { png_destroy_write_struct(&png, info ? &info : nullptr); }
-};
-
-bool write_all(png_structp png, png_infop info, const Layout& l, png_bytepp rows) {
-  if (setjmp(png_jmpbuf(png))) return false;
-  static const int types[] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA};
-  png_set_IHDR(png, info, l.width, l.height, l.bit_depth, types[l.channels], PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  // OpenCV's settings, which texforge used before: zlib level 6 with run-length matching (fast,
-  // and close to the default strategy's size on rendered maps).
-  png_set_compression_level(png, 6);
-  png_set_compression_strategy(png, 3 /* Z_RLE */);
-  png_write_info(png, info);
-  if (l.bit_depth == 16) png_set_swap(png);
-  png_write_image(png, rows);
-  png_write_end(png, nullptr);
-  return true;
-}
-
 }  // namespace
 
 Image decode_png(const std::vector<uint8_t>& bytes, const std::string& name) {
@@ -118,25 +81,6 @@ Image decode_png(const std::vector<uint8_t>& bytes, const std::string& name) {
   for (uint32_t y = 0; y < l.height; ++y) rows[y] = img.row<uint8_t>(int(y));
   if (!read_pixels(g.png, rows.data())) throw Error(name, std::string("cannot decode image: ") + src.message);
   return img;
-}
-
-std::vector<uint8_t> encode_png(const Image& img) {
-  const int ch = stored_channels(img.channels, true);
-  Sink sink{{}, "error"};
-  WriteGuard g;
-  g.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, on_write_error, on_warning);
-  if (!g.png || !(g.info = png_create_info_struct(g.png))) throw Error("cannot encode PNG: out of memory");
-  png_set_write_fn(g.png, &sink, write_bytes, flush);
-  const size_t row = size_t(img.width) * size_t(ch) * bytes_per_channel(img.type);
-  std::vector<uint8_t> pixels(row * size_t(img.height));
-  std::vector<png_bytep> rows(size_t(img.height));
-  for (int y = 0; y < img.height; ++y) {
-    rows[size_t(y)] = pixels.data() + row * size_t(y);
-    convert_row(img, y, ch, rows[size_t(y)]);
-  }
-  const Layout l{uint32_t(img.width), uint32_t(img.height), ch, img.type == PixelType::u16 ? 16 : 8};
-  if (!write_all(g.png, g.info, l, rows.data())) throw Error(std::string("cannot encode PNG: ") + sink.message);
-  return std::move(sink.bytes);
 }
 
 }  // namespace texforge::io::detail

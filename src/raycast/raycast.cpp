@@ -60,15 +60,17 @@ RayCaster::Hit hit_of(const RTCRayHit& rh) {
 
 }  // namespace
 
-RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+RayCaster::RayCaster(const Mesh& mesh, Build build) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.device = rtcNewDevice("verbose=0");
   if (!m.device) throw Error("cannot create the Embree device");
   rtcSetDeviceErrorFunction(m.device, &Impl::on_error, &m);
   m.scene = rtcNewScene(m.device);
   rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_MEDIUM);
+  const RTCBuildQuality quality = build == Build::fast ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM;
+  rtcSetSceneBuildQuality(m.scene, quality);
   RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetGeometryBuildQuality(geom, quality);  // the scene's quality alone does not reach the triangles' BVH
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                         3 * sizeof(float), mesh.positions.size()));
   auto* t = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,

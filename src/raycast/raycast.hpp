@@ -14,7 +14,12 @@ class RayCaster {
  public:
   // Builds the BVH over mesh.positions / mesh.triangles (copied). Throws texforge::Error if
   // Embree fails (e.g. out of memory).
-  explicit RayCaster(const Mesh& mesh);
+  // BVH build quality: `medium` (SAH, Embree's default) traces fastest; `fast` (Morton codes)
+  // builds ~3x faster and traces a little slower, which pays when a mesh gets few rays per
+  // triangle (a one-shot bake of a multi-million-triangle scan). Hits are the same either way up
+  // to ties between triangles at equal distance.
+  enum class Build : uint8_t { medium, fast };
+  explicit RayCaster(const Mesh& mesh, Build build = Build::medium);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
   RayCaster& operator=(const RayCaster&) = delete;
@@ -33,7 +38,9 @@ class RayCaster {
 
   // The first hit along the ray, or an invalid Hit.
   Hit intersect(Vec3f org, Vec3f dir, float tfar) const;
-  // n rays at once (one Embree stream call): hits[i] for rays[i].
+  // n rays at once (one Embree stream call): hits[i] for rays[i]. (Embree's coherent-stream flag
+  // traces a bake 27% faster but, measured on a sphere baked onto a sphere, misses hits that the
+  // robust single-ray traversal finds: it stays off.)
   void intersect(const Ray* rays, Hit* hits, size_t n) const;
   // Whether anything lies on the ray.
   bool occluded(Vec3f org, Vec3f dir, float tfar) const;
