@@ -52,7 +52,10 @@ std::vector<uint8_t> inflate_idat(const std::vector<uint8_t>& png) {
   EXPECT_TRUE(end);
   EXPECT_EQ(at, png.size());
   EXPECT_EQ((z[0] * 256 + z[1]) % 31, 0);  // a valid zlib header
-  std::vector<uint8_t> raw(64 << 20);
+  // Scanline bytes from IHDR (+1 so that a longer stream shows as a size mismatch, not a clip).
+  const uint32_t w = be32(&png[16]), h = be32(&png[20]);
+  const size_t ch = png[25] == 0 ? 1 : png[25] == 4 ? 2 : png[25] == 2 ? 3 : 4;
+  std::vector<uint8_t> raw(size_t(h) * (1 + size_t(w) * ch * (png[24] / 8)) + 1);
   uLongf len = uLongf(raw.size());
   EXPECT_EQ(uncompress(raw.data(), &len, z.data(), uLong(z.size())), Z_OK);
   raw.resize(len);
