@@ -2,12 +2,13 @@
 // deflated in parallel (TBB), each strip a raw deflate stream ended by a sync flush (an empty
 // stored block, byte-aligned) so that the strips concatenate into one valid zlib stream; the
 // stream's Adler-32 is the strips' combined with adler32_combine (the technique of pigz). Every
-// row is Paeth-filtered: on baked maps that is as small as libpng's per-row choice among the five
-// filters (bunny normal map 2048^2: 2,131,293 bytes against 2,130,684; its coverage mask 57,732
-// against 59,540; Up alone 2,468,936) at a fraction of the cost. Compression: zlib with Z_RLE (what libpng was set to:
-// run-length matching, fast and close to the default strategy's size on rendered maps); the
-// level does not change Z_RLE's output, so none is chosen here. A 2048^2 RGB map takes ~1/3 of
-// libpng's single-threaded time on one core, and splits across every core.
+// row is Paeth-filtered: on baked maps that is as small as choosing per row among the five filters
+// by the smallest sum of absolute bytes (libpng's heuristic; bunny normal map 2048^2: 2,131,293
+// bytes against 2,130,684, and 2,132,715 from libpng itself; its coverage mask 57,732 against
+// 59,540; Up alone 2,468,936) at a fraction of the cost. Compression: zlib with Z_RLE at level 6,
+// libpng's settings before (with Z_RLE the level only has to be non-zero: zlib's run-length
+// matcher ignores it). perf on a whole bunny 2048 bake: libpng's filters 7.7% + zlib 6.6% of the
+// process on one thread became Paeth 0.4% + zlib 3.9% on every core.
 #include <tbb/parallel_for.h>
 #include <zlib.h>
 
