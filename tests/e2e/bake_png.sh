@@ -3,7 +3,7 @@
 # independent decoder: Python's zlib + tests/e2e/pngio.py. A 320^2 bake (two strips per map):
 # every chunk CRC, the zlib stream (its Adler-32 is checked by zlib), the scanline count, the
 # coverage mask's 255-texels against the report's covered_texels, and the 8-bit normal map
-# against the 16-bit one of the same bake (within one 8-bit step).
+# against the 16-bit one of the same bake (within one 8-bit step); the report's read/write seconds.
 set -u
 : "${TEXFORGE:?}" "${TEXFORGE_SOURCE_DIR:?}"
 src="$TEXFORGE_SOURCE_DIR"
@@ -51,6 +51,9 @@ structure(f"{tmp}/m8/normal.png", 8, 3)
 structure(f"{tmp}/m16/normal.png", 16, 3)
 structure(f"{tmp}/cov.png", 8, 1)
 r = json.load(open(f"{tmp}/r.json"))
+sec = r["seconds"]
+check(all(isinstance(sec.get(k), (int, float)) and sec[k] >= 0 for k in ("read_meshes", "write_files", "total")),
+      f"report seconds {sec}")
 w, h, depth, ch, rows = pngio.read_png(f"{tmp}/cov.png")
 values = set(v for row in rows for v in row)
 covered = sum(row.count(255) for row in rows)
