@@ -110,6 +110,10 @@ void add_unwrap_options(CLI::App& app, const std::shared_ptr<UnwrapCommandOption
   app.add_option("--max-stretch", o->u.charts.max_stretch, "Split charts whose L2 stretch exceeds this")
       ->check(CLI::Range(1.0, 1e9))
       ->capture_default_str();
+  app.add_option("--max-chart-aspect", o->u.charts.max_chart_aspect,
+                 "When the charts fill less than half of the atlas, cut charts longer than this (long / short side) "
+                 "across and pack again (0 = never)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--max-angle-rms", o->u.charts.max_angle_rms_deg,
                  "Split charts whose angle distortion RMS exceeds this (degrees; 0 = no limit)")
       ->check(CLI::NonNegativeNumber)
@@ -199,6 +203,9 @@ nlohmann::ordered_json unwrap_mesh(Mesh& mesh, UnwrapCommandOptions& o, bool che
   j["split_charts"] = ur.split_charts;
   j["repaired_charts"] = ur.repaired_charts;
   j["cut_charts"] = ur.cut_charts;
+  j["aspect_cuts"] = ur.aspect_cuts;
+  j["max_chart_aspect"] = ur.max_chart_aspect;
+  j["fill"] = ur.fill;
   nlohmann::ordered_json times = nlohmann::ordered_json::object();
   double total = 0;
   for (const StageTime& t : ur.times) times[t.stage] = t.seconds, total += t.seconds;

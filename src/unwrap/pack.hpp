@@ -25,7 +25,25 @@ struct PackResult {
   uint32_t atlases = 0;
   double texel_density = 0;              // texels per mesh unit
   std::vector<uint32_t> chart_atlas;     // per chart
+  double fill = 0;                       // chart area at the texel density / atlas area (all atlases)
+  double max_aspect = 1;                 // the longest chart's MinRect::aspect()
 };
+
+// Minimum-area bounding rectangle of a point set (via its convex hull): rotating the points by
+// `angle` aligns it with the axes; `along` is its extent along its first edge, `across` the other.
+struct MinRect {
+  double angle = 0, along = 0, across = 0;
+  double aspect() const;  // long side / short side (1 when degenerate)
+};
+MinRect min_area_rect(const std::vector<Vec2d>& pts);
+
+// Pieces of a flattened chart (local UVs and triangles) whose minimum-area rectangle is longer
+// than `max_aspect` : 1: cuts across the long axis into pieces of aspect about max_aspect / 2,
+// each cut placed where it crosses the shortest inner edges near its even position; the label per
+// local face (connected parts of every slab, numbered 0 .. *pieces - 1). All zero (one piece)
+// when the chart is not that long.
+std::vector<uint32_t> cut_long_chart(const std::vector<Vec2d>& uv, const std::vector<Tri>& tris, double max_aspect,
+                                     uint32_t* pieces);
 
 // Packs all charts. Throws texforge::Error when the charts do not fit in options.max_atlases
 // atlases at options.texel_density (when that is set).

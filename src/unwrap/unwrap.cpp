@@ -227,6 +227,42 @@ uint32_t merge_charts(const Context& cx, std::vector<Flat>& charts, uint32_t rou
   return merged_total;
 }
 
+// Below this share of the atlas covered by charts, long charts are cut and packed again.
+constexpr double kLowFill = 0.5;
+
+// The charts with every chart longer than max_aspect : 1 cut in pieces (unwrap_impl::cut_long_chart).
+// Pieces keep their parent's UVs, so they stay injective with the same distortion; only seams are
+// added.
+std::vector<Flat> cut_long_charts(const std::vector<Flat>& charts, double max_aspect) {
+  std::vector<Flat> out;
+  for (const Flat& f : charts) {
+    uint32_t n = 1;
+    const std::vector<uint32_t> label =
+        f.triangles.size() < 2 ? std::vector<uint32_t>() : cut_long_chart(f.uv, f.triangles, max_aspect, &n);
+    if (n <= 1) {
+      out.push_back(f);
+      continue;
+    }
+    std::vector<Flat> piece(n);
+    std::vector<std::vector<uint32_t>> local(n, std::vector<uint32_t>(f.uv.size(), kNone));
+    for (size_t i = 0; i < f.faces.size(); ++i) {
+      Flat& p = piece[label[i]];
+      std::vector<uint32_t>& map = local[label[i]];
+      Tri t;
+      for (int k = 0; k < 3; ++k) {
+        uint32_t& v = map[f.triangles[i][k]];
+        if (v == kNone) v = uint32_t(p.uv.size()), p.uv.push_back(f.uv[f.triangles[i][k]]);
+        t[k] = v;
+      }
+      p.faces.push_back(f.faces[i]);
+      p.triangles.push_back(t);
+      p.block = f.block;
+    }
+    for (Flat& p : piece) out.push_back(std::move(p));
+  }
+  return out;
+}
+
 // A degenerate triangle gets its own small right triangle of `size` mesh units, so it has area in
 // UV space and a winding.
 void degenerate_chart(Flat& f, double size) {
@@ -309,12 +345,34 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
     if (f.uv.empty()) degenerate_chart(f, tiny);
   timer.stage(result, "flatten");
 
-  // Pack.
+  // Pack. When the atlas stays mostly empty because of long charts, they are cut across their
+  // long axis (pieces keep their UVs) and packed again; the fuller packing is kept.
   report(progress, "pack", 0);
-  std::vector<PackChart> pack;
-  pack.reserve(charts.size());
-  for (Flat& f : charts) pack.push_back({&f.uv, &f.triangles, f.block});
-  const PackResult packed = pack_charts(pack, options.pack, options.charts.source != ChartOptions::Source::automatic);
+  const bool by_block = options.charts.source != ChartOptions::Source::automatic;
+  auto pack_all = [&](std::vector<Flat>& list) {
+    std::vector<PackChart> pack;
+    pack.reserve(list.size());
+    for (Flat& f : list) pack.push_back({&f.uv, &f.triangles, f.block});
+    return pack_charts(pack, options.pack, by_block);
+  };
+  std::vector<std::vector<Vec2d>> flat_uv;  // the charts' own UVs, kept for a second packing
+  if (options.charts.max_chart_aspect > 0 && options.pack.texel_density <= 0)
+    for (const Flat& f : charts) flat_uv.push_back(f.uv);
+  PackResult packed = pack_all(charts);
+  if (!flat_uv.empty() && packed.fill < kLowFill && packed.max_aspect > options.charts.max_chart_aspect) {
+    for (size_t c = 0; c < charts.size(); ++c) std::swap(charts[c].uv, flat_uv[c]);  // flat_uv: the packed UVs
+    std::vector<Flat> cut = cut_long_charts(charts, options.charts.max_chart_aspect);
+    PackResult again = pack_all(cut);
+    if (again.fill > packed.fill) {
+      result.aspect_cuts = uint32_t(cut.size() - charts.size());
+      charts = std::move(cut);
+      packed = std::move(again);
+    } else {
+      for (size_t c = 0; c < charts.size(); ++c) std::swap(charts[c].uv, flat_uv[c]);
+    }
+  }
+  result.max_chart_aspect = packed.max_aspect;
+  result.fill = packed.fill;
   timer.stage(result, "pack");
 
   // Write the atlas into the mesh: one UV value per chart-local vertex.

@@ -68,6 +68,10 @@ struct ChartOptions {
   // density stays even across a chart (a conformal map of a body with legs shrinks the legs
   // many times over); 0 = no stretch limit.
   double segment_max_stretch = 1.25;
+  // When the packed charts cover less than half of the atlas, charts longer than this (long side
+  // / short side of their minimum-area rectangle) are cut across their long axis and packed
+  // again; the fuller packing is kept. 0 = never cut.
+  double max_chart_aspect = 4.0;
 };
 
 struct FlattenOptions {
@@ -146,6 +150,9 @@ struct UnwrapReport {
   uint32_t split_charts = 0;          // charts split because flattening was invalid or stretched
   uint32_t repaired_charts = 0;       // charts re-flattened by the fallback method
   uint32_t cut_charts = 0;            // segments mode: charts opened into a disk by cut paths
+  uint32_t aspect_cuts = 0;           // charts added by cutting long charts (ChartOptions::max_chart_aspect)
+  double max_chart_aspect = 1;        // the longest chart's long side / short side, after cuts
+  double fill = 0;                    // chart area at the texel density / atlas area
   std::vector<uint32_t> chart_atlas;  // per chart: which atlas it is in
   std::vector<StageTime> times;
 };
