@@ -4,9 +4,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -18,7 +15,8 @@ namespace texforge::unwrap_impl {
 namespace {
 
 constexpr int kEmpty = std::numeric_limits<int>::max();
-constexpr int kMaskPasses = 8;  // most strip packings on real masks in the single-atlas density search
+constexpr int kMaskPasses = 8;         // most strip packings on real masks in the single-atlas density search
+constexpr size_t kMaskCharts = 2000;  // more charts than this: the Tetris horizon (each mask pass costs ~charts x rows)
 constexpr int kRowStep = 4;     // the mask packer tests rows about 1/kRowStep of a chart's size apart
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
@@ -143,27 +141,34 @@ std::vector<uint32_t> cut_long_chart(const std::vector<Vec2d>& uv, const std::ve
   }
   // Inner edges (two faces sharing both local vertices) and the seam each would add when a cut
   // at position T separates their faces: an edge is cut for T between its faces' positions.
-  std::map<std::pair<uint32_t, uint32_t>, uint32_t> half;
   constexpr int kBins = 256;
   std::vector<double> cost(kBins + 1, 0.0);
   const double span = t1 - t0;
   auto bin = [&](double v) { return std::clamp(int((v - t0) / span * kBins), 0, kBins); };
-  std::vector<std::vector<uint32_t>> adj(nf);
+  struct Edge {
+    uint32_t lo, hi, face;
+  };
+  std::vector<Edge> edges;  // every face edge by its sorted local vertex pair; pairs are inner edges
+  edges.reserve(3 * nf);
   for (uint32_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
       const uint32_t u = tris[f][k], v = tris[f][(k + 1) % 3];
-      const auto it = half.find({v, u});
-      if (it == half.end()) {
-        half[{u, v}] = f;
-        continue;
-      }
-      const uint32_t g = it->second;
-      adj[f].push_back(g), adj[g].push_back(f);
-      const Vec2d e = uv[u] - uv[v];
-      const double len = std::sqrt(e.x * e.x + e.y * e.y);
-      const int b0 = bin(std::min(t[f], t[g])), b1 = bin(std::max(t[f], t[g]));
-      for (int b = b0; b < b1; ++b) cost[b] += len;
+      edges.push_back({std::min(u, v), std::max(u, v), f});
     }
+  std::sort(edges.begin(), edges.end(),
+            [](const Edge& a, const Edge& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi != b.hi ? a.hi < b.hi : a.face < b.face; });
+  std::vector<std::vector<uint32_t>> adj(nf);
+  for (size_t i = 0; i + 1 < edges.size(); ++i) {
+    const Edge& e = edges[i];
+    if (edges[i + 1].lo != e.lo || edges[i + 1].hi != e.hi) continue;
+    const uint32_t f = e.face, g = edges[i + 1].face;
+    ++i;
+    adj[f].push_back(g), adj[g].push_back(f);
+    const Vec2d d = uv[e.lo] - uv[e.hi];
+    const double len = std::sqrt(d.x * d.x + d.y * d.y);
+    const int b0 = bin(std::min(t[f], t[g])), b1 = bin(std::max(t[f], t[g]));
+    for (int b = b0; b < b1; ++b) cost[b] += len;
+  }
   // k pieces of aspect about max_aspect / 2; each cut at the cheapest bin within a quarter of a
   // piece of its even position.
   const double lo = std::min(rect.along, rect.across), hi = std::max(rect.along, rect.across);
@@ -834,18 +839,15 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
     // The stack height of a strip of width R grows like density^2: a few secant steps on
     // sqrt(height) find the largest density whose strip fits in R rows. Charts are placed by
     // their real masks (bottom-left); blocks (segments mode) by the Tetris horizon.
+    const bool masks = !by_block && n <= kMaskCharts;
     auto strip_at = [&](double d) {
-      return by_block ? pack_at(charts, base_angle, area, o, d, true, true) : pack_masks_at(charts, base_angle, area, o, d);
+      return masks ? pack_masks_at(charts, base_angle, area, o, d) : pack_at(charts, base_angle, area, o, d, true, by_block);
     };
-    const int passes = by_block ? 10 : kMaskPasses;
+    const int passes = masks ? kMaskPasses : 10;
     double s = std::sqrt(0.6 * R * R / total);
     double best_s = 0, fail_s = std::numeric_limits<double>::infinity();
     for (int it = 0; it < passes; ++it) {
-      const auto t0 = std::chrono::steady_clock::now();
       Attempt a = strip_at(s);
-      if (std::getenv("TF_PACK_DEBUG"))
-        fprintf(stderr, "pass %d s %.6g height %d fits %d %.1f ms\n", it, s, a.height, int(a.fits),
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (a.fits) {
         if (s > best_s) best_s = s, best = std::move(a);
       } else {
@@ -855,8 +857,8 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
       const double ratio = a.height > 0 ? std::sqrt(R / a.height) : 2.0;
       double next = s * std::clamp(ratio * 0.998, 0.5, 2.0);
       if (!(next > best_s && next < fail_s))  // outside the bracket: bisect it
-        next = best_s > 0 && std::isfinite(fail_s) ? std::sqrt(best_s * fail_s) : (best_s > 0 ? best_s * 1.03 : s * 0.8);
-      if (best_s > 0 && std::abs(next / best_s - 1) < 0.004) break;
+        next = best_s > 0 && std::isfinite(fail_s) ? std::sqrt(best_s * fail_s) : (best_s > 0 ? best_s * (masks ? 1.03 : 1.05) : s * 0.8);
+      if (best_s > 0 && std::abs(next / best_s - 1) < (masks ? 0.004 : 0.003)) break;
       s = next;
     }
     for (int it = 0; best_s == 0; ++it) {  // still nothing fits: shrink until it does

@@ -1,10 +1,13 @@
 // Atlas packing by the charts' real shapes on a texel grid. Internal to unwrap/.
 //
 // Every chart is rasterized conservatively (a texel is taken when its square touches a triangle)
-// at the common texel density, dilated by the padding, and dropped into the atlas Tetris-style:
-// for every column offset (and rotation) the lowest position above the current horizon, choosing
-// the placement with the lowest top and then the least wasted area below the chart. Two charts'
-// raw masks never share a texel, so their triangles cannot overlap.
+// at the common texel density, dilated by the padding, and placed at 4 rotations (its
+// minimum-area rectangle's orientation and 90-degree steps). One atlas at the largest density
+// that fits (the default): bottom-left on real masks, the lowest row then leftmost column where
+// the dilated mask misses every placed raw mask, so small charts fill the holes and notches of
+// big ones. Several atlases, a fixed density or segment blocks: Tetris-style over a horizon (the
+// lowest top, then the least wasted area below). Two charts' raw masks never share a texel, so
+// their triangles cannot overlap.
 #pragma once
 
 #include <vector>
