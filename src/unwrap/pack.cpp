@@ -17,7 +17,7 @@ namespace {
 constexpr int kEmpty = std::numeric_limits<int>::max();
 constexpr int kMaskPasses = 8;         // most strip packings on real masks in the single-atlas density search
 constexpr size_t kMaskCharts = 2000;  // more charts than this: the Tetris horizon (each mask pass costs ~charts x rows)
-constexpr int kRowStep = 4;     // the mask packer tests rows about 1/kRowStep of a chart's size apart
+constexpr int kRowStep = 8;     // the mask packer tests rows about 1/kRowStep of a chart's size apart
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
 // row above the highest raw texel (what the horizon rises to). kEmpty = no texel in that column.
@@ -853,12 +853,12 @@ PackResult pack_charts(std::vector<PackChart>& charts, const PackOptions& o, boo
       } else {
         fail_s = std::min(fail_s, s);
       }
-      if (best_s > 0 && fail_s < best_s * 1.01) break;
+      if (best_s > 0 && fail_s < best_s * (masks ? 1.004 : 1.01)) break;
       const double ratio = a.height > 0 ? std::sqrt(R / a.height) : 2.0;
       double next = s * std::clamp(ratio * 0.998, 0.5, 2.0);
       if (!(next > best_s && next < fail_s))  // outside the bracket: bisect it
         next = best_s > 0 && std::isfinite(fail_s) ? std::sqrt(best_s * fail_s) : (best_s > 0 ? best_s * (masks ? 1.03 : 1.05) : s * 0.8);
-      if (best_s > 0 && std::abs(next / best_s - 1) < (masks ? 0.004 : 0.003)) break;
+      if (best_s > 0 && std::abs(next / best_s - 1) < (masks ? 0.002 : 0.003)) break;
       s = next;
     }
     for (int it = 0; best_s == 0; ++it) {  // still nothing fits: shrink until it does
