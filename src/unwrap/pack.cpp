@@ -17,7 +17,7 @@ namespace {
 constexpr int kEmpty = std::numeric_limits<int>::max();
 constexpr int kMaskPasses = 8;         // most strip packings on real masks in the single-atlas density search
 constexpr size_t kMaskCharts = 2000;  // more charts than this: the Tetris horizon (each mask pass costs ~charts x rows)
-constexpr int kRowStep = 8;     // the mask packer tests rows about 1/kRowStep of a chart's size apart
+constexpr int kRowStep = 4;     // the mask packer tests rows about 1/kRowStep of a chart's size apart
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
 // row above the highest raw texel (what the horizon rises to). kEmpty = no texel in that column.
