@@ -50,7 +50,8 @@ mkdir -p "$out/in" "$out/out" "$out/log"
 results="$out/results.jsonl"
 : >"$results"
 
-# name|source path|kind (plain, x4 = subdivided 1:4, d4500 = decimated to 4,500 faces)
+# name|source path|kind (plain, x4 = subdivided 1:4, d4500 = decimated to 4,500 faces, blade =
+# bench/blade.py's long thin part)
 cases=()
 if [ $# -gt 0 ]; then
   for f in "$@"; do cases+=("$(basename "${f%.*}")|$f|plain"); done
@@ -64,7 +65,7 @@ else
     "max-planck|$m/max-planck/decimated-max.obj|plain" "camel|$m/camel/camel.off|plain"
     "teapot|$m/teapot/teapot.obj|plain"
     "stanford-bunny 4.5k|$m/bunny/stanford-bunny.obj|d4500" "armadillo 4.5k|$m/armadillo/armadillo.off|d4500"
-    "horse 4.5k|$m/horse/horse.ply|d4500" "ogre 4.5k|$m/ogre/ogre.obj|d4500")
+    "horse 4.5k|$m/horse/horse.ply|d4500" "ogre 4.5k|$m/ogre/ogre.obj|d4500" "blade|bench/blade.py|blade")
 fi
 
 # wall seconds and peak RSS MB from a /usr/bin/time -v report
@@ -93,6 +94,7 @@ for c in "${cases[@]}"; do
     x4) "$tf" convert "$src" -o "$out/in/$slug.base.obj" 2>"$out/log/$slug.prep" &&
       $py bench/subdivide.py "$out/in/$slug.base.obj" "$in" >>"$out/log/$slug.prep" ;;
     d4500) "$dec" "$src" "$in" 4500 >"$out/log/$slug.prep" 2>&1 ;;
+    blade) $py bench/blade.py "$in" >"$out/log/$slug.prep" 2>&1 ;;  # two 10:1 charts
   esac
   [ -s "$in" ] || { echo "unwrap.sh: could not prepare $name ($src)" >&2; continue; }
   tris=$(grep -c '^f ' "$in")
