@@ -111,7 +111,7 @@ void add_unwrap_options(CLI::App& app, const std::shared_ptr<UnwrapCommandOption
       ->check(CLI::Range(1.0, 1e9))
       ->capture_default_str();
   app.add_option("--max-chart-aspect", o->u.charts.max_chart_aspect,
-                 "When the charts fill less than half of the atlas, cut charts longer than this (long / short side) "
+                 "Automatic charts: when they fill less than half of the atlas, cut charts longer than this (long / short side) "
                  "across and pack again (0 = never)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--max-angle-rms", o->u.charts.max_angle_rms_deg,

@@ -356,7 +356,8 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
     return pack_charts(pack, options.pack, by_block);
   };
   std::vector<std::vector<Vec2d>> flat_uv;  // the charts' own UVs, kept for a second packing
-  if (options.charts.max_chart_aspect > 0 && options.pack.texel_density <= 0)
+  // (automatic charts only: segments keep as few charts as possible, seams keep the mesh's seams)
+  if (options.charts.max_chart_aspect > 0 && options.pack.texel_density <= 0 && !by_block)
     for (const Flat& f : charts) flat_uv.push_back(f.uv);
   PackResult packed = pack_all(charts);
   if (!flat_uv.empty() && packed.fill < kLowFill && packed.max_aspect > options.charts.max_chart_aspect) {

@@ -68,9 +68,9 @@ struct ChartOptions {
   // density stays even across a chart (a conformal map of a body with legs shrinks the legs
   // many times over); 0 = no stretch limit.
   double segment_max_stretch = 1.25;
-  // When the packed charts cover less than half of the atlas, charts longer than this (long side
-  // / short side of their minimum-area rectangle) are cut across their long axis and packed
-  // again; the fuller packing is kept. 0 = never cut.
+  // Source::automatic: when the packed charts cover less than half of the atlas, charts longer
+  // than this (long side / short side of their minimum-area rectangle) are cut across their long
+  // axis and packed again; the fuller packing is kept. 0 = never cut.
   double max_chart_aspect = 4.0;
 };
 

@@ -69,6 +69,16 @@ TEST(UnwrapPack, LongBladeIsCutAndFillsHalfTheAtlas) {
   EXPECT_GT(r0.max_chart_aspect, 6.0);
   EXPECT_LT(d0.utilization, 0.4);
   EXPECT_LT(r0.charts, r.charts);
+
+  // Segments mode never cuts (a segment stays in as few charts as possible).
+  Mesh seg = blade();
+  seg.face_segment.assign(seg.triangles.size(), 0);
+  UnwrapOptions so;
+  so.pack.resolution = 512;
+  so.charts.source = ChartOptions::Source::segments;
+  const UnwrapReport rs = unwrap(seg, so);
+  expect_valid(seg, measure_distortion(seg, 1024));
+  EXPECT_EQ(rs.aspect_cuts, 0u);
 }
 
 // Many charts of different sizes (separate squares and strips): the mask packer keeps them apart
