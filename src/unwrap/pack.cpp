@@ -17,6 +17,7 @@ namespace {
 constexpr int kEmpty = std::numeric_limits<int>::max();
 constexpr int kMaskPasses = 8;         // most strip packings on real masks in the single-atlas density search
 constexpr size_t kMaskCharts = 2000;  // more charts than this: the Tetris horizon (each mask pass costs ~charts x rows)
+constexpr size_t kEightCharts = 120;  // up to this many charts, 8 orientations (45-degree steps) instead of 4
 constexpr int kRowStep = 4;     // the mask packer tests rows about 1/kRowStep of a chart's size apart
 
 // A shape on the texel grid: per column, the lowest texel row the dilated mask needs free and the
@@ -676,6 +677,12 @@ Attempt pack_masks_at(const std::vector<PackChart>& charts, const std::vector<do
       items[i].push_back(rasterize_runs(*charts[i].uv, *charts[i].triangles, density,
                                         base_angle[i] + r * std::numbers::pi / 2, pad));
     for (int r = 2; r < rotations; ++r) items[i].push_back(turned_half(items[i][r - 2]));
+    if (rotations == 4 && n <= kEightCharts) {  // few charts: also the 4 diagonal orientations
+      for (int r = 0; r < 2; ++r)
+        items[i].push_back(rasterize_runs(*charts[i].uv, *charts[i].triangles, density,
+                                          base_angle[i] + std::numbers::pi / 4 + r * std::numbers::pi / 2, pad));
+      for (int r = 4; r < 6; ++r) items[i].push_back(turned_half(items[i][r]));
+    }
   });
   std::vector<uint32_t> order(n);
   for (uint32_t i = 0; i < n; ++i) order[i] = i;

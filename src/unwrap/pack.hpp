@@ -2,7 +2,8 @@
 //
 // Every chart is rasterized conservatively (a texel is taken when its square touches a triangle)
 // at the common texel density, dilated by the padding, and placed at 4 rotations (its
-// minimum-area rectangle's orientation and 90-degree steps). One atlas at the largest density
+// minimum-area rectangle's orientation and 90-degree steps; 45-degree steps up to 120 charts in
+// the mask packer). One atlas at the largest density
 // that fits (the default): bottom-left on real masks, the lowest row then leftmost column where
 // the dilated mask misses every placed raw mask, so small charts fill the holes and notches of
 // big ones. Several atlases, a fixed density or segment blocks: Tetris-style over a horizon (the
