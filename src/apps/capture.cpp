@@ -22,7 +22,7 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     bool web = false;  // --web (apps/optimize.cpp)
     std::string cameras, images, masks, output, report, masks_out;
     std::string fill_holes = "auto", segment = "basic", background_images;
-    bool no_shadows = false;
+    bool no_shadows = false, no_consistency = false, no_chroma = false;
     std::string refine = "none";
     CaptureOptions c;
     int faces = 4500;
@@ -70,6 +70,10 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
   app.add_option("--background-images", o->background_images,
                  "Clean background plates: a folder with a photo of the empty scene per view (same names as the photos), or one image for all");
   app.add_flag("--no-shadow-removal", o->no_shadows, "Keep pixels that look like a shadow on the background (darker, same chromaticity, smooth)");
+  app.add_flag("--no-chroma", o->no_chroma,
+               "Light backdrop: do not also take pixels whose colour (not brightness) differs from the backdrop's as object");
+  app.add_flag("--no-view-consistency", o->no_consistency,
+               "Keep segmented pixels that the other views' silhouettes carve away (default: background unless strongly object)");
   // Photo-consistency refinement of the hull (carve.cpp).
   app.add_option("--carve", o->refine,
                  "Carve concavities the silhouettes cannot see by photo-consistency: none (the visual hull), fast, quality")
@@ -117,6 +121,8 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
     o->c.silhouette.fill_holes = o->fill_holes == "all" ? HoleFill::all : o->fill_holes == "none" ? HoleFill::none : HoleFill::automatic;
     o->c.silhouette.segmenter = o->segment == "grabcut" ? Segmenter::grabcut : Segmenter::basic;
     o->c.silhouette.shadows = !o->no_shadows;
+    o->c.silhouette.chroma = !o->no_chroma;
+    o->c.view_consistency = !o->no_consistency;
     o->c.keep_silhouette_labels = !o->masks_out.empty();
     if (!o->background_images.empty()) {
       if (fs::is_directory(o->background_images)) {
@@ -185,8 +191,15 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
         e["removed"] = {{"shadow_pixels", s.shadow_pixels},
                         {"shadow_fraction", double(s.shadow_pixels) / px},
                         {"grabcut_pixels", s.grabcut_removed},
-                        {"grabcut_fraction", double(s.grabcut_removed) / px}};
-        e["added"] = {{"grabcut_pixels", s.grabcut_added}, {"grabcut_fraction", double(s.grabcut_added) / px}};
+                        {"grabcut_fraction", double(s.grabcut_removed) / px},
+                        {"inconsistent_pixels", s.inconsistent_pixels},
+                        {"inconsistent_fraction", double(s.inconsistent_pixels) / px}};
+        e["inconsistent_kept"] = {{"pixels", s.inconsistent_kept}, {"fraction", double(s.inconsistent_kept) / px}};
+        e["added"] = {{"grabcut_pixels", s.grabcut_added},
+                      {"grabcut_fraction", double(s.grabcut_added) / px},
+                      {"chroma_pixels", s.chroma_pixels},
+                      {"chroma_fraction", double(s.chroma_pixels) / px}};
+        e["chroma_threshold"] = s.chroma_threshold;
         e["seconds"] = s.seconds;
       }
       sil.push_back(e);

@@ -88,6 +88,8 @@ struct SilhouetteOptions {
   bool shadows = true;
   double shadow_min_ratio = 0.3, shadow_max_ratio = 0.9, shadow_chroma = 0.012, shadow_gradient = 12;
   double shadow_edge = 0.15;           // a shadow region's largest mean relative step to the background next to it
+  bool chroma = true;                  // light background, no plate: also object where the colour (not the brightness) differs
+  int chroma_threshold_min = 4;        // on 64 x the colour difference / luminance
   Segmenter segmenter = Segmenter::basic;
   int grabcut_iterations = 3;
   int grabcut_size = 320;
@@ -100,7 +102,7 @@ enum SilhouetteLabel : uint8_t {
   kLabelHoleKept = 2,         // enclosed background kept as background (a through-hole)
   kLabelShadow = 3,           // removed as a shadow
   kLabelGrabcutRemoved = 4,   // in the automatic mask, removed by GrabCut
-  kLabelReserved = 5,         // (not produced yet: multi-view consistency, issue 13 item 4)
+  kLabelInconsistent = 5,     // removed by the multi-view consistency: the other views' hull is empty there
   kLabelGrabcutAdded = 6,     // added by GrabCut (object)
 };
 
@@ -118,6 +120,11 @@ struct SilhouetteReport {
   uint64_t hole_pixels_kept = 0, hole_pixels_filled = 0;
   uint64_t shadow_pixels = 0;          // removed as shadow (and not object in the end)
   uint64_t grabcut_removed = 0, grabcut_added = 0;
+  // Multi-view consistency (apply_view_consistency): silhouette pixels the other views' hull
+  // leaves empty, removed / kept because strongly object.
+  uint64_t inconsistent_pixels = 0, inconsistent_kept = 0;
+  int chroma_threshold = -1;           // the chromaticity feature's threshold (-1 when not used)
+  uint64_t chroma_pixels = 0;          // object by chromaticity only (before shadows and morphology)
   double seconds = 0;
 };
 
@@ -125,11 +132,28 @@ struct SilhouetteReport {
 // clean background photo of the same size (8-bit, 1-4 channels). `labels`: optional, receives a
 // SilhouetteLabel per pixel. Throws texforge::Error for an empty or non-8-bit photo, or a plate of
 // another size.
+// `strong`: optional, receives 255 where the pixel is strongly object (light background: its
+// colour differs from the backdrop's by 2 x the chromaticity threshold, or it is brighter than the
+// nearest backdrop colour by 2 x the threshold; dark background: luminance above 2 x the
+// threshold; plate: 3 x), 0 elsewhere.
 Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = {}, SilhouetteReport* report = nullptr,
-                         const Image* plate = nullptr, Image* labels = nullptr);
+                         const Image* plate = nullptr, Image* labels = nullptr, Image* strong = nullptr);
+
+// Multi-view consistency of one segmented view (issue 13). `projection`: the visual hull of all
+// views rasterized into this view (mesh_mask, capture/checks.hpp); inside this view's silhouette
+// it is the hull of the other views' silhouettes seen from here, since this view's own cone
+// contains everything it covers. A silhouette pixel farther than `margin` pixels from the
+// projection is one the other views say is empty: background (labels: kLabelInconsistent),
+// unless `strong` (may be empty) marks it strongly object: then kept, and counted as
+// inconsistent_kept (a view that sees clearly object where others carve: a sign that another
+// view lost part of the object). The hull itself does not change (it is already inside the
+// projection); the mask does, and so the texture's masks and what --save-masks shows.
+void apply_view_consistency(Image& mask, Image* labels, const Image& projection, const Image& strong, int margin,
+                            SilhouetteReport& report);
 
 // A colour-coded picture of the labels over the dimmed photo: object its own colour, kept holes
-// blue, shadow yellow, removed by GrabCut magenta, added by GrabCut green, background dark grey.
+// blue, shadow yellow, removed by GrabCut magenta, removed by the multi-view consistency red,
+// added by GrabCut green, background dark grey.
 Image silhouette_debug_image(const Image& photo, const Image& labels);
 
 // The mask grown by a disk of `radius` pixels (a conservative silhouette); radius <= 0 copies it.

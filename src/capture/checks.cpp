@@ -285,47 +285,58 @@ std::vector<size_t> views_leaving_frame(const std::vector<CaptureFinding>& findi
   return v;
 }
 
+Image mesh_mask(const Mesh& mesh, const Camera& cam) {
+  const int W = cam.width, H = cam.height;
+  Image out = make_image(std::max(0, W), std::max(0, H), 1, PixelType::u8, ColorSpace::linear);
+  if (W <= 0 || H <= 0) return out;
+  std::vector<Vec2d> px(mesh.positions.size());
+  std::vector<uint8_t> ok(mesh.positions.size());
+  for (size_t v = 0; v < px.size(); ++v) {
+    const auto p = project(cam, to_double(mesh.positions[v]));
+    ok[v] = p.has_value();
+    if (p) px[v] = *p;
+  }
+  for (const Tri& t : mesh.triangles) {
+    if (!ok[t[0]] || !ok[t[1]] || !ok[t[2]]) continue;
+    const Vec2d a = px[t[0]], b = px[t[1]], c = px[t[2]];
+    const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+    if (area == 0) continue;
+    if (!std::isfinite(area)) continue;
+    const double sg = area > 0 ? 1 : -1;
+    // Pixel range, clamped in floating point first (a corner near the camera plane projects far away).
+    const auto lo = [](double v, int n) { return int(std::floor(std::clamp(v - 0.5, -1.0, double(n)))); };
+    const auto hi = [](double v, int n) { return int(std::ceil(std::clamp(v - 0.5, -1.0, double(n)))); };
+    const int x0 = std::max(0, lo(std::min({a.x, b.x, c.x}), W)), x1 = std::min(W - 1, hi(std::max({a.x, b.x, c.x}), W));
+    const int y0 = std::max(0, lo(std::min({a.y, b.y, c.y}), H)), y1 = std::min(H - 1, hi(std::max({a.y, b.y, c.y}), H));
+    for (int y = y0; y <= y1; ++y) {
+      uint8_t* row = out.row<uint8_t>(y);
+      for (int x = x0; x <= x1; ++x) {
+        const double qx = x + 0.5, qy = y + 0.5;  // pixel centre
+        const double e0 = sg * ((b.x - a.x) * (qy - a.y) - (b.y - a.y) * (qx - a.x));
+        const double e1 = sg * ((c.x - b.x) * (qy - b.y) - (c.y - b.y) * (qx - b.x));
+        const double e2 = sg * ((a.x - c.x) * (qy - c.y) - (a.y - c.y) * (qx - c.x));
+        if (e0 >= 0 && e1 >= 0 && e2 >= 0) row[x] = 255;
+      }
+    }
+  }
+  return out;
+}
+
 std::vector<double> hull_coverage(const Mesh& hull, const std::vector<SilhouetteView>& views) {
   std::vector<double> out(views.size(), 1.0);
   tbb::parallel_for(size_t(0), views.size(), [&](size_t i) {
-    const Camera& cam = views[i].camera;
     const Image& mask = views[i].mask;
     const int W = mask.width, H = mask.height;
     if (W <= 0 || H <= 0) return;
-    std::vector<Vec2d> px(hull.positions.size());
-    std::vector<uint8_t> ok(hull.positions.size());
-    for (size_t v = 0; v < px.size(); ++v) {
-      const auto p = project(cam, to_double(hull.positions[v]));
-      ok[v] = p.has_value();
-      if (p) px[v] = *p;
-    }
-    std::vector<uint8_t> cover(size_t(W) * size_t(H), 0);
-    for (const Tri& t : hull.triangles) {
-      if (!ok[t[0]] || !ok[t[1]] || !ok[t[2]]) continue;
-      const Vec2d a = px[t[0]], b = px[t[1]], c = px[t[2]];
-      const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-      if (area == 0) continue;
-      if (!std::isfinite(area)) continue;
-      const double sg = area > 0 ? 1 : -1;
-      // Pixel range, clamped in floating point first (a corner near the camera plane projects far away).
-      const auto lo = [](double v, int n) { return int(std::floor(std::clamp(v - 0.5, -1.0, double(n)))); };
-      const auto hi = [](double v, int n) { return int(std::ceil(std::clamp(v - 0.5, -1.0, double(n)))); };
-      const int x0 = std::max(0, lo(std::min({a.x, b.x, c.x}), W)), x1 = std::min(W - 1, hi(std::max({a.x, b.x, c.x}), W));
-      const int y0 = std::max(0, lo(std::min({a.y, b.y, c.y}), H)), y1 = std::min(H - 1, hi(std::max({a.y, b.y, c.y}), H));
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) {
-          const double qx = x + 0.5, qy = y + 0.5;  // pixel centre
-          const double e0 = sg * ((b.x - a.x) * (qy - a.y) - (b.y - a.y) * (qx - a.x));
-          const double e1 = sg * ((c.x - b.x) * (qy - b.y) - (c.y - b.y) * (qx - b.x));
-          const double e2 = sg * ((a.x - c.x) * (qy - c.y) - (a.y - c.y) * (qx - c.x));
-          if (e0 >= 0 && e1 >= 0 && e2 >= 0) cover[size_t(y) * size_t(W) + size_t(x)] = 1;
-        }
-    }
+    Camera cam = views[i].camera;
+    cam.width = W, cam.height = H;
+    const Image cover = mesh_mask(hull, cam);
     uint64_t sil = 0, both = 0;
     for (int y = 0; y < H; ++y) {
       const uint8_t* row = mask.row<uint8_t>(y);
+      const uint8_t* c = cover.row<uint8_t>(y);
       for (int x = 0; x < W; ++x)
-        if (row[x] >= 128) ++sil, both += cover[size_t(y) * size_t(W) + size_t(x)];
+        if (row[x] >= 128) ++sil, both += c[x] != 0;
     }
     out[i] = sil ? double(both) / double(sil) : 1.0;
   });

@@ -98,6 +98,11 @@ std::vector<size_t> views_leaving_frame(const std::vector<CaptureFinding>& findi
 // silhouette.
 std::vector<double> hull_coverage(const Mesh& hull, const std::vector<SilhouetteView>& views);
 
+// The mesh rasterized into the camera's image (camera.width x camera.height, 1 channel 8-bit,
+// 255 where a pixel centre lies inside a projected triangle; triangles with a corner behind the
+// camera are skipped). hull_coverage's and the multi-view consistency's projection.
+Image mesh_mask(const Mesh& mesh, const Camera& camera);
+
 // "inconsistent_silhouettes" when some view's coverage is below `min_coverage`: a warning, an
 // error when the median view's is below `error_median` (the hull then is a remnant, not the object).
 struct ConsistencyOptions {

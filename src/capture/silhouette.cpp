@@ -130,6 +130,43 @@ cv::Mat background_distance(const Image& photo, const std::vector<Rgb>& centres,
   return d;
 }
 
+// Light background, no plate: the colour a pixel has beyond a brightness change of the background.
+// Per pixel of a 3x3 box-filtered copy (render / sensor noise), against each background centre b
+// of luminance >= 16: the largest per-channel difference between the pixel p and b scaled to p's
+// luminance (|p - (Y_p / Y_b) b|), relative to p's luminance (x 64 / max(Y_p, 16): a dark pixel's
+// colour differences are small in absolute terms); the smallest over the centres. A fold or a
+// shadow of a backdrop is the backdrop darker (~0); a coloured object in shade is not, though its
+// luminance is near a dark backdrop colour's.
+cv::Mat chroma_distance(const Image& photo, const std::vector<Rgb>& centres) {
+  cv::Mat d = cv::Mat::zeros(photo.height, photo.width, CV_8U);
+  std::vector<std::pair<Rgb, float>> bs;
+  for (const Rgb& c : centres)
+    if (const float yb = luma(c); yb >= 16) bs.push_back({c, yb});
+  if (bs.empty() || photo.channels < 3) return d;
+  const cv::Mat m(photo.height, photo.width, CV_8UC(photo.channels), const_cast<uint8_t*>(photo.data.data()), photo.row_bytes());
+  cv::Mat rgb;
+  if (photo.channels == 4) cv::cvtColor(m, rgb, cv::COLOR_RGBA2RGB);
+  else rgb = m;
+  cv::Mat f;
+  rgb.convertTo(f, CV_32FC3);
+  cv::blur(f, f, {3, 3}, {-1, -1}, cv::BORDER_REPLICATE);
+  for (int r = 0; r < photo.height; ++r) {
+    const cv::Vec3f* src = f.ptr<cv::Vec3f>(r);
+    uint8_t* dst = d.ptr<uint8_t>(r);
+    for (int x = 0; x < photo.width; ++x) {
+      const Rgb p{src[x][0], src[x][1], src[x][2]};
+      const float yp = luma(p);
+      float best = 255;
+      for (const auto& [b, yb] : bs) {
+        const float s = yp / yb;
+        best = std::min(best, std::max({std::fabs(p[0] - s * b[0]), std::fabs(p[1] - s * b[1]), std::fabs(p[2] - s * b[2])}));
+      }
+      dst[x] = uint8_t(std::lround(std::min(64 * best / std::max(yp, 16.0f), 255.0f)));
+    }
+  }
+  return d;
+}
+
 std::vector<uint8_t> border_values(const cv::Mat& y) {
   std::vector<uint8_t> border;
   for (int x = 0; x < y.cols; ++x) border.push_back(y.at<uint8_t>(0, x)), border.push_back(y.at<uint8_t>(y.rows - 1, x));
@@ -405,7 +442,8 @@ cv::Mat grabcut_refine(const Image& photo, const cv::Mat& fg, const cv::Mat& edg
 
 }  // namespace
 
-Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, SilhouetteReport* report, const Image* plate, Image* labels_out) {
+Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, SilhouetteReport* report, const Image* plate, Image* labels_out,
+                         Image* strong_out) {
   const auto t0 = std::chrono::steady_clock::now();
   if (photo.empty()) throw Error("segment_silhouette: empty photo");
   if (photo.type != PixelType::u8) throw Error("segment_silhouette: the photo must be 8-bit");
@@ -454,6 +492,40 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   const int background_level = int(std::lround(1.5 * percentile(border, 95))) + 4;
   cv::Mat fg;
   cv::threshold(y, fg, t, 255, cv::THRESH_BINARY);  // > t
+  // Chromaticity (light background, no plate): object too where the colour differs from the
+  // backdrop's beyond the border's own spread (2 x its 99th percentile, at least
+  // `chroma_threshold_min`): a coloured object in shade next to a dark fold or shadow.
+  cv::Mat strong;  // strongly object (strong_out)
+  if (strong_out) {
+    if (plate) strong = y > std::min(254, 3 * t);
+    else if (!r.light_background) strong = y > std::min(254, 2 * t);
+    else {
+      // Brighter than the nearest backdrop colour by 2 t (a shadow or fold is darker).
+      strong = cv::Mat::zeros(y.size(), CV_8U);
+      for (int row = 0; row < y.rows; ++row)
+        for (int x = 0; x < y.cols; ++x) {
+          if (y.at<uint8_t>(row, x) <= std::min(254, 2 * t)) continue;
+          const Rgb p = pixel_rgb(photo, x, row);
+          float bd = 1e30f, yb = 0;
+          for (const Rgb& c : centres)
+            if (const float d = max_diff(p, c); d < bd) bd = d, yb = luma(c);
+          if (luma(p) > yb) strong.at<uint8_t>(row, x) = 255;
+        }
+    }
+  }
+  if (o.chroma && r.light_background && !plate) {
+    const cv::Mat c = chroma_distance(photo, centres);
+    const std::vector<uint8_t> cb = border_values(c);
+    const int tc = std::clamp(std::max(o.chroma_threshold_min, 2 * percentile(cb, 99)), 0, 254);
+    r.chroma_threshold = tc;
+    cv::Mat fc;
+    cv::threshold(c, fc, tc, 255, cv::THRESH_BINARY);
+    // The 3x3 filter spreads an object's colour one pixel onto the backdrop: take that back.
+    cv::erode(fc, fc, cv::Mat::ones(3, 3, CV_8U), {-1, -1}, 1, cv::BORDER_REPLICATE);
+    r.chroma_pixels = uint64_t(cv::countNonZero(fc & ~fg));
+    fg |= fc;
+    if (strong_out) strong |= c > std::min(254, 2 * tc);
+  }
 
   // Shadows: darker, same chromaticity, smooth.
   cv::Mat shadow;
@@ -508,8 +580,38 @@ Image segment_silhouette(const Image& photo, const SilhouetteOptions& o, Silhoue
   r.foreground_fraction = double(on) / (double(fg.rows) * fg.cols);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (labels_out) *labels_out = std::move(labels);
+  if (strong_out) {
+    *strong_out = make_image(photo.width, photo.height, 1, PixelType::u8, ColorSpace::linear);
+    for (int row = 0; row < strong.rows; ++row) std::copy_n(strong.ptr<uint8_t>(row), strong.cols, strong_out->row<uint8_t>(row));
+  }
   if (report) *report = r;
   return mask;
+}
+
+void apply_view_consistency(Image& mask, Image* labels, const Image& projection, const Image& strong, int margin, SilhouetteReport& r) {
+  if (mask.empty()) return;
+  const auto same = [&](const Image& im) { return im.width == mask.width && im.height == mask.height && im.channels == 1; };
+  if (!same(projection) || (!strong.empty() && !same(strong)) || (labels && !labels->empty() && !same(*labels)))
+    throw Error("apply_view_consistency: the projection, strong and labels images must be 1 channel of the mask's size");
+  const Image near = dilate_mask(projection, margin);
+  r.inconsistent_pixels = r.inconsistent_kept = 0;
+  for (int y = 0; y < mask.height; ++y) {
+    uint8_t* m = mask.row<uint8_t>(y);
+    const uint8_t* p = near.row<uint8_t>(y);
+    const uint8_t* s = strong.empty() ? nullptr : strong.row<uint8_t>(y);
+    uint8_t* l = labels && !labels->empty() ? labels->row<uint8_t>(y) : nullptr;
+    for (int x = 0; x < mask.width; ++x) {
+      if (m[x] < 128 || p[x] >= 128) continue;
+      if (s && s[x] >= 128) {
+        ++r.inconsistent_kept;
+        continue;
+      }
+      m[x] = 0;
+      ++r.inconsistent_pixels;
+      if (l) l[x] = kLabelInconsistent;
+    }
+  }
+  if (r.pixels) r.foreground_fraction -= double(r.inconsistent_pixels) / double(r.pixels);
 }
 
 Image silhouette_debug_image(const Image& photo, const Image& labels) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 
 #include "capture/checks.hpp"
@@ -51,11 +52,13 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     sil[i].camera = v.camera;
     r.segmented[i] = v.mask.empty();
   }
+  std::vector<Image> strong(n);  // strongly object pixels of segmented views (multi-view consistency)
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     if (views[i].mask.empty()) {
       const Image* plate = o.background_plates.empty() ? nullptr : &o.background_plates[o.background_plates.size() == 1 ? 0 : i];
       sil[i].mask = segment_silhouette(views[i].image, o.silhouette, &r.silhouettes[i], plate,
-                                       o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr);
+                                       o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr,
+                                       o.view_consistency ? &strong[i] : nullptr);
     } else {
       sil[i].mask = views[i].mask;
       size_t on = 0;
@@ -111,6 +114,24 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   std::vector<SilhouetteView>().swap(grown);
   timer.lap("hull");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
+  // Multi-view consistency of the segmented views: the hull's projection (before smoothing and
+  // simplification: the hull the silhouettes made) into each.
+  std::vector<Image> projection;
+  std::vector<int> margins;
+  if (o.view_consistency && std::any_of(r.segmented.begin(), r.segmented.end(), [](bool b) { return b; })) {
+    projection.resize(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+      if (r.segmented[i]) projection[i] = mesh_mask(mesh, sil[i].camera);
+    });
+    // The margin: at least the hull's voxel as this view sees it at the hull's centre (the grid
+    // surface may cut a silhouette's corner by up to a voxel).
+    const Vec3d centre = (r.hull.box_min + r.hull.box_max) * 0.5;
+    margins.assign(n, o.consistency_margin);
+    for (size_t i = 0; i < n; ++i) {
+      const double z = world_to_camera(sil[i].camera, centre).z;
+      if (z > 0) margins[i] = std::max(o.consistency_margin, int(std::ceil(r.hull.voxel * std::max(sil[i].camera.fx, sil[i].camera.fy) / z)));
+    }
+  }
   r.faces_hull = uint32_t(mesh.triangles.size());
   r.volume_hull = enclosed_volume(mesh);
   taubin_smooth(mesh, o.smooth);
@@ -130,6 +151,35 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
       r.warnings.push_back(f.message);
       r.findings.push_back(std::move(f));
     }
+  }
+  // Then the segmented silhouettes lose what the other views' hull leaves empty (after the check
+  // above, which must see the silhouettes as segmented).
+  if (!projection.empty()) {
+    std::vector<size_t> flagged;
+    std::vector<double> share(n, 0);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+      if (!r.segmented[i]) return;
+      apply_view_consistency(sil[i].mask, o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr, projection[i], strong[i],
+                             margins[i], r.silhouettes[i]);
+      const double on = r.silhouettes[i].foreground_fraction * double(r.silhouettes[i].pixels);
+      share[i] = on > 0 ? double(r.silhouettes[i].inconsistent_kept) / on : 0;
+    });
+    std::string names, pct;
+    for (size_t i = 0; i < n; ++i)
+      if (share[i] > o.consistency_kept_warning) {
+        if (flagged.size() < 8) {
+          char b[32];
+          std::snprintf(b, sizeof b, "%.0f", 100 * share[i]);
+          names += (flagged.empty() ? "" : ", ") + std::filesystem::path(views[i].name).filename().string();
+          pct += (flagged.empty() ? "" : ", ") + std::string(b);
+        }
+        flagged.push_back(i);
+      }
+    if (!flagged.empty())
+      r.warnings.push_back(names + (flagged.size() > 8 ? " and " + std::to_string(flagged.size() - 8) + " more" : "") + ": " + pct +
+                           "% of the silhouette is clearly object (colour or brightness unlike the backdrop) but the other views' "
+                           "silhouettes carve it away (another view lost part of the object: see --save-masks, or give masks)");
+    std::vector<Image>().swap(projection);
   }
   timer.lap("consistency");
   r.faces_final = uint32_t(mesh.triangles.size());

@@ -75,6 +75,14 @@ struct CaptureOptions {
   // view; else one per view), and whether CaptureReport::silhouette_labels is filled.
   std::vector<Image> background_plates;
   bool keep_silhouette_labels = false;
+  // Multi-view consistency of segmented silhouettes (apply_view_consistency): pixels farther than
+  // `consistency_margin` pixels (at least the hull's voxel seen from the view) from the hull's
+  // projection are background unless strongly object;
+  // a warning names views with more than `consistency_kept_warning` of their silhouette strongly
+  // object yet carved by the others.
+  bool view_consistency = true;
+  int consistency_margin = 2;
+  double consistency_kept_warning = 0.05;
 };
 
 struct CaptureStage {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # texforge capture's segmentation options end to end (issue 13) on 8 small turntable frames of the
 # bundled data/spot (white background, segmented, no masks): --save-masks writes masks and the
-# colour-coded debug pictures, the report's silhouettes[i] says what was removed, the masks match
+# colour-coded debug pictures, the report's silhouettes[i] says what was removed (shadows, the
+# multi-view consistency) and added (chromaticity), --no-view-consistency / --no-chroma turn those off, the masks match
 # the rendered ones; --segment grabcut and a --background-images plate work; a missing or
 # mis-sized plate is a one-line error naming the option, exit 1, no model written.
 set -u
@@ -26,7 +27,9 @@ from pngio import read_png
 r = json.load(open(sys.argv[1]))
 s = r["silhouettes"]
 ok = len(s) == 8 and all(v["segmented"] and v["background"] == "light" and {"holes", "removed", "added"} <= set(v) for v in s) \
-     and all(0 <= v["removed"]["shadow_fraction"] < 0.05 for v in s)
+     and all(0 <= v["removed"]["shadow_fraction"] < 0.05 for v in s) \
+     and all(0 <= v["removed"]["inconsistent_fraction"] < 0.05 and "chroma_pixels" in v["added"] and "pixels" in v["inconsistent_kept"]
+             for v in s)
 if not ok: print("FAIL: report", json.dumps(s[0])[:400])
 ious = []
 for name in sorted(os.listdir(sys.argv[3])):
@@ -42,6 +45,11 @@ PY
 "$TEXFORGE" capture "${small[@]}" -o "$tmp/g.glb" --segment grabcut --fill-holes none --json \
   | "$py" -c "import json,sys; r=json.load(sys.stdin); sys.exit(0 if all('grabcut_pixels' in v['added'] for v in r['silhouettes']) else 1)" \
   || die "--segment grabcut"
+
+# Multi-view consistency and the chromaticity feature off: nothing removed or added by them.
+"$TEXFORGE" capture "${small[@]}" -o "$tmp/n.glb" --no-view-consistency --no-chroma --json \
+  | "$py" -c "import json,sys; r=json.load(sys.stdin); sys.exit(0 if all(v['removed']['inconsistent_pixels'] == 0 and v['added']['chroma_pixels'] == 0 for v in r['silhouettes']) else 1)" \
+  || die "--no-view-consistency --no-chroma"
 
 # A clean plate (one white image for all views).
 "$py" -c "import sys; sys.path.insert(0, '$e2e'); from pngio import write_png; write_png('$tmp/plate.png', 160, 160, 3, [255] * (160 * 160 * 3)); write_png('$tmp/small.png', 80, 80, 3, [255] * (80 * 80 * 3))"

@@ -272,6 +272,53 @@ TEST(Capture, CaptureAssetFromPhotosWithoutMasks) {
   ASSERT_FALSE(r.times.empty());
 }
 
+// Multi-view consistency (issue 13): a dim patch that only view 0 shows (a shadow or a fold the
+// others do not see there) is removed from its silhouette; a bright one in view 1 (strongly
+// object) is kept, counted and warned about; the hull is the same either way.
+TEST(Capture, PixelsTheOtherViewsCarveAreBackgroundUnlessStronglyObject) {
+  const Scene& s = sphere_scene();
+  std::vector<PhotoView> photos = s.photos;
+  for (PhotoView& p : photos) p.mask = {};
+  auto patch = [&](size_t view, uint8_t value) {
+    for (int y = 4; y < 28; ++y)
+      for (int x = 4; x < 28; ++x) {
+        uint8_t* px = photos[view].image.row<uint8_t>(y) + 3 * x;
+        px[0] = px[1] = px[2] = value;
+      }
+  };
+  patch(0, 70), patch(1, 250);  // 24 x 24 = 576 pixels each, far from the sphere's image
+  CaptureOptions o;
+  o.hull.resolution = 48;
+  o.simplify.target_faces = 600;
+  o.texture.resolution = 128;
+  o.keep_silhouette_labels = true;
+  CaptureReport r;
+  capture_asset(photos, o, &r);
+  // The patch is removed whole (plus a rim of the coarse grid's corners, as in every view).
+  size_t patch_removed = 0;
+  for (int y = 4; y < 28; ++y)
+    for (int x = 4; x < 28; ++x) patch_removed += r.silhouette_labels[0].row<uint8_t>(y)[x] == kLabelInconsistent;
+  EXPECT_EQ(patch_removed, 576u);
+  EXPECT_GE(r.silhouettes[0].inconsistent_pixels, 576u);
+  EXPECT_LT(r.silhouettes[0].inconsistent_pixels, 576u + 200u);
+  EXPECT_EQ(r.masks[0].row<uint8_t>(15)[15], 0);
+  EXPECT_EQ(r.silhouette_labels[0].row<uint8_t>(15)[15], kLabelInconsistent);
+  EXPECT_NEAR(double(r.silhouettes[1].inconsistent_kept), 576, 40);
+  EXPECT_EQ(r.masks[1].row<uint8_t>(15)[15], 255);
+  for (size_t i = 2; i < photos.size(); ++i) EXPECT_LT(r.silhouettes[i].inconsistent_pixels, 200u) << "view " << i;
+  bool warned = false;
+  for (const std::string& w : r.warnings) warned |= w.rfind("view 1:", 0) == 0 || w.find("clearly object") != std::string::npos;
+  EXPECT_TRUE(warned);
+  // Off: the patch stays in view 0's silhouette; the hull does not change.
+  CaptureOptions off = o;
+  off.view_consistency = false;
+  CaptureReport q;
+  capture_asset(photos, off, &q);
+  EXPECT_EQ(q.masks[0].row<uint8_t>(15)[15], 255);
+  EXPECT_EQ(q.silhouettes[0].inconsistent_pixels, 0u);
+  EXPECT_DOUBLE_EQ(q.volume_hull, r.volume_hull);
+}
+
 TEST(Capture, BadInputIsAnError) {
   EXPECT_NE(test::error_of([] { visual_hull({}); }).find("no views"), std::string::npos);
   const Scene& s = sphere_scene();

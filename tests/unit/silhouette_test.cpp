@@ -8,6 +8,7 @@
 
 #include "capture/capture.hpp"
 #include "core/error.hpp"
+#include "test_util.hpp"
 
 namespace texforge {
 namespace {
@@ -175,6 +176,70 @@ TEST(Silhouette, ABackgroundPlateModelsAStripedBackdrop) {
   EXPECT_GT(iou(m, object), 0.98);
   const Image small = make_image(80, 60, 3, PixelType::u8, ColorSpace::srgb);
   EXPECT_THROW(segment_silhouette(img, {}, nullptr, &small), Error);
+}
+
+// A coloured object whose shaded half is as dark as the dark half of a two-tone grey backdrop
+// (lit cloth and its fold): by luminance / colour distance the shaded half is background; its
+// chromaticity (orange, the backdrop grey) makes it object.
+bool in_pot(int x, int y) { return r2(x, y, 80, 60) < 36 * 36; }
+Image shaded_pot_photo() {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> n(-2, 2);
+  return paint(160, 120, [&](int x, int y, uint8_t* p) {
+    const int e = n(rng);
+    if (in_pot(x, y) && x >= 80) p[0] = uint8_t(200 + e), p[1] = uint8_t(120 + e), p[2] = uint8_t(80 + e);
+    else if (in_pot(x, y)) p[0] = uint8_t(46 + e), p[1] = uint8_t(37 + e), p[2] = uint8_t(32 + e);  // Y ~ 39, orange-brown
+    else p[0] = p[1] = p[2] = uint8_t((x < 80 ? 40 : 120) + e);
+  });
+}
+
+TEST(Silhouette, AColouredObjectInShadeOnADarkFoldIsObjectByItsChromaticity) {
+  const Image img = shaded_pot_photo();
+  SilhouetteReport r;
+  const Image m = segment_silhouette(img, {}, &r);
+  EXPECT_TRUE(r.light_background);
+  EXPECT_GT(iou(m, in_pot), 0.95);
+  EXPECT_GT(r.chroma_threshold, 0);
+  EXPECT_GT(r.chroma_pixels, 1500u);  // the shaded half: ~ pi 36^2 / 2 = 2036
+  SilhouetteOptions off;
+  off.chroma = false;
+  SilhouetteReport q;
+  const Image n = segment_silhouette(img, off, &q);
+  EXPECT_LT(iou(n, in_pot), 0.8);
+  EXPECT_EQ(q.chroma_pixels, 0u);
+  // A grey shadow on the same backdrop is not coloured: the feature stays below its threshold.
+  const Image grey = paint(160, 120, [&](int x, int y, uint8_t* p) { p[0] = p[1] = p[2] = uint8_t(in_pot(x, y) ? 70 : x < 80 ? 40 : 120); });
+  SilhouetteReport g;
+  segment_silhouette(grey, {}, &g);
+  EXPECT_EQ(g.chroma_pixels, 0u);
+}
+
+// apply_view_consistency on plain images: silhouette pixels more than `margin` from the
+// projection are removed unless strong; labels say so.
+TEST(Silhouette, ViewConsistencyRemovesWhatTheProjectionLeavesEmptyUnlessStrong) {
+  auto img = [](const std::function<bool(int, int)>& f) {
+    Image m = make_image(60, 40, 1, PixelType::u8, ColorSpace::linear);
+    for (int y = 0; y < 40; ++y)
+      for (int x = 0; x < 60; ++x) m.row<uint8_t>(y)[x] = f(x, y) ? 255 : 0;
+    return m;
+  };
+  Image mask = img([](int x, int y) { return y >= 10 && y < 30 && x >= 5 && x < 55; });   // 50 x 20
+  const Image proj = img([](int x, int y) { return y >= 10 && y < 30 && x >= 5 && x < 30; });  // the left 25 columns
+  const Image strong = img([](int x, int) { return x >= 50; });                                // the right 5 columns
+  Image labels = img([](int, int) { return false; });
+  SilhouetteReport r;
+  r.pixels = 60 * 40;
+  r.foreground_fraction = 1000.0 / 2400;
+  apply_view_consistency(mask, &labels, proj, strong, 2, r);
+  // Columns 30, 31 are within the margin; 32..49 removed (18 x 20), 50..54 kept as strong (5 x 20).
+  EXPECT_EQ(r.inconsistent_pixels, 360u);
+  EXPECT_EQ(r.inconsistent_kept, 100u);
+  EXPECT_EQ(mask.row<uint8_t>(20)[31], 255);
+  EXPECT_EQ(mask.row<uint8_t>(20)[40], 0);
+  EXPECT_EQ(labels.row<uint8_t>(20)[40], kLabelInconsistent);
+  EXPECT_EQ(mask.row<uint8_t>(20)[52], 255);
+  EXPECT_NEAR(r.foreground_fraction, 640.0 / 2400, 1e-12);
+  EXPECT_NE(test::error_of([&] { apply_view_consistency(mask, nullptr, Image{}, strong, 2, r); }).find("mask's size"), std::string::npos);
 }
 
 }  // namespace
