@@ -187,7 +187,8 @@ Run add_capture(CLI::App& app, const GlobalOptions& g) {
         const double px = double(std::max<uint64_t>(1, s.pixels));
         e["background_clusters"] = s.background_clusters;
         e["holes"] = {{"kept", s.holes_kept}, {"filled", s.holes_filled}, {"kept_pixels", s.hole_pixels_kept},
-                      {"kept_fraction", double(s.hole_pixels_kept) / px}, {"filled_pixels", s.hole_pixels_filled}};
+                      {"kept_fraction", double(s.hole_pixels_kept) / px}, {"filled_pixels", s.hole_pixels_filled},
+                      {"filled_by_views", s.holes_filled_by_views}, {"filled_by_views_pixels", s.hole_pixels_filled_by_views}};
         e["removed"] = {{"shadow_pixels", s.shadow_pixels},
                         {"shadow_fraction", double(s.shadow_pixels) / px},
                         {"grabcut_pixels", s.grabcut_removed},

@@ -123,6 +123,8 @@ struct SilhouetteReport {
   // Multi-view consistency (apply_view_consistency): silhouette pixels the other views' hull
   // leaves empty, removed / kept because strongly object.
   uint64_t inconsistent_pixels = 0, inconsistent_kept = 0;
+  uint32_t holes_filled_by_views = 0;  // kept holes the other views' hull fills (fill_holes_seen_by_others)
+  uint64_t hole_pixels_filled_by_views = 0;
   int chroma_threshold = -1;           // the chromaticity feature's threshold (-1 when not used)
   uint64_t chroma_pixels = 0;          // object by chromaticity only (before shadows and morphology)
   double seconds = 0;
@@ -163,6 +165,23 @@ struct SilhouetteView {
   Camera camera;
   Image mask;  // 1 channel 8-bit of the camera's size; >= 128 = object
 };
+
+// Multi-view consistency, the other way (issue 13): per view, the coarse hull of the other views'
+// silhouettes seen from it. A grid of `resolution` cells along the longest side of the box
+// [box_min, box_max]; each grid point counts the views it projects into and the views whose
+// silhouette it falls outside of (those carve it); for view i the points in >= min_views images
+// (counting i) that no view carves, or only view i, splatted into view i as disks of the cell's
+// projected half diagonal. Views listed in `which` only (others get an empty image). 1 channel
+// 8-bit images of each camera's size, 255 = the other views leave something there.
+std::vector<Image> others_hull_masks(const std::vector<SilhouetteView>& views, const std::vector<size_t>& which, Vec3d box_min,
+                                     Vec3d box_max, int resolution, int min_views);
+
+// A segmented view's kept holes (labels kLabelHoleKept, 8-connected regions) of which at least
+// `share` lies inside `others` (others_hull_masks): the other views see something there, so it is
+// not a through-hole but a part of the object this view lost: filled (mask 255, label
+// kLabelObject), counted in holes_filled_by_views / hole_pixels_filled_by_views. Returns the
+// regions filled.
+uint32_t fill_holes_seen_by_others(Image& mask, Image& labels, const Image& others, double share, SilhouetteReport& report);
 
 struct HullOptions {
   double voxel = 0;      // grid spacing in world units; 0 = from `accuracy`, else from `resolution`

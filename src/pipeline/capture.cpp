@@ -41,7 +41,10 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   std::vector<SilhouetteView> sil(n);
   if (o.background_plates.size() > 1 && o.background_plates.size() != n)
     throw Error("capture: " + std::to_string(o.background_plates.size()) + " background plates for " + std::to_string(n) + " photos");
-  if (o.keep_silhouette_labels) r.silhouette_labels.resize(n);
+  // Labels of segmented views: kept for the report (keep_silhouette_labels) and used by the
+  // multi-view consistency (kept holes).
+  std::vector<Image> labels(n);
+  const bool want_labels = o.keep_silhouette_labels || o.view_consistency;
   for (size_t i = 0; i < n; ++i) {
     const PhotoView& v = views[i];
     if (v.image.width != v.camera.width || v.image.height != v.camera.height)
@@ -57,7 +60,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     if (views[i].mask.empty()) {
       const Image* plate = o.background_plates.empty() ? nullptr : &o.background_plates[o.background_plates.size() == 1 ? 0 : i];
       sil[i].mask = segment_silhouette(views[i].image, o.silhouette, &r.silhouettes[i], plate,
-                                       o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr,
+                                       want_labels ? &labels[i] : nullptr,
                                        o.view_consistency ? &strong[i] : nullptr);
     } else {
       sil[i].mask = views[i].mask;
@@ -68,6 +71,35 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   });
   report(progress, "silhouettes", 1);
   timer.lap("silhouettes");
+
+  // Multi-view consistency, before the hull: a hole a view kept as a through-hole where the other
+  // views' (coarse) hull has something is a part of the object that view lost: filled.
+  const int min_views_rule = o.hull.min_views > 0 ? o.hull.min_views : std::max(1, (3 * int(n) + 3) / 4);
+  if (o.view_consistency) {
+    std::vector<size_t> which;
+    for (size_t i = 0; i < n; ++i)
+      if (r.segmented[i] && r.silhouettes[i].holes_kept > 0) which.push_back(i);
+    if (!which.empty() && n >= 3) {
+      HullOptions coarse;
+      coarse.resolution = 32;
+      coarse.min_views = min_views_rule;
+      HullReport hr;
+      bool ok = true;
+      try {
+        visual_hull(sil, coarse, &hr);
+      } catch (const Error&) {
+        ok = false;  // nothing survives: the checks and the hull below say so
+      }
+      if (ok) {
+        const std::vector<Image> others = others_hull_masks(sil, which, hr.box_min, hr.box_max, 64, min_views_rule);
+        tbb::parallel_for(size_t(0), which.size(), [&](size_t w) {
+          const size_t i = which[w];
+          fill_holes_seen_by_others(sil[i].mask, labels[i], others[i], 0.6, r.silhouettes[i]);
+        });
+      }
+    }
+    timer.lap("holes by views");
+  }
 
   // Input checks: clear errors before carving instead of a silent wrong model.
   {
@@ -83,7 +115,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   // object leaving more frames than that allows, a part outside all of them may be cut; say so
   // (lowering min_views automatically grew spurious volume where the frames cut it: bench notes).
   HullOptions ho = o.hull;
-  if (ho.min_views <= 0) ho.min_views = std::max(1, (3 * int(n) + 3) / 4);
+  if (ho.min_views <= 0) ho.min_views = min_views_rule;
   r.min_views = std::min(ho.min_views, int(n));
   if (const int leaving = int(views_leaving_frame(r.findings).size()); 2 * leaving > int(n))
     r.warnings.push_back("the silhouette touches the frame in " + std::to_string(leaving) + " of " + std::to_string(n) +
@@ -159,7 +191,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     std::vector<double> share(n, 0);
     tbb::parallel_for(size_t(0), n, [&](size_t i) {
       if (!r.segmented[i]) return;
-      apply_view_consistency(sil[i].mask, o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr, projection[i], strong[i],
+      apply_view_consistency(sil[i].mask, labels[i].empty() ? nullptr : &labels[i], projection[i], strong[i],
                              margins[i], r.silhouettes[i]);
       const double on = r.silhouettes[i].foreground_fraction * double(r.silhouettes[i].pixels);
       share[i] = on > 0 ? double(r.silhouettes[i].inconsistent_kept) / on : 0;
@@ -229,6 +261,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   mesh.face_chart.clear();
   timer.lap("encode");
   for (size_t i = 0; i < n; ++i) r.masks.push_back(std::move(sil[i].mask));
+  if (o.keep_silhouette_labels) r.silhouette_labels = std::move(labels);
   if (out) *out = std::move(r);
   return mesh;
 }

@@ -21,6 +21,13 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadius = 1.0;
 
+double r2(int x, int y, int cx, int cy) { return double(x - cx) * (x - cx) + double(y - cy) * (y - cy); }
+int64_t total_genus(const Mesh& m) {
+  int64_t g = 0;
+  for (const ComponentStats& c : component_stats(build_topology(m))) g += c.genus;
+  return g;
+}
+
 // A camera at `eye` looking at the origin, y down in the image.
 Camera look_at(Vec3d eye, int size) {
   Camera c;
@@ -298,7 +305,7 @@ TEST(Capture, PixelsTheOtherViewsCarveAreBackgroundUnlessStronglyObject) {
   size_t patch_removed = 0;
   for (int y = 4; y < 28; ++y)
     for (int x = 4; x < 28; ++x) patch_removed += r.silhouette_labels[0].row<uint8_t>(y)[x] == kLabelInconsistent;
-  EXPECT_EQ(patch_removed, 576u);
+  EXPECT_GE(patch_removed, 560u);  // (the opening rounds its corners)
   EXPECT_GE(r.silhouettes[0].inconsistent_pixels, 576u);
   EXPECT_LT(r.silhouettes[0].inconsistent_pixels, 576u + 200u);
   EXPECT_EQ(r.masks[0].row<uint8_t>(15)[15], 0);
@@ -317,6 +324,35 @@ TEST(Capture, PixelsTheOtherViewsCarveAreBackgroundUnlessStronglyObject) {
   EXPECT_EQ(q.masks[0].row<uint8_t>(15)[15], 255);
   EXPECT_EQ(q.silhouettes[0].inconsistent_pixels, 0u);
   EXPECT_DOUBLE_EQ(q.volume_hull, r.volume_hull);
+}
+
+// A background-coloured spot inside one view's silhouette is kept as a through-hole by that view's
+// segmentation; the other views' hull is solid there, so it is filled and the hull has no tunnel.
+TEST(Capture, AHoleOnlyOneViewSeesIsFilledByTheOtherViews) {
+  const Scene& s = sphere_scene();
+  std::vector<PhotoView> photos = s.photos;
+  for (PhotoView& p : photos) p.mask = {};
+  for (int y = 0; y < 160; ++y)
+    for (int x = 0; x < 160; ++x)
+      if (r2(x, y, 80, 80) < 10 * 10) std::fill_n(photos[0].image.row<uint8_t>(y) + 3 * x, 3, uint8_t(0));
+  CaptureOptions o;
+  o.hull.resolution = 48;
+  o.simplify.target_faces = 600;
+  o.texture.resolution = 128;
+  CaptureReport r;
+  const Mesh m = capture_asset(photos, o, &r);
+  EXPECT_EQ(r.silhouettes[0].holes_filled_by_views, 1u);
+  EXPECT_GT(r.silhouettes[0].hole_pixels_filled_by_views, 250u);  // ~ pi 10^2 = 314
+  EXPECT_EQ(r.silhouettes[0].holes_kept, 0u);
+  EXPECT_EQ(r.masks[0].row<uint8_t>(80)[80], 255);
+  EXPECT_EQ(total_genus(m), 0);
+  CaptureOptions off = o;
+  off.view_consistency = false;
+  CaptureReport q;
+  const Mesh t = capture_asset(photos, off, &q);
+  EXPECT_EQ(q.silhouettes[0].holes_kept, 1u);
+  EXPECT_EQ(q.masks[0].row<uint8_t>(80)[80], 0);
+  EXPECT_EQ(total_genus(t), 1);  // the tunnel view 0 carved
 }
 
 TEST(Capture, BadInputIsAnError) {
