@@ -171,7 +171,7 @@ struct SilhouetteView {
 // [box_min, box_max]; each grid point counts the views it projects into and the views whose
 // silhouette it falls outside of (those carve it); for view i the points in >= min_views images
 // (counting i) that no view carves, or only view i, splatted into view i as disks of the cell's
-// projected half diagonal. Views listed in `which` only (others get an empty image). 1 channel
+// projected size x 0.6. Views listed in `which` only (others get an empty image). 1 channel
 // 8-bit images of each camera's size, 255 = the other views leave something there.
 std::vector<Image> others_hull_masks(const std::vector<SilhouetteView>& views, const std::vector<size_t>& which, Vec3d box_min,
                                      Vec3d box_max, int resolution, int min_views);

@@ -61,7 +61,7 @@ std::vector<Image> others_hull_masks(const std::vector<SilhouetteView>& views, c
       if (!(c.z > 0)) continue;
       const auto px = project(cam, p);
       if (!px) continue;
-      const double r = 0.87 * h * std::max(cam.fx, cam.fy) / c.z;  // half the cell's diagonal, projected
+      const double r = 0.6 * h * std::max(cam.fx, cam.fy) / c.z;  // a little over half the cell, projected
       cv::circle(m, {int(std::lround(px->x - 0.5)), int(std::lround(px->y - 0.5))}, std::max(1, int(std::ceil(r))), 255, cv::FILLED);
     }
     out[v] = std::move(img);

@@ -94,7 +94,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
         const std::vector<Image> others = others_hull_masks(sil, which, hr.box_min, hr.box_max, 64, min_views_rule);
         tbb::parallel_for(size_t(0), which.size(), [&](size_t w) {
           const size_t i = which[w];
-          fill_holes_seen_by_others(sil[i].mask, labels[i], others[i], 0.6, r.silhouettes[i]);
+          fill_holes_seen_by_others(sil[i].mask, labels[i], others[i], 0.9, r.silhouettes[i]);
         });
       }
     }
