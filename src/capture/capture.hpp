@@ -88,6 +88,8 @@ struct SilhouetteOptions {
   bool shadows = true;
   double shadow_min_ratio = 0.3, shadow_max_ratio = 0.9, shadow_chroma = 0.012, shadow_gradient = 12;
   double shadow_edge = 0.15;           // a shadow region's largest mean relative step to the background next to it
+  bool chroma = true;                  // light background, no plate: also object where the colour (not the brightness) differs
+  int chroma_threshold_min = 4;        // on 64 x the colour difference / luminance
   Segmenter segmenter = Segmenter::basic;
   int grabcut_iterations = 3;
   int grabcut_size = 320;
@@ -100,7 +102,7 @@ enum SilhouetteLabel : uint8_t {
   kLabelHoleKept = 2,         // enclosed background kept as background (a through-hole)
   kLabelShadow = 3,           // removed as a shadow
   kLabelGrabcutRemoved = 4,   // in the automatic mask, removed by GrabCut
-  kLabelReserved = 5,         // (not produced yet: multi-view consistency, issue 13 item 4)
+  kLabelInconsistent = 5,     // removed by the multi-view consistency: the other views' hull is empty there
   kLabelGrabcutAdded = 6,     // added by GrabCut (object)
 };
 
@@ -118,6 +120,13 @@ struct SilhouetteReport {
   uint64_t hole_pixels_kept = 0, hole_pixels_filled = 0;
   uint64_t shadow_pixels = 0;          // removed as shadow (and not object in the end)
   uint64_t grabcut_removed = 0, grabcut_added = 0;
+  // Multi-view consistency (apply_view_consistency): silhouette pixels the other views' hull
+  // leaves empty, removed / kept because strongly object.
+  uint64_t inconsistent_pixels = 0, inconsistent_kept = 0;
+  uint32_t holes_filled_by_views = 0;  // kept holes the other views' hull fills (fill_holes_seen_by_others)
+  uint64_t hole_pixels_filled_by_views = 0;
+  int chroma_threshold = -1;           // the chromaticity feature's threshold (-1 when not used)
+  uint64_t chroma_pixels = 0;          // object by chromaticity only (before shadows and morphology)
   double seconds = 0;
 };
 
@@ -125,11 +134,28 @@ struct SilhouetteReport {
 // clean background photo of the same size (8-bit, 1-4 channels). `labels`: optional, receives a
 // SilhouetteLabel per pixel. Throws texforge::Error for an empty or non-8-bit photo, or a plate of
 // another size.
+// `strong`: optional, receives 255 where the pixel is strongly object (light background: its
+// colour differs from the backdrop's by 2 x the chromaticity threshold, or it is brighter than the
+// nearest backdrop colour by 2 x the threshold; dark background: luminance above 2 x the
+// threshold; plate: 3 x), 0 elsewhere.
 Image segment_silhouette(const Image& photo, const SilhouetteOptions& options = {}, SilhouetteReport* report = nullptr,
-                         const Image* plate = nullptr, Image* labels = nullptr);
+                         const Image* plate = nullptr, Image* labels = nullptr, Image* strong = nullptr);
+
+// Multi-view consistency of one segmented view (issue 13). `projection`: the visual hull of all
+// views rasterized into this view (mesh_mask, capture/checks.hpp); inside this view's silhouette
+// it is the hull of the other views' silhouettes seen from here, since this view's own cone
+// contains everything it covers. A silhouette pixel farther than `margin` pixels from the
+// projection is one the other views say is empty: background (labels: kLabelInconsistent),
+// unless `strong` (may be empty) marks it strongly object: then kept, and counted as
+// inconsistent_kept (a view that sees clearly object where others carve: a sign that another
+// view lost part of the object). The hull itself does not change (it is already inside the
+// projection); the mask does, and so the texture's masks and what --save-masks shows.
+void apply_view_consistency(Image& mask, Image* labels, const Image& projection, const Image& strong, int margin,
+                            SilhouetteReport& report);
 
 // A colour-coded picture of the labels over the dimmed photo: object its own colour, kept holes
-// blue, shadow yellow, removed by GrabCut magenta, added by GrabCut green, background dark grey.
+// blue, shadow yellow, removed by GrabCut magenta, removed by the multi-view consistency red,
+// added by GrabCut green, background dark grey.
 Image silhouette_debug_image(const Image& photo, const Image& labels);
 
 // The mask grown by a disk of `radius` pixels (a conservative silhouette); radius <= 0 copies it.
@@ -139,6 +165,23 @@ struct SilhouetteView {
   Camera camera;
   Image mask;  // 1 channel 8-bit of the camera's size; >= 128 = object
 };
+
+// Multi-view consistency, the other way (issue 13): per view, the coarse hull of the other views'
+// silhouettes seen from it. A grid of `resolution` cells along the longest side of the box
+// [box_min, box_max]; each grid point counts the views it projects into and the views whose
+// silhouette it falls outside of (those carve it); for view i the points in >= min_views images
+// (counting i) that no view carves, or only view i, splatted into view i as disks of the cell's
+// projected size x 0.6. Views listed in `which` only (others get an empty image). 1 channel
+// 8-bit images of each camera's size, 255 = the other views leave something there.
+std::vector<Image> others_hull_masks(const std::vector<SilhouetteView>& views, const std::vector<size_t>& which, Vec3d box_min,
+                                     Vec3d box_max, int resolution, int min_views);
+
+// A segmented view's kept holes (labels kLabelHoleKept, 8-connected regions) of which at least
+// `share` lies inside `others` (others_hull_masks): the other views see something there, so it is
+// not a through-hole but a part of the object this view lost: filled (mask 255, label
+// kLabelObject), counted in holes_filled_by_views / hole_pixels_filled_by_views. Returns the
+// regions filled.
+uint32_t fill_holes_seen_by_others(Image& mask, Image& labels, const Image& others, double share, SilhouetteReport& report);
 
 struct HullOptions {
   double voxel = 0;      // grid spacing in world units; 0 = from `accuracy`, else from `resolution`

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 
 #include "capture/checks.hpp"
@@ -40,7 +41,10 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   std::vector<SilhouetteView> sil(n);
   if (o.background_plates.size() > 1 && o.background_plates.size() != n)
     throw Error("capture: " + std::to_string(o.background_plates.size()) + " background plates for " + std::to_string(n) + " photos");
-  if (o.keep_silhouette_labels) r.silhouette_labels.resize(n);
+  // Labels of segmented views: kept for the report (keep_silhouette_labels) and used by the
+  // multi-view consistency (kept holes).
+  std::vector<Image> labels(n);
+  const bool want_labels = o.keep_silhouette_labels || o.view_consistency;
   for (size_t i = 0; i < n; ++i) {
     const PhotoView& v = views[i];
     if (v.image.width != v.camera.width || v.image.height != v.camera.height)
@@ -51,11 +55,13 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
     sil[i].camera = v.camera;
     r.segmented[i] = v.mask.empty();
   }
+  std::vector<Image> strong(n);  // strongly object pixels of segmented views (multi-view consistency)
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     if (views[i].mask.empty()) {
       const Image* plate = o.background_plates.empty() ? nullptr : &o.background_plates[o.background_plates.size() == 1 ? 0 : i];
       sil[i].mask = segment_silhouette(views[i].image, o.silhouette, &r.silhouettes[i], plate,
-                                       o.keep_silhouette_labels ? &r.silhouette_labels[i] : nullptr);
+                                       want_labels ? &labels[i] : nullptr,
+                                       o.view_consistency ? &strong[i] : nullptr);
     } else {
       sil[i].mask = views[i].mask;
       size_t on = 0;
@@ -65,6 +71,35 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   });
   report(progress, "silhouettes", 1);
   timer.lap("silhouettes");
+
+  // Multi-view consistency, before the hull: a hole a view kept as a through-hole where the other
+  // views' (coarse) hull has something is a part of the object that view lost: filled.
+  const int min_views_rule = o.hull.min_views > 0 ? o.hull.min_views : std::max(1, (3 * int(n) + 3) / 4);
+  if (o.view_consistency) {
+    std::vector<size_t> which;
+    for (size_t i = 0; i < n; ++i)
+      if (r.segmented[i] && r.silhouettes[i].holes_kept > 0) which.push_back(i);
+    if (!which.empty() && n >= 3) {
+      HullOptions coarse;
+      coarse.resolution = 32;
+      coarse.min_views = min_views_rule;
+      HullReport hr;
+      bool ok = true;
+      try {
+        visual_hull(sil, coarse, &hr);
+      } catch (const Error&) {
+        ok = false;  // nothing survives: the checks and the hull below say so
+      }
+      if (ok) {
+        const std::vector<Image> others = others_hull_masks(sil, which, hr.box_min, hr.box_max, 64, min_views_rule);
+        tbb::parallel_for(size_t(0), which.size(), [&](size_t w) {
+          const size_t i = which[w];
+          fill_holes_seen_by_others(sil[i].mask, labels[i], others[i], 0.9, r.silhouettes[i]);
+        });
+      }
+    }
+    timer.lap("holes by views");
+  }
 
   // Input checks: clear errors before carving instead of a silent wrong model.
   {
@@ -80,7 +115,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   // object leaving more frames than that allows, a part outside all of them may be cut; say so
   // (lowering min_views automatically grew spurious volume where the frames cut it: bench notes).
   HullOptions ho = o.hull;
-  if (ho.min_views <= 0) ho.min_views = std::max(1, (3 * int(n) + 3) / 4);
+  if (ho.min_views <= 0) ho.min_views = min_views_rule;
   r.min_views = std::min(ho.min_views, int(n));
   if (const int leaving = int(views_leaving_frame(r.findings).size()); 2 * leaving > int(n))
     r.warnings.push_back("the silhouette touches the frame in " + std::to_string(leaving) + " of " + std::to_string(n) +
@@ -111,6 +146,24 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   std::vector<SilhouetteView>().swap(grown);
   timer.lap("hull");
   r.components_removed = remove_small_components(mesh, o.min_component_fraction);
+  // Multi-view consistency of the segmented views: the hull's projection (before smoothing and
+  // simplification: the hull the silhouettes made) into each.
+  std::vector<Image> projection;
+  std::vector<int> margins;
+  if (o.view_consistency && std::any_of(r.segmented.begin(), r.segmented.end(), [](bool b) { return b; })) {
+    projection.resize(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+      if (r.segmented[i]) projection[i] = mesh_mask(mesh, sil[i].camera);
+    });
+    // The margin: at least the hull's voxel as this view sees it at the hull's centre (the grid
+    // surface may cut a silhouette's corner by up to a voxel).
+    const Vec3d centre = (r.hull.box_min + r.hull.box_max) * 0.5;
+    margins.assign(n, o.consistency_margin);
+    for (size_t i = 0; i < n; ++i) {
+      const double z = world_to_camera(sil[i].camera, centre).z;
+      if (z > 0) margins[i] = std::max(o.consistency_margin, int(std::ceil(r.hull.voxel * std::max(sil[i].camera.fx, sil[i].camera.fy) / z)));
+    }
+  }
   r.faces_hull = uint32_t(mesh.triangles.size());
   r.volume_hull = enclosed_volume(mesh);
   taubin_smooth(mesh, o.smooth);
@@ -130,6 +183,35 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
       r.warnings.push_back(f.message);
       r.findings.push_back(std::move(f));
     }
+  }
+  // Then the segmented silhouettes lose what the other views' hull leaves empty (after the check
+  // above, which must see the silhouettes as segmented).
+  if (!projection.empty()) {
+    std::vector<size_t> flagged;
+    std::vector<double> share(n, 0);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+      if (!r.segmented[i]) return;
+      apply_view_consistency(sil[i].mask, labels[i].empty() ? nullptr : &labels[i], projection[i], strong[i],
+                             margins[i], r.silhouettes[i]);
+      const double on = r.silhouettes[i].foreground_fraction * double(r.silhouettes[i].pixels);
+      share[i] = on > 0 ? double(r.silhouettes[i].inconsistent_kept) / on : 0;
+    });
+    std::string names, pct;
+    for (size_t i = 0; i < n; ++i)
+      if (share[i] > o.consistency_kept_warning) {
+        if (flagged.size() < 8) {
+          char b[32];
+          std::snprintf(b, sizeof b, "%.0f", 100 * share[i]);
+          names += (flagged.empty() ? "" : ", ") + std::filesystem::path(views[i].name).filename().string();
+          pct += (flagged.empty() ? "" : ", ") + std::string(b);
+        }
+        flagged.push_back(i);
+      }
+    if (!flagged.empty())
+      r.warnings.push_back(names + (flagged.size() > 8 ? " and " + std::to_string(flagged.size() - 8) + " more" : "") + ": " + pct +
+                           "% of the silhouette is clearly object (colour or brightness unlike the backdrop) but the other views' "
+                           "silhouettes carve it away (another view lost part of the object: see --save-masks, or give masks)");
+    std::vector<Image>().swap(projection);
   }
   timer.lap("consistency");
   r.faces_final = uint32_t(mesh.triangles.size());
@@ -179,6 +261,7 @@ Mesh capture_asset(const std::vector<PhotoView>& given, const CaptureOptions& o,
   mesh.face_chart.clear();
   timer.lap("encode");
   for (size_t i = 0; i < n; ++i) r.masks.push_back(std::move(sil[i].mask));
+  if (o.keep_silhouette_labels) r.silhouette_labels = std::move(labels);
   if (out) *out = std::move(r);
   return mesh;
 }

@@ -21,6 +21,13 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadius = 1.0;
 
+double r2(int x, int y, int cx, int cy) { return double(x - cx) * (x - cx) + double(y - cy) * (y - cy); }
+int64_t total_genus(const Mesh& m) {
+  int64_t g = 0;
+  for (const ComponentStats& c : component_stats(build_topology(m))) g += c.genus;
+  return g;
+}
+
 // A camera at `eye` looking at the origin, y down in the image.
 Camera look_at(Vec3d eye, int size) {
   Camera c;
@@ -270,6 +277,82 @@ TEST(Capture, CaptureAssetFromPhotosWithoutMasks) {
   }
   EXPECT_NEAR(r.volume_final, analytic_hull_volume(s.cams), 0.06 * r.volume_final);
   ASSERT_FALSE(r.times.empty());
+}
+
+// Multi-view consistency (issue 13): a dim patch that only view 0 shows (a shadow or a fold the
+// others do not see there) is removed from its silhouette; a bright one in view 1 (strongly
+// object) is kept, counted and warned about; the hull is the same either way.
+TEST(Capture, PixelsTheOtherViewsCarveAreBackgroundUnlessStronglyObject) {
+  const Scene& s = sphere_scene();
+  std::vector<PhotoView> photos = s.photos;
+  for (PhotoView& p : photos) p.mask = {};
+  auto patch = [&](size_t view, uint8_t value) {
+    for (int y = 4; y < 28; ++y)
+      for (int x = 4; x < 28; ++x) {
+        uint8_t* px = photos[view].image.row<uint8_t>(y) + 3 * x;
+        px[0] = px[1] = px[2] = value;
+      }
+  };
+  patch(0, 70), patch(1, 250);  // 24 x 24 = 576 pixels each, far from the sphere's image
+  CaptureOptions o;
+  o.hull.resolution = 48;
+  o.simplify.target_faces = 600;
+  o.texture.resolution = 128;
+  o.keep_silhouette_labels = true;
+  CaptureReport r;
+  capture_asset(photos, o, &r);
+  // The patch is removed whole (plus a rim of the coarse grid's corners, as in every view).
+  size_t patch_removed = 0;
+  for (int y = 4; y < 28; ++y)
+    for (int x = 4; x < 28; ++x) patch_removed += r.silhouette_labels[0].row<uint8_t>(y)[x] == kLabelInconsistent;
+  EXPECT_GE(patch_removed, 560u);  // (the opening rounds its corners)
+  EXPECT_GE(r.silhouettes[0].inconsistent_pixels, 576u);
+  EXPECT_LT(r.silhouettes[0].inconsistent_pixels, 576u + 200u);
+  EXPECT_EQ(r.masks[0].row<uint8_t>(15)[15], 0);
+  EXPECT_EQ(r.silhouette_labels[0].row<uint8_t>(15)[15], kLabelInconsistent);
+  EXPECT_NEAR(double(r.silhouettes[1].inconsistent_kept), 576, 40);
+  EXPECT_EQ(r.masks[1].row<uint8_t>(15)[15], 255);
+  for (size_t i = 2; i < photos.size(); ++i) EXPECT_LT(r.silhouettes[i].inconsistent_pixels, 200u) << "view " << i;
+  bool warned = false;
+  for (const std::string& w : r.warnings) warned |= w.rfind("view 1:", 0) == 0 || w.find("clearly object") != std::string::npos;
+  EXPECT_TRUE(warned);
+  // Off: the patch stays in view 0's silhouette; the hull does not change.
+  CaptureOptions off = o;
+  off.view_consistency = false;
+  CaptureReport q;
+  capture_asset(photos, off, &q);
+  EXPECT_EQ(q.masks[0].row<uint8_t>(15)[15], 255);
+  EXPECT_EQ(q.silhouettes[0].inconsistent_pixels, 0u);
+  EXPECT_DOUBLE_EQ(q.volume_hull, r.volume_hull);
+}
+
+// A background-coloured spot inside one view's silhouette is kept as a through-hole by that view's
+// segmentation; the other views' hull is solid there, so it is filled and the hull has no tunnel.
+TEST(Capture, AHoleOnlyOneViewSeesIsFilledByTheOtherViews) {
+  const Scene& s = sphere_scene();
+  std::vector<PhotoView> photos = s.photos;
+  for (PhotoView& p : photos) p.mask = {};
+  for (int y = 0; y < 160; ++y)
+    for (int x = 0; x < 160; ++x)
+      if (r2(x, y, 80, 80) < 10 * 10) std::fill_n(photos[0].image.row<uint8_t>(y) + 3 * x, 3, uint8_t(0));
+  CaptureOptions o;
+  o.hull.resolution = 48;
+  o.simplify.target_faces = 600;
+  o.texture.resolution = 128;
+  CaptureReport r;
+  const Mesh m = capture_asset(photos, o, &r);
+  EXPECT_EQ(r.silhouettes[0].holes_filled_by_views, 1u);
+  EXPECT_GT(r.silhouettes[0].hole_pixels_filled_by_views, 250u);  // ~ pi 10^2 = 314
+  EXPECT_EQ(r.silhouettes[0].holes_kept, 0u);
+  EXPECT_EQ(r.masks[0].row<uint8_t>(80)[80], 255);
+  EXPECT_EQ(total_genus(m), 0);
+  CaptureOptions off = o;
+  off.view_consistency = false;
+  CaptureReport q;
+  const Mesh t = capture_asset(photos, off, &q);
+  EXPECT_EQ(q.silhouettes[0].holes_kept, 1u);
+  EXPECT_EQ(q.masks[0].row<uint8_t>(80)[80], 0);
+  EXPECT_EQ(total_genus(t), 1);  // the tunnel view 0 carved
 }
 
 TEST(Capture, BadInputIsAnError) {
