@@ -34,8 +34,54 @@ UV lscm(const DiskChart& chart) {
     return v == pa ? pinned[is_v ? 1 : 0] : pinned[is_v ? 3 : 2];
   };
 
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(size_t(chart.face_count()) * 36);
+  // The matrix is assembled straight into compressed columns (no triplet list: 36 triplets per
+  // face were the largest buffer of a big chart's solve). Free vertex k owns columns 2k, 2k+1;
+  // both hold rows 2m, 2m+1 for every free vertex m sharing a face with it (m = k included), in
+  // increasing m, so every column is sorted.
+  const uint32_t nv_free = uint32_t(nfree / 2);
+  std::vector<uint32_t> nb_offset(nv_free + 1, 0), nb;
+  nb.reserve(7 * size_t(nv_free));
+  {
+    const auto& vfo = chart.vertex_face_offsets();
+    const auto& vf = chart.vertex_faces();
+    std::vector<uint32_t> ring;
+    for (uint32_t v = 0, k = 0; v < n; ++v) {
+      if (free_index[v] < 0) continue;
+      ring.clear();
+      for (uint32_t i = vfo[v]; i < vfo[v + 1]; ++i)
+        for (uint32_t w : chart.triangles()[vf[i]])
+          if (free_index[w] >= 0) ring.push_back(uint32_t(free_index[w] / 2));
+      std::sort(ring.begin(), ring.end());
+      ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+      nb.insert(nb.end(), ring.begin(), ring.end());
+      nb_offset[++k] = uint32_t(nb.size());
+    }
+  }
+  SparseMatrix A(nfree, nfree);
+  A.resizeNonZeros(Eigen::Index(4 * nb.size()));
+  int* outer = A.outerIndexPtr();
+  int* inner = A.innerIndexPtr();
+  double* value = A.valuePtr();
+  for (uint32_t k = 0; k < nv_free; ++k) {
+    const uint32_t d = nb_offset[k + 1] - nb_offset[k];
+    for (int b = 0; b < 2; ++b) {
+      const uint32_t col_start = 4 * nb_offset[k] + uint32_t(b) * 2 * d;
+      outer[2 * k + b] = int(col_start);
+      for (uint32_t i = 0; i < d; ++i) {
+        inner[col_start + 2 * i] = int(2 * nb[nb_offset[k] + i]);
+        inner[col_start + 2 * i + 1] = int(2 * nb[nb_offset[k] + i] + 1);
+        value[col_start + 2 * i] = value[col_start + 2 * i + 1] = 0;
+      }
+    }
+  }
+  outer[nfree] = int(4 * nb.size());
+  // Position of row var (vertex m, component a) in column var (vertex k, component b).
+  auto slot = [&](uint32_t m, int a, uint32_t k, int b) {
+    const uint32_t d = nb_offset[k + 1] - nb_offset[k];
+    const uint32_t* first = nb.data() + nb_offset[k];
+    const uint32_t i = uint32_t(std::lower_bound(first, first + d, m) - first);
+    return 4 * nb_offset[k] + uint32_t(b) * 2 * d + 2 * i + uint32_t(a);
+  };
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nfree, 1);
   for (uint32_t f = 0; f < chart.face_count(); ++f) {
     double g[3][2], area;
@@ -57,14 +103,12 @@ UV lscm(const DiskChart& chart) {
         const double h = area * (row[0][i] * row[0][j] + row[1][i] * row[1][j]);
         const int fj = free_index[var[j]];
         if (fj >= 0)
-          trip.emplace_back(fi, fj, h);
+          value[slot(uint32_t(fi / 2), fi & 1, uint32_t(fj / 2), fj & 1)] += h;
         else
           rhs(fi, 0) -= h * pin_value(var[j]);
       }
     }
   }
-  SparseMatrix A(nfree, nfree);
-  A.setFromTriplets(trip.begin(), trip.end());
   Eigen::MatrixXd x;
   if (!solve_spd(A, rhs, x, /*pairs=*/true)) return {};
   UV uv(n);

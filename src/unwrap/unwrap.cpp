@@ -2,6 +2,7 @@
 #include "unwrap/unwrap.hpp"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <chrono>
 #include <limits>
@@ -28,11 +29,37 @@ struct Flat {  // a finished chart: local triangles and UVs, and where they come
   std::vector<Tri> triangles;     // local vertex ids
   std::vector<Vec2d> uv;          // per local vertex
   uint32_t block = 0;
+  uint64_t signature = 0;         // face_set_signature(faces)
 };
+
+// An order-independent signature of a face set: the sum of a 64-bit mix of every face id, so the
+// union of two disjoint sets has the sum of their signatures (collisions are negligible).
+uint64_t face_signature(uint32_t f) {
+  uint64_t z = uint64_t(f) + 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+uint64_t face_set_signature(std::span<const uint32_t> faces) {
+  uint64_t s = 0;
+  for (uint32_t f : faces) s += face_signature(f);
+  return s;
+}
 
 struct ChartStats {
   uint32_t splits = 0, repairs = 0, cuts = 0;
+  // Signatures of the face sets that failed and were split: merging their two halves back would
+  // only fail again.
+  std::vector<uint64_t> failed;
+  void add(const ChartStats& o) {
+    splits += o.splits, repairs += o.repairs, cuts += o.cuts;
+    failed.insert(failed.end(), o.failed.begin(), o.failed.end());
+  }
 };
+
+// Charts at least this large are split with their halves flattened in parallel (the large charts
+// of a big mesh would otherwise be split on one thread while the others idle).
+constexpr size_t kParallelSplitFaces = 20000;
 
 class Timer {
  public:
@@ -90,6 +117,7 @@ std::optional<Flat> try_flatten(const Context& cx, std::span<const uint32_t> fac
   f.triangles = chart->triangles();
   f.uv = std::move(uv);
   f.block = block;
+  f.signature = face_set_signature(faces);
   return f;
 }
 
@@ -110,9 +138,22 @@ void flatten_or_split(const Context& cx, std::vector<uint32_t> faces, uint32_t b
     return;
   }
   ++st.splits;
+  st.failed.push_back(face_set_signature(faces));
   auto halves = split_chart(cx.topo, cx.geo, faces);
+  const size_t size = faces.size();
   faces.clear();
   faces.shrink_to_fit();
+  if (size >= kParallelSplitFaces && !halves[0].empty() && !halves[1].empty()) {
+    // The same charts in the same order as the sequential recursion: the second half's go after
+    // the first's.
+    std::vector<Flat> second;
+    ChartStats st2;
+    tbb::parallel_invoke([&] { flatten_or_split(cx, std::move(halves[0]), block, out, st); },
+                         [&] { flatten_or_split(cx, std::move(halves[1]), block, second, st2); });
+    for (Flat& f : second) out.push_back(std::move(f));
+    st.add(st2);
+    return;
+  }
   for (auto& h : halves)
     if (!h.empty()) flatten_or_split(cx, std::move(h), block, out, st);
 }
@@ -162,7 +203,9 @@ void flatten_segment(const Context& cx, std::vector<uint32_t> faces, uint32_t bl
 // matching of neighbour pairs by shared boundary (relative to the smaller perimeter) is tried in
 // parallel and the successful unions replace their two charts. Fewer charts mean shorter seams
 // and less padding in the atlas.
-uint32_t merge_charts(const Context& cx, std::vector<Flat>& charts, uint32_t rounds) {
+// `split_failed`: sorted signatures of face sets known not to flatten (charts that were split).
+uint32_t merge_charts(const Context& cx, std::vector<Flat>& charts, uint32_t rounds,
+                      const std::vector<uint64_t>& split_failed) {
   const Mesh& mesh = cx.mesh;
   const uint32_t nf = uint32_t(mesh.triangles.size());
   uint32_t merged_total = 0;
@@ -194,6 +237,11 @@ uint32_t merge_charts(const Context& cx, std::vector<Flat>& charts, uint32_t rou
     for (const auto& [ab, len] : shared) {
       const auto key = std::minmax(charts[ab.first].faces.front(), charts[ab.second].faces.front());
       if (failed.count(key)) continue;
+      // The union is a chart that already failed (the two halves of a split): skip the solve, so
+      // both may be matched with other neighbours in this round.
+      if (std::binary_search(split_failed.begin(), split_failed.end(),
+                             charts[ab.first].signature + charts[ab.second].signature))
+        continue;
       pairs.push_back({len / std::min(perimeter[ab.first], perimeter[ab.second]), ab.first, ab.second});
     }
     std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.score > y.score; });
@@ -286,13 +334,16 @@ UnwrapReport unwrap(Mesh& mesh, const UnwrapOptions& options, const ProgressCall
     });
   }
   std::vector<Flat> charts;
+  std::vector<uint64_t> split_failed;
   for (size_t i = 0; i < flats.size(); ++i) {
     result.split_charts += stats[i].splits;
     result.repaired_charts += stats[i].repairs;
     result.cut_charts += stats[i].cuts;
+    split_failed.insert(split_failed.end(), stats[i].failed.begin(), stats[i].failed.end());
     for (Flat& f : flats[i]) charts.push_back(std::move(f));
   }
-  merge_charts(cx, charts, options.charts.merge_rounds);
+  std::sort(split_failed.begin(), split_failed.end());
+  merge_charts(cx, charts, options.charts.merge_rounds, split_failed);
   double mean_area = 0;
   uint32_t good = 0;
   for (uint32_t f = 0; f < nf; ++f)
