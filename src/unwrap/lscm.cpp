@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/OrderingMethods>
+
 #include "unwrap/flatten.hpp"
 #include "unwrap/flatten_util.hpp"
 #include "unwrap/sparse.hpp"
@@ -19,13 +21,55 @@ UV lscm(const DiskChart& chart) {
   if (pa == pb) return {};
   const double d = length(chart.positions()[pb] - chart.positions()[pa]);
   // Variables: u_i -> i, v_i -> n + i; pinned ones are moved to the right-hand side. The free
-  // ones are numbered in pairs (u and v of a vertex at 2k, 2k+1) for the paired ordering.
+  // vertices are numbered in a fill-reducing order (AMD on the vertex graph) and their u and v
+  // get 2j, 2j+1, so the matrix is built already ordered and the solver needs no permutation.
+  std::vector<uint32_t> free_vertex;
+  free_vertex.reserve(n);
+  std::vector<int> number(n, -1);
+  for (uint32_t v = 0; v < n; ++v)
+    if (v != pa && v != pb) number[v] = int(free_vertex.size()), free_vertex.push_back(v);
+  const uint32_t nv_free = uint32_t(free_vertex.size());
+  const int nfree = int(2 * nv_free);
+  const auto& vfo = chart.vertex_face_offsets();
+  const auto& vf = chart.vertex_faces();
+  std::vector<uint32_t> ring;
+  auto neighbours = [&](uint32_t v) {  // free vertices sharing a face with v (v too), by number
+    ring.clear();
+    for (uint32_t i = vfo[v]; i < vfo[v + 1]; ++i)
+      for (uint32_t w : chart.triangles()[vf[i]])
+        if (number[w] >= 0) ring.push_back(uint32_t(number[w]));
+    std::sort(ring.begin(), ring.end());
+    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+  };
+  // Free vertex j's neighbours (sorted) in nb[nb_offset[j], nb_offset[j+1]).
+  std::vector<uint32_t> nb_offset(nv_free + 1, 0), nb;
+  nb.reserve(7 * size_t(nv_free));
+  auto build_lists = [&] {
+    nb.clear();
+    for (uint32_t j = 0; j < nv_free; ++j) {
+      neighbours(free_vertex[j]);
+      nb.insert(nb.end(), ring.begin(), ring.end());
+      nb_offset[j + 1] = uint32_t(nb.size());
+    }
+  };
+  build_lists();
+  if (nv_free > 1) {
+    SparseMatrix graph(nv_free, nv_free);
+    graph.resizeNonZeros(Eigen::Index(nb.size()));
+    for (uint32_t j = 0; j <= nv_free; ++j) graph.outerIndexPtr()[j] = int(nb_offset[j]);
+    for (size_t i = 0; i < nb.size(); ++i) graph.innerIndexPtr()[i] = int(nb[i]), graph.valuePtr()[i] = 1.0;
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;  // new position -> old
+    Eigen::AMDOrdering<int>()(graph, order);
+    std::vector<uint32_t> reordered(nv_free);
+    for (uint32_t j = 0; j < nv_free; ++j) reordered[j] = free_vertex[uint32_t(order.indices()[j])];
+    free_vertex = std::move(reordered);
+    for (uint32_t j = 0; j < nv_free; ++j) number[free_vertex[j]] = int(j);
+    build_lists();
+  }
   std::vector<int> free_index(2 * size_t(n), -1);
-  int nfree = 0;
-  for (uint32_t v = 0; v < n; ++v) {
-    if (v == pa || v == pb) continue;
-    free_index[v] = nfree++;
-    free_index[n + v] = nfree++;
+  for (uint32_t j = 0; j < nv_free; ++j) {
+    free_index[free_vertex[j]] = int(2 * j);
+    free_index[n + free_vertex[j]] = int(2 * j + 1);
   }
   double pinned[4] = {0, 0, d, 0};  // u_a, v_a, u_b, v_b
   auto pin_value = [&](uint32_t var) {
@@ -35,28 +79,9 @@ UV lscm(const DiskChart& chart) {
   };
 
   // The matrix is assembled straight into compressed columns (no triplet list: 36 triplets per
-  // face were the largest buffer of a big chart's solve). Free vertex k owns columns 2k, 2k+1;
-  // both hold rows 2m, 2m+1 for every free vertex m sharing a face with it (m = k included), in
+  // face were the largest buffer of a big chart's solve). Free vertex j owns columns 2j, 2j+1;
+  // both hold rows 2m, 2m+1 for every free vertex m sharing a face with it (m = j included), in
   // increasing m, so every column is sorted.
-  const uint32_t nv_free = uint32_t(nfree / 2);
-  std::vector<uint32_t> nb_offset(nv_free + 1, 0), nb;
-  nb.reserve(7 * size_t(nv_free));
-  {
-    const auto& vfo = chart.vertex_face_offsets();
-    const auto& vf = chart.vertex_faces();
-    std::vector<uint32_t> ring;
-    for (uint32_t v = 0, k = 0; v < n; ++v) {
-      if (free_index[v] < 0) continue;
-      ring.clear();
-      for (uint32_t i = vfo[v]; i < vfo[v + 1]; ++i)
-        for (uint32_t w : chart.triangles()[vf[i]])
-          if (free_index[w] >= 0) ring.push_back(uint32_t(free_index[w] / 2));
-      std::sort(ring.begin(), ring.end());
-      ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-      nb.insert(nb.end(), ring.begin(), ring.end());
-      nb_offset[++k] = uint32_t(nb.size());
-    }
-  }
   SparseMatrix A(nfree, nfree);
   A.resizeNonZeros(Eigen::Index(4 * nb.size()));
   int* outer = A.outerIndexPtr();
@@ -75,19 +100,18 @@ UV lscm(const DiskChart& chart) {
     }
   }
   outer[nfree] = int(4 * nb.size());
-  // Position of row var (vertex m, component a) in column var (vertex k, component b).
-  auto slot = [&](uint32_t m, int a, uint32_t k, int b) {
-    const uint32_t d = nb_offset[k + 1] - nb_offset[k];
+  // Index of free vertex m in the neighbour list of free vertex k.
+  auto neighbour_index = [&](uint32_t m, uint32_t k) {
     const uint32_t* first = nb.data() + nb_offset[k];
-    const uint32_t i = uint32_t(std::lower_bound(first, first + d, m) - first);
-    return 4 * nb_offset[k] + uint32_t(b) * 2 * d + 2 * i + uint32_t(a);
+    return uint32_t(std::lower_bound(first, first + (nb_offset[k + 1] - nb_offset[k]), m) - first);
   };
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nfree, 1);
   for (uint32_t f = 0; f < chart.face_count(); ++f) {
     double g[3][2], area;
     if (!triangle_gradients(chart, f, g, area)) continue;
     const Tri& t = chart.triangles()[f];
-    // Rows: r_x = sum v_k gx_k + u_k gy_k ; r_y = sum v_k gy_k - u_k gx_k.
+    // Rows: r_x = sum v_k gx_k + u_k gy_k ; r_y = sum v_k gy_k - u_k gx_k. Local variables:
+    // u of corner k is k, v of corner k is 3 + k.
     uint32_t var[6];
     double row[2][6];
     for (int k = 0; k < 3; ++k) {
@@ -96,21 +120,32 @@ UV lscm(const DiskChart& chart) {
       row[0][k] = g[k][1], row[0][3 + k] = g[k][0];
       row[1][k] = -g[k][0], row[1][3 + k] = g[k][1];
     }
+    double h[6][6];
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j) h[i][j] = area * (row[0][i] * row[0][j] + row[1][i] * row[1][j]);
+    for (int l = 0; l < 3; ++l) {  // column vertex
+      if (free_index[t[l]] < 0) continue;
+      const uint32_t kl = uint32_t(free_index[t[l]] / 2);
+      const uint32_t d = nb_offset[kl + 1] - nb_offset[kl];
+      const uint32_t base = 4 * nb_offset[kl];
+      for (int k = 0; k < 3; ++k) {  // row vertex
+        if (free_index[t[k]] < 0) continue;
+        const uint32_t at = base + 2 * neighbour_index(uint32_t(free_index[t[k]] / 2), kl);
+        value[at] += h[k][l];
+        value[at + 1] += h[3 + k][l];
+        value[at + 2 * d] += h[k][3 + l];
+        value[at + 2 * d + 1] += h[3 + k][3 + l];
+      }
+    }
     for (int i = 0; i < 6; ++i) {
       const int fi = free_index[var[i]];
       if (fi < 0) continue;
-      for (int j = 0; j < 6; ++j) {
-        const double h = area * (row[0][i] * row[0][j] + row[1][i] * row[1][j]);
-        const int fj = free_index[var[j]];
-        if (fj >= 0)
-          value[slot(uint32_t(fi / 2), fi & 1, uint32_t(fj / 2), fj & 1)] += h;
-        else
-          rhs(fi, 0) -= h * pin_value(var[j]);
-      }
+      for (int j = 0; j < 6; ++j)
+        if (free_index[var[j]] < 0) rhs(fi, 0) -= h[i][j] * pin_value(var[j]);
     }
   }
   Eigen::MatrixXd x;
-  if (!solve_spd(A, rhs, x, /*pairs=*/true)) return {};
+  if (!solve_spd_ordered(A, rhs, x)) return {};
   UV uv(n);
   for (uint32_t i = 0; i < 2 * n; ++i) {
     const double value = free_index[i] >= 0 ? x(free_index[i], 0) : pin_value(i);

@@ -83,6 +83,17 @@ bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd&
   return x.allFinite();
 }
 
+bool solve_spd_ordered(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x) {
+  if (A.rows() == 0) {
+    x.resize(0, b.cols());
+    return true;
+  }
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(A);
+  if (solver.info() != Eigen::Success) return false;
+  x = solver.solve(b);
+  return x.allFinite();
+}
+
 // Small systems: Eigen's simplicial LDLT; large ones: CHOLMOD supernodal LLT (the threshold of
 // solve_spd). CHOLMOD's simplicial LDLT was measured no faster than Eigen's on ~1000 rows.
 struct SpdFactorization::Impl {

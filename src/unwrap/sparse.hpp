@@ -18,6 +18,10 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 // the fill-reducing ordering cheaper.
 bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x, bool pairs = false);
 
+// The same for a matrix whose unknowns are already in a fill-reducing order (no permutation):
+// Eigen's simplicial LDLT, which calls no BLAS, so it needs no lock and runs on any thread.
+bool solve_spd_ordered(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd& x);
+
 // The same solvers for a sequence of SPD matrices with one sparsity pattern (Newton iterations):
 // the fill-reducing ordering and symbolic analysis are done once by analyze(), each factorize()
 // only recomputes the numbers. Only the lower triangle of A is read (A may hold just that).
