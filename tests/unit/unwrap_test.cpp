@@ -331,5 +331,31 @@ TEST(Unwrap, LargeChartsAreThreadSafeAndDeterministic) {
   }
 }
 
+// One doubly curved cap of 20,808 faces: it cannot flatten within the stretch limit, so it is
+// split with its halves flattened in parallel (charts of >= 20,000 faces); the atlas must not
+// depend on the thread count.
+TEST(Unwrap, ParallelSplitOfALargeChartIsDeterministic) {
+  Mesh a = grid(102, 0);
+  for (Vec3f& p : a.positions) {
+    const float x = p.x, y = p.y - 0.5f;
+    a.uv.values.push_back({x, y});
+    p.z = 2.0f * (x * x + y * y);
+  }
+  a.uv.index = a.triangles;  // one UV chart without seams: the first chart is the whole cap
+  UnwrapOptions o;
+  o.charts.source = ChartOptions::Source::seams;
+  Mesh b = a;
+  UnwrapReport ra;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    ra = unwrap(a, o);
+  }
+  EXPECT_GT(ra.split_charts, 0u);
+  const UnwrapReport rb = unwrap(b, o);
+  EXPECT_EQ(ra.charts, rb.charts);
+  ASSERT_EQ(a.uv.values.size(), b.uv.values.size());
+  for (size_t i = 0; i < a.uv.values.size(); ++i) ASSERT_EQ(a.uv.values[i], b.uv.values[i]) << i;
+}
+
 }  // namespace
 }  // namespace texforge
