@@ -51,10 +51,7 @@ bool solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& b, Eigen::MatrixXd&
     x.resize(0, b.cols());
     return true;
   }
-  if (pairs && A.rows() % 2 == 0) {
-    // Paired systems (LSCM) at every size: Eigen's LDLT needs no BLAS and so no lock, and the
-    // paired AMD ordering is cheap; CHOLMOD's supernodal LLT under the BLAS lock serialized the
-    // large charts of big meshes (measured in bench/RESULTS.md, "Unwrap at scale, issue 17").
+  if (pairs && A.rows() % 2 == 0 && A.rows() < 4000) {
     Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, PairAMDOrdering> solver(A);
     if (solver.info() != Eigen::Success) return false;
     x = solver.solve(b);
