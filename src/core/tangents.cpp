@@ -136,17 +136,19 @@ float corner_angle(const Vec3f p[3], int c, Vec3f n) {
   return std::acos(cs);
 }
 
-}  // namespace
+// Each face's unit normal and corner angles (valid = 0 for a face without a normal: zero area or
+// not finite), faces in parallel: the costly part on a 2M-triangle scan, and per face the same
+// bits as a serial pass.
+struct FaceGeometry {
+  std::vector<Vec3d> normal;
+  std::vector<std::array<double, 3>> angle;
+  std::vector<uint8_t> valid;
+};
 
-void compute_normals(Mesh& mesh) {
-  const size_t nv = mesh.positions.size(), nf = mesh.triangles.size();
-  std::vector<Vec3d> sum(nv, Vec3d{0, 0, 0});
-  std::vector<uint32_t> first_face(nv, kNone);  // first valid face around each position
-  std::vector<Vec3d> face_normal(nf);
-  std::vector<std::array<double, 3>> angles(nf);
-  std::vector<uint8_t> valid(nf, 0);
-  // Faces in parallel (unit normal and corner angles: the costly part on a 2M-triangle scan),
-  // then the sums in face order, so the result is the same bits as one serial pass.
+FaceGeometry face_geometry(const Mesh& mesh) {
+  const size_t nf = mesh.triangles.size();
+  FaceGeometry g{std::vector<Vec3d>(nf, Vec3d{0, 0, 0}), std::vector<std::array<double, 3>>(nf, {0, 0, 0}),
+                 std::vector<uint8_t>(nf, 0)};
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nf, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t f = r.begin(); f < r.end(); ++f) {
       const Tri& t = mesh.triangles[f];
@@ -155,15 +157,29 @@ void compute_normals(Mesh& mesh) {
       const Vec3d c = cross(p[1] - p[0], p[2] - p[0]);
       const double len = length(c);
       if (!(len > 0) || !std::isfinite(len)) continue;
-      face_normal[f] = c * (1.0 / len);
-      valid[f] = 1;
+      g.normal[f] = c * (1.0 / len);
+      g.valid[f] = 1;
       for (int k = 0; k < 3; ++k) {
         const Vec3d a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
         // atan2(|a x b|, a.b) is accurate at any angle, unlike acos of a normalized dot.
-        angles[f][size_t(k)] = std::atan2(length(cross(a, b)), dot(a, b));
+        g.angle[f][size_t(k)] = std::atan2(length(cross(a, b)), dot(a, b));
       }
     }
   });
+  return g;
+}
+
+}  // namespace
+
+void compute_normals(Mesh& mesh) {
+  const size_t nv = mesh.positions.size(), nf = mesh.triangles.size();
+  std::vector<Vec3d> sum(nv, Vec3d{0, 0, 0});
+  std::vector<uint32_t> first_face(nv, kNone);  // first valid face around each position
+  // Faces in parallel, then the sums in face order: the same bits as one serial pass.
+  const FaceGeometry g = face_geometry(mesh);
+  const std::vector<Vec3d>& face_normal = g.normal;
+  const std::vector<std::array<double, 3>>& angles = g.angle;
+  const std::vector<uint8_t>& valid = g.valid;
   uint32_t first_valid = kNone;
   for (size_t f = 0; f < nf; ++f) {
     if (!valid[f]) continue;
@@ -198,22 +214,10 @@ CornerAttribute<Vec3f> crease_normals(const Mesh& mesh, double crease_degrees) {
   CornerAttribute<Vec3f> out;
   if (nf == 0) return out;
   const std::vector<uint32_t> pid = position_ids(mesh.positions);
-  std::vector<Vec3d> face_normal(nf, Vec3d{0, 0, 0});
-  std::vector<uint8_t> valid(nf, 0);
-  std::vector<std::array<double, 3>> angle(nf, {0, 0, 0});
-  for (size_t f = 0; f < nf; ++f) {
-    const Tri& t = mesh.triangles[f];
-    const Vec3d p[3] = {to_double(mesh.positions[t[0]]), to_double(mesh.positions[t[1]]), to_double(mesh.positions[t[2]])};
-    const Vec3d c = cross(p[1] - p[0], p[2] - p[0]);
-    const double len = length(c);
-    if (!(len > 0) || !std::isfinite(len)) continue;
-    face_normal[f] = c * (1.0 / len);
-    valid[f] = 1;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3d a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
-      angle[f][size_t(k)] = std::atan2(length(cross(a, b)), dot(a, b));
-    }
-  }
+  const FaceGeometry g = face_geometry(mesh);
+  const std::vector<Vec3d>& face_normal = g.normal;
+  const std::vector<uint8_t>& valid = g.valid;
+  const std::vector<std::array<double, 3>>& angle = g.angle;
   // Union-find over corners (3f + k).
   std::vector<uint32_t> parent(3 * nf);
   for (size_t i = 0; i < parent.size(); ++i) parent[i] = uint32_t(i);

@@ -13,6 +13,7 @@ import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
+import { startView, stopView, stopAllViews } from './lib/view_server.mjs';
 import { decodePNG, rgbAt } from './png.mjs';
 
 const [texforge, model, photos, out, baked, weathered] = process.argv.slice(2);
@@ -26,30 +27,8 @@ const check = (ok, what) => {
   if (!ok) failures++;
 };
 
-function startServer(args, glb = model) {
-  const child = spawn(texforge, ['view', glb, '--no-browser', ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
-  let err = '';
-  child.stderr.on('data', (d) => { err += d; });
-  return new Promise((resolve, reject) => {
-    let text = '';
-    const timer = setTimeout(() => reject(new Error('no URL from texforge view: ' + text + err)), 20000);
-    child.stdout.on('data', (d) => {
-      text += d;
-      const m = text.match(/(http:\/\/[^\s]+)/);
-      if (m) { clearTimeout(timer); resolve({ child, url: m[1], stderr: () => err }); }
-    });
-    child.on('exit', (code) => { clearTimeout(timer); reject(new Error(`texforge view exited ${code}: ${err}`)); });
-  });
-}
-
-function stopServer(s) {
-  return new Promise((resolve) => {
-    const t0 = Date.now();
-    s.child.removeAllListeners('exit');
-    s.child.on('exit', (code, signal) => resolve({ code, signal, ms: Date.now() - t0 }));
-    s.child.kill('SIGINT');
-  });
-}
+const startServer = (args, glb = model) => startView(texforge, [glb, ...args]);
+const stopServer = stopView;
 
 const shot = async (page, name) => {
   await measureUi(page);
@@ -388,6 +367,7 @@ try {
   failures++;
 } finally {
   await browser.close();
+  stopAllViews();
 }
 check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
 process.exit(failures ? 1 : 0);

@@ -19,6 +19,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
+import { startView, stopView, stopAllViews } from './lib/view_server.mjs';
 import { decodePNG, encodePNG, rgbAt } from './png.mjs';
 
 const args = process.argv.slice(2);
@@ -29,22 +30,8 @@ const shots = opt('--shots');
 let failures = 0;
 const check = (ok, what) => { console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`); if (!ok) failures++; };
 
-function startServer(extra, glb = model) {
-  const child = spawn(texforge, ['view', glb, '--no-browser', ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
-  let err = '';
-  child.stderr.on('data', (d) => { err += d; });
-  return new Promise((resolve, reject) => {
-    let text = '';
-    const timer = setTimeout(() => reject(new Error('no URL from texforge view: ' + err)), 20000);
-    child.stdout.on('data', (d) => {
-      text += d;
-      const m = text.match(/(http:\/\/[^\s]+)/);
-      if (m) { clearTimeout(timer); resolve({ child, url: m[1] }); }
-    });
-    child.on('exit', (code) => { clearTimeout(timer); reject(new Error(`texforge view exited ${code}: ${err}`)); });
-  });
-}
-const stopServer = (s) => new Promise((resolve) => { s.child.removeAllListeners('exit'); s.child.on('exit', resolve); s.child.kill('SIGINT'); });
+const startServer = (extra, glb = model) => startView(texforge, [glb, ...extra]);
+const stopServer = stopView;
 
 const distortDir = opt('--distort') || photos;  // renderings (with masks) for part 5
 const readCams = (dir) => JSON.parse(fs.readFileSync(path.join(dir, 'cameras.json'), 'utf8'));
@@ -287,6 +274,7 @@ try {
   failures++;
 } finally {
   await browser.close();
+  stopAllViews();
 }
 check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
 process.exit(failures ? 1 : 0);

@@ -10,10 +10,10 @@
 // 2. `texforge view draco.glb --export E --embed` opened from file://: the Draco model shows (the
 //    decoder comes through its .js copies); `view --export` (the full page) from file:// says why not.
 // 3. No console errors.
-import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
+import { startView, stopView, stopAllViews } from './lib/view_server.mjs';
 import { decodePNG, rgbAt } from './png.mjs';
 
 const args = process.argv.slice(2);
@@ -32,23 +32,8 @@ const W = cams.images[0].width || cams.width, H = cams.images[0].height || cams.
 const photoOf = (i) => png(path.join(tt, cams.images[i].image));
 const maskOf = (i) => png(path.join(tt, 'masks', path.basename(cams.images[i].image).replace(/\.[^.]+$/, '.png')));
 
-function startServer(glb) {
-  const child = spawn(texforge, ['view', glb, '--no-browser', '--photos', path.join(tt, 'cameras.json'), '--masks', path.join(tt, 'masks')],
-    { stdio: ['ignore', 'pipe', 'pipe'] });
-  let err = '';
-  child.stderr.on('data', (d) => { err += d; });
-  return new Promise((resolve, reject) => {
-    let text = '';
-    const timer = setTimeout(() => reject(new Error('no URL from texforge view: ' + err)), 20000);
-    child.stdout.on('data', (d) => {
-      text += d;
-      const m = text.match(/(http:\/\/[^\s]+)/);
-      if (m) { clearTimeout(timer); resolve({ child, url: m[1] }); }
-    });
-    child.on('exit', (code) => { clearTimeout(timer); reject(new Error(`texforge view exited ${code}: ${err}`)); });
-  });
-}
-const stopServer = (s) => new Promise((resolve) => { s.child.removeAllListeners('exit'); s.child.on('exit', resolve); s.child.kill('SIGINT'); });
+const startServer = (glb) => startView(texforge, [glb, '--photos', path.join(tt, 'cameras.json'), '--masks', path.join(tt, 'masks')]);
+const stopServer = stopView;
 
 // PSNR over RGB of a vs b inside `mask` eroded by one pixel (mask null: every pixel).
 function psnr(a, b, mask) {
@@ -171,6 +156,7 @@ try {
   check(false, 'unexpected: ' + (e && e.stack ? e.stack : e));
 } finally {
   await browser.close();
+  stopAllViews();
 }
 check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
 process.exit(failures ? 1 : 0);
