@@ -168,7 +168,7 @@ TEST(Topology, MatchesTheDefinitionsOnRandomSoups) {
         continue;
       }
       const uint32_t base = rng() % (nv - 4);
-      m.triangles.push_back({base + rng() % 4, base + rng() % 4, base + rng() % 4});
+      m.triangles.push_back({base + uint32_t(rng() % 4), base + uint32_t(rng() % 4), base + uint32_t(rng() % 4)});
     }
     const Topology t = build_topology(m);
 
